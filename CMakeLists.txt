@@ -1,0 +1,91 @@
+cmake_minimum_required(VERSION 3.16)
+project(morphcl VERSION 0.1.0 LANGUAGES CXX)
+
+# Release by default: the frame generator is useless slow, and the benchmarks need it.
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+
+option(MORPHCL_BUILD_TESTS "Build the Catch2 tests" ON)
+option(MORPHCL_BUILD_BENCH "Build the Google Benchmark benchmarks" ON)
+option(MORPHCL_OPENCL_TESTS "Build the tests that need an OpenCL device (off in the sanitizer build)" ON)
+option(MORPHCL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+include(GNUInstallDirs)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(OpenCL REQUIRED)
+find_package(tinyobjloader REQUIRED)
+find_package(CLI11 REQUIRED)
+
+if(MORPHCL_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+set(MORPHCL_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+
+# Kernels are pure OpenCL C files, embedded at build time with #line so build logs name the real files.
+set(MORPHCL_KERNELS
+  kernels/common.clh
+  kernels/blend_frames.cl
+)
+set(MORPHCL_KERNEL_CPP ${CMAKE_CURRENT_BINARY_DIR}/generated/kernel_sources.cpp)
+add_custom_command(
+  OUTPUT ${MORPHCL_KERNEL_CPP}
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR} -DOUTPUT=${MORPHCL_KERNEL_CPP}
+          "-DKERNELS=${MORPHCL_KERNELS}" -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed_kernels.cmake
+  DEPENDS ${MORPHCL_KERNELS} cmake/embed_kernels.cmake
+  WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
+  COMMENT "Embedding OpenCL kernels")
+
+add_library(morphcl STATIC
+  host/backend.cpp
+  host/blend.cpp
+  host/builtin_shapes.cpp
+  host/check.cpp
+  host/cl_errors.cpp
+  host/demo.cpp
+  host/device.cpp
+  host/io_read.cpp
+  host/io_write.cpp
+  ${MORPHCL_KERNEL_CPP}
+)
+add_library(morphcl::morphcl ALIAS morphcl)
+target_include_directories(morphcl PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/host>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_compile_definitions(morphcl PRIVATE CL_HPP_TARGET_OPENCL_VERSION=120 CL_HPP_MINIMUM_OPENCL_VERSION=120
+                                           CL_HPP_ENABLE_EXCEPTIONS)
+target_compile_options(morphcl PRIVATE ${MORPHCL_WARNINGS})
+target_link_libraries(morphcl PUBLIC Eigen3::Eigen PRIVATE OpenCL::OpenCL tinyobjloader::tinyobjloader_double)
+
+add_executable(morphcl_cli host/main.cpp)
+set_target_properties(morphcl_cli PROPERTIES OUTPUT_NAME morphcl)
+target_compile_options(morphcl_cli PRIVATE ${MORPHCL_WARNINGS})
+target_link_libraries(morphcl_cli PRIVATE morphcl CLI11::CLI11)
+
+# Installation with a package config: find_package(morphcl) gives morphcl::morphcl.
+install(TARGETS morphcl EXPORT morphclTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS morphcl_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY host/morphcl DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT morphclTargets NAMESPACE morphcl:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/morphcl)
+include(CMakePackageConfigHelpers)
+configure_package_config_file(cmake/morphclConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/morphclConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/morphcl)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/morphclConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/morphclConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/morphclConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/morphcl)
+
+if(MORPHCL_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(MORPHCL_BUILD_BENCH AND NOT MORPHCL_SANITIZE)
+  add_subdirectory(bench)
+endif()

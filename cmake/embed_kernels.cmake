@@ -1,0 +1,15 @@
+# Writes OUTPUT, a C++ file holding every file of KERNELS as a string that starts with a #line directive, so
+# that the OpenCL compiler's messages name kernels/<file> and its real line numbers.
+set(body "// Generated from kernels/ by cmake/embed_kernels.cmake; do not edit.\n#include <string>\n#include <utility>\n#include <vector>\n\nnamespace morphcl {\n\nconst std::vector<std::pair<std::string, std::string>>& kernel_sources() {\n  static const std::vector<std::pair<std::string, std::string>> sources = {\n")
+foreach(kernel IN LISTS KERNELS)
+  file(READ "${SOURCE_DIR}/${kernel}" text)
+  string(FIND "${text}" ")morphcl_cl\"" clash)
+  if(NOT clash EQUAL -1)
+    message(FATAL_ERROR "${kernel} contains the embedding delimiter")
+  endif()
+  get_filename_component(name "${kernel}" NAME)
+  string(APPEND body "      {\"${name}\", R\"morphcl_cl(#line 1 \"${kernel}\"\n${text})morphcl_cl\"},\n")
+endforeach()
+string(APPEND body "  };\n  return sources;\n}\n\n}  // namespace morphcl\n")
+file(WRITE "${OUTPUT}.tmp" "${body}")
+file(RENAME "${OUTPUT}.tmp" "${OUTPUT}")

@@ -1,0 +1,114 @@
+// The built-in demo: a sphere morphing into a bumpy, rotated copy, globally, locally and three ways.
+#include "morphcl/demo.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "morphcl/blend.hpp"
+#include "morphcl/builtin_shapes.hpp"
+#include "morphcl/io.hpp"
+
+namespace morphcl {
+namespace {
+
+constexpr int kSubdivisions = 4;  // 2562 vertices, 5120 faces
+constexpr int kFrames = 24;
+
+struct Job {
+  std::string name, what, output;
+  BlendProblem problem;
+};
+
+void write_text(const std::string& path, const std::string& text) {
+  std::error_code error;
+  std::filesystem::create_directories(std::filesystem::path(path).parent_path(), error);
+  if (error) throw Error(Exit::cant_create, "cannot create the folder of " + path + ": " + error.message());
+  const std::string part = path + ".part";
+  {
+    std::ofstream out(part, std::ios::binary);
+    out << text;
+    if (!out.flush()) throw Error(Exit::cant_create, "cannot write " + part);
+  }
+  if (std::rename(part.c_str(), path.c_str()) != 0) throw Error(Exit::cant_create, "cannot rename " + part + " to " + path);
+}
+
+double smoothstep(double x) {
+  x = std::min(1.0, std::max(0.0, x));
+  return x * x * (3.0 - 2.0 * x);
+}
+
+}  // namespace
+
+void run_demo(const Backend& backend, const std::string& dir, std::ostream& report) {
+  const Shape sphere = icosphere(kSubdivisions);
+  const Shape bumpy = bumpy_copy(sphere, 0.6);
+  const Shape squashed = squashed_copy(sphere);
+  report << "morphcl demo on " << backend.describe() << ": " << sphere.n_vertices() << " vertices, "
+         << sphere.n_faces() << " faces\n";
+
+  std::vector<Job> jobs;
+  {
+    Job j{"linear", "sphere to bumpy copy, linear blend (eq. 4.1)", dir + "/linear", {}};
+    j.problem.shapes = {sphere.V, bumpy.V};
+    j.problem.weights = two_shape_weights(kFrames);
+    jobs.push_back(std::move(j));
+  }
+  {
+    // A local morph: only the upper cap changes, fading in across the equator.
+    Job j{"local", "the same, only the upper cap (per-vertex transition state from mask.txt)", dir + "/local", {}};
+    j.problem.shapes = {sphere.V, bumpy.V};
+    j.problem.weights = two_shape_weights(kFrames);
+    j.problem.mask.resize(sphere.n_vertices());
+    std::string mask_text = "# per-vertex transition factor m_i in [0, 1], one per line, vertex order of the mesh\n";
+    for (int i = 0; i < sphere.n_vertices(); ++i) {
+      j.problem.mask(i) = smoothstep((sphere.V(i, 2) + 0.1) / 0.5);
+      char line[32];
+      std::snprintf(line, sizeof line, "%.6g\n", j.problem.mask(i));
+      mask_text += line;
+    }
+    jobs.push_back(std::move(j));
+    write_text(dir + "/local/mask.txt", mask_text);
+  }
+  {
+    // Three shapes around a closed loop: sphere -> bumpy -> squashed -> sphere.
+    Job j{"three-way", "sphere, bumpy and squashed copies, 3-way blend along weights.txt", dir + "/three-way.npy", {}};
+    j.problem.shapes = {sphere.V, bumpy.V, squashed.V};
+    const int n = 3 * kFrames;
+    j.problem.weights.resize(n, 3);
+    std::string weights_text = "# one row per frame, one column per shape: sphere bumpy squashed\n";
+    for (int f = 0; f < n; ++f) {
+      const double s = 3.0 * f / n;
+      const int leg = static_cast<int>(s);
+      const double t = s - leg;
+      Eigen::RowVector3d w = Eigen::RowVector3d::Zero();
+      w(leg) = 1.0 - t;
+      w((leg + 1) % 3) = t;
+      j.problem.weights.row(f) = w;
+      char line[64];
+      std::snprintf(line, sizeof line, "%.6g %.6g %.6g\n", w(0), w(1), w(2));
+      weights_text += line;
+    }
+    jobs.push_back(std::move(j));
+    write_text(dir + "/three-way-weights.txt", weights_text);
+  }
+
+  for (const Job& job : jobs) {
+    const auto start = std::chrono::steady_clock::now();
+    const OutputSpec spec = make_output_spec(job.output, "", "frame", sphere, job.problem.n_frames());
+    FrameWriter writer(spec, sphere, job.problem.n_frames());
+    blend(backend, job.problem, [&](const FrameBlock& block) { writer.write(block); });
+    const auto paths = writer.finish();
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    char line[512];
+    std::snprintf(line, sizeof line, "  %-10s %3d frames in %7.3f s  %s\n             -> %s%s\n", job.name.c_str(),
+                  job.problem.n_frames(), seconds, job.what.c_str(), paths.front().c_str(),
+                  paths.size() > 1 ? (" ... " + paths.back()).c_str() : "");
+    report << line;
+  }
+  report << "  example inputs: " << dir << "/local/mask.txt, " << dir << "/three-way-weights.txt\n";
+}
+
+}  // namespace morphcl

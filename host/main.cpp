@@ -1,0 +1,174 @@
+// The morphcl command line.
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+
+#include "morphcl/backend.hpp"
+#include "morphcl/blend.hpp"
+#include "morphcl/check.hpp"
+#include "morphcl/demo.hpp"
+#include "morphcl/io.hpp"
+
+namespace {
+
+using namespace morphcl;
+
+struct Common {
+  std::string device;
+  std::string precision = "float";
+  bool quiet = false;
+};
+
+void add_common(CLI::App& app, Common& common) {
+  app.add_option("--device", common.device,
+                 "P:D, part of a device name, cpu, gpu, or reference (the Eigen path, no OpenCL); "
+                 "default: $MORPHCL_DEVICE, else the first GPU, else the first CPU device");
+  app.add_option("--precision", common.precision, "float (default) or double (devices with fp64)")
+      ->check(CLI::IsMember({"float", "double"}));
+  app.add_flag("-q,--quiet", common.quiet, "print nothing but errors");
+}
+
+Backend open_backend(const Common& common) {
+  const Precision precision = common.precision == "double" ? Precision::f64 : Precision::f32;
+  return Backend::open(device_spec(common.device), precision);
+}
+
+int run_devices() {
+  const auto devices = list_devices();
+  std::printf("%-5s %-12s %-6s %4s %10s %5s  %s\n", "index", "platform", "type", "CUs", "memory", "fp64", "name");
+  for (const auto& d : devices) {
+    std::printf("%-5s %-12.12s %-6s %4u %7.1f GiB %5s  %s\n", d.index().c_str(), d.platform_name.c_str(),
+                d.type.c_str(), d.compute_units, static_cast<double>(d.global_mem_bytes) / (1u << 30),
+                d.fp64 ? "yes" : "no", d.name.c_str());
+  }
+  return 0;
+}
+
+struct LinearArgs {
+  std::vector<std::string> inputs;
+  int n_frames = 0;
+  std::string weights, mask, output = "morphcl-out", format;
+  bool check = false;
+};
+
+int run_linear(const LinearArgs& args, const Common& common) {
+  std::vector<Shape> shapes;
+  for (const auto& path : args.inputs) shapes.push_back(read_shape(path));
+  check_correspondence(shapes);
+
+  BlendProblem problem;
+  for (const auto& s : shapes) problem.shapes.push_back(s.V);
+  if (!args.weights.empty()) {
+    if (args.n_frames != 0) throw Error(Exit::usage, "give either -n/--frames or --weights, not both");
+    problem.weights = read_weights(args.weights, static_cast<int>(shapes.size()));
+    for (Eigen::Index f = 0; f < problem.weights.rows(); ++f)
+      if (std::abs(problem.weights.row(f).sum() - 1.0) > 1e-6 && !common.quiet) {
+        std::fprintf(stderr,
+                     "morphcl: note: %s: frame %ld's weights sum to %.6g, not 1: eq. 4.1 is applied as written, so "
+                     "the shape is scaled about the origin\n",
+                     args.weights.c_str(), static_cast<long>(f + 1), problem.weights.row(f).sum());
+        break;
+      }
+  } else {
+    if (shapes.size() != 2)
+      throw Error(Exit::usage, "blending " + std::to_string(shapes.size()) +
+                                   " shapes needs --weights FILE (one row per frame, one column per shape)");
+    if (args.n_frames < 1) throw Error(Exit::usage, "-n/--frames N (N >= 1) or --weights FILE is required");
+    problem.weights = two_shape_weights(args.n_frames);
+  }
+  if (!args.mask.empty()) problem.mask = read_mask(args.mask, shapes[0].n_vertices());
+  validate(problem);
+
+  const Backend backend = open_backend(common);
+  const int n_frames = problem.n_frames();
+  const OutputSpec spec = make_output_spec(args.output, args.format, "frame", shapes[0], n_frames);
+  FrameWriter writer(spec, shapes[0], n_frames);
+  Discrepancy discrepancy;
+  const auto start = std::chrono::steady_clock::now();
+  blend(backend, problem, [&](const FrameBlock& block) {
+    writer.write(block);
+    if (args.check) discrepancy.merge(compare(block, blend_reference(problem, block.first_frame, block.n_frames).data()));
+  });
+  const auto paths = writer.finish();
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  for (const auto& p : paths) std::printf("%s\n", p.c_str());
+  if (!common.quiet)
+    std::fprintf(stderr, "morphcl: %d frames of %d vertices on %s in %.3f s\n", n_frames, shapes[0].n_vertices(),
+                 backend.describe().c_str(), seconds);
+  if (args.check) {
+    const double tol = backend.is_reference() ? kDoubleTolerance : tolerance(backend.precision);
+    const bool ok = discrepancy.within(tol);
+    std::fprintf(stderr, "morphcl: check against the reference: %s; tolerance %.1e: %s\n",
+                 discrepancy.describe().c_str(), tol, ok ? "ok" : "FAILED");
+    if (!ok) return static_cast<int>(Exit::software);
+  }
+  return 0;
+}
+
+int run_demo_command(const std::string& dir, const Common& common) {
+  const Backend backend = open_backend(common);
+  run_demo(backend, dir, std::cout);
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"morphcl: in-between frames of corresponding shapes, on OpenCL devices, checked against an Eigen reference"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "morphcl 0.1.0");
+
+  Common common;
+  auto* devices = app.add_subcommand("devices", "list OpenCL platforms and devices");
+
+  std::string demo_dir = "morphcl-demo";
+  auto* demo = app.add_subcommand("demo", "every method on built-in shapes; writes frames to ./morphcl-demo");
+  demo->add_option("-o,--output", demo_dir, "folder for the demo's frames");
+  add_common(*demo, common);
+
+  LinearArgs linear_args;
+  auto* linear = app.add_subcommand("linear", "n-way linear blend (eq. 4.1) with per-vertex transition states");
+  linear->add_option("shapes", linear_args.inputs, "corresponding shapes: .obj .off .ply (meshes), .txt .xy (polygons)")
+      ->required()
+      ->expected(2, 1 << 20);
+  linear->add_option("-n,--frames", linear_args.n_frames, "number of frames for two shapes: t = i/(N-1)")
+      ->check(CLI::Range(1, 100000000));
+  linear->add_option("--weights", linear_args.weights, "weights file: one row per frame, one column per shape");
+  linear->add_option("--mask", linear_args.mask, "per-vertex transition factors in [0, 1], one per line");
+  linear->add_option("-o,--output", linear_args.output,
+                     "a folder, a pattern (name.%04d.obj), name.obj (-> name.0001.obj ...) or name.npy");
+  linear->add_option("--format", linear_args.format, "obj, ply, off, txt or npy (default: from -o, else the input's)");
+  linear->add_flag("--check", linear_args.check, "compare with the Eigen reference; exit 70 past the tolerance");
+  add_common(*linear, common);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return static_cast<int>(Exit::usage);
+  }
+
+  try {
+    if (*devices) return run_devices();
+    if (*demo) return run_demo_command(demo_dir, common);
+    if (*linear) return run_linear(linear_args, common);
+  } catch (const Error& e) {
+    std::fprintf(stderr, "morphcl: error: %s\n", e.what());
+    return e.exit_code();
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "morphcl: error: out of memory\n");
+    return static_cast<int>(Exit::software);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "morphcl: internal error: %s\n", e.what());
+    return static_cast<int>(Exit::software);
+  }
+  return static_cast<int>(Exit::usage);
+}

@@ -1,0 +1,38 @@
+#pragma once
+// Comparing frames computed on a device with the reference's, with the tolerances every test and --check use.
+#include <string>
+
+#include "frames.hpp"
+
+namespace morphcl {
+
+/// Normwise relative tolerances: max |device - reference| / max |reference| over the frames compared. Float
+/// keeps about 7 digits; a blend of a few shapes loses a few ulps more, so 1e-5 is ~80 ulps of headroom.
+constexpr double kFloatTolerance = 1e-5;
+constexpr double kDoubleTolerance = 1e-12;
+inline double tolerance(Precision precision) {
+  return precision == Precision::f32 ? kFloatTolerance : kDoubleTolerance;
+}
+
+struct Discrepancy {
+  double max_abs = 0;    ///< largest |device - reference|
+  double scale = 0;      ///< largest |reference|
+  int frame = -1;        ///< where max_abs is (frame index in the whole run), -1 when nothing was compared
+  int vertex = -1;
+  int coord = -1;
+  double device_value = 0, reference_value = 0;
+  long long compared = 0;
+  bool finite = true;    ///< false when the device produced a NaN or Inf
+
+  double relative() const { return scale > 0 ? max_abs / scale : max_abs; }
+  bool within(double tol) const { return finite && relative() <= tol; }
+  /// Adds another block's comparison.
+  void merge(const Discrepancy& other);
+  /// "max abs error 1.2e-07, max rel error 3.4e-08 at frame 3, vertex 17, coordinate y (device ..., reference ...)".
+  std::string describe() const;
+};
+
+/// Compares block (device output) with reference, block.n_frames by block.n_vertices by block.dim doubles.
+Discrepancy compare(const FrameBlock& block, const double* reference);
+
+}  // namespace morphcl

@@ -1,0 +1,31 @@
+#pragma once
+// A view of a block of consecutive frames as computed on a device or by the reference.
+#include <cstddef>
+#include <functional>
+
+namespace morphcl {
+
+enum class Precision { f32, f64 };
+
+struct FrameBlock {
+  int first_frame = 0;  ///< index of the block's first frame in the whole run
+  int n_frames = 0;
+  int n_vertices = 0;
+  int dim = 3;
+  /// #n_frames by #n_vertices by dim, row-major; exactly one of the two is set.
+  const float* f32 = nullptr;
+  const double* f64 = nullptr;
+
+  Precision precision() const { return f32 ? Precision::f32 : Precision::f64; }
+  std::size_t values_per_frame() const { return static_cast<std::size_t>(n_vertices) * dim; }
+  /// Coordinate c of vertex i in frame f of the block (0 <= f < n_frames).
+  double at(int f, int i, int c) const {
+    const std::size_t k = static_cast<std::size_t>(f) * values_per_frame() + static_cast<std::size_t>(i) * dim + c;
+    return f32 ? static_cast<double>(f32[k]) : f64[k];
+  }
+};
+
+/// Receives blocks in increasing frame order; the block's memory is valid only during the call.
+using FrameSink = std::function<void(const FrameBlock&)>;
+
+}  // namespace morphcl

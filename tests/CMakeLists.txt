@@ -1,0 +1,46 @@
+find_package(Catch2 2.13 REQUIRED)
+include(Catch)
+
+# Catch's main is compiled once and shared: catch.hpp is the heaviest header in the build.
+add_library(morphcl_catch_main OBJECT catch_main.cpp)
+target_link_libraries(morphcl_catch_main PUBLIC Catch2::Catch2)
+
+# Tests that need no OpenCL device: I/O, the Eigen reference, error handling. These also run sanitized.
+add_executable(morphcl_tests_host
+  test_io.cpp
+  test_blend_reference.cpp
+)
+target_compile_options(morphcl_tests_host PRIVATE ${MORPHCL_WARNINGS})
+target_compile_definitions(morphcl_tests_host PRIVATE MORPHCL_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
+target_link_libraries(morphcl_tests_host PRIVATE morphcl morphcl_catch_main)
+catch_discover_tests(morphcl_tests_host TEST_PREFIX "host: " PROPERTIES LABELS host)
+
+if(MORPHCL_OPENCL_TESTS)
+  add_executable(morphcl_tests_cl
+    test_blend.cpp
+    test_device.cpp
+    test_kernels_build.cpp
+  )
+  target_compile_options(morphcl_tests_cl PRIVATE ${MORPHCL_WARNINGS})
+  target_link_libraries(morphcl_tests_cl PRIVATE morphcl morphcl_catch_main)
+  catch_discover_tests(morphcl_tests_cl TEST_PREFIX "cl: " PROPERTIES LABELS opencl)
+
+  # The command line end to end: exit codes, messages, files.
+  add_executable(morphcl_tests_cli test_cli.cpp)
+  target_compile_options(morphcl_tests_cli PRIVATE ${MORPHCL_WARNINGS})
+  target_compile_definitions(morphcl_tests_cli PRIVATE MORPHCL_EXE="$<TARGET_FILE:morphcl_cli>"
+                                                       MORPHCL_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
+  target_link_libraries(morphcl_tests_cli PRIVATE morphcl morphcl_catch_main)
+  add_dependencies(morphcl_tests_cli morphcl_cli)
+  catch_discover_tests(morphcl_tests_cli TEST_PREFIX "cli: " PROPERTIES LABELS cli)
+endif()
+
+# A downstream project builds against the installed package.
+add_test(NAME package_install
+  COMMAND ${CMAKE_COMMAND} --install ${CMAKE_BINARY_DIR} --prefix ${CMAKE_BINARY_DIR}/package-test/prefix)
+add_test(NAME package_downstream
+  COMMAND ${CMAKE_COMMAND} -DSOURCE=${CMAKE_CURRENT_SOURCE_DIR}/downstream
+          -DBUILD=${CMAKE_BINARY_DIR}/package-test/build -DPREFIX=${CMAKE_BINARY_DIR}/package-test/prefix
+          -DGENERATOR=${CMAKE_GENERATOR} -P ${CMAKE_CURRENT_SOURCE_DIR}/downstream/run.cmake)
+set_tests_properties(package_install PROPERTIES FIXTURES_SETUP morphcl_package LABELS package)
+set_tests_properties(package_downstream PROPERTIES FIXTURES_REQUIRED morphcl_package LABELS package)

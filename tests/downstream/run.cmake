@@ -1,0 +1,15 @@
+# Configures, builds and runs tests/downstream against the package installed under PREFIX.
+file(REMOVE_RECURSE "${BUILD}")
+execute_process(COMMAND "${CMAKE_COMMAND}" -S "${SOURCE}" -B "${BUILD}" -G "${GENERATOR}"
+                        "-DCMAKE_PREFIX_PATH=${PREFIX}" RESULT_VARIABLE configured)
+if(NOT configured EQUAL 0)
+  message(FATAL_ERROR "configuring the downstream project failed")
+endif()
+execute_process(COMMAND "${CMAKE_COMMAND}" --build "${BUILD}" RESULT_VARIABLE built)
+if(NOT built EQUAL 0)
+  message(FATAL_ERROR "building the downstream project failed")
+endif()
+execute_process(COMMAND "${BUILD}/downstream" RESULT_VARIABLE ran)
+if(NOT ran EQUAL 0)
+  message(FATAL_ERROR "the downstream program failed")
+endif()

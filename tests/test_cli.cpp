@@ -1,0 +1,179 @@
+// The command line end to end: what a user types, what it prints, what it exits with, what it leaves on disk.
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "morphcl/builtin_shapes.hpp"
+#include "test_util.hpp"
+
+namespace fs = std::filesystem;
+using namespace morphcl;
+
+namespace {
+
+struct Run {
+  int code = -1;
+  std::string output;  // stdout and stderr together
+};
+
+Run run(const std::string& arguments, const std::string& environment = "") {
+  const std::string command = environment + " \"" MORPHCL_EXE "\" " + arguments + " 2>&1";
+  Run r;
+  FILE* pipe = popen(command.c_str(), "r");
+  REQUIRE(pipe != nullptr);
+  char buffer[4096];
+  std::size_t n;
+  while ((n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) r.output.append(buffer, n);
+  const int status = pclose(pipe);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+fs::path fresh_dir(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("morphcl-cli-" + name + "-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+void write_obj(const fs::path& path, const Shape& shape) {
+  std::ofstream out(path);
+  out.precision(17);
+  for (int i = 0; i < shape.n_vertices(); ++i) out << "v " << shape.V(i, 0) << ' ' << shape.V(i, 1) << ' ' << shape.V(i, 2) << '\n';
+  for (int f = 0; f < shape.n_faces(); ++f)
+    out << "f " << shape.F(f, 0) + 1 << ' ' << shape.F(f, 1) + 1 << ' ' << shape.F(f, 2) + 1 << '\n';
+}
+
+std::string q(const fs::path& p) { return "\"" + p.string() + "\""; }
+
+}  // namespace
+
+TEST_CASE("cli: devices lists the device index and name", "[cli]") {
+  const Run r = run("devices");
+  INFO(r.output);
+  CHECK(r.code == 0);
+  CHECK(r.output.find("0:0") != std::string::npos);
+  CHECK(r.output.find("fp64") != std::string::npos);
+}
+
+TEST_CASE("cli: demo writes frames and says where, on what, how long", "[cli]") {
+  const fs::path dir = fresh_dir("demo");
+  const Run r = run("demo -o " + q(dir));
+  INFO(r.output);
+  REQUIRE(r.code == 0);
+  CHECK(r.output.find("frames in") != std::string::npos);
+  CHECK(fs::exists(dir / "linear" / "frame.0001.obj"));
+  CHECK(fs::exists(dir / "linear" / "frame.0024.obj"));
+  CHECK(fs::exists(dir / "local" / "frame.0024.obj"));
+  CHECK(fs::exists(dir / "local" / "mask.txt"));
+  CHECK(fs::exists(dir / "three-way.npy"));
+  for (const auto& entry : fs::recursive_directory_iterator(dir)) CHECK(entry.path().extension() != ".part");
+  fs::remove_all(dir);
+}
+
+TEST_CASE("cli: linear blends OBJ, OFF and PLY inputs and --check agrees with the reference", "[cli]") {
+  const fs::path dir = fresh_dir("linear");
+  const Shape sphere = icosphere(2);
+  write_obj(dir / "a.obj", sphere);
+  write_obj(dir / "b.obj", bumpy_copy(sphere, 0.7));
+  write_obj(dir / "c.obj", squashed_copy(sphere));
+  {
+    const Run r = run("linear " + q(dir / "a.obj") + " " + q(dir / "b.obj") + " -n 17 --check -o " + q(dir / "out"));
+    INFO(r.output);
+    CHECK(r.code == 0);
+    CHECK(r.output.find("check against the reference") != std::string::npos);
+    CHECK(r.output.find(": ok") != std::string::npos);
+    CHECK(fs::exists(dir / "out" / "frame.0017.obj"));
+    CHECK_FALSE(fs::exists(dir / "out" / "frame.0018.obj"));
+  }
+  {
+    // Frames written as OFF and PLY read back as inputs of another blend.
+    const Run off = run("linear " + q(dir / "a.obj") + " " + q(dir / "b.obj") + " -n 3 -o " + q(dir / "f.%04d.off"));
+    INFO(off.output);
+    REQUIRE(off.code == 0);
+    const Run ply = run("linear " + q(dir / "a.obj") + " " + q(dir / "c.obj") + " -n 3 --format ply -o " + q(dir / "ply"));
+    INFO(ply.output);
+    REQUIRE(ply.code == 0);
+    const Run mixed = run("linear " + q(dir / "f.0002.off") + " " + q(dir / "ply" / "frame.0003.ply") +
+                          " -n 5 --check -o " + q(dir / "mixed.npy"));
+    INFO(mixed.output);
+    CHECK(mixed.code == 0);
+    CHECK(fs::exists(dir / "mixed.npy"));
+  }
+  {
+    std::ofstream(dir / "w.txt") << "# a b c\n1 0 0\n0.5 0.25 0.25\n0 0 1\n";
+    const Run r = run("linear " + q(dir / "a.obj") + " " + q(dir / "b.obj") + " " + q(dir / "c.obj") +
+                      " --weights " + q(dir / "w.txt") + " --check -o " + q(dir / "three.npy"));
+    INFO(r.output);
+    CHECK(r.code == 0);
+    CHECK(r.output.find(": ok") != std::string::npos);
+  }
+  {
+    std::ofstream mask(dir / "mask.txt");
+    for (int i = 0; i < sphere.n_vertices(); ++i) mask << (i % 2 ? "0\n" : "1\n");
+  }
+  const Run masked = run("linear " + q(dir / "a.obj") + " " + q(dir / "b.obj") + " -n 3 --mask " + q(dir / "mask.txt") +
+                         " --check -o " + q(dir / "masked"));
+  INFO(masked.output);
+  CHECK(masked.code == 0);
+  fs::remove_all(dir);
+}
+
+TEST_CASE("cli: the reference backend needs no OpenCL at all", "[cli]") {
+  const fs::path dir = fresh_dir("reference");
+  const Run r = run("demo --device reference -o " + q(dir), "OCL_ICD_VENDORS=" + q(dir / "no-vendors"));
+  INFO(r.output);
+  CHECK(r.code == 0);
+  CHECK(r.output.find("reference") != std::string::npos);
+  fs::remove_all(dir);
+}
+
+TEST_CASE("cli: no OpenCL platform says how to install a driver and exits 69", "[cli]") {
+  const fs::path dir = fresh_dir("noplatform");
+  const Run r = run("devices", "OCL_ICD_VENDORS=" + q(dir / "no-vendors"));
+  INFO(r.output);
+  CHECK(r.code == 69);
+  CHECK(r.output.find("pocl-opencl-icd") != std::string::npos);
+  const Run demo = run("demo -o " + q(dir / "out"), "OCL_ICD_VENDORS=" + q(dir / "no-vendors"));
+  CHECK(demo.code == 69);
+  fs::remove_all(dir);
+}
+
+TEST_CASE("cli: bad input gets the file, the line and a sysexits code", "[cli]") {
+  const fs::path dir = fresh_dir("bad");
+  const Shape sphere = icosphere(1);
+  write_obj(dir / "a.obj", sphere);
+  write_obj(dir / "small.obj", icosphere(0));
+  std::ofstream(dir / "bad.obj") << "v 0 0 0\nv 1 0 0\nv 0 1.5x 0\nf 1 2 3\n";
+  std::ofstream(dir / "badmask.txt") << "0.5\n2\n";
+  const std::string a = q(dir / "a.obj"), out = " -o " + q(dir / "out");
+  struct Case {
+    std::string arguments;
+    int code;
+    std::vector<std::string> parts;
+  };
+  const std::vector<Case> cases = {
+      {"linear " + a + " " + q(dir / "missing.obj") + " -n 3" + out, 66, {"missing.obj"}},
+      {"linear " + a + " " + q(dir / "bad.obj") + " -n 3" + out, 65, {"bad.obj:3"}},
+      {"linear " + a + " " + q(dir / "small.obj") + " -n 3" + out, 65, {"small.obj", "vertices"}},
+      {"linear " + a + " " + a + " -n 3 --mask " + q(dir / "badmask.txt") + out, 65, {"badmask.txt:2"}},
+      {"linear " + a + " " + a + out, 64, {"--frames"}},
+      {"linear " + a + " " + a + " " + a + " -n 3" + out, 64, {"--weights"}},
+      {"linear " + a + " -n 3" + out, 64, {}},
+      {"linear " + a + " " + a + " -n 3 --device no-such-device" + out, 69, {"no-such-device"}},
+      {"linear " + a + " " + a + " -n 3 --precision quad" + out, 64, {"quad"}},
+      {"frobnicate", 64, {}},
+      {"linear " + a + " " + a + " -n 3 -o /proc/morphcl-cannot-write-here", 73, {"/proc/morphcl-cannot-write-here"}},
+  };
+  for (const auto& c : cases) {
+    const Run r = run(c.arguments);
+    INFO(c.arguments << "\n" << r.output);
+    CHECK(r.code == c.code);
+    for (const auto& part : c.parts) CHECK(r.output.find(part) != std::string::npos);
+  }
+  CHECK_FALSE(fs::exists(dir / "out"));
+  fs::remove_all(dir);
+}

@@ -1,0 +1,72 @@
+// Device listing and choice, and OpenCL errors by name.
+#include <cstdlib>
+
+#include "cl_runtime.hpp"
+#include "morphcl/backend.hpp"
+#include "test_util.hpp"
+
+using namespace morphcl;
+using namespace morphcl_test;
+
+TEST_CASE("device: listing finds at least one device with its properties", "[device]") {
+  const auto devices = list_devices();
+  REQUIRE(!devices.empty());
+  for (const auto& d : devices) {
+    INFO(d.index() << " " << d.name);
+    CHECK(!d.name.empty());
+    CHECK(d.compute_units > 0);
+    CHECK(d.global_mem_bytes > 0);
+    CHECK((d.type == "cpu" || d.type == "gpu" || d.type == "accelerator" || d.type == "other"));
+  }
+}
+
+TEST_CASE("device: chosen by index, type and name substring", "[device]") {
+  const auto devices = list_devices();
+  const auto& first = devices.front();
+  CHECK(Device::open(first.index()).info().name == first.name);
+  CHECK(Device::open(first.type).info().type == first.type);
+  // A name substring, in another case.
+  std::string part = first.name.substr(0, std::min<std::size_t>(first.name.size(), 6));
+  for (auto& c : part) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+  CHECK(Device::open(part).info().name.find(first.name.substr(0, part.size())) == 0);
+  // The default prefers a GPU.
+  const bool has_gpu = std::any_of(devices.begin(), devices.end(), [](const DeviceInfo& d) { return d.type == "gpu"; });
+  CHECK(Device::open("").info().type == (has_gpu ? "gpu" : "cpu"));
+}
+
+TEST_CASE("device: a spec that matches nothing lists the devices there are", "[device]") {
+  const auto first = list_devices().front();
+  require_error([] { Device::open("no-such-device-anywhere"); }, Exit::unavailable, {"no-such-device-anywhere", first.name});
+  require_error([] { Device::open("99:0"); }, Exit::unavailable, {"99:0"});
+}
+
+TEST_CASE("device: MORPHCL_DEVICE applies unless --device is given", "[device]") {
+  const char* saved = std::getenv("MORPHCL_DEVICE");
+  const std::string restore = saved ? saved : "";
+  setenv("MORPHCL_DEVICE", "reference", 1);
+  CHECK(device_spec("") == "reference");
+  CHECK(device_spec("0:0") == "0:0");
+  CHECK(Backend::open(device_spec(""), Precision::f32).is_reference());
+  if (saved) setenv("MORPHCL_DEVICE", restore.c_str(), 1);
+  else unsetenv("MORPHCL_DEVICE");
+}
+
+TEST_CASE("device: OpenCL errors carry the call and the error's name", "[device]") {
+  CHECK(std::string(cl_error_name(CL_OUT_OF_RESOURCES)) == "CL_OUT_OF_RESOURCES");
+  CHECK(std::string(cl_error_name(-1001)) == "CL_PLATFORM_NOT_FOUND_KHR");
+  CHECK(std::string(cl_error_name(CL_INVALID_KERNEL_NAME)) == "CL_INVALID_KERNEL_NAME");
+  // A real failing call: a kernel name the program does not have.
+  cl::Program& program = test_device().impl().program("blend_frames.cl", Precision::f32);
+  require_error([&] { with_cl_errors("making a kernel", [&] { return cl::Kernel(program, "no_such_kernel"); }); },
+                Exit::software, {"making a kernel", "clCreateKernel", "CL_INVALID_KERNEL_NAME"});
+}
+
+TEST_CASE("device: double precision is refused on devices without fp64", "[device]") {
+  const Device& device = test_device();
+  if (device.info().fp64) {
+    CHECK_NOTHROW(device.require(Precision::f64));
+  } else {
+    require_error([&] { device.require(Precision::f64); }, Exit::unavailable, {"fp64"});
+  }
+  CHECK_NOTHROW(device.require(Precision::f32));
+}
