@@ -35,13 +35,15 @@ set(MORPHCL_KERNELS
   kernels/blend_frames.cl
 )
 set(MORPHCL_KERNEL_CPP ${CMAKE_CURRENT_BINARY_DIR}/generated/kernel_sources.cpp)
+string(REPLACE ";" "|" MORPHCL_KERNEL_LIST "${MORPHCL_KERNELS}")
 add_custom_command(
   OUTPUT ${MORPHCL_KERNEL_CPP}
   COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR} -DOUTPUT=${MORPHCL_KERNEL_CPP}
-          "-DKERNELS=${MORPHCL_KERNELS}" -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed_kernels.cmake
+          "-DKERNELS=${MORPHCL_KERNEL_LIST}" -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed_kernels.cmake
   DEPENDS ${MORPHCL_KERNELS} cmake/embed_kernels.cmake
   WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}
-  COMMENT "Embedding OpenCL kernels")
+  COMMENT "Embedding OpenCL kernels"
+  VERBATIM)
 
 add_library(morphcl STATIC
   host/backend.cpp
@@ -59,8 +61,6 @@ add_library(morphcl::morphcl ALIAS morphcl)
 target_include_directories(morphcl PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/host>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_compile_definitions(morphcl PRIVATE CL_HPP_TARGET_OPENCL_VERSION=120 CL_HPP_MINIMUM_OPENCL_VERSION=120
-                                           CL_HPP_ENABLE_EXCEPTIONS)
 target_compile_options(morphcl PRIVATE ${MORPHCL_WARNINGS})
 target_link_libraries(morphcl PUBLIC Eigen3::Eigen PRIVATE OpenCL::OpenCL tinyobjloader::tinyobjloader_double)
 

@@ -1,6 +1,7 @@
-# Writes OUTPUT, a C++ file holding every file of KERNELS as a string that starts with a #line directive, so
+# Writes OUTPUT, a C++ file holding every file of KERNELS ('|'-separated) as a string that starts with a #line directive, so
 # that the OpenCL compiler's messages name kernels/<file> and its real line numbers.
 set(body "// Generated from kernels/ by cmake/embed_kernels.cmake; do not edit.\n#include <string>\n#include <utility>\n#include <vector>\n\nnamespace morphcl {\n\nconst std::vector<std::pair<std::string, std::string>>& kernel_sources() {\n  static const std::vector<std::pair<std::string, std::string>> sources = {\n")
+string(REPLACE "|" ";" KERNELS "${KERNELS}")
 foreach(kernel IN LISTS KERNELS)
   file(READ "${SOURCE_DIR}/${kernel}" text)
   string(FIND "${text}" ")morphcl_cl\"" clash)

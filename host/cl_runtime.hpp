@@ -1,5 +1,9 @@
 #pragma once
 // Private to the library: the OpenCL C++ wrapper and the helpers that turn its failures into morphcl::Error.
+// The bindings target OpenCL 1.2: Debian's opencl.hpp does not compile with target 3.0 and minimum 1.2.
+#define CL_HPP_TARGET_OPENCL_VERSION 120
+#define CL_HPP_MINIMUM_OPENCL_VERSION 120
+#define CL_HPP_ENABLE_EXCEPTIONS
 #include <CL/opencl.hpp>
 #include <map>
 #include <string>

@@ -13,7 +13,7 @@ add_executable(morphcl_tests_host
 target_compile_options(morphcl_tests_host PRIVATE ${MORPHCL_WARNINGS})
 target_compile_definitions(morphcl_tests_host PRIVATE MORPHCL_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
 target_link_libraries(morphcl_tests_host PRIVATE morphcl morphcl_catch_main)
-catch_discover_tests(morphcl_tests_host TEST_PREFIX "host: " PROPERTIES LABELS host)
+catch_discover_tests(morphcl_tests_host PROPERTIES LABELS host)
 
 if(MORPHCL_OPENCL_TESTS)
   add_executable(morphcl_tests_cl
@@ -23,7 +23,7 @@ if(MORPHCL_OPENCL_TESTS)
   )
   target_compile_options(morphcl_tests_cl PRIVATE ${MORPHCL_WARNINGS})
   target_link_libraries(morphcl_tests_cl PRIVATE morphcl morphcl_catch_main)
-  catch_discover_tests(morphcl_tests_cl TEST_PREFIX "cl: " PROPERTIES LABELS opencl)
+  catch_discover_tests(morphcl_tests_cl PROPERTIES LABELS opencl)
 
   # The command line end to end: exit codes, messages, files.
   add_executable(morphcl_tests_cli test_cli.cpp)
@@ -32,7 +32,7 @@ if(MORPHCL_OPENCL_TESTS)
                                                        MORPHCL_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
   target_link_libraries(morphcl_tests_cli PRIVATE morphcl morphcl_catch_main)
   add_dependencies(morphcl_tests_cli morphcl_cli)
-  catch_discover_tests(morphcl_tests_cli TEST_PREFIX "cli: " PROPERTIES LABELS cli)
+  catch_discover_tests(morphcl_tests_cli PROPERTIES LABELS cli)
 endif()
 
 # A downstream project builds against the installed package.

@@ -1,4 +1,5 @@
 // The Eigen reference of the blend, its invariants and its input checks; built-in shapes; the comparison.
+#include <Eigen/Geometry>
 #include <map>
 
 #include "morphcl/builtin_shapes.hpp"

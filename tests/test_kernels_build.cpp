@@ -30,7 +30,7 @@ TEST_CASE("kernels: a failed build carries the device name and the whole build l
   const std::string broken = "#line 1 \"kernels/broken.cl\"\n__kernel void broken(__global float* x) {\n  x[0] = y;\n}\n";
   require_error([&] { build_program(impl, "kernels/broken.cl", cl::Program::Sources{broken}, "-cl-std=CL1.2"); },
                 Exit::software, {"kernels/broken.cl", test_device().info().name, "build log", "CL_BUILD_PROGRAM_FAILURE",
-                                 "broken.cl:3"});
+                                 "broken.cl:2"});
 }
 
 TEST_CASE("kernels: -Werror turns a warning into a failed build", "[kernel][build]") {
