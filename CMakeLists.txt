@@ -52,6 +52,7 @@ add_library(morphcl STATIC
   host/check.cpp
   host/cl_errors.cpp
   host/demo.cpp
+  host/device_frames.cpp
   host/device.cpp
   host/io_read.cpp
   host/io_write.cpp

@@ -4,33 +4,12 @@
 #include <algorithm>
 #include <cmath>
 
-#include "cl_runtime.hpp"
+#include "device_frames.hpp"
 
 namespace morphcl {
 namespace {
 
 using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-
-constexpr std::size_t kMaxBlockBytes = std::size_t(256) << 20;
-
-// Shapes as #shapes blocks of #V * dim values (vertex-major, coordinates interleaved), the layout of the frames.
-template <class T>
-std::vector<T> flatten_shapes(const BlendProblem& problem) {
-  const std::size_t n_values = static_cast<std::size_t>(problem.n_vertices()) * problem.dim();
-  std::vector<T> flat(n_values * problem.shapes.size());
-  for (std::size_t k = 0; k < problem.shapes.size(); ++k) {
-    const RowMajor rows = problem.shapes[k];
-    for (std::size_t j = 0; j < n_values; ++j) flat[k * n_values + j] = static_cast<T>(rows.data()[j]);
-  }
-  return flat;
-}
-
-template <class T>
-std::vector<T> to_vector(const double* data, std::size_t n) {
-  std::vector<T> out(n);
-  for (std::size_t i = 0; i < n; ++i) out[i] = static_cast<T>(data[i]);
-  return out;
-}
 
 }  // namespace
 
@@ -110,137 +89,63 @@ std::vector<double> blend_reference(const BlendProblem& problem, int first, int 
 }
 
 struct DeviceBlend::Impl {
-  const Device device;
-  const Precision precision;
   const BlendProblem& problem;
-  int n_values = 0;
-  int block_frames = 0;
-  int last_first = 0, last_count = 0;
+  DeviceFrames frames;
   cl::Kernel kernel;
-  cl::Buffer shapes, weights, mask, out;
+  cl::Buffer shapes, weights, mask;
 
-  Impl(const Device& d, Precision p, const BlendProblem& pr) : device(d), precision(p), problem(pr) {}
-
-  std::size_t real_size() const { return precision == Precision::f32 ? sizeof(float) : sizeof(double); }
-
-  template <class T>
-  cl::Buffer upload(const std::vector<T>& values) {
-    auto& cl = device.impl();
-    return cl::Buffer(cl.context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, values.size() * sizeof(T),
-                      const_cast<T*>(values.data()));
-  }
-
-  template <class T>
-  cl::Buffer upload_flat(const double* data, std::size_t n) {
-    return upload(to_vector<T>(data, n));
-  }
+  Impl(const Device& device, Precision precision, const BlendProblem& p, int max_block_frames)
+      : problem(p), frames(device, precision, p.n_vertices(), p.dim(), p.n_frames(), max_block_frames) {}
 };
 
-DeviceBlend::DeviceBlend(const Device& device, Precision precision, const BlendProblem& problem, int max_block_frames)
-    : impl_(std::make_unique<Impl>(device, precision, problem)) {
+DeviceBlend::DeviceBlend(const Device& device, Precision precision, const BlendProblem& problem, int max_block_frames) {
   validate(problem);
-  device.require(precision);
+  impl_ = std::make_unique<Impl>(device, precision, problem, max_block_frames);
   Impl& m = *impl_;
-  m.n_values = problem.n_vertices() * problem.dim();
-  const std::size_t frame_bytes = static_cast<std::size_t>(m.n_values) * m.real_size();
-  const std::size_t limit = std::min<std::size_t>(kMaxBlockBytes, device.info().max_alloc_bytes);
-  if (frame_bytes > limit)
-    throw Error(Exit::unavailable, "one frame (" + std::to_string(frame_bytes) + " bytes) exceeds the device's largest buffer (" +
-                                       std::to_string(device.info().max_alloc_bytes) + " bytes)");
-  const int fit = static_cast<int>(std::max<std::size_t>(1, limit / frame_bytes));
-  m.block_frames = std::min(problem.n_frames(), max_block_frames > 0 ? std::min(max_block_frames, fit) : fit);
-
   with_cl_errors("preparing the blend on " + device.info().name, [&] {
-    auto& cl = device.impl();
-    m.kernel = cl::Kernel(cl.program("blend_frames.cl", precision),
+    m.kernel = cl::Kernel(device.impl().program("blend_frames.cl", precision),
                           problem.per_vertex() ? "blend_frames_per_vertex" : "blend_frames");
-    const bool f32 = precision == Precision::f32;
-    m.shapes = f32 ? m.upload(flatten_shapes<float>(problem)) : m.upload(flatten_shapes<double>(problem));
-    const std::size_t n_weights = static_cast<std::size_t>(problem.n_shapes()) * m.block_frames *
-                                  (problem.per_vertex() ? problem.n_vertices() : 1);
-    m.weights = cl::Buffer(cl.context, CL_MEM_READ_ONLY, n_weights * m.real_size());
-    if (problem.mask.size() != 0) {
-      m.mask = f32 ? m.upload_flat<float>(problem.mask.data(), problem.mask.size())
-                   : m.upload_flat<double>(problem.mask.data(), problem.mask.size());
-    } else {
-      m.mask = cl::Buffer(cl.context, CL_MEM_READ_ONLY, m.real_size());
-    }
-    // Host-allocatable memory: on CPU devices mapping it is free, where a read would copy every frame.
-    m.out = cl::Buffer(cl.context, CL_MEM_WRITE_ONLY | CL_MEM_ALLOC_HOST_PTR, frame_bytes * m.block_frames);
   });
+  // Shapes as #shapes blocks of #V * dim values, the layout of the frames.
+  std::vector<double> shapes;
+  for (const auto& s : problem.shapes) {
+    const auto rows = row_major(s);
+    shapes.insert(shapes.end(), rows.begin(), rows.end());
+  }
+  m.shapes = m.frames.upload(shapes);
+  m.weights = m.frames.allocate(static_cast<std::size_t>(problem.n_shapes()) * m.frames.block_frames() *
+                                (problem.per_vertex() ? problem.n_vertices() : 1));
+  m.mask = m.frames.upload(std::vector<double>(problem.mask.data(), problem.mask.data() + problem.mask.size()));
 }
 
 DeviceBlend::~DeviceBlend() = default;
 
-int DeviceBlend::block_frames() const { return impl_->block_frames; }
+int DeviceBlend::block_frames() const { return impl_->frames.block_frames(); }
 
 double DeviceBlend::compute(int first, int count) {
   Impl& m = *impl_;
   const BlendProblem& p = m.problem;
-  if (count < 1 || count > m.block_frames || first < 0 || first + count > p.n_frames())
-    throw Error(Exit::software, "DeviceBlend::compute: frames [" + std::to_string(first) + ", " +
-                                    std::to_string(first + count) + ") do not fit the block");
-  return with_cl_errors("blending frames on " + m.device.info().name, [&] {
-    auto& cl = m.device.impl();
-    // The block's weights: a few values per frame, or the full transition state's rows.
-    const Eigen::Index rows_per_frame = p.per_vertex() ? p.n_vertices() : 1;
-    const RowMajor w = p.per_vertex() ? RowMajor(p.vertex_weights.middleRows(first * rows_per_frame, count * rows_per_frame))
-                                      : RowMajor(p.weights.middleRows(first, count));
-    const std::size_t n_w = static_cast<std::size_t>(w.size());
-    if (m.precision == Precision::f32) {
-      const auto values = to_vector<float>(w.data(), n_w);
-      cl.queue.enqueueWriteBuffer(m.weights, CL_TRUE, 0, n_w * sizeof(float), values.data());
-    } else {
-      cl.queue.enqueueWriteBuffer(m.weights, CL_TRUE, 0, n_w * sizeof(double), w.data());
-    }
+  m.frames.check_block(first, count);
+  // The block's weights: a few values per frame, or the full transition state's rows.
+  const Eigen::Index rows = p.per_vertex() ? p.n_vertices() : 1;
+  m.frames.write(m.weights, row_major(p.per_vertex() ? p.vertex_weights.middleRows(first * rows, count * rows)
+                                                     : p.weights.middleRows(first, count)));
+  with_cl_errors("setting the blend's arguments", [&] {
     int arg = 0;
     m.kernel.setArg(arg++, m.shapes);
     m.kernel.setArg(arg++, m.weights);
     if (!p.per_vertex()) m.kernel.setArg(arg++, m.mask);
-    m.kernel.setArg(arg++, m.out);
+    m.kernel.setArg(arg++, m.frames.out());
     m.kernel.setArg(arg++, p.n_shapes());
-    m.kernel.setArg(arg++, m.n_values);
+    m.kernel.setArg(arg++, m.frames.n_values());
     m.kernel.setArg(arg++, p.dim());
     m.kernel.setArg(arg++, count);
     if (!p.per_vertex()) m.kernel.setArg(arg++, p.mask.size() != 0 ? 1 : 0);
-    // A multiple of 256 work-items lets the runtime pick a large work-group even for prime vertex counts.
-    const std::size_t global = (static_cast<std::size_t>(m.n_values) + 255) / 256 * 256;
-    cl::Event done;
-    cl.queue.enqueueNDRangeKernel(m.kernel, cl::NullRange, cl::NDRange(global), cl::NullRange, nullptr, &done);
-    done.wait();
-    m.last_first = first;
-    m.last_count = count;
-    return event_seconds(done);
   });
+  return m.frames.launch(m.kernel, first, count);
 }
 
-void DeviceBlend::deliver(const FrameSink& sink) {
-  Impl& m = *impl_;
-  auto& cl = m.device.impl();
-  const std::size_t bytes = static_cast<std::size_t>(m.n_values) * m.real_size() * m.last_count;
-  void* mapped = with_cl_errors("mapping frames on " + m.device.info().name, [&] {
-    return cl.queue.enqueueMapBuffer(m.out, CL_TRUE, CL_MAP_READ, 0, bytes);
-  });
-  FrameBlock block;
-  block.first_frame = m.last_first;
-  block.n_frames = m.last_count;
-  block.n_vertices = m.problem.n_vertices();
-  block.dim = m.problem.dim();
-  if (m.precision == Precision::f32) block.f32 = static_cast<const float*>(mapped);
-  else block.f64 = static_cast<const double*>(mapped);
-  // Unmap even when the sink throws (a full disk), so the buffer is not left mapped.
-  try {
-    sink(block);
-  } catch (...) {
-    cl.queue.enqueueUnmapMemObject(m.out, mapped);
-    cl.queue.finish();
-    throw;
-  }
-  with_cl_errors("unmapping frames", [&] {
-    cl.queue.enqueueUnmapMemObject(m.out, mapped);
-    cl.queue.finish();
-  });
-}
+void DeviceBlend::deliver(const FrameSink& sink) { impl_->frames.deliver(sink); }
 
 void blend(const Backend& backend, const BlendProblem& problem, const FrameSink& sink) {
   validate(problem);

@@ -1,0 +1,54 @@
+#pragma once
+// Private to the library: what every frame-generating kernel wrapper shares. Inputs go up once, converted to the
+// device precision; frames are computed a block at a time into one output buffer that leaves by mapping.
+#include <Eigen/Core>
+#include <vector>
+
+#include "cl_runtime.hpp"
+
+namespace morphcl {
+
+/// The most frame memory one block takes on a device (also bounded by the device's largest buffer).
+constexpr std::size_t kMaxBlockBytes = std::size_t(256) << 20;
+
+/// `m` (rows by cols) as rows * cols values, row by row: #V by dim vertices become the frames' layout.
+std::vector<double> row_major(const Eigen::MatrixXd& m);
+
+class DeviceFrames {
+ public:
+  /// Sizes the block to at most max_block_frames (0: as many as kMaxBlockBytes and the device allow) and n_frames.
+  DeviceFrames(const Device& device, Precision precision, int n_vertices, int dim, int n_frames, int max_block_frames);
+
+  const Device& device() const { return device_; }
+  Precision precision() const { return precision_; }
+  int block_frames() const { return block_frames_; }
+  int n_values() const { return n_values_; }
+  std::size_t real_size() const { return precision_ == Precision::f32 ? sizeof(float) : sizeof(double); }
+  cl::Buffer& out() { return out_; }
+  /// One work-item per value, rounded up to a multiple of 256 so prime sizes still get large work-groups.
+  cl::NDRange global_range() const;
+
+  /// A read-only buffer holding `values` in the device precision.
+  cl::Buffer upload(const std::vector<double>& values) const;
+  /// A read-only buffer for n values in the device precision, filled later with write().
+  cl::Buffer allocate(std::size_t n) const;
+  /// Blocking write of `values` (converted) to the start of `buffer`.
+  void write(cl::Buffer& buffer, const std::vector<double>& values) const;
+
+  /// Checks that [first, first + count) fits a block of a run of n_frames (Error(software) otherwise).
+  void check_block(int first, int count) const;
+  /// Launches `kernel` over global_range(), waits, records the block, returns the kernel's seconds.
+  double launch(cl::Kernel& kernel, int first, int count);
+  /// Maps the block launched last, hands it to `sink`, unmaps (also when the sink throws).
+  void deliver(const FrameSink& sink);
+
+ private:
+  Device device_;
+  Precision precision_;
+  int n_vertices_, dim_, n_frames_, n_values_;
+  int block_frames_ = 0;
+  int last_first_ = 0, last_count_ = 0;
+  cl::Buffer out_;
+};
+
+}  // namespace morphcl
