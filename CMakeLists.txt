@@ -32,6 +32,7 @@ set(MORPHCL_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-co
 # Kernels are pure OpenCL C files, embedded at build time with #line so build logs name the real files.
 set(MORPHCL_KERNELS
   kernels/common.clh
+  kernels/apply_affine_frames.cl
   kernels/blend_frames.cl
 )
 set(MORPHCL_KERNEL_CPP ${CMAKE_CURRENT_BINARY_DIR}/generated/kernel_sources.cpp)
@@ -46,6 +47,7 @@ add_custom_command(
   VERBATIM)
 
 add_library(morphcl STATIC
+  host/affine_frames.cpp
   host/backend.cpp
   host/blend.cpp
   host/builtin_shapes.cpp

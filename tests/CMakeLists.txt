@@ -17,6 +17,7 @@ catch_discover_tests(morphcl_tests_host PROPERTIES LABELS host)
 
 if(MORPHCL_OPENCL_TESTS)
   add_executable(morphcl_tests_cl
+    test_affine_frames.cpp
     test_blend.cpp
     test_device.cpp
     test_kernels_build.cpp
