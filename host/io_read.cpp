@@ -69,9 +69,7 @@ std::string quote_token(std::string_view token) {
   return out + "'";
 }
 
-bool is_blank(std::string_view text) {
-  return text.find_first_not_of(" \t\r\n") == std::string_view::npos;
-}
+bool is_blank(std::string_view text) { return text.find_first_not_of(" \t\r\n") == std::string_view::npos; }
 
 /// Lines split at "\n", "\r\n" or a lone "\r", the way tinyobjloader splits them, so line numbers agree.
 class LineCursor {
@@ -136,12 +134,10 @@ Parsed parse_double(std::string_view token, double& value) {
 
 std::string number_problem(Parsed parsed, std::string_view token, const std::string& what) {
   switch (parsed) {
-    case Parsed::not_finite:
-      return "expected a finite number for " + what + ", found " + quote_token(token);
+    case Parsed::not_finite: return "expected a finite number for " + what + ", found " + quote_token(token);
     case Parsed::out_of_range:
       return "expected a finite number for " + what + ", found " + quote_token(token) + " (out of range)";
-    default:
-      return "expected a number for " + what + ", found " + quote_token(token);
+    default: return "expected a number for " + what + ", found " + quote_token(token);
   }
 }
 
@@ -161,10 +157,12 @@ bool parse_integer(std::string_view token, long long& value) {
 long long integer_at(const std::string& path, long line, std::string_view token, const std::string& what,
                      long long lowest, long long highest) {
   long long value = 0;
-  if (!parse_integer(token, value)) fail_at(path, line, "expected an integer for " + what + ", found " + quote_token(token));
+  if (!parse_integer(token, value))
+    fail_at(path, line, "expected an integer for " + what + ", found " + quote_token(token));
   if (value < lowest || value > highest) {
-    fail_at(path, line, what + " " + quote_token(token) + " is out of range " + std::to_string(lowest) + ".." +
-                            std::to_string(highest));
+    fail_at(path, line,
+            what + " " + quote_token(token) + " is out of range " + std::to_string(lowest) + ".." +
+                std::to_string(highest));
   }
   return value;
 }
@@ -202,8 +200,7 @@ Shape make_shape(const std::string& path, const std::vector<double>& coords, int
 }
 
 [[noreturn]] void fail_no_faces(const std::string& path, const std::string& hint) {
-  fail_in(path, "no faces: a mesh needs at least one face (" + hint +
-                    "); a 2-D polygon belongs in a .txt or .xy file");
+  fail_in(path, "no faces: a mesh needs at least one face (" + hint + "); a 2-D polygon belongs in a .txt or .xy file");
 }
 
 // ---------------------------------------------------------------------------------------------------- OBJ
@@ -251,7 +248,7 @@ Shape read_obj(const std::string& path) {
   }
 
   std::vector<double> coords;
-  std::vector<int> corners;       // every face's corners, 0-based, in file order
+  std::vector<int> corners;        // every face's corners, 0-based, in file order
   std::vector<int> corner_counts;  // corners of each face
   long long defined = 0;
   LineCursor lines(text);
@@ -277,8 +274,9 @@ Shape read_obj(const std::string& path) {
       for (std::size_t k = 1; k <= n; ++k) {
         long long index = 0;
         if (!parse_obj_corner(tokens[k], index)) {
-          fail_at(path, lines.number(),
-                  "expected a face corner like 7, 7/2, 7//3 or 7/2/3 (non-zero indices), found " + quote_token(tokens[k]));
+          fail_at(
+              path, lines.number(),
+              "expected a face corner like 7, 7/2, 7//3 or 7/2/3 (non-zero indices), found " + quote_token(tokens[k]));
         }
         const long long resolved = index > 0 ? index - 1 : defined + index;
         if (index > 0 && resolved >= total_vertices) {
@@ -338,7 +336,8 @@ Shape read_obj(const std::string& path) {
       ++face;
     }
   }
-  if (face != corner_counts.size()) mismatch(std::to_string(face) + " faces, expected " + std::to_string(corner_counts.size()));
+  if (face != corner_counts.size())
+    mismatch(std::to_string(face) + " faces, expected " + std::to_string(corner_counts.size()));
 
   // tinyobjloader's number parser is not correctly rounded, so coordinates come from our from_chars pass.
   return make_shape(path, coords, 3, triangles);
@@ -449,8 +448,9 @@ struct PlyTypeName {
   PlyType type;
 };
 constexpr PlyTypeName ply_type_names[] = {
-    {"char", "int8", PlyType::int8},     {"uchar", "uint8", PlyType::uint8},     {"short", "int16", PlyType::int16},
-    {"ushort", "uint16", PlyType::uint16}, {"int", "int32", PlyType::int32},       {"uint", "uint32", PlyType::uint32},
+    {"char", "int8", PlyType::int8},        {"uchar", "uint8", PlyType::uint8},
+    {"short", "int16", PlyType::int16},     {"ushort", "uint16", PlyType::uint16},
+    {"int", "int32", PlyType::int32},       {"uint", "uint32", PlyType::uint32},
     {"float", "float32", PlyType::float32}, {"double", "float64", PlyType::float64},
 };
 
@@ -474,17 +474,13 @@ const char* name_of(PlyType type) {
 std::size_t size_of(PlyType type) {
   switch (type) {
     case PlyType::int8:
-    case PlyType::uint8:
-      return 1;
+    case PlyType::uint8: return 1;
     case PlyType::int16:
-    case PlyType::uint16:
-      return 2;
+    case PlyType::uint16: return 2;
     case PlyType::int32:
     case PlyType::uint32:
-    case PlyType::float32:
-      return 4;
-    case PlyType::float64:
-      return 8;
+    case PlyType::float32: return 4;
+    case PlyType::float64: return 8;
   }
   return 0;
 }
@@ -493,12 +489,30 @@ bool is_integer(PlyType type) { return type != PlyType::float32 && type != PlyTy
 
 void integer_range(PlyType type, long long& lowest, long long& highest) {
   switch (type) {
-    case PlyType::int8: lowest = -128; highest = 127; break;
-    case PlyType::uint8: lowest = 0; highest = 255; break;
-    case PlyType::int16: lowest = -32768; highest = 32767; break;
-    case PlyType::uint16: lowest = 0; highest = 65535; break;
-    case PlyType::int32: lowest = std::numeric_limits<std::int32_t>::min(); highest = std::numeric_limits<std::int32_t>::max(); break;
-    default: lowest = 0; highest = std::numeric_limits<std::uint32_t>::max(); break;
+    case PlyType::int8:
+      lowest = -128;
+      highest = 127;
+      break;
+    case PlyType::uint8:
+      lowest = 0;
+      highest = 255;
+      break;
+    case PlyType::int16:
+      lowest = -32768;
+      highest = 32767;
+      break;
+    case PlyType::uint16:
+      lowest = 0;
+      highest = 65535;
+      break;
+    case PlyType::int32:
+      lowest = std::numeric_limits<std::int32_t>::min();
+      highest = std::numeric_limits<std::int32_t>::max();
+      break;
+    default:
+      lowest = 0;
+      highest = std::numeric_limits<std::uint32_t>::max();
+      break;
   }
 }
 
@@ -549,11 +563,13 @@ PlyHeader parse_ply_header(const std::string& path, std::string_view data) {
     if (keyword == "format") {
       if (have_format) fail_at(path, number, "a second 'format' line");
       if (tokens.size() != 3) fail_at(path, number, "expected 'format TYPE 1.0', found " + quote_token(line));
-      if (tokens[1] == "binary_big_endian") fail_at(path, number, "unsupported: binary_big_endian (use ascii or binary_little_endian)");
+      if (tokens[1] == "binary_big_endian")
+        fail_at(path, number, "unsupported: binary_big_endian (use ascii or binary_little_endian)");
       if (tokens[1] != "ascii" && tokens[1] != "binary_little_endian") {
         fail_at(path, number, "expected format ascii or binary_little_endian, found " + quote_token(tokens[1]));
       }
-      if (tokens[2] != "1.0") fail_at(path, number, "unsupported PLY version " + quote_token(tokens[2]) + ", expected 1.0");
+      if (tokens[2] != "1.0")
+        fail_at(path, number, "unsupported PLY version " + quote_token(tokens[2]) + ", expected 1.0");
       header.binary = tokens[1] == "binary_little_endian";
       have_format = true;
     } else if (keyword == "element") {
@@ -667,12 +683,10 @@ struct PlyMesh {
   std::vector<int> corners;
 };
 
-std::string instance_name(const PlyElement& element, long long i) {
-  return element.name + " " + std::to_string(i);
-}
+std::string instance_name(const PlyElement& element, long long i) { return element.name + " " + std::to_string(i); }
 
-void read_ply_ascii(const std::string& path, const std::string& text, const PlyHeader& header,
-                    const PlyLayout& layout, PlyMesh& mesh) {
+void read_ply_ascii(const std::string& path, const std::string& text, const PlyHeader& header, const PlyLayout& layout,
+                    PlyMesh& mesh) {
   LineCursor lines(std::string_view(text).substr(header.data_offset), header.data_line);
   std::vector<std::string_view> tokens;
   std::string_view line;
@@ -688,7 +702,8 @@ void read_ply_ascii(const std::string& path, const std::string& text, const PlyH
     long long lowest = 0;
     long long highest = 0;
     integer_range(type, lowest, highest);
-    return static_cast<double>(integer_at(path, lines.number(), token, what + " (" + name_of(type) + ")", lowest, highest));
+    return static_cast<double>(
+        integer_at(path, lines.number(), token, what + " (" + name_of(type) + ")", lowest, highest));
   };
 
   for (std::size_t e = 0; e < header.elements.size(); ++e) {
@@ -807,8 +822,8 @@ class ByteCursor {
   std::size_t pos_;
 };
 
-void read_ply_binary(const std::string& path, const std::string& data, const PlyHeader& header,
-                     const PlyLayout& layout, PlyMesh& mesh) {
+void read_ply_binary(const std::string& path, const std::string& data, const PlyHeader& header, const PlyLayout& layout,
+                     PlyMesh& mesh) {
   ByteCursor bytes(path, data, header.data_offset);
   for (std::size_t e = 0; e < header.elements.size(); ++e) {
     const PlyElement& element = header.elements[e];
@@ -846,8 +861,9 @@ void read_ply_binary(const std::string& path, const std::string& data, const Ply
           for (int c = 0; c < 3; ++c) {
             if (!is_vertex || layout.xyz[c] != static_cast<int>(p)) continue;
             if (!std::isfinite(value)) {
-              fail_at_byte(path, at, instance_name(element, i) + ": property " + property.name + " is " +
-                                         (std::isnan(value) ? "nan" : "inf") + ", expected a finite number");
+              fail_at_byte(path, at,
+                           instance_name(element, i) + ": property " + property.name + " is " +
+                               (std::isnan(value) ? "nan" : "inf") + ", expected a finite number");
             }
             xyz[c] = value;
           }
@@ -857,11 +873,13 @@ void read_ply_binary(const std::string& path, const std::string& data, const Ply
         const double count = bytes.value(property.count_type, "the count of " + what);
         const bool corners = is_face && layout.corner_list == static_cast<int>(p);
         if (corners && count < 3) {
-          fail_at_byte(path, count_at, instance_name(element, i) + " has " + std::to_string(static_cast<long long>(count)) +
-                                           " corners, expected at least 3");
+          fail_at_byte(path, count_at,
+                       instance_name(element, i) + " has " + std::to_string(static_cast<long long>(count)) +
+                           " corners, expected at least 3");
         }
         if (count < 0) {
-          fail_at_byte(path, count_at, "negative count " + std::to_string(static_cast<long long>(count)) + " of " + what);
+          fail_at_byte(path, count_at,
+                       "negative count " + std::to_string(static_cast<long long>(count)) + " of " + what);
         }
         const auto n = static_cast<std::size_t>(count);
         if (!corners) {
@@ -875,9 +893,9 @@ void read_ply_binary(const std::string& path, const std::string& data, const Ply
           const std::size_t at = bytes.position();
           const double index = bytes.value(property.type, what);
           if (index < 0 || index >= static_cast<double>(layout.n_vertices)) {
-            fail_at_byte(path, at, instance_name(element, i) + ": vertex index " +
-                                       std::to_string(static_cast<long long>(index)) + " is out of range 0.." +
-                                       std::to_string(layout.n_vertices - 1));
+            fail_at_byte(path, at,
+                         instance_name(element, i) + ": vertex index " + std::to_string(static_cast<long long>(index)) +
+                             " is out of range 0.." + std::to_string(layout.n_vertices - 1));
           }
           mesh.corners.push_back(static_cast<int>(index));
         }
@@ -917,7 +935,8 @@ Shape read_polygon(const std::string& path) {
   while (next_tokens(lines, tokens)) {
     const std::string what = "vertex " + std::to_string(coords.size() / 2);
     if (tokens.size() != 2) {
-      fail_at(path, lines.number(), "expected 2 numbers (x y) for " + what + ", found " + std::to_string(tokens.size()));
+      fail_at(path, lines.number(),
+              "expected 2 numbers (x y) for " + what + ", found " + std::to_string(tokens.size()));
     }
     for (const std::string_view token : tokens) coords.push_back(number_at(path, lines.number(), token, what));
     if (coords.size() / 2 > static_cast<std::size_t>(max_count)) fail_in(path, "too many vertices");
@@ -1003,9 +1022,9 @@ Eigen::MatrixXd read_weights(const std::string& path, int n_shapes) {
   std::size_t rows = 0;
   while (next_tokens(lines, tokens)) {
     if (tokens.size() != static_cast<std::size_t>(std::max(n_shapes, 0))) {
-      fail_at(path, lines.number(),
-              "expected " + std::to_string(n_shapes) + " weights (one per shape), found " +
-                  std::to_string(tokens.size()));
+      fail_at(
+          path, lines.number(),
+          "expected " + std::to_string(n_shapes) + " weights (one per shape), found " + std::to_string(tokens.size()));
     }
     for (std::size_t c = 0; c < tokens.size(); ++c) {
       values.push_back(number_at(path, lines.number(), tokens[c],

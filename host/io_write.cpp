@@ -84,8 +84,8 @@ void check_shape_format(const Shape& shape, FrameFormat format) {
   const std::string source = shape.source.empty() ? std::string("the shape") : shape.source;
   const bool mesh_format = format == FrameFormat::obj || format == FrameFormat::ply || format == FrameFormat::off;
   if (shape.is_polygon() && mesh_format) {
-    throw Error(Exit::usage, source + " is a 2-D polygon: it cannot be written as " + extension_of(format) +
-                                 " (use txt or npy)");
+    throw Error(Exit::usage,
+                source + " is a 2-D polygon: it cannot be written as " + extension_of(format) + " (use txt or npy)");
   }
   if (!shape.is_polygon() && format == FrameFormat::polygon) {
     throw Error(Exit::usage, source + " is a mesh: it cannot be written as txt (use obj, ply, off or npy)");
@@ -118,16 +118,17 @@ void append_little_endian(std::string& out, const T* values, std::size_t n) {
   std::memcpy(dst, values, n * sizeof(T));
   if (host_is_little_endian()) return;
   for (std::size_t i = 0; i < n; ++i) {
-    for (std::size_t a = 0, b = sizeof(T) - 1; a < b; ++a, --b) std::swap(dst[i * sizeof(T) + a], dst[i * sizeof(T) + b]);
+    for (std::size_t a = 0, b = sizeof(T) - 1; a < b; ++a, --b)
+      std::swap(dst[i * sizeof(T) + a], dst[i * sizeof(T) + b]);
   }
 }
 
 void append_number(std::string& out, double value, Precision precision) {
   char buffer[40];
-  const auto result = precision == Precision::f32
-                          ? std::to_chars(buffer, buffer + sizeof buffer, static_cast<float>(value),
-                                          std::chars_format::general, 9)
-                          : std::to_chars(buffer, buffer + sizeof buffer, value, std::chars_format::general, 17);
+  const auto result =
+      precision == Precision::f32
+          ? std::to_chars(buffer, buffer + sizeof buffer, static_cast<float>(value), std::chars_format::general, 9)
+          : std::to_chars(buffer, buffer + sizeof buffer, value, std::chars_format::general, 17);
   out.append(buffer, result.ptr);
 }
 
@@ -168,7 +169,8 @@ class OutFile {
     if (std::rename(path_.c_str(), final_path.c_str()) != 0) {
       const int saved_errno = errno;
       discard();
-      throw Error(Exit::cant_create, "cannot rename " + path_ + " to " + final_path + ": " + std::strerror(saved_errno));
+      throw Error(Exit::cant_create,
+                  "cannot rename " + path_ + " to " + final_path + ": " + std::strerror(saved_errno));
     }
     path_.clear();
   }
@@ -276,8 +278,8 @@ OutputSpec make_output_spec(const std::string& output, const std::string& format
     spec.pattern = output.substr(0, dot) + "." + number + output.substr(dot);
   } else {
     const std::filesystem::path dir = make_directory(output);
-    const std::string file = spec.format == FrameFormat::npy ? name + ".npy"
-                                                             : name + "." + number + "." + extension_of(spec.format);
+    const std::string file =
+        spec.format == FrameFormat::npy ? name + ".npy" : name + "." + number + "." + extension_of(spec.format);
     spec.pattern = (dir / file).string();
   }
   return spec;
@@ -392,8 +394,7 @@ struct FrameWriter::State {
         }
         break;
       }
-      case FrameFormat::npy:
-        misuse("an NPY output is not a sequence of files");
+      case FrameFormat::npy: misuse("an NPY output is not a sequence of files");
     }
     flush(true);
     pending.push_back({out.release(), final_path});
@@ -423,7 +424,7 @@ struct FrameWriter::State {
   }
 };
 
-FrameWriter::FrameWriter(OutputSpec spec, const Shape& topology, int n_frames) : state_(nullptr) {
+FrameWriter::FrameWriter(OutputSpec spec, const Shape& topology, int n_frames) {
   auto state = std::make_unique<State>();
   if (n_frames < 0) State::misuse("negative frame count");
   check_shape_format(topology, spec.format);
@@ -464,8 +465,8 @@ std::vector<std::string> FrameWriter::finish() {
   if (s.finished) return s.written;
   s.finished = true;
   const bool complete = s.next_frame == s.n_frames;
-  const std::string missing = "only " + std::to_string(s.next_frame) + " of " + std::to_string(s.n_frames) +
-                              " frames were computed";
+  const std::string missing =
+      "only " + std::to_string(s.next_frame) + " of " + std::to_string(s.n_frames) + " frames were computed";
 
   if (s.spec.format == FrameFormat::npy) {
     if (!complete) {

@@ -131,7 +131,8 @@ struct Mesh {
   Eigen::MatrixXi F() const {
     std::vector<int> triangles;
     for (const auto& face : faces) {
-      for (std::size_t k = 1; k + 1 < face.size(); ++k) triangles.insert(triangles.end(), {face[0], face[k], face[k + 1]});
+      for (std::size_t k = 1; k + 1 < face.size(); ++k)
+        triangles.insert(triangles.end(), {face[0], face[k], face[k + 1]});
     }
     Eigen::MatrixXi f(static_cast<Eigen::Index>(triangles.size() / 3), 3);
     for (Eigen::Index t = 0; t < f.rows(); ++t) {
@@ -192,17 +193,27 @@ void append_binary(std::string& out, const std::string& type, double value) {
   const auto put = [&](auto typed) {
     char bytes[sizeof typed];
     std::memcpy(bytes, &typed, sizeof typed);
-    out.append(bytes, sizeof typed);  // the tests run on little-endian hosts only, checked below
+    out.append(bytes, sizeof typed);  // the PLY tests REQUIRE a little-endian host
   };
-  if (type == "char" || type == "int8") put(static_cast<std::int8_t>(value));
-  else if (type == "uchar" || type == "uint8") put(static_cast<std::uint8_t>(value));
-  else if (type == "short" || type == "int16") put(static_cast<std::int16_t>(value));
-  else if (type == "ushort" || type == "uint16") put(static_cast<std::uint16_t>(value));
-  else if (type == "int" || type == "int32") put(static_cast<std::int32_t>(value));
-  else if (type == "uint" || type == "uint32") put(static_cast<std::uint32_t>(value));
-  else if (type == "float" || type == "float32") put(static_cast<float>(value));
-  else if (type == "double" || type == "float64") put(value);
-  else FAIL("unknown type " << type);
+  if (type == "char" || type == "int8") {
+    put(static_cast<std::int8_t>(value));
+  } else if (type == "uchar" || type == "uint8") {
+    put(static_cast<std::uint8_t>(value));
+  } else if (type == "short" || type == "int16") {
+    put(static_cast<std::int16_t>(value));
+  } else if (type == "ushort" || type == "uint16") {
+    put(static_cast<std::uint16_t>(value));
+  } else if (type == "int" || type == "int32") {
+    put(static_cast<std::int32_t>(value));
+  } else if (type == "uint" || type == "uint32") {
+    put(static_cast<std::uint32_t>(value));
+  } else if (type == "float" || type == "float32") {
+    put(static_cast<float>(value));
+  } else if (type == "double" || type == "float64") {
+    put(value);
+  } else {
+    FAIL("unknown type " << type);
+  }
 }
 
 std::string ply_header(const std::string& format, const std::vector<PlyElem>& elements) {
@@ -243,7 +254,8 @@ std::string ply_file(bool binary, const std::vector<PlyElem>& elements) {
 /// The test mesh with extra properties and elements a reader has to skip.
 std::vector<PlyElem> mesh_elements(const Mesh& mesh, const std::string& coord_type = "float",
                                    const std::string& count_type = "uchar", const std::string& index_type = "int") {
-  PlyElem vertex{"vertex", {{coord_type, "x", ""}, {coord_type, "y", ""}, {"uchar", "red", ""}, {coord_type, "z", ""}}, {}};
+  PlyElem vertex{
+      "vertex", {{coord_type, "x", ""}, {coord_type, "y", ""}, {"uchar", "red", ""}, {coord_type, "z", ""}}, {}};
   for (const auto& v : mesh.vertices) vertex.rows.push_back({{v[0]}, {v[1]}, {200}, {v[2]}});
   PlyElem material{"material", {{"float", "shine", ""}, {"short", "id", ""}}, {{{0.5}, {3}}, {{0.25}, {-4}}}};
   PlyElem edge{"edge", {{"int", "pair", "uchar"}, {"char", "crease", ""}}, {{{0, 1}, {1}}, {{1, 2, 3}, {-1}}}};
@@ -325,7 +337,7 @@ TEST_CASE("obj: faces may come before their vertices, and CRLF and CR line ends 
   REQUIRE(shape.F == Eigen::RowVector3i(0, 1, 2));
 }
 
-TEST_CASE("obj: the same mesh as OFF and PLY", "[io]") {
+TEST_CASE("obj: faces with more than three corners are split into a fan", "[io]") {
   TempDir dir;
   const Mesh mesh;
   require_same_mesh(morphcl::read_obj(dir.write("m.obj", mesh.obj())), mesh);
@@ -337,14 +349,28 @@ TEST_CASE("obj: malformed numbers, NaN and Inf are rejected with the line", "[io
     return dir.write("bad.obj", "v 0 0 0\nv 1 0 0\n" + line + "\nf 1 2 3\n");
   };
   const std::string path = dir.file("bad.obj");
-  SECTION("not a number") { REQUIRE_ERROR(morphcl::read_obj(bad_vertex("v 0 abc 0")), Exit::data, at(path, 3), "expected a number", "'abc'"); }
-  SECTION("trailing garbage") { REQUIRE_ERROR(morphcl::read_obj(bad_vertex("v 0 1e5x 0")), Exit::data, at(path, 3), "'1e5x'"); }
-  SECTION("comma decimal") { REQUIRE_ERROR(morphcl::read_obj(bad_vertex("v 0,5 1 0")), Exit::data, at(path, 3), "'0,5'"); }
-  SECTION("nan") { REQUIRE_ERROR(morphcl::read_obj(bad_vertex("v nan 1 0")), Exit::data, at(path, 3), "expected a finite number"); }
-  SECTION("inf") { REQUIRE_ERROR(morphcl::read_obj(bad_vertex("v 0 1 -inf")), Exit::data, at(path, 3), "expected a finite number"); }
-  SECTION("overflow") { REQUIRE_ERROR(morphcl::read_obj(bad_vertex("v 0 1e999 0")), Exit::data, at(path, 3), "finite"); }
+  SECTION("not a number") {
+    REQUIRE_ERROR(morphcl::read_obj(bad_vertex("v 0 abc 0")), Exit::data, at(path, 3), "expected a number", "'abc'");
+  }
+  SECTION("trailing garbage") {
+    REQUIRE_ERROR(morphcl::read_obj(bad_vertex("v 0 1e5x 0")), Exit::data, at(path, 3), "'1e5x'");
+  }
+  SECTION("comma decimal") {
+    REQUIRE_ERROR(morphcl::read_obj(bad_vertex("v 0,5 1 0")), Exit::data, at(path, 3), "'0,5'");
+  }
+  SECTION("nan") {
+    REQUIRE_ERROR(morphcl::read_obj(bad_vertex("v nan 1 0")), Exit::data, at(path, 3), "expected a finite number");
+  }
+  SECTION("inf") {
+    REQUIRE_ERROR(morphcl::read_obj(bad_vertex("v 0 1 -inf")), Exit::data, at(path, 3), "expected a finite number");
+  }
+  SECTION("overflow") {
+    REQUIRE_ERROR(morphcl::read_obj(bad_vertex("v 0 1e999 0")), Exit::data, at(path, 3), "finite");
+  }
   SECTION("too few") { REQUIRE_ERROR(morphcl::read_obj(bad_vertex("v 0 1")), Exit::data, at(path, 3), "found 2"); }
-  SECTION("five numbers") { REQUIRE_ERROR(morphcl::read_obj(bad_vertex("v 0 1 2 3 4")), Exit::data, at(path, 3), "found 5"); }
+  SECTION("five numbers") {
+    REQUIRE_ERROR(morphcl::read_obj(bad_vertex("v 0 1 2 3 4")), Exit::data, at(path, 3), "found 5");
+  }
   SECTION("colour") { REQUIRE_ERROR(morphcl::read_obj(bad_vertex("v 0 1 2 0.5 x 1")), Exit::data, at(path, 3), "'x'"); }
 }
 
@@ -354,22 +380,31 @@ TEST_CASE("obj: face indices out of range are reported with the line", "[io]") {
     return dir.write("face.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n" + line + "\n");
   };
   const std::string path = dir.file("face.obj");
-  SECTION("too large") { REQUIRE_ERROR(morphcl::read_obj(bad_face("f 1 2 4")), Exit::data, at(path, 5), "out of range", "3 vertices"); }
+  SECTION("too large") {
+    REQUIRE_ERROR(morphcl::read_obj(bad_face("f 1 2 4")), Exit::data, at(path, 5), "out of range", "3 vertices");
+  }
   SECTION("huge") { REQUIRE_ERROR(morphcl::read_obj(bad_face("f 1 2 99999999999999999999")), Exit::data, at(path, 5)); }
   SECTION("zero") { REQUIRE_ERROR(morphcl::read_obj(bad_face("f 0 1 2")), Exit::data, at(path, 5), "'0'"); }
-  SECTION("relative") { REQUIRE_ERROR(morphcl::read_obj(bad_face("f -1 -2 -4")), Exit::data, at(path, 5), "-4", "out of range"); }
+  SECTION("relative") {
+    REQUIRE_ERROR(morphcl::read_obj(bad_face("f -1 -2 -4")), Exit::data, at(path, 5), "-4", "out of range");
+  }
   SECTION("two corners") { REQUIRE_ERROR(morphcl::read_obj(bad_face("f 1 2")), Exit::data, at(path, 5), "at least 3"); }
   SECTION("malformed") { REQUIRE_ERROR(morphcl::read_obj(bad_face("f 1 2 3x")), Exit::data, at(path, 5), "'3x'"); }
-  SECTION("zero texture index") { REQUIRE_ERROR(morphcl::read_obj(bad_face("f 1/0 2 3")), Exit::data, at(path, 5), "'1/0'"); }
+  SECTION("zero texture index") {
+    REQUIRE_ERROR(morphcl::read_obj(bad_face("f 1/0 2 3")), Exit::data, at(path, 5), "'1/0'");
+  }
   SECTION("too many slashes") { REQUIRE_ERROR(morphcl::read_obj(bad_face("f 1/1/1/1 2 3")), Exit::data, at(path, 5)); }
-  SECTION("trailing comment") { REQUIRE_ERROR(morphcl::read_obj(bad_face("f 1 2 3 # c")), Exit::data, at(path, 5), "'#'"); }
+  SECTION("trailing comment") {
+    REQUIRE_ERROR(morphcl::read_obj(bad_face("f 1 2 3 # c")), Exit::data, at(path, 5), "'#'");
+  }
 }
 
 TEST_CASE("obj: empty files, files without vertices and files without faces are data errors", "[io]") {
   TempDir dir;
   REQUIRE_ERROR(morphcl::read_obj(dir.write("empty.obj", "")), Exit::data, "empty.obj", "empty");
   REQUIRE_ERROR(morphcl::read_obj(dir.write("blank.obj", "\n \n")), Exit::data, "blank.obj", "empty");
-  REQUIRE_ERROR(morphcl::read_obj(dir.write("none.obj", "# nothing\no thing\n")), Exit::data, "none.obj", "no vertices");
+  REQUIRE_ERROR(morphcl::read_obj(dir.write("none.obj", "# nothing\no thing\n")), Exit::data, "none.obj",
+                "no vertices");
   REQUIRE_ERROR(morphcl::read_obj(dir.write("points.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n")), Exit::data, "points.obj",
                 "no faces");
 }
@@ -383,11 +418,15 @@ TEST_CASE("off: header variants, comments and face colours", "[io]") {
   body = body.substr(body.find('\n') + 1);  // without "OFF"
   SECTION("standard") { require_same_mesh(morphcl::read_off(dir.write("a.off", mesh.off())), mesh); }
   SECTION("no header") { require_same_mesh(morphcl::read_off(dir.write("b.off", body)), mesh); }
-  SECTION("counts on the header line") { require_same_mesh(morphcl::read_off(dir.write("c.off", "OFF " + body)), mesh); }
+  SECTION("counts on the header line") {
+    require_same_mesh(morphcl::read_off(dir.write("c.off", "OFF " + body)), mesh);
+  }
   SECTION("comments, blank lines, CRLF and colours") {
     std::string text = "# made by hand\r\nOFF\r\n\r\n5 5 8 # counts\r\n";
-    for (const auto& v : mesh.vertices) text += std::to_string(v[0]) + " " + std::to_string(v[1]) + "\t" + std::to_string(v[2]) + "\r\n";
-    text += "4 0 3 2 1 255 0 0\r\n# a comment between faces\r\n3 0 1 4 0.5 0.5 0.5 1\r\n3 1 2 4\r\n3 2 3 4\r\n3 3 0 4\r\n";
+    for (const auto& v : mesh.vertices)
+      text += std::to_string(v[0]) + " " + std::to_string(v[1]) + "\t" + std::to_string(v[2]) + "\r\n";
+    text +=
+        "4 0 3 2 1 255 0 0\r\n# a comment between faces\r\n3 0 1 4 0.5 0.5 0.5 1\r\n3 1 2 4\r\n3 2 3 4\r\n3 3 0 4\r\n";
     require_same_mesh(morphcl::read_off(dir.write("d.off", text)), mesh);
   }
 }
@@ -397,26 +436,55 @@ TEST_CASE("off: wrong counts, malformed numbers and bad indices are reported wit
   const std::string path = dir.file("bad.off");
   const std::string head = "OFF\n4 2 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n";  // vertices on lines 3..6
   const auto off = [&](const std::string& text) { return dir.write("bad.off", text); };
-  SECTION("ends in the vertices") { REQUIRE_ERROR(morphcl::read_off(off("OFF\n4 2 0\n0 0 0\n1 0 0\n")), Exit::data, at(path, 4), "2 of 4 vertices"); }
-  SECTION("ends in the faces") { REQUIRE_ERROR(morphcl::read_off(off(head + "3 0 1 2\n")), Exit::data, at(path, 7), "1 of 2 faces"); }
-  SECTION("too few numbers") { REQUIRE_ERROR(morphcl::read_off(off("OFF\n4 2 0\n0 0 0\n1 0\n")), Exit::data, at(path, 4), "found 2"); }
-  SECTION("too many numbers") { REQUIRE_ERROR(morphcl::read_off(off("OFF\n4 2 0\n0 0 0 1\n")), Exit::data, at(path, 3), "found 4"); }
-  SECTION("malformed") { REQUIRE_ERROR(morphcl::read_off(off("OFF\n4 2 0\n0 0 0\n1 0 0.0.1\n")), Exit::data, at(path, 4), "'0.0.1'"); }
-  SECTION("nan") { REQUIRE_ERROR(morphcl::read_off(off("OFF\n4 2 0\n0 0 0\n1 NaN 0\n")), Exit::data, at(path, 4), "finite"); }
+  SECTION("ends in the vertices") {
+    REQUIRE_ERROR(morphcl::read_off(off("OFF\n4 2 0\n0 0 0\n1 0 0\n")), Exit::data, at(path, 4), "2 of 4 vertices");
+  }
+  SECTION("ends in the faces") {
+    REQUIRE_ERROR(morphcl::read_off(off(head + "3 0 1 2\n")), Exit::data, at(path, 7), "1 of 2 faces");
+  }
+  SECTION("too few numbers") {
+    REQUIRE_ERROR(morphcl::read_off(off("OFF\n4 2 0\n0 0 0\n1 0\n")), Exit::data, at(path, 4), "found 2");
+  }
+  SECTION("too many numbers") {
+    REQUIRE_ERROR(morphcl::read_off(off("OFF\n4 2 0\n0 0 0 1\n")), Exit::data, at(path, 3), "found 4");
+  }
+  SECTION("malformed") {
+    REQUIRE_ERROR(morphcl::read_off(off("OFF\n4 2 0\n0 0 0\n1 0 0.0.1\n")), Exit::data, at(path, 4), "'0.0.1'");
+  }
+  SECTION("nan") {
+    REQUIRE_ERROR(morphcl::read_off(off("OFF\n4 2 0\n0 0 0\n1 NaN 0\n")), Exit::data, at(path, 4), "finite");
+  }
   SECTION("inf") { REQUIRE_ERROR(morphcl::read_off(off("OFF\n4 2 0\ninf 0 0\n")), Exit::data, at(path, 3), "finite"); }
-  SECTION("index out of range") { REQUIRE_ERROR(morphcl::read_off(off(head + "3 0 1 2\n3 0 2 4\n")), Exit::data, at(path, 8), "out of range"); }
-  SECTION("negative index") { REQUIRE_ERROR(morphcl::read_off(off(head + "3 0 1 -1\n3 0 2 3\n")), Exit::data, at(path, 7), "out of range"); }
-  SECTION("two corners") { REQUIRE_ERROR(morphcl::read_off(off(head + "2 0 1\n3 0 2 3\n")), Exit::data, at(path, 7), "at least 3"); }
-  SECTION("fewer indices than corners") { REQUIRE_ERROR(morphcl::read_off(off(head + "4 0 1 2\n3 0 2 3\n")), Exit::data, at(path, 7), "expected 4"); }
-  SECTION("bad colour") { REQUIRE_ERROR(morphcl::read_off(off(head + "3 0 1 2 red\n3 0 2 3\n")), Exit::data, at(path, 7), "'red'"); }
-  SECTION("content after the faces") { REQUIRE_ERROR(morphcl::read_off(off(head + "3 0 1 2\n3 0 2 3\n3 0 1 3\n")), Exit::data, at(path, 9), "after the last face"); }
+  SECTION("index out of range") {
+    REQUIRE_ERROR(morphcl::read_off(off(head + "3 0 1 2\n3 0 2 4\n")), Exit::data, at(path, 8), "out of range");
+  }
+  SECTION("negative index") {
+    REQUIRE_ERROR(morphcl::read_off(off(head + "3 0 1 -1\n3 0 2 3\n")), Exit::data, at(path, 7), "out of range");
+  }
+  SECTION("two corners") {
+    REQUIRE_ERROR(morphcl::read_off(off(head + "2 0 1\n3 0 2 3\n")), Exit::data, at(path, 7), "at least 3");
+  }
+  SECTION("fewer indices than corners") {
+    REQUIRE_ERROR(morphcl::read_off(off(head + "4 0 1 2\n3 0 2 3\n")), Exit::data, at(path, 7), "expected 4");
+  }
+  SECTION("bad colour") {
+    REQUIRE_ERROR(morphcl::read_off(off(head + "3 0 1 2 red\n3 0 2 3\n")), Exit::data, at(path, 7), "'red'");
+  }
+  SECTION("content after the faces") {
+    REQUIRE_ERROR(morphcl::read_off(off(head + "3 0 1 2\n3 0 2 3\n3 0 1 3\n")), Exit::data, at(path, 9),
+                  "after the last face");
+  }
   SECTION("two counts") { REQUIRE_ERROR(morphcl::read_off(off("OFF\n4 2\n")), Exit::data, at(path, 2), "3 counts"); }
   SECTION("bad count") { REQUIRE_ERROR(morphcl::read_off(off("OFF\n4 x 0\n")), Exit::data, at(path, 2), "'x'"); }
   SECTION("other header") { REQUIRE_ERROR(morphcl::read_off(off("COFF\n4 2 0\n")), Exit::data, at(path, 1), "'COFF'"); }
   SECTION("header only") { REQUIRE_ERROR(morphcl::read_off(off("OFF\n")), Exit::data, at(path, 1), "counts"); }
   SECTION("empty") { REQUIRE_ERROR(morphcl::read_off(off("")), Exit::data, path, "empty"); }
-  SECTION("no faces") { REQUIRE_ERROR(morphcl::read_off(off("OFF\n3 0 0\n0 0 0\n1 0 0\n0 1 0\n")), Exit::data, path, "no faces"); }
-  SECTION("no vertices") { REQUIRE_ERROR(morphcl::read_off(off("OFF\n0 0 0\n")), Exit::data, at(path, 2), "no vertices"); }
+  SECTION("no faces") {
+    REQUIRE_ERROR(morphcl::read_off(off("OFF\n3 0 0\n0 0 0\n1 0 0\n0 1 0\n")), Exit::data, path, "no faces");
+  }
+  SECTION("no vertices") {
+    REQUIRE_ERROR(morphcl::read_off(off("OFF\n0 0 0\n")), Exit::data, at(path, 2), "no vertices");
+  }
 }
 
 // ================================================================================================ PLY
@@ -441,7 +509,8 @@ TEST_CASE("ply: every property type and alias is read", "[io]") {
   Mesh mesh;
   // Integer coordinates, so that every type can hold them.
   mesh.vertices = {{0, 0, 0}, {2, 0, -1}, {2, 1, 0}, {0, 1, 3}, {1, 1, 2}};
-  const char* coord_types[] = {"char", "short", "int", "float", "double", "int8", "int16", "int32", "float32", "float64"};
+  const char* coord_types[] = {"char", "short", "int",   "float",   "double",
+                               "int8", "int16", "int32", "float32", "float64"};
   const char* unsigned_types[] = {"uchar", "ushort", "uint", "uint8", "uint16", "uint32"};
   for (const bool binary : {false, true}) {
     for (const char* type : coord_types) {
@@ -455,8 +524,10 @@ TEST_CASE("ply: every property type and alias is read", "[io]") {
       for (auto& v : positive.vertices) {
         for (double& x : v) x = std::abs(x);
       }
-      require_same_mesh(morphcl::read_ply(dir.write("t.ply", ply_file(binary, mesh_elements(mesh, "float", type, type)))), mesh);
-      require_same_mesh(morphcl::read_ply(dir.write("t.ply", ply_file(binary, mesh_elements(positive, type)))), positive);
+      require_same_mesh(
+          morphcl::read_ply(dir.write("t.ply", ply_file(binary, mesh_elements(mesh, "float", type, type)))), mesh);
+      require_same_mesh(morphcl::read_ply(dir.write("t.ply", ply_file(binary, mesh_elements(positive, type)))),
+                        positive);
     }
   }
   // "vertex_index" is accepted as the name of the corner list too.
@@ -480,43 +551,107 @@ TEST_CASE("ply: header errors name the line", "[io]") {
   const auto ply = [&](const std::string& text) { return dir.write("h.ply", text); };
   const std::string vertex = "element vertex 1\nproperty float x\nproperty float y\nproperty float z\n";
   const std::string face = "element face 1\nproperty list uchar int vertex_indices\n";
-  SECTION("not a PLY file") { REQUIRE_ERROR(morphcl::read_ply(ply("plyx\n")), Exit::data, at(path, 1), "expected 'ply'"); }
+  SECTION("not a PLY file") {
+    REQUIRE_ERROR(morphcl::read_ply(ply("plyx\n")), Exit::data, at(path, 1), "expected 'ply'");
+  }
   SECTION("empty") { REQUIRE_ERROR(morphcl::read_ply(ply("")), Exit::data, path, "empty"); }
-  SECTION("no format") { REQUIRE_ERROR(morphcl::read_ply(ply("ply\n" + vertex + face + "end_header\n")), Exit::data, at(path, 8), "format"); }
-  SECTION("bad version") { REQUIRE_ERROR(morphcl::read_ply(ply("ply\nformat ascii 2.0\n")), Exit::data, at(path, 2), "'2.0'"); }
-  SECTION("bad format") { REQUIRE_ERROR(morphcl::read_ply(ply("ply\nformat text 1.0\n")), Exit::data, at(path, 2), "'text'"); }
-  SECTION("unknown type") { REQUIRE_ERROR(morphcl::read_ply(ply("ply\nformat ascii 1.0\nelement vertex 1\nproperty float33 x\n")), Exit::data, at(path, 4), "'float33'"); }
-  SECTION("float list count") { REQUIRE_ERROR(morphcl::read_ply(ply("ply\nformat ascii 1.0\n" + vertex + "element face 1\nproperty list float int vertex_indices\n")), Exit::data, at(path, 8), "integer"); }
-  SECTION("property without element") { REQUIRE_ERROR(morphcl::read_ply(ply("ply\nformat ascii 1.0\nproperty float x\n")), Exit::data, at(path, 3), "before any"); }
-  SECTION("bad element count") { REQUIRE_ERROR(morphcl::read_ply(ply("ply\nformat ascii 1.0\nelement vertex -3\n")), Exit::data, at(path, 3), "'-3'"); }
-  SECTION("unknown keyword") { REQUIRE_ERROR(morphcl::read_ply(ply("ply\nformat ascii 1.0\nvertex 3\n")), Exit::data, at(path, 3), "'vertex'"); }
-  SECTION("no end_header") { REQUIRE_ERROR(morphcl::read_ply(ply("ply\nformat ascii 1.0\n" + vertex)), Exit::data, path, "end_header"); }
-  SECTION("missing z") { REQUIRE_ERROR(morphcl::read_ply(ply("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n" + face + "end_header\n")), Exit::data, path, "no property z"); }
-  SECTION("no corner list") { REQUIRE_ERROR(morphcl::read_ply(ply("ply\nformat ascii 1.0\n" + vertex + "element face 1\nproperty list uchar int corners\nend_header\n")), Exit::data, path, "vertex_indices"); }
-  SECTION("float corner list") { REQUIRE_ERROR(morphcl::read_ply(ply("ply\nformat ascii 1.0\n" + vertex + "element face 1\nproperty list uchar float vertex_indices\nend_header\n")), Exit::data, path, "integer"); }
-  SECTION("no faces") { REQUIRE_ERROR(morphcl::read_ply(ply("ply\nformat ascii 1.0\n" + vertex + "end_header\n0 0 0\n")), Exit::data, path, "no faces"); }
-  SECTION("no vertices") { REQUIRE_ERROR(morphcl::read_ply(ply("ply\nformat ascii 1.0\n" + face + "end_header\n3 0 0 0\n")), Exit::data, path, "no vertices"); }
+  SECTION("no format") {
+    REQUIRE_ERROR(morphcl::read_ply(ply("ply\n" + vertex + face + "end_header\n")), Exit::data, at(path, 8), "format");
+  }
+  SECTION("bad version") {
+    REQUIRE_ERROR(morphcl::read_ply(ply("ply\nformat ascii 2.0\n")), Exit::data, at(path, 2), "'2.0'");
+  }
+  SECTION("bad format") {
+    REQUIRE_ERROR(morphcl::read_ply(ply("ply\nformat text 1.0\n")), Exit::data, at(path, 2), "'text'");
+  }
+  SECTION("unknown type") {
+    REQUIRE_ERROR(morphcl::read_ply(ply("ply\nformat ascii 1.0\nelement vertex 1\nproperty float33 x\n")), Exit::data,
+                  at(path, 4), "'float33'");
+  }
+  SECTION("float list count") {
+    REQUIRE_ERROR(morphcl::read_ply(ply("ply\nformat ascii 1.0\n" + vertex +
+                                        "element face 1\nproperty list float int vertex_indices\n")),
+                  Exit::data, at(path, 8), "integer");
+  }
+  SECTION("property without element") {
+    REQUIRE_ERROR(morphcl::read_ply(ply("ply\nformat ascii 1.0\nproperty float x\n")), Exit::data, at(path, 3),
+                  "before any");
+  }
+  SECTION("bad element count") {
+    REQUIRE_ERROR(morphcl::read_ply(ply("ply\nformat ascii 1.0\nelement vertex -3\n")), Exit::data, at(path, 3),
+                  "'-3'");
+  }
+  SECTION("unknown keyword") {
+    REQUIRE_ERROR(morphcl::read_ply(ply("ply\nformat ascii 1.0\nvertex 3\n")), Exit::data, at(path, 3), "'vertex'");
+  }
+  SECTION("no end_header") {
+    REQUIRE_ERROR(morphcl::read_ply(ply("ply\nformat ascii 1.0\n" + vertex)), Exit::data, path, "end_header");
+  }
+  SECTION("missing z") {
+    REQUIRE_ERROR(
+        morphcl::read_ply(ply("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n" + face +
+                              "end_header\n")),
+        Exit::data, path, "no property z");
+  }
+  SECTION("no corner list") {
+    REQUIRE_ERROR(morphcl::read_ply(ply("ply\nformat ascii 1.0\n" + vertex +
+                                        "element face 1\nproperty list uchar int corners\nend_header\n")),
+                  Exit::data, path, "vertex_indices");
+  }
+  SECTION("float corner list") {
+    REQUIRE_ERROR(morphcl::read_ply(ply("ply\nformat ascii 1.0\n" + vertex +
+                                        "element face 1\nproperty list uchar float vertex_indices\nend_header\n")),
+                  Exit::data, path, "integer");
+  }
+  SECTION("no faces") {
+    REQUIRE_ERROR(morphcl::read_ply(ply("ply\nformat ascii 1.0\n" + vertex + "end_header\n0 0 0\n")), Exit::data, path,
+                  "no faces");
+  }
+  SECTION("no vertices") {
+    REQUIRE_ERROR(morphcl::read_ply(ply("ply\nformat ascii 1.0\n" + face + "end_header\n3 0 0 0\n")), Exit::data, path,
+                  "no vertices");
+  }
 }
 
 TEST_CASE("ply: ascii data errors name the line", "[io]") {
   TempDir dir;
   const std::string path = dir.file("d.ply");
-  const std::string header = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
-                             "property uchar red\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n";
+  const std::string header =
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+      "property uchar red\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n";
   // Data starts on line 11.
   const auto ply = [&](const std::string& data) { return dir.write("d.ply", header + data); };
   const std::string vertices = "0 0 0 1\n1 0 0 1\n0 1 0 1\n";
   SECTION("valid") { REQUIRE(morphcl::read_ply(ply(vertices + "3 0 1 2\n")).n_faces() == 1); }
-  SECTION("too few values") { REQUIRE_ERROR(morphcl::read_ply(ply("0 0 0 1\n1 0 0\n")), Exit::data, at(path, 12), "vertex 1"); }
-  SECTION("too many values") { REQUIRE_ERROR(morphcl::read_ply(ply("0 0 0 1 5\n")), Exit::data, at(path, 11), "found 5"); }
-  SECTION("malformed") { REQUIRE_ERROR(morphcl::read_ply(ply("0 0 0 1\n1 0x 0 1\n")), Exit::data, at(path, 12), "'0x'"); }
+  SECTION("too few values") {
+    REQUIRE_ERROR(morphcl::read_ply(ply("0 0 0 1\n1 0 0\n")), Exit::data, at(path, 12), "vertex 1");
+  }
+  SECTION("too many values") {
+    REQUIRE_ERROR(morphcl::read_ply(ply("0 0 0 1 5\n")), Exit::data, at(path, 11), "found 5");
+  }
+  SECTION("malformed") {
+    REQUIRE_ERROR(morphcl::read_ply(ply("0 0 0 1\n1 0x 0 1\n")), Exit::data, at(path, 12), "'0x'");
+  }
   SECTION("nan") { REQUIRE_ERROR(morphcl::read_ply(ply("0 0 0 1\n1 0 nan 1\n")), Exit::data, at(path, 12), "finite"); }
-  SECTION("integer out of range") { REQUIRE_ERROR(morphcl::read_ply(ply("0 0 0 300\n")), Exit::data, at(path, 11), "'300'"); }
-  SECTION("index out of range") { REQUIRE_ERROR(morphcl::read_ply(ply(vertices + "3 0 1 3\n")), Exit::data, at(path, 14), "out of range"); }
-  SECTION("two corners") { REQUIRE_ERROR(morphcl::read_ply(ply(vertices + "2 0 1\n")), Exit::data, at(path, 14), "at least 3"); }
-  SECTION("list shorter than its count") { REQUIRE_ERROR(morphcl::read_ply(ply(vertices + "4 0 1 2\n")), Exit::data, at(path, 14), "ends before"); }
-  SECTION("file ends early") { REQUIRE_ERROR(morphcl::read_ply(ply(vertices)), Exit::data, at(path, 13), "0 of 1 face"); }
-  SECTION("content after the data") { REQUIRE_ERROR(morphcl::read_ply(ply(vertices + "3 0 1 2\n3 0 1 2\n")), Exit::data, at(path, 15), "after the last element"); }
+  SECTION("integer out of range") {
+    REQUIRE_ERROR(morphcl::read_ply(ply("0 0 0 300\n")), Exit::data, at(path, 11), "'300'");
+  }
+  SECTION("index out of range") {
+    REQUIRE_ERROR(morphcl::read_ply(ply(vertices + "3 0 1 3\n")), Exit::data, at(path, 14), "out of range");
+  }
+  SECTION("two corners") {
+    REQUIRE_ERROR(morphcl::read_ply(ply(vertices + "2 0 1\n")), Exit::data, at(path, 14), "at least 3");
+  }
+  SECTION("list shorter than its count") {
+    REQUIRE_ERROR(morphcl::read_ply(ply(vertices + "4 0 1 2\n")), Exit::data, at(path, 14), "ends before");
+  }
+  SECTION("file ends early") {
+    REQUIRE_ERROR(morphcl::read_ply(ply(vertices)), Exit::data, at(path, 13), "0 of 1 face");
+  }
+  SECTION("content after the data") {
+    REQUIRE_ERROR(morphcl::read_ply(ply(vertices + "3 0 1 2\n3 0 1 2\n")), Exit::data, at(path, 15),
+                  "after the last element");
+  }
 }
 
 TEST_CASE("ply: binary value errors give the byte offset", "[io]") {
@@ -530,33 +665,39 @@ TEST_CASE("ply: binary value errors give the byte offset", "[io]") {
     elements[0].rows[2][1] = {std::numeric_limits<double>::quiet_NaN()};
     const std::string text = ply_file(true, elements);
     const std::size_t byte = header_size(text) + 2 * vertex_row + 4;
-    REQUIRE_ERROR(morphcl::read_ply(dir.write("v.ply", text)), Exit::data, path + ": byte " + std::to_string(byte) + ":", "vertex 2", "nan");
+    REQUIRE_ERROR(morphcl::read_ply(dir.write("v.ply", text)), Exit::data,
+                  path + ": byte " + std::to_string(byte) + ":", "vertex 2", "nan");
   }
   SECTION("inf") {
     auto elements = mesh_elements(mesh);
     elements[0].rows[0][3] = {std::numeric_limits<double>::infinity()};
     const std::string text = ply_file(true, elements);
     const std::size_t byte = header_size(text) + 9;
-    REQUIRE_ERROR(morphcl::read_ply(dir.write("v.ply", text)), Exit::data, path + ": byte " + std::to_string(byte) + ":", "inf");
+    REQUIRE_ERROR(morphcl::read_ply(dir.write("v.ply", text)), Exit::data,
+                  path + ": byte " + std::to_string(byte) + ":", "inf");
   }
   SECTION("index out of range") {
     auto elements = mesh_elements(mesh);
     elements[2].rows[1][1] = {0, 1, 5};
-    REQUIRE_ERROR(morphcl::read_ply(dir.write("v.ply", ply_file(true, elements))), Exit::data, path + ": byte ", "face 1", "out of range");
+    REQUIRE_ERROR(morphcl::read_ply(dir.write("v.ply", ply_file(true, elements))), Exit::data, path + ": byte ",
+                  "face 1", "out of range");
   }
   SECTION("negative index") {
     auto elements = mesh_elements(mesh);
     elements[2].rows[0][1] = {0, -1, 2};
-    REQUIRE_ERROR(morphcl::read_ply(dir.write("v.ply", ply_file(true, elements))), Exit::data, path + ": byte ", "face 0", "out of range");
+    REQUIRE_ERROR(morphcl::read_ply(dir.write("v.ply", ply_file(true, elements))), Exit::data, path + ": byte ",
+                  "face 0", "out of range");
   }
   SECTION("two corners") {
     auto elements = mesh_elements(mesh);
     elements[2].rows[4][1] = {0, 1};
-    REQUIRE_ERROR(morphcl::read_ply(dir.write("v.ply", ply_file(true, elements))), Exit::data, path + ": byte ", "face 4", "at least 3");
+    REQUIRE_ERROR(morphcl::read_ply(dir.write("v.ply", ply_file(true, elements))), Exit::data, path + ": byte ",
+                  "face 4", "at least 3");
   }
   SECTION("bytes after the data") {
     const std::string text = ply_file(true, mesh_elements(mesh)) + "\n";
-    REQUIRE_ERROR(morphcl::read_ply(dir.write("v.ply", text)), Exit::data, path + ": byte " + std::to_string(text.size() - 1) + ":", "1 bytes");
+    REQUIRE_ERROR(morphcl::read_ply(dir.write("v.ply", text)), Exit::data,
+                  path + ": byte " + std::to_string(text.size() - 1) + ":", "1 bytes");
   }
 }
 
@@ -585,7 +726,8 @@ TEST_CASE("ply: truncated binary data is an error at every offset", "[io]") {
   // Cut inside the skipped "material" element (fixed size) and the skipped "edge" element (lists).
   const std::size_t material = data_start + 5 * vertex_row;
   dir.write("cut.ply", text.substr(0, material + 7));
-  REQUIRE_ERROR(morphcl::read_ply(path), Exit::data, path + ": byte " + std::to_string(material + 6) + ":", "material 1 of 2");
+  REQUIRE_ERROR(morphcl::read_ply(path), Exit::data, path + ": byte " + std::to_string(material + 6) + ":",
+                "material 1 of 2");
   dir.write("cut.ply", text.substr(0, text.size() - 2));
   REQUIRE_ERROR(morphcl::read_ply(path), Exit::data, path + ": byte ", "edge 1 of 2");
 }
@@ -607,11 +749,19 @@ TEST_CASE("polygon: bad lines are reported with the line", "[io]") {
   TempDir dir;
   const std::string path = dir.file("bad.txt");
   const auto txt = [&](const std::string& text) { return dir.write("bad.txt", text); };
-  SECTION("three numbers") { REQUIRE_ERROR(morphcl::read_polygon(txt("0 0\n1 0 0\n0 1\n")), Exit::data, at(path, 2), "found 3"); }
-  SECTION("one number") { REQUIRE_ERROR(morphcl::read_polygon(txt("0 0\n1 0\n\n0\n")), Exit::data, at(path, 4), "found 1"); }
+  SECTION("three numbers") {
+    REQUIRE_ERROR(morphcl::read_polygon(txt("0 0\n1 0 0\n0 1\n")), Exit::data, at(path, 2), "found 3");
+  }
+  SECTION("one number") {
+    REQUIRE_ERROR(morphcl::read_polygon(txt("0 0\n1 0\n\n0\n")), Exit::data, at(path, 4), "found 1");
+  }
   SECTION("nan") { REQUIRE_ERROR(morphcl::read_polygon(txt("0 0\n1 nan\n0 1\n")), Exit::data, at(path, 2), "finite"); }
-  SECTION("malformed") { REQUIRE_ERROR(morphcl::read_polygon(txt("0 0\n1 0\n0 1..\n")), Exit::data, at(path, 3), "'1..'"); }
-  SECTION("two vertices") { REQUIRE_ERROR(morphcl::read_polygon(txt("0 0\n1 0\n")), Exit::data, path, "at least 3", "found 2"); }
+  SECTION("malformed") {
+    REQUIRE_ERROR(morphcl::read_polygon(txt("0 0\n1 0\n0 1..\n")), Exit::data, at(path, 3), "'1..'");
+  }
+  SECTION("two vertices") {
+    REQUIRE_ERROR(morphcl::read_polygon(txt("0 0\n1 0\n")), Exit::data, path, "at least 3", "found 2");
+  }
   SECTION("empty") { REQUIRE_ERROR(morphcl::read_polygon(txt("")), Exit::data, path, "empty"); }
   SECTION("comments only") { REQUIRE_ERROR(morphcl::read_polygon(txt("# x y\n")), Exit::data, path, "no vertices"); }
 }
@@ -627,7 +777,8 @@ TEST_CASE("read_shape: dispatches on the extension, case-insensitively", "[io]")
   require_same_mesh(morphcl::read_shape(dir.write("a.ply", ply_file(true, mesh_elements(mesh)))), mesh);
   REQUIRE(morphcl::read_shape(dir.write("a.XY", "0 0\n1 0\n0 1\n")).is_polygon());
   REQUIRE(morphcl::read_shape(dir.write("a.txt", "0 0\n1 0\n0 1\n")).n_vertices() == 3);
-  REQUIRE_ERROR(morphcl::read_shape(dir.write("a.stl", "solid")), Exit::usage, "a.stl", ".stl", ".obj, .off, .ply, .txt or .xy");
+  REQUIRE_ERROR(morphcl::read_shape(dir.write("a.stl", "solid")), Exit::usage, "a.stl", ".stl",
+                ".obj, .off, .ply, .txt or .xy");
   REQUIRE_ERROR(morphcl::read_shape(dir.write("noext", "")), Exit::usage, "noext", "no extension");
   const std::string missing = dir.file("missing.obj");
   REQUIRE_ERROR(morphcl::read_shape(missing), Exit::no_input, "cannot open " + missing + ": No such file or directory");
@@ -659,7 +810,8 @@ TEST_CASE("check_correspondence: names the shape and what differs", "[io]") {
   }
   SECTION("a face") {
     b.F(4, 2) = 3;
-    REQUIRE_ERROR(morphcl::check_correspondence({a, b}), Exit::data, "b.obj: face 4 is (2 3 3), a.obj's face 4 is (2 3 4)");
+    REQUIRE_ERROR(morphcl::check_correspondence({a, b}), Exit::data,
+                  "b.obj: face 4 is (2 3 3), a.obj's face 4 is (2 3 4)");
   }
 }
 
@@ -673,13 +825,26 @@ TEST_CASE("mask: exactly one value in [0, 1] per vertex", "[io]") {
     const Eigen::VectorXd values = morphcl::read_mask(mask("# mask\n0\n\n0.25 # a quarter\n1\n"), 3);
     REQUIRE(values == Eigen::Vector3d(0, 0.25, 1));
   }
-  SECTION("too few") { REQUIRE_ERROR(morphcl::read_mask(mask("0\n1\n"), 3), Exit::data, path + ": found 2 mask values, expected 3"); }
-  SECTION("too many") { REQUIRE_ERROR(morphcl::read_mask(mask("0\n1\n# c\n0.5\n1\n"), 3), Exit::data, at(path, 5), "too many", "expected 3"); }
-  SECTION("above 1") { REQUIRE_ERROR(morphcl::read_mask(mask("0\n1.5\n1\n"), 3), Exit::data, at(path, 2), "outside [0, 1]"); }
-  SECTION("below 0") { REQUIRE_ERROR(morphcl::read_mask(mask("0\n1\n-0.1\n"), 3), Exit::data, at(path, 3), "outside [0, 1]"); }
+  SECTION("too few") {
+    REQUIRE_ERROR(morphcl::read_mask(mask("0\n1\n"), 3), Exit::data, path + ": found 2 mask values, expected 3");
+  }
+  SECTION("too many") {
+    REQUIRE_ERROR(morphcl::read_mask(mask("0\n1\n# c\n0.5\n1\n"), 3), Exit::data, at(path, 5), "too many",
+                  "expected 3");
+  }
+  SECTION("above 1") {
+    REQUIRE_ERROR(morphcl::read_mask(mask("0\n1.5\n1\n"), 3), Exit::data, at(path, 2), "outside [0, 1]");
+  }
+  SECTION("below 0") {
+    REQUIRE_ERROR(morphcl::read_mask(mask("0\n1\n-0.1\n"), 3), Exit::data, at(path, 3), "outside [0, 1]");
+  }
   SECTION("nan") { REQUIRE_ERROR(morphcl::read_mask(mask("0\nnan\n1\n"), 3), Exit::data, at(path, 2), "finite"); }
-  SECTION("two per line") { REQUIRE_ERROR(morphcl::read_mask(mask("0 1\n1\n"), 3), Exit::data, at(path, 1), "one mask value per line"); }
-  SECTION("malformed") { REQUIRE_ERROR(morphcl::read_mask(mask("0\nhalf\n1\n"), 3), Exit::data, at(path, 2), "'half'"); }
+  SECTION("two per line") {
+    REQUIRE_ERROR(morphcl::read_mask(mask("0 1\n1\n"), 3), Exit::data, at(path, 1), "one mask value per line");
+  }
+  SECTION("malformed") {
+    REQUIRE_ERROR(morphcl::read_mask(mask("0\nhalf\n1\n"), 3), Exit::data, at(path, 2), "'half'");
+  }
 }
 
 TEST_CASE("weights: rows of one finite number per shape", "[io]") {
@@ -692,11 +857,22 @@ TEST_CASE("weights: rows of one finite number per shape", "[io]") {
     expected << 1, 0, 0, 0.5, 0.5, 0, -0.5, 1, 0.5;
     REQUIRE(w == expected);
   }
-  SECTION("too few columns") { REQUIRE_ERROR(morphcl::read_weights(weights("1 0 0\n0.5 0.5\n"), 3), Exit::data, at(path, 2), "expected 3 weights", "found 2"); }
-  SECTION("too many columns") { REQUIRE_ERROR(morphcl::read_weights(weights("1 0 0 0\n"), 3), Exit::data, at(path, 1), "expected 3", "found 4"); }
-  SECTION("inf") { REQUIRE_ERROR(morphcl::read_weights(weights("1 0\ninf 0\n"), 2), Exit::data, at(path, 2), "finite"); }
-  SECTION("malformed") { REQUIRE_ERROR(morphcl::read_weights(weights("1 0\n1 O\n"), 2), Exit::data, at(path, 2), "'O'"); }
-  SECTION("no rows") { REQUIRE_ERROR(morphcl::read_weights(weights("# nothing\n"), 2), Exit::data, path, "no weight rows"); }
+  SECTION("too few columns") {
+    REQUIRE_ERROR(morphcl::read_weights(weights("1 0 0\n0.5 0.5\n"), 3), Exit::data, at(path, 2), "expected 3 weights",
+                  "found 2");
+  }
+  SECTION("too many columns") {
+    REQUIRE_ERROR(morphcl::read_weights(weights("1 0 0 0\n"), 3), Exit::data, at(path, 1), "expected 3", "found 4");
+  }
+  SECTION("inf") {
+    REQUIRE_ERROR(morphcl::read_weights(weights("1 0\ninf 0\n"), 2), Exit::data, at(path, 2), "finite");
+  }
+  SECTION("malformed") {
+    REQUIRE_ERROR(morphcl::read_weights(weights("1 0\n1 O\n"), 2), Exit::data, at(path, 2), "'O'");
+  }
+  SECTION("no rows") {
+    REQUIRE_ERROR(morphcl::read_weights(weights("# nothing\n"), 2), Exit::data, path, "no weight rows");
+  }
   SECTION("empty") { REQUIRE_ERROR(morphcl::read_weights(weights(""), 2), Exit::data, path, "empty"); }
 }
 
@@ -808,7 +984,8 @@ TEST_CASE("output: a directory is created, with its parents", "[io]") {
   const morphcl::OutputSpec npy = morphcl::make_output_spec(target, "npy", "s", mesh, 3);
   CHECK(morphcl::frame_path(npy, 2) == (fs::path(target) / "s.npy").string());
   const std::string file = dir.write("plain", "x");
-  REQUIRE_ERROR(morphcl::make_output_spec(file, "", "s", mesh, 3), Exit::cant_create, "cannot create directory " + file);
+  REQUIRE_ERROR(morphcl::make_output_spec(file, "", "s", mesh, 3), Exit::cant_create,
+                "cannot create directory " + file);
   REQUIRE_ERROR(morphcl::make_output_spec(file + "/sub", "", "s", mesh, 3), Exit::cant_create, file + "/sub");
 }
 
@@ -820,7 +997,8 @@ TEST_CASE("output: the format follows the option, the name or the shape", "[io]"
   polygon.F.resize(0, 3);
   polygon.source = "square.xy";
   CHECK(morphcl::make_output_spec(dir.file("p"), "", "s", polygon, 2).format == FrameFormat::polygon);
-  CHECK(morphcl::frame_path(morphcl::make_output_spec(dir.file("p"), "", "s", polygon, 2), 0) == (dir.path() / "p" / "s.0001.txt").string());
+  CHECK(morphcl::frame_path(morphcl::make_output_spec(dir.file("p"), "", "s", polygon, 2), 0) ==
+        (dir.path() / "p" / "s.0001.txt").string());
   CHECK(morphcl::make_output_spec(dir.file("m"), "", "s", mesh, 2).format == FrameFormat::obj);
   CHECK(morphcl::make_output_spec("x.XY", "", "s", polygon, 2).format == FrameFormat::polygon);
   const morphcl::OutputSpec npy = morphcl::make_output_spec("x.npy", "", "s", polygon, 2);
@@ -843,7 +1021,8 @@ TEST_CASE("output: the format follows the option, the name or the shape", "[io]"
   CHECK(morphcl::frame_format_from_path("a/b.c/frame.PLY", FrameFormat::obj) == FrameFormat::ply);
   CHECK(morphcl::frame_format_from_path("a/b.off/frame", FrameFormat::npy) == FrameFormat::npy);
   CHECK(morphcl::frame_format_from_path("s.xy", FrameFormat::obj) == FrameFormat::polygon);
-  for (const FrameFormat format : {FrameFormat::obj, FrameFormat::ply, FrameFormat::off, FrameFormat::polygon, FrameFormat::npy}) {
+  for (const FrameFormat format :
+       {FrameFormat::obj, FrameFormat::ply, FrameFormat::off, FrameFormat::polygon, FrameFormat::npy}) {
     CHECK(morphcl::parse_frame_format(morphcl::extension_of(format)) == format);
   }
   CHECK(std::string(morphcl::extension_of(FrameFormat::polygon)) == "txt");
@@ -938,7 +1117,8 @@ Shape test_polygon() {
 
 std::string npy_dict(const std::string& bytes) {
   REQUIRE(bytes.size() >= 10);
-  const std::size_t length = static_cast<unsigned char>(bytes[8]) | static_cast<std::size_t>(static_cast<unsigned char>(bytes[9])) << 8;
+  const std::size_t length =
+      static_cast<unsigned char>(bytes[8]) | static_cast<std::size_t>(static_cast<unsigned char>(bytes[9])) << 8;
   REQUIRE(bytes.size() >= 10 + length);
   return bytes.substr(10, length);
 }
@@ -1063,7 +1243,8 @@ TEST_CASE("writer: a writer destroyed without finish leaves no file behind", "[i
   for (const char* format : {"obj", "ply", "off", "npy"}) {
     INFO("format " << format);
     {
-      const morphcl::OutputSpec spec = morphcl::make_output_spec(dir.file(std::string("out.") + format), "", "", mesh, 4);
+      const morphcl::OutputSpec spec =
+          morphcl::make_output_spec(dir.file(std::string("out.") + format), "", "", mesh, 4);
       morphcl::FrameWriter writer(spec, mesh, 4);
       write_in_blocks(writer, values, mesh, 4, 2);
       REQUIRE_FALSE(dir.list().empty());
@@ -1100,8 +1281,8 @@ TEST_CASE("writer: outputs that cannot be created are cant_create errors", "[io]
   {
     const morphcl::OutputSpec spec = morphcl::make_output_spec(missing + "/f.%02d.ply", "", "", mesh, 2);
     morphcl::FrameWriter writer(spec, mesh, 2);
-    REQUIRE_ERROR(write_in_blocks(writer, values, mesh, 2, 2), Exit::cant_create, "cannot create " + missing + "/f.01.ply.part",
-                  "No such file or directory");
+    REQUIRE_ERROR(write_in_blocks(writer, values, mesh, 2, 2), Exit::cant_create,
+                  "cannot create " + missing + "/f.01.ply.part", "No such file or directory");
   }
   const morphcl::OutputSpec npy = morphcl::make_output_spec(missing + "/f.npy", "", "", mesh, 2);
   REQUIRE_ERROR(morphcl::FrameWriter(npy, mesh, 2), Exit::cant_create, "cannot create " + missing + "/f.npy.part");

@@ -1,6 +1,7 @@
 #pragma once
 // Reading shapes, masks and weights; writing frames. Every input error names the file, the line (or byte
 // offset) and what was expected, and carries a sysexits.h code (see error.hpp).
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -37,13 +38,15 @@ enum class FrameFormat { obj, ply, off, polygon, npy };
 
 /// Parses "obj|ply|off|txt|npy" (throws Error(usage) otherwise).
 FrameFormat parse_frame_format(const std::string& name);
-/// The format an output path's extension implies, or the fallback when it has none of ours.
+/// The format an output path's extension implies (.obj .ply .off .txt/.xy .npy), or the fallback when it has none of
+/// ours.
 FrameFormat frame_format_from_path(const std::string& path, FrameFormat fallback);
 const char* extension_of(FrameFormat format);
 
 /// Where frames go. `output` is a directory (frames named <stem>.0001.<ext> inside it), a printf pattern with
 /// one %d conversion (name.%04d.obj), a file name whose extension is ours (name.obj -> name.0001.obj,
-/// name.npy -> one NPY file), as documented in README.
+/// name.npy -> one NPY file), as documented in README; with format npy a directory gives DIR/<stem>.npy. A format that
+/// contradicts the output's extension (x.obj with ply) is a usage error.
 struct OutputSpec {
   FrameFormat format = FrameFormat::obj;
   std::string pattern;  ///< printf pattern with one integer conversion, or the NPY file's path
@@ -55,8 +58,10 @@ OutputSpec make_output_spec(const std::string& output, const std::string& format
 /// 4 digits, wider when n_frames > 9999, when the pattern is the default one.
 std::string frame_path(const OutputSpec& spec, int frame);
 
-/// Writes blocks of frames as they arrive. Each file is written under a temporary name (<name>.part) and renamed
-/// when complete, so an interrupted run never leaves a file that looks finished. Frames keep shapes[0]'s faces.
+/// Writes blocks of frames as they arrive: contiguous, in increasing order, matching the topology (Error(software)
+/// otherwise). Each file is written under a temporary name (<name>.part) and renamed by finish(), so an
+/// interrupted run never leaves a file that looks finished; finish() renames the complete frames of a sequence and
+/// then throws Error(io) if frames are missing (an NPY file is kept only whole). Frames keep shapes[0]'s faces.
 /// OBJ/OFF/TXT write %.9g (float) or %.17g (double); PLY is binary little-endian; NPY is one file of
 /// shape (#frames, #V, dim), '<f4' or '<f8', that numpy.load reads.
 class FrameWriter {
@@ -72,7 +77,7 @@ class FrameWriter {
 
  private:
   struct State;
-  State* state_;
+  std::unique_ptr<State> state_;
 };
 
 }  // namespace morphcl
