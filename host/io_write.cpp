@@ -434,10 +434,10 @@ FrameWriter::FrameWriter(OutputSpec spec, const Shape& topology, int n_frames) {
   state->dim = topology.dim();
   state->n_frames = n_frames;
   if (state->spec.format == FrameFormat::npy) state->npy.create(state->spec.pattern + ".part");
-  state_ = state.release();
+  state_ = std::move(state);
 }
 
-FrameWriter::~FrameWriter() { delete state_; }
+FrameWriter::~FrameWriter() = default;
 
 void FrameWriter::write(const FrameBlock& block) {
   State& s = *state_;
