@@ -1,0 +1,7 @@
+find_package(benchmark REQUIRED)
+find_package(Threads REQUIRED)
+
+# Throughput of the blend kernel against the Eigen reference and the machine's fill bandwidth.
+add_executable(morphcl_bench_blend bench_blend.cpp)
+target_compile_options(morphcl_bench_blend PRIVATE ${MORPHCL_WARNINGS})
+target_link_libraries(morphcl_bench_blend PRIVATE morphcl benchmark::benchmark Threads::Threads)
