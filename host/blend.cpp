@@ -11,6 +11,9 @@ namespace {
 
 using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
+// Frames one work-item of blend_frames writes: its inputs are read once for all of them (8 was fastest on PoCL).
+constexpr int kFramesPerItem = 8;
+
 }  // namespace
 
 int BlendProblem::n_frames() const {
@@ -103,7 +106,8 @@ DeviceBlend::DeviceBlend(const Device& device, Precision precision, const BlendP
   impl_ = std::make_unique<Impl>(device, precision, problem, max_block_frames);
   Impl& m = *impl_;
   with_cl_errors("preparing the blend on " + device.info().name, [&] {
-    m.kernel = cl::Kernel(device.impl().program("blend_frames.cl", precision),
+    m.kernel = cl::Kernel(device.impl().program("blend_frames.cl", precision,
+                                                "-DBLEND_FRAMES_PER_ITEM=" + std::to_string(kFramesPerItem)),
                           problem.per_vertex() ? "blend_frames_per_vertex" : "blend_frames");
   });
   // Shapes as #shapes blocks of #V * dim values, the layout of the frames.
@@ -115,7 +119,10 @@ DeviceBlend::DeviceBlend(const Device& device, Precision precision, const BlendP
   m.shapes = m.frames.upload(shapes);
   m.weights = m.frames.allocate(static_cast<std::size_t>(problem.n_shapes()) * m.frames.block_frames() *
                                 (problem.per_vertex() ? problem.n_vertices() : 1));
-  m.mask = m.frames.upload(std::vector<double>(problem.mask.data(), problem.mask.data() + problem.mask.size()));
+  // The mask per value, each vertex's factor repeated dim times, so the kernel loads it like a shape.
+  std::vector<double> mask_values;
+  for (Eigen::Index i = 0; i < problem.mask.size(); ++i) mask_values.insert(mask_values.end(), problem.dim(), problem.mask(i));
+  m.mask = m.frames.upload(mask_values);
 }
 
 DeviceBlend::~DeviceBlend() = default;
@@ -130,19 +137,30 @@ double DeviceBlend::compute(int first, int count) {
   const Eigen::Index rows = p.per_vertex() ? p.n_vertices() : 1;
   m.frames.write(m.weights, row_major(p.per_vertex() ? p.vertex_weights.middleRows(first * rows, count * rows)
                                                      : p.weights.middleRows(first, count)));
-  with_cl_errors("setting the blend's arguments", [&] {
+  return with_cl_errors("setting the blend's arguments", [&] {
     int arg = 0;
     m.kernel.setArg(arg++, m.shapes);
     m.kernel.setArg(arg++, m.weights);
-    if (!p.per_vertex()) m.kernel.setArg(arg++, m.mask);
+    if (p.per_vertex()) {
+      m.kernel.setArg(arg++, m.frames.out());
+      m.kernel.setArg(arg++, p.n_shapes());
+      m.kernel.setArg(arg++, m.frames.n_values());
+      m.kernel.setArg(arg++, p.dim());
+      m.kernel.setArg(arg++, count);
+      return m.frames.launch(m.kernel, first, count);
+    }
+    m.kernel.setArg(arg++, m.mask);
     m.kernel.setArg(arg++, m.frames.out());
     m.kernel.setArg(arg++, p.n_shapes());
     m.kernel.setArg(arg++, m.frames.n_values());
-    m.kernel.setArg(arg++, p.dim());
     m.kernel.setArg(arg++, count);
-    if (!p.per_vertex()) m.kernel.setArg(arg++, p.mask.size() != 0 ? 1 : 0);
+    m.kernel.setArg(arg++, p.mask.size() != 0 ? 1 : 0);
+    // One work-item per whole vector of a frame plus one for its head and tail, by tiles of frames; a multiple
+    // of 64 work-items so that the runtime can pick a large work-group for any size.
+    const std::size_t chunks = static_cast<std::size_t>(m.frames.n_values() / m.frames.vector_width()) + 1;
+    const std::size_t tiles = static_cast<std::size_t>((count + kFramesPerItem - 1) / kFramesPerItem);
+    return m.frames.launch(m.kernel, first, count, cl::NDRange((chunks + 63) / 64 * 64, tiles));
   });
-  return m.frames.launch(m.kernel, first, count);
 }
 
 void DeviceBlend::deliver(const FrameSink& sink) { impl_->frames.deliver(sink); }

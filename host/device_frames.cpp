@@ -24,6 +24,9 @@ DeviceFrames::DeviceFrames(const Device& device, Precision precision, int n_vert
                                        std::to_string(device.info().max_alloc_bytes) + " bytes)");
   const int fit = static_cast<int>(std::max<std::size_t>(1, limit / frame_bytes));
   block_frames_ = std::max(1, std::min(n_frames, max_block_frames > 0 ? std::min(max_block_frames, fit) : fit));
+  // Kernels write whole 64-byte vectors at 64-byte-aligned offsets of the output buffer.
+  if (device.impl().device.getInfo<CL_DEVICE_MEM_BASE_ADDR_ALIGN>() < 512)
+    throw Error(Exit::unavailable, "device '" + device.info().name + "' aligns buffers to less than 64 bytes");
   with_cl_errors("allocating frames on " + device.info().name, [&] {
     // Host-allocatable memory: on CPU devices mapping it is free, where a read would copy every frame.
     out_ = cl::Buffer(device.impl().context, CL_MEM_WRITE_ONLY | CL_MEM_ALLOC_HOST_PTR, frame_bytes * block_frames_);
@@ -68,11 +71,11 @@ void DeviceFrames::check_block(int first, int count) const {
                                     std::to_string(n_frames_) + " frames");
 }
 
-double DeviceFrames::launch(cl::Kernel& kernel, int first, int count) {
+double DeviceFrames::launch(cl::Kernel& kernel, int first, int count, const cl::NDRange& global) {
   check_block(first, count);
   return with_cl_errors("computing frames on " + device_.info().name, [&] {
     cl::Event done;
-    device_.impl().queue.enqueueNDRangeKernel(kernel, cl::NullRange, global_range(), cl::NullRange, nullptr, &done);
+    device_.impl().queue.enqueueNDRangeKernel(kernel, cl::NullRange, global, cl::NullRange, nullptr, &done);
     done.wait();
     last_first_ = first;
     last_count_ = count;

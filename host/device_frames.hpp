@@ -37,8 +37,12 @@ class DeviceFrames {
 
   /// Checks that [first, first + count) fits a block of a run of n_frames (Error(software) otherwise).
   void check_block(int first, int count) const;
-  /// Launches `kernel` over global_range(), waits, records the block, returns the kernel's seconds.
-  double launch(cl::Kernel& kernel, int first, int count);
+  /// Launches `kernel` over `global` (default: global_range()), waits, records the block, returns the kernel's
+  /// seconds.
+  double launch(cl::Kernel& kernel, int first, int count, const cl::NDRange& global);
+  double launch(cl::Kernel& kernel, int first, int count) { return launch(kernel, first, count, global_range()); }
+  /// Values in one 64-byte vector of the device precision (REALV_WIDTH of kernels/common.clh).
+  int vector_width() const { return precision_ == Precision::f32 ? 16 : 8; }
   /// Maps the block launched last, hands it to `sink`, unmaps (also when the sink throws).
   void deliver(const FrameSink& sink);
 

@@ -3,33 +3,63 @@
 #include "common.clh"
 #endif
 
-// Frame f of the block, value j (vertex j / dim, coordinate j % dim):
-//   acc = sum_k weights[f][k] * shapes[k][j]
-//   out[f][j] = acc                                    without a mask
-//   out[f][j] = shapes[0][j] + mask[i] * (acc - shapes[0][j])   with one (mask 0 keeps the source exactly)
-// Each work-item owns one value j and walks the frames, so its inputs stay in registers or L1 while the
-// frames are written as n_frames sequential streams.
+// Value j of frame f (vertex j / dim, coordinate j % dim), with w = weights[f]:
+//   acc = sum_k w[k] * shapes[k][j]
+//   out[f][j] = acc                                          without a mask
+//   out[f][j] = shapes[0][j] + mask[j] * (acc - shapes[0][j])   with one (mask 0 keeps the source exactly)
+// The mask is per value (each vertex's factor repeated dim times) so that it loads like a shape.
+inline real blend_value(__global const real* shapes, __global const real* w, __global const real* mask,
+                        int n_shapes, int n_values, int has_mask, int j) {
+  const real source = shapes[j];
+  real acc = w[0] * source;
+  for (int k = 1; k < n_shapes; ++k) acc += w[k] * shapes[(size_t)k * (size_t)n_values + (size_t)j];
+  return has_mask ? source + mask[j] * (acc - source) : acc;
+}
+
+// Frames per work-item; the host sets it with -DBLEND_FRAMES_PER_ITEM, a constant so the frame loop unrolls.
+#ifndef BLEND_FRAMES_PER_ITEM
+#define BLEND_FRAMES_PER_ITEM 8
+#endif
+
+// Work-item (q, tile) writes the q-th 64-byte-aligned vector of each frame of its tile of BLEND_FRAMES_PER_ITEM frames,
+// so every store is a whole cache line; the inputs it reads stay in L1 across the tile. The work-item just past
+// a frame's last whole vector writes that frame's unaligned head and tail value by value.
 //   shapes   n_shapes by n_values       (n_values = n_vertices * dim)
 //   weights  n_frames by n_shapes       (the block's frames only)
-//   mask     n_vertices, read only when has_mask != 0
+//   mask     n_values, read only when has_mask != 0
 //   out      n_frames by n_values
+// Global size: (at least n_values / REALV_WIDTH + 1, ceil(n_frames / BLEND_FRAMES_PER_ITEM)).
 __kernel void blend_frames(__global const real* restrict shapes, __global const real* restrict weights,
                            __global const real* restrict mask, __global real* restrict out, const int n_shapes,
-                           const int n_values, const int dim, const int n_frames, const int has_mask) {
-  const int j = (int)get_global_id(0);
-  if (j >= n_values) return;
-  const real source = shapes[j];
-  const real m = has_mask ? mask[j / dim] : (real)1;
-  for (int f = 0; f < n_frames; ++f) {
+                           const int n_values, const int n_frames, const int has_mask) {
+  const int q = (int)get_global_id(0);
+  if (q > n_values / REALV_WIDTH) return;
+  const int f0 = (int)get_global_id(1) * BLEND_FRAMES_PER_ITEM;
+  const int f1 = min(f0 + BLEND_FRAMES_PER_ITEM, n_frames);
+  for (int f = f0; f < f1; ++f) {
     __global const real* w = weights + (size_t)f * (size_t)n_shapes;
-    real acc = w[0] * source;
-    for (int k = 1; k < n_shapes; ++k) acc += w[k] * shapes[(size_t)k * (size_t)n_values + (size_t)j];
-    out[(size_t)f * (size_t)n_values + (size_t)j] = has_mask ? source + m * (acc - source) : acc;
+    const size_t start = (size_t)f * (size_t)n_values;
+    const int pad = min(aligned_offset(start), n_values);
+    const int n_whole = (n_values - pad) / REALV_WIDTH;
+    if (q < n_whole) {
+      const int j = pad + q * REALV_WIDTH;
+      const realv source = vload_realv(0, shapes + j);
+      realv acc = w[0] * source;
+      for (int k = 1; k < n_shapes; ++k) acc += w[k] * vload_realv(0, shapes + (size_t)k * (size_t)n_values + j);
+      if (has_mask) acc = source + vload_realv(0, mask + j) * (acc - source);
+      store_realv_streaming(acc, out + start + j);
+    } else if (q == n_whole) {
+      for (int j = 0; j < pad; ++j) out[start + j] = blend_value(shapes, w, mask, n_shapes, n_values, has_mask, j);
+      for (int j = pad + n_whole * REALV_WIDTH; j < n_values; ++j)
+        out[start + j] = blend_value(shapes, w, mask, n_shapes, n_values, has_mask, j);
+    }
   }
 }
 
 // The full transition state: every vertex of every frame has its own weights.
 //   vertex_weights  n_frames by n_vertices by n_shapes
+//   out             n_frames by n_values
+// One work-item per value, walking the block's frames.
 __kernel void blend_frames_per_vertex(__global const real* restrict shapes,
                                       __global const real* restrict vertex_weights, __global real* restrict out,
                                       const int n_shapes, const int n_values, const int dim, const int n_frames) {
