@@ -48,6 +48,7 @@ add_custom_command(
 
 add_library(morphcl STATIC
   host/affine_frames.cpp
+  host/affine_math.cpp
   host/backend.cpp
   host/blend.cpp
   host/builtin_shapes.cpp
@@ -67,10 +68,13 @@ target_include_directories(morphcl PUBLIC
 target_compile_options(morphcl PRIVATE ${MORPHCL_WARNINGS})
 target_link_libraries(morphcl PUBLIC Eigen3::Eigen PRIVATE OpenCL::OpenCL tinyobjloader::tinyobjloader_double)
 
-add_executable(morphcl_cli host/main.cpp)
+# cairo draws the figures; only the command line needs it.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+add_executable(morphcl_cli host/main.cpp host/figure.cpp)
 set_target_properties(morphcl_cli PROPERTIES OUTPUT_NAME morphcl)
 target_compile_options(morphcl_cli PRIVATE ${MORPHCL_WARNINGS})
-target_link_libraries(morphcl_cli PRIVATE morphcl CLI11::CLI11)
+target_link_libraries(morphcl_cli PRIVATE morphcl CLI11::CLI11 PkgConfig::CAIRO)
 
 # Installation with a package config: find_package(morphcl) gives morphcl::morphcl.
 install(TARGETS morphcl EXPORT morphclTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})

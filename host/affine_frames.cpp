@@ -1,10 +1,15 @@
 // Per-frame affine application: the Eigen reference and the OpenCL wrapper of kernels/apply_affine_frames.cl.
 #include "morphcl/affine_frames.hpp"
 
+#include <algorithm>
+
 #include "device_frames.hpp"
 
 namespace morphcl {
 namespace {
+
+// Frames one work-item of apply_affine_frames writes, as for blend_frames.
+constexpr int kFramesPerItem = 8;
 
 void check_matrices(Eigen::Index dim, const std::vector<Eigen::MatrixXd>& matrices, const std::vector<double>& ts) {
   if (matrices.size() != ts.size()) throw Error(Exit::software, "one t per affine matrix is needed");
@@ -41,7 +46,7 @@ struct DeviceAffine::Impl {
   DeviceFrames frames;
   int dim;
   cl::Kernel kernel;
-  cl::Buffer source, residual, matrices, ts;
+  cl::Buffer columns, residual, matrices, ts;
 
   Impl(const Device& device, Precision precision, const Eigen::MatrixXd& s, int n_frames, int max_block_frames)
       : frames(device, precision, static_cast<int>(s.rows()), static_cast<int>(s.cols()), n_frames, max_block_frames),
@@ -54,9 +59,19 @@ DeviceAffine::DeviceAffine(const Device& device, Precision precision, const Eige
   impl_ = std::make_unique<Impl>(device, precision, source, n_frames, max_block_frames);
   Impl& m = *impl_;
   with_cl_errors("preparing the affine frames on " + device.info().name, [&] {
-    m.kernel = cl::Kernel(device.impl().program("apply_affine_frames.cl", precision), "apply_affine_frames");
+    m.kernel = cl::Kernel(device.impl().program("apply_affine_frames.cl", precision,
+                                                "-DAFFINE_FRAMES_PER_ITEM=" + std::to_string(kFramesPerItem)),
+                          "apply_affine_frames");
   });
-  m.source = m.frames.upload(row_major(source));
+  // The source as dim columns spread over the values, columns[d][i * dim + c] = source(i, d), so the kernel reads
+  // every input as whole vectors in step with the output.
+  const Eigen::Index n = source.rows();
+  std::vector<double> columns(static_cast<std::size_t>(m.dim) * static_cast<std::size_t>(n * m.dim));
+  for (int d = 0; d < m.dim; ++d)
+    for (Eigen::Index i = 0; i < n; ++i)
+      for (int c = 0; c < m.dim; ++c)
+        columns[(static_cast<std::size_t>(d) * n + i) * m.dim + c] = source(i, d);
+  m.columns = m.frames.upload(columns);
   m.residual = m.frames.upload(row_major(residual));
   m.matrices = m.frames.allocate(static_cast<std::size_t>(m.dim * (m.dim + 1)) * m.frames.block_frames());
   m.ts = m.frames.allocate(static_cast<std::size_t>(m.frames.block_frames()));
@@ -81,7 +96,7 @@ double DeviceAffine::compute(int first, const std::vector<Eigen::MatrixXd>& matr
   m.frames.write(m.ts, ts);
   with_cl_errors("setting the affine kernel's arguments", [&] {
     int arg = 0;
-    m.kernel.setArg(arg++, m.source);
+    m.kernel.setArg(arg++, m.columns);
     m.kernel.setArg(arg++, m.residual);
     m.kernel.setArg(arg++, m.matrices);
     m.kernel.setArg(arg++, m.ts);
@@ -90,9 +105,51 @@ double DeviceAffine::compute(int first, const std::vector<Eigen::MatrixXd>& matr
     m.kernel.setArg(arg++, m.dim);
     m.kernel.setArg(arg++, count);
   });
-  return m.frames.launch(m.kernel, first, count);
+  const std::size_t chunks = static_cast<std::size_t>(m.frames.n_values() / m.frames.vector_width()) + 1;
+  const std::size_t tiles = static_cast<std::size_t>((count + kFramesPerItem - 1) / kFramesPerItem);
+  return m.frames.launch(m.kernel, first, count, cl::NDRange((chunks + 63) / 64 * 64, tiles));
 }
 
 void DeviceAffine::deliver(const FrameSink& sink) { impl_->frames.deliver(sink); }
+
+std::vector<double> uniform_ts(int n_frames) {
+  std::vector<double> ts(static_cast<std::size_t>(std::max(0, n_frames)));
+  for (int f = 0; f < n_frames; ++f) ts[f] = n_frames > 1 ? static_cast<double>(f) / (n_frames - 1) : 0.0;
+  return ts;
+}
+
+void affine(const Backend& backend, const AffinePlan& plan, const Eigen::MatrixXd& V0, const std::vector<double>& ts,
+            const FrameSink& sink) {
+  if (V0.cols() != plan.dim || V0.rows() != plan.E.rows())
+    throw Error(Exit::software, "affine: the source does not match the plan");
+  if (ts.empty()) throw Error(Exit::usage, "no frames to compute");
+  const int n_frames = static_cast<int>(ts.size());
+  const std::size_t frame_values = static_cast<std::size_t>(V0.size());
+  std::unique_ptr<DeviceAffine> device;
+  int block = static_cast<int>(std::max<std::size_t>(1, kMaxBlockBytes / (frame_values * sizeof(double))));
+  if (!backend.is_reference()) {
+    device = std::make_unique<DeviceAffine>(backend.device, backend.precision, V0, plan.E, n_frames);
+    block = device->block_frames();
+  }
+  for (int first = 0; first < n_frames; first += block) {
+    const int count = std::min(block, n_frames - first);
+    const std::vector<double> block_ts(ts.begin() + first, ts.begin() + first + count);
+    std::vector<Eigen::MatrixXd> matrices;
+    for (double t : block_ts) matrices.push_back(affine_frame_matrix(plan, t));
+    if (device) {
+      device->compute(first, matrices, block_ts);
+      device->deliver(sink);
+      continue;
+    }
+    const auto values = apply_affine_reference(V0, plan.E, matrices, block_ts);
+    FrameBlock b;
+    b.first_frame = first;
+    b.n_frames = count;
+    b.n_vertices = static_cast<int>(V0.rows());
+    b.dim = plan.dim;
+    b.f64 = values.data();
+    sink(b);
+  }
+}
 
 }  // namespace morphcl

@@ -6,7 +6,9 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 
+#include "morphcl/affine_frames.hpp"
 #include "morphcl/blend.hpp"
 #include "morphcl/builtin_shapes.hpp"
 #include "morphcl/io.hpp"
@@ -20,6 +22,7 @@ constexpr int kFrames = 24;
 struct Job {
   std::string name, what, output;
   BlendProblem problem;
+  std::shared_ptr<AffinePlan> affine;  ///< set for the affine jobs, which ignore `problem` but its frame count
 };
 
 void write_text(const std::string& path, const std::string& text) {
@@ -51,14 +54,14 @@ void run_demo(const Backend& backend, const std::string& dir, std::ostream& repo
 
   std::vector<Job> jobs;
   {
-    Job j{"linear", "sphere to bumpy copy, linear blend (eq. 4.1)", dir + "/linear", {}};
+    Job j{"linear", "sphere to bumpy copy, linear blend (eq. 4.1)", dir + "/linear", {}, {}};
     j.problem.shapes = {sphere.V, bumpy.V};
     j.problem.weights = two_shape_weights(kFrames);
     jobs.push_back(std::move(j));
   }
   {
     // A local morph: only the upper cap changes, fading in across the equator.
-    Job j{"local", "the same, only the upper cap (per-vertex transition state from mask.txt)", dir + "/local", {}};
+    Job j{"local", "the same, only the upper cap (per-vertex transition state from mask.txt)", dir + "/local", {}, {}};
     j.problem.shapes = {sphere.V, bumpy.V};
     j.problem.weights = two_shape_weights(kFrames);
     j.problem.mask.resize(sphere.n_vertices());
@@ -74,7 +77,7 @@ void run_demo(const Backend& backend, const std::string& dir, std::ostream& repo
   }
   {
     // Three shapes around a closed loop: sphere -> bumpy -> squashed -> sphere.
-    Job j{"three-way", "sphere, bumpy and squashed copies, 3-way blend along weights.txt", dir + "/three-way.npy", {}};
+    Job j{"three-way", "sphere, bumpy and squashed copies, 3-way blend along weights.txt", dir + "/three-way.npy", {}, {}};
     j.problem.shapes = {sphere.V, bumpy.V, squashed.V};
     const int n = 3 * kFrames;
     j.problem.weights.resize(n, 3);
@@ -95,11 +98,32 @@ void run_demo(const Backend& backend, const std::string& dir, std::ostream& repo
     write_text(dir + "/three-way-weights.txt", weights_text);
   }
 
+  {
+    // Turned by 150 degrees: the polar decomposition keeps the volume, the linear path shrinks it mid-way.
+    const Shape turned = bumpy_copy(sphere, 150.0 * 3.14159265358979323846 / 180.0);
+    for (const auto& [name, decomposition] : {std::pair<const char*, Decomposition>{"affine", Decomposition::polar},
+                                              std::pair<const char*, Decomposition>{"affine-linear", Decomposition::linear}}) {
+      AffineOptions options;
+      options.decomposition = decomposition;
+      Job j{name,
+            decomposition == Decomposition::polar ? "sphere to a copy turned by 150 degrees, polar (eq. 4.5)"
+                                                  : "the same with A(t) = (1-t) I + t A, for comparison",
+            dir + "/" + name,
+            {},
+            {}};
+      j.problem.weights = two_shape_weights(kFrames);
+      j.affine = std::make_shared<AffinePlan>(make_affine_plan(sphere.V, turned.V, options));
+      jobs.push_back(std::move(j));
+    }
+  }
+
   for (const Job& job : jobs) {
     const auto start = std::chrono::steady_clock::now();
     const OutputSpec spec = make_output_spec(job.output, "", "frame", sphere, job.problem.n_frames());
     FrameWriter writer(spec, sphere, job.problem.n_frames());
-    blend(backend, job.problem, [&](const FrameBlock& block) { writer.write(block); });
+    const FrameSink sink = [&](const FrameBlock& block) { writer.write(block); };
+    if (job.affine) affine(backend, *job.affine, sphere.V, uniform_ts(job.problem.n_frames()), sink);
+    else blend(backend, job.problem, sink);
     const auto paths = writer.finish();
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     char line[512];

@@ -1,15 +1,18 @@
 // The morphcl command line.
 #include <CLI/CLI.hpp>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
 
+#include "morphcl/affine_frames.hpp"
 #include "morphcl/backend.hpp"
 #include "morphcl/blend.hpp"
 #include "morphcl/check.hpp"
 #include "morphcl/demo.hpp"
 #include "morphcl/io.hpp"
+#include "figure.hpp"
 
 namespace {
 
@@ -46,18 +49,63 @@ int run_devices() {
   return 0;
 }
 
-struct LinearArgs {
-  std::vector<std::string> inputs;
-  int n_frames = 0;
-  std::string weights, mask, output = "morphcl-out", format;
+struct OutputArgs {
+  std::string output = "morphcl-out", format;
   bool check = false;
 };
 
-int run_linear(const LinearArgs& args, const Common& common) {
-  std::vector<Shape> shapes;
-  for (const auto& path : args.inputs) shapes.push_back(read_shape(path));
-  check_correspondence(shapes);
+void add_output(CLI::App& app, OutputArgs& out) {
+  app.add_option("-o,--output", out.output,
+                 "a folder, a pattern (name.%04d.obj), name.obj (-> name.0001.obj ...) or name.npy");
+  app.add_option("--format", out.format, "obj, ply, off, txt or npy (default: from -o, else the input's)");
+  app.add_flag("--check", out.check, "compare with the Eigen reference; exit 70 past the tolerance");
+}
 
+using Reference = std::function<std::vector<double>(int first, int count)>;
+
+// Writes the frames `produce` hands to its sink; with --check compares every block with `reference`.
+int write_frames(const Backend& backend, const Shape& topology, int n_frames, const OutputArgs& args,
+                 const Common& common, const std::function<void(const FrameSink&)>& produce, const Reference& reference) {
+  const OutputSpec spec = make_output_spec(args.output, args.format, "frame", topology, n_frames);
+  FrameWriter writer(spec, topology, n_frames);
+  Discrepancy discrepancy;
+  const auto start = std::chrono::steady_clock::now();
+  produce([&](const FrameBlock& block) {
+    writer.write(block);
+    if (args.check) discrepancy.merge(compare(block, reference(block.first_frame, block.n_frames).data()));
+  });
+  const auto paths = writer.finish();
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  for (const auto& p : paths) std::printf("%s\n", p.c_str());
+  if (!common.quiet)
+    std::fprintf(stderr, "morphcl: %d frames of %d vertices on %s in %.3f s\n", n_frames, topology.n_vertices(),
+                 backend.describe().c_str(), seconds);
+  if (args.check) {
+    const double tol = backend.is_reference() ? kDoubleTolerance : tolerance(backend.precision);
+    const bool ok = discrepancy.within(tol);
+    std::fprintf(stderr, "morphcl: check against the reference: %s; tolerance %.1e: %s\n",
+                 discrepancy.describe().c_str(), tol, ok ? "ok" : "FAILED");
+    if (!ok) return static_cast<int>(Exit::software);
+  }
+  return 0;
+}
+
+std::vector<Shape> read_corresponding(const std::vector<std::string>& inputs) {
+  std::vector<Shape> shapes;
+  for (const auto& path : inputs) shapes.push_back(read_shape(path));
+  check_correspondence(shapes);
+  return shapes;
+}
+
+struct LinearArgs {
+  std::vector<std::string> inputs;
+  int n_frames = 0;
+  std::string weights, mask;
+  OutputArgs out;
+};
+
+int run_linear(const LinearArgs& args, const Common& common) {
+  const auto shapes = read_corresponding(args.inputs);
   BlendProblem problem;
   for (const auto& s : shapes) problem.shapes.push_back(s.V);
   if (!args.weights.empty()) {
@@ -82,34 +130,57 @@ int run_linear(const LinearArgs& args, const Common& common) {
   validate(problem);
 
   const Backend backend = open_backend(common);
-  const int n_frames = problem.n_frames();
-  const OutputSpec spec = make_output_spec(args.output, args.format, "frame", shapes[0], n_frames);
-  FrameWriter writer(spec, shapes[0], n_frames);
-  Discrepancy discrepancy;
-  const auto start = std::chrono::steady_clock::now();
-  blend(backend, problem, [&](const FrameBlock& block) {
-    writer.write(block);
-    if (args.check) discrepancy.merge(compare(block, blend_reference(problem, block.first_frame, block.n_frames).data()));
-  });
-  const auto paths = writer.finish();
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  for (const auto& p : paths) std::printf("%s\n", p.c_str());
-  if (!common.quiet)
-    std::fprintf(stderr, "morphcl: %d frames of %d vertices on %s in %.3f s\n", n_frames, shapes[0].n_vertices(),
-                 backend.describe().c_str(), seconds);
-  if (args.check) {
-    const double tol = backend.is_reference() ? kDoubleTolerance : tolerance(backend.precision);
-    const bool ok = discrepancy.within(tol);
-    std::fprintf(stderr, "morphcl: check against the reference: %s; tolerance %.1e: %s\n",
-                 discrepancy.describe().c_str(), tol, ok ? "ok" : "FAILED");
-    if (!ok) return static_cast<int>(Exit::software);
+  return write_frames(
+      backend, shapes[0], problem.n_frames(), args.out, common,
+      [&](const FrameSink& sink) { blend(backend, problem, sink); },
+      [&](int first, int count) { return blend_reference(problem, first, count); });
+}
+
+struct AffineArgs {
+  std::vector<std::string> inputs;
+  int n_frames = 0;
+  std::string fit = "svd", decomposition = "polar", reflections = "refuse";
+  int turns = 0;
+  OutputArgs out;
+};
+
+int run_affine(const AffineArgs& args, const Common& common) {
+  const auto shapes = read_corresponding(args.inputs);
+  AffineOptions options;
+  options.fit = args.fit == "normal" ? FitMethod::normal_equations : FitMethod::svd;
+  options.decomposition = args.decomposition == "svd"      ? Decomposition::svd
+                          : args.decomposition == "linear" ? Decomposition::linear
+                                                           : Decomposition::polar;
+  options.reflections = args.reflections == "flip" ? ReflectionPolicy::flip_smallest : ReflectionPolicy::refuse;
+  options.turns = args.turns;
+  const AffinePlan plan = make_affine_plan(shapes[0].V, shapes[1].V, options);
+  const auto ts = uniform_ts(args.n_frames);
+  const Backend backend = open_backend(common);
+  if (!common.quiet) {
+    std::fprintf(stderr, "morphcl: affine map of rank %d, rotation %.6g degrees%s\n", plan.rank,
+                 rotation_angle(plan.decomposition == Decomposition::svd ? plan.Ra : plan.R, plan.turns) * 180 / 3.14159265358979323846,
+                 plan.flipped ? " (a reflection, flipped along the smallest singular direction)" : "");
   }
-  return 0;
+  return write_frames(
+      backend, shapes[0], args.n_frames, args.out, common,
+      [&](const FrameSink& sink) { affine(backend, plan, shapes[0].V, ts, sink); },
+      [&](int first, int count) {
+        return affine_frames_reference(plan, shapes[0].V, std::vector<double>(ts.begin() + first, ts.begin() + first + count));
+      });
 }
 
 int run_demo_command(const std::string& dir, const Common& common) {
   const Backend backend = open_backend(common);
   run_demo(backend, dir, std::cout);
+  const auto figure = write_triangle_figure(dir + "/figure-4-4");
+  std::cout << "  figure     the chapter's Figure 4.4 (one triangle, four interpolations)\n             -> " << figure[0]
+            << ", " << figure[1] << "\n";
+  return 0;
+}
+
+int run_figure(const std::string& name, const std::string& stem) {
+  if (name != "triangle") throw Error(Exit::usage, "unknown figure '" + name + "' (known: triangle)");
+  for (const auto& path : write_triangle_figure(stem)) std::printf("%s\n", path.c_str());
   return 0;
 }
 
@@ -137,11 +208,34 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 100000000));
   linear->add_option("--weights", linear_args.weights, "weights file: one row per frame, one column per shape");
   linear->add_option("--mask", linear_args.mask, "per-vertex transition factors in [0, 1], one per line");
-  linear->add_option("-o,--output", linear_args.output,
-                     "a folder, a pattern (name.%04d.obj), name.obj (-> name.0001.obj ...) or name.npy");
-  linear->add_option("--format", linear_args.format, "obj, ply, off, txt or npy (default: from -o, else the input's)");
-  linear->add_flag("--check", linear_args.check, "compare with the Eigen reference; exit 70 past the tolerance");
+  add_output(*linear, linear_args.out);
   add_common(*linear, common);
+
+  AffineArgs affine_args;
+  auto* affine_cmd = app.add_subcommand("affine", "orientation-aware interpolation: A(t) = R^t ((1-t) I + t S) (eq. 4.5)");
+  affine_cmd->add_option("shapes", affine_args.inputs, "source and target: .obj .off .ply (meshes), .txt .xy (polygons)")
+      ->required()
+      ->expected(2);
+  affine_cmd->add_option("-n,--frames", affine_args.n_frames, "number of frames: t = i/(N-1)")
+      ->required()
+      ->check(CLI::Range(1, 100000000));
+  affine_cmd->add_option("--decomposition", affine_args.decomposition,
+                         "polar (eq. 4.5, default), svd (R_a^t ((1-t) I + t D) R_b^t) or linear ((1-t) I + t A)")
+      ->check(CLI::IsMember({"polar", "svd", "linear"}));
+  affine_cmd->add_option("--fit", affine_args.fit, "svd (default: handles flat and collinear shapes) or normal")
+      ->check(CLI::IsMember({"svd", "normal"}));
+  affine_cmd->add_option("--turns", affine_args.turns, "extra full turns of the rotation (0: the short way round)")
+      ->check(CLI::Range(-1000, 1000));
+  affine_cmd->add_option("--reflections", affine_args.reflections,
+                         "refuse (default) mirror-image shapes, or flip the smallest singular direction")
+      ->check(CLI::IsMember({"refuse", "flip"}));
+  add_output(*affine_cmd, affine_args.out);
+  add_common(*affine_cmd, common);
+
+  std::string figure_name, figure_stem = "figure-4-4";
+  auto* figure = app.add_subcommand("figure", "draw a figure of the chapter as SVG and PNG");
+  figure->add_option("name", figure_name, "triangle: Figure 4.4, one triangle by four interpolations")->required();
+  figure->add_option("-o,--output", figure_stem, "output name without extension (writes NAME.svg and NAME.png)");
 
   try {
     app.parse(argc, argv);
@@ -160,6 +254,8 @@ int main(int argc, char** argv) {
     if (*devices) return run_devices();
     if (*demo) return run_demo_command(demo_dir, common);
     if (*linear) return run_linear(linear_args, common);
+    if (*affine_cmd) return run_affine(affine_args, common);
+    if (*figure) return run_figure(figure_name, figure_stem);
   } catch (const Error& e) {
     std::fprintf(stderr, "morphcl: error: %s\n", e.what());
     return e.exit_code();

@@ -3,30 +3,66 @@
 #include "common.clh"
 #endif
 
-// Frame f of the block, value j (vertex i = j / dim, coordinate c = j % dim):
-//   out[f][j] = sum_d M_f[c][d] * source[i][d] + M_f[c][dim] + t_f * residual[j]
-// where M_f = [A(t_f) | c(t_f) - A(t_f) c0] is dim by (dim + 1), row-major, and residual is the non-affine
-// remainder E = V1 - (A V0 + translation), so t = 1 lands on the target exactly.
-// As in blend_frames, a work-item owns one value and walks the frames.
-//   source    n_values (#V by dim)
+// Frames per work-item; the host sets it with -DAFFINE_FRAMES_PER_ITEM.
+#ifndef AFFINE_FRAMES_PER_ITEM
+#define AFFINE_FRAMES_PER_ITEM 8
+#endif
+
+// Value j of frame f (vertex i = j / dim, coordinate c = j % dim):
+//   out[f][j] = sum_d M_f[c][d] * v0[i][d] + M_f[c][dim] + t_f * residual[j]
+// where M_f = [A(t_f) | c(t_f) - A(t_f) c0] is dim by (dim + 1), row-major, and the residual is the non-affine
+// remainder, so t = 1 lands on the target exactly. The source comes as dim columns spread over the values,
+// columns[d][j] = v0[j / dim][d], so that 64 consecutive bytes of output need 64 consecutive bytes of each input.
+//   columns   dim by n_values
 //   residual  n_values
 //   matrices  n_frames by dim by (dim + 1)
 //   ts        n_frames
 //   out       n_frames by n_values
-__kernel void apply_affine_frames(__global const real* restrict source, __global const real* restrict residual,
+inline real affine_value(__global const real* columns, __global const real* residual, __global const real* m,
+                         real t, int n_values, int dim, int j) {
+  const int c = j % dim;
+  real acc = m[c * (dim + 1) + dim] + t * residual[j];
+  for (int d = 0; d < dim; ++d) acc += m[c * (dim + 1) + d] * columns[(size_t)d * (size_t)n_values + (size_t)j];
+  return acc;
+}
+
+// Entry (row, col) of M for each lane, whose rows are the lanes' coordinates.
+inline realv lane_entries(__global const real* m, intv row, int dim, int col) {
+  const int stride = dim + 1;
+  realv v = (realv)(m[col]);
+  v = select(v, (realv)(m[stride + col]), row == (intv)1);
+  if (dim == 3) v = select(v, (realv)(m[2 * stride + col]), row == (intv)2);
+  return v;
+}
+
+// As blend_frames: work-item (q, tile) writes the q-th 64-byte-aligned vector of each frame of its tile, and the
+// work-item just past the last whole vector writes the frame's unaligned head and tail value by value.
+// Global size: (at least n_values / REALV_WIDTH + 1, ceil(n_frames / AFFINE_FRAMES_PER_ITEM)).
+__kernel void apply_affine_frames(__global const real* restrict columns, __global const real* restrict residual,
                                   __global const real* restrict matrices, __global const real* restrict ts,
                                   __global real* restrict out, const int n_values, const int dim,
                                   const int n_frames) {
-  const int j = (int)get_global_id(0);
-  if (j >= n_values) return;
-  const int c = j % dim;
-  __global const real* v = source + (j - c);
-  const real e = residual[j];
-  const int row = dim + 1;
-  for (int f = 0; f < n_frames; ++f) {
-    __global const real* m = matrices + ((size_t)f * (size_t)dim + (size_t)c) * (size_t)row;
-    real acc = m[dim] + ts[f] * e;
-    for (int d = 0; d < dim; ++d) acc += m[d] * v[d];
-    out[(size_t)f * (size_t)n_values + (size_t)j] = acc;
+  const int q = (int)get_global_id(0);
+  if (q > n_values / REALV_WIDTH) return;
+  const int f0 = (int)get_global_id(1) * AFFINE_FRAMES_PER_ITEM;
+  const int f1 = min(f0 + AFFINE_FRAMES_PER_ITEM, n_frames);
+  for (int f = f0; f < f1; ++f) {
+    __global const real* m = matrices + (size_t)f * (size_t)(dim * (dim + 1));
+    const real t = ts[f];
+    const size_t start = (size_t)f * (size_t)n_values;
+    const int pad = min(aligned_offset(start), n_values);
+    const int n_whole = (n_values - pad) / REALV_WIDTH;
+    if (q < n_whole) {
+      const int j = pad + q * REALV_WIDTH;
+      const intv row = (REALV_LANES + (intv)j) % (intv)dim;
+      realv acc = lane_entries(m, row, dim, dim) + t * vload_realv(0, residual + j);
+      for (int d = 0; d < dim; ++d)
+        acc += lane_entries(m, row, dim, d) * vload_realv(0, columns + (size_t)d * (size_t)n_values + j);
+      store_realv_streaming(acc, out + start + j);
+    } else if (q == n_whole) {
+      for (int j = 0; j < pad; ++j) out[start + j] = affine_value(columns, residual, m, t, n_values, dim, j);
+      for (int j = pad + n_whole * REALV_WIDTH; j < n_values; ++j)
+        out[start + j] = affine_value(columns, residual, m, t, n_values, dim, j);
+    }
   }
 }

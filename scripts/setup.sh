@@ -7,6 +7,7 @@ cd "$(dirname "$0")/.."
 packages=(
   g++ cmake ninja-build pkg-config git ca-certificates
   ocl-icd-opencl-dev opencl-clhpp-headers pocl-opencl-icd clinfo
+  libcairo2-dev fonts-dejavu-core
   libeigen3-dev catch2 libbenchmark-dev libtinyobjloader-dev libcli11-dev
   python3 python3-numpy
 )

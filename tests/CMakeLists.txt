@@ -7,13 +7,16 @@ target_link_libraries(morphcl_catch_main PUBLIC Catch2::Catch2)
 
 # Tests that need no OpenCL device: I/O, the Eigen reference, error handling. These also run sanitized.
 add_executable(morphcl_tests_host
+  test_affine_math.cpp
   test_io.cpp
   test_blend_reference.cpp
 )
 target_compile_options(morphcl_tests_host PRIVATE ${MORPHCL_WARNINGS})
 target_compile_definitions(morphcl_tests_host PRIVATE MORPHCL_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
 target_link_libraries(morphcl_tests_host PRIVATE morphcl morphcl_catch_main)
-catch_discover_tests(morphcl_tests_host PROPERTIES LABELS host)
+# Debian's python3-numpy lives in the system interpreter, which another python3 on the PATH may shadow.
+find_program(MORPHCL_NUMPY_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+catch_discover_tests(morphcl_tests_host PROPERTIES LABELS host ENVIRONMENT "MORPHCL_PYTHON=${MORPHCL_NUMPY_PYTHON}")
 
 if(MORPHCL_OPENCL_TESTS)
   add_executable(morphcl_tests_cl

@@ -4,6 +4,7 @@
 #include <memory>
 #include <vector>
 
+#include "affine_math.hpp"
 #include "backend.hpp"
 #include "frames.hpp"
 
@@ -36,5 +37,14 @@ class DeviceAffine {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+/// n_frames transition parameters t_f = f / (n_frames - 1); one frame has t = 0.
+std::vector<double> uniform_ts(int n_frames);
+
+/// Every frame of an affine morph (one per t in ts) on `backend`, block by block, in order: the host makes
+/// affine_frame_matrix(plan, t) per frame, the device (or apply_affine_reference) applies it to every vertex.
+///   @param[in] V0  #V by dim, the source the plan was made from
+void affine(const Backend& backend, const AffinePlan& plan, const Eigen::MatrixXd& V0, const std::vector<double>& ts,
+            const FrameSink& sink);
 
 }  // namespace morphcl
