@@ -73,3 +73,29 @@ TEST_CASE("affine frames: the identity at t = 0 reproduces the source exactly", 
     });
   }
 }
+
+TEST_CASE("affine frames: the method on the device matches the plan's reference", "[kernel][affine]") {
+  const unsigned seed = test_seed(23);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  for (int dim : {2, 3})
+    for (int n_vertices : {4, 93, 100003})
+      for (int n_frames : {1, 3, 17}) {
+        const Eigen::MatrixXd V0 = random_matrix(rng, n_vertices, dim, -5, 5);
+        // A turned, stretched and sheared copy with some non-affine noise.
+        const Eigen::MatrixXd M = random_matrix(rng, dim, dim, -1, 1) + 2 * Eigen::MatrixXd::Identity(dim, dim);
+        const Eigen::MatrixXd V1 = V0 * M.transpose() + random_matrix(rng, n_vertices, dim, -0.1, 0.1);
+        AffineOptions options;
+        options.reflections = ReflectionPolicy::flip_smallest;
+        const AffinePlan plan = make_affine_plan(V0, V1, options);
+        const auto ts = uniform_ts(n_frames);
+        const auto reference = affine_frames_reference(plan, V0, ts);
+        Discrepancy d;
+        affine(Backend{test_device(), Precision::f32}, plan, V0, ts, [&](const FrameBlock& block) {
+          d.merge(compare(block, reference.data() + block.values_per_frame() * block.first_frame));
+        });
+        INFO("dim " << dim << ", V " << n_vertices << ", F " << n_frames << ": " << d.describe());
+        CHECK(d.compared == static_cast<long long>(n_vertices) * n_frames * dim);
+        CHECK(d.within(kFloatTolerance * 4));
+      }
+}

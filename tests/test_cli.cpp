@@ -177,3 +177,71 @@ TEST_CASE("cli: bad input gets the file, the line and a sysexits code", "[cli]")
   CHECK_FALSE(fs::exists(dir / "out"));
   fs::remove_all(dir);
 }
+
+TEST_CASE("cli: affine turns two squares rotated by 180 degrees without collapsing them", "[cli][affine]") {
+  const fs::path dir = fresh_dir("affine");
+  std::ofstream(dir / "a.txt") << "# a square\n0 0\n1 0\n1 1\n0 1\n";
+  std::ofstream(dir / "b.txt") << "3 2\n2 2\n2 1\n3 1\n";  // the same square turned by 180 degrees and moved
+  const Run r = run("affine " + q(dir / "a.txt") + " " + q(dir / "b.txt") + " -n 17 --check -o " + q(dir / "out"));
+  INFO(r.output);
+  REQUIRE(r.code == 0);
+  CHECK(r.output.find(": ok") != std::string::npos);
+  CHECK(r.output.find("rotation 180 degrees") != std::string::npos);
+  // The middle frame keeps the square's area (1), where a linear blend has area 0.
+  std::ifstream middle(dir / "out" / "frame.0009.txt");
+  std::vector<double> xy;
+  for (double v; middle >> v;) xy.push_back(v);
+  REQUIRE(xy.size() == 8);
+  double area = 0;
+  for (int i = 0; i < 4; ++i) area += xy[2 * i] * xy[2 * ((i + 1) % 4) + 1] - xy[2 * ((i + 1) % 4)] * xy[2 * i + 1];
+  CHECK(std::abs(area / 2) == Approx(1.0).epsilon(1e-5));
+  {
+    const Run linear = run("affine " + q(dir / "a.txt") + " " + q(dir / "b.txt") + " -n 3 --decomposition linear -o " +
+                           q(dir / "lin.npy"));
+    CHECK(linear.code == 0);
+  }
+  // Mirror images are refused unless asked for.
+  std::ofstream(dir / "mirror.txt") << "0 0\n-1 0\n-1 1\n0 1\n";
+  const Run mirrored = run("affine " + q(dir / "a.txt") + " " + q(dir / "mirror.txt") + " -n 3 -o " + q(dir / "m"));
+  INFO(mirrored.output);
+  CHECK(mirrored.code == 65);
+  CHECK(mirrored.output.find("mirror") != std::string::npos);
+  CHECK(run("affine " + q(dir / "a.txt") + " " + q(dir / "mirror.txt") + " -n 3 --reflections flip -o " + q(dir / "m"))
+            .code == 0);
+  CHECK(run("affine " + q(dir / "a.txt") + " -n 3 -o " + q(dir / "x")).code == 64);
+  CHECK(run("affine " + q(dir / "a.txt") + " " + q(dir / "b.txt") + " -n 3 --decomposition qr -o " + q(dir / "x")).code == 64);
+  fs::remove_all(dir);
+}
+
+TEST_CASE("cli: affine meshes with every decomposition pass --check", "[cli][affine]") {
+  const fs::path dir = fresh_dir("affine-mesh");
+  const Shape sphere = icosphere(2);
+  write_obj(dir / "a.obj", sphere);
+  write_obj(dir / "b.obj", bumpy_copy(sphere, 2.5));
+  for (const std::string d : {"polar", "svd", "linear"}) {
+    const Run r = run("affine " + q(dir / "a.obj") + " " + q(dir / "b.obj") + " -n 17 --check --decomposition " + d +
+                      " -o " + q(dir / d));
+    INFO(d << "\n" << r.output);
+    CHECK(r.code == 0);
+    CHECK(fs::exists(dir / d / "frame.0017.obj"));
+  }
+  fs::remove_all(dir);
+}
+
+TEST_CASE("cli: figure triangle writes an SVG and a PNG", "[cli][affine]") {
+  const fs::path dir = fresh_dir("figure");
+  const Run r = run("figure triangle -o " + q(dir / "fig"));
+  INFO(r.output);
+  REQUIRE(r.code == 0);
+  std::ifstream png(dir / "fig.png", std::ios::binary);
+  char magic[8] = {};
+  png.read(magic, 8);
+  CHECK(std::string(magic + 1, 3) == "PNG");
+  std::ifstream svg(dir / "fig.svg");
+  std::stringstream text;
+  text << svg.rdbuf();
+  CHECK(text.str().find("<svg") != std::string::npos);
+  CHECK_FALSE(fs::exists(dir / "fig.png.part"));
+  CHECK(run("figure square -o " + q(dir / "x")).code == 64);
+  fs::remove_all(dir);
+}
