@@ -34,6 +34,7 @@ set(MORPHCL_KERNELS
   kernels/common.clh
   kernels/apply_affine_frames.cl
   kernels/blend_frames.cl
+  kernels/fill_values.cl
 )
 set(MORPHCL_KERNEL_CPP ${CMAKE_CURRENT_BINARY_DIR}/generated/kernel_sources.cpp)
 string(REPLACE ";" "|" MORPHCL_KERNEL_LIST "${MORPHCL_KERNELS}")

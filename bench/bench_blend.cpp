@@ -90,9 +90,13 @@ void set_counters(benchmark::State& state, const BlendProblem& p, std::size_t re
   state.counters["bytes_read_per_second"] = Counter(read, Counter::kIsIterationInvariantRate);
   state.counters["frames_per_second"] = Counter(p.n_frames(), Counter::kIsIterationInvariantRate);
   state.counters["fill_bytes_per_second"] = Counter(fill);
-  if (timed_seconds > 0)
-    state.counters["fraction_of_fill"] =
-        Counter(written * static_cast<double>(state.iterations()) / timed_seconds / fill);
+  if (timed_seconds > 0) {
+    const double rate = written * static_cast<double>(state.iterations()) / timed_seconds;
+    state.counters["fraction_of_fill"] = Counter(rate / fill);
+    // Against what the device itself writes when it only writes: the ceiling of any kernel on it.
+    const double device_fill = morphcl::bench::device_fill_bandwidth();
+    if (device_fill > 0) state.counters["fraction_of_device_fill"] = Counter(rate / device_fill);
+  }
 }
 
 /// All frames of the problem, a block of at most block_frames() at a time (a 1M-vertex block holds only 22
@@ -192,6 +196,17 @@ void run_fill(benchmark::State& state, Store store) {
 
 void BM_fill_bandwidth(benchmark::State& state) { run_fill(state, Store::cached); }
 
+// The device's write ceiling (kernels/fill_values.cl), as the frame kernels' fraction_of_device_fill uses it.
+void BM_fill_device(benchmark::State& state) {
+  const double rate = morphcl::bench::device_fill_bandwidth();
+  if (rate <= 0) {
+    state.SkipWithError("no OpenCL device");
+    return;
+  }
+  for (auto _ : state) state.SetIterationTime(static_cast<double>(morphcl::bench::FillBuffer::kBytes) / rate);
+  state.counters["bytes_per_second"] = benchmark::Counter(rate);
+}
+
 void BM_fill_bandwidth_streaming(benchmark::State& state) {
   if (!morphcl::bench::has_streaming_stores()) {
     state.SkipWithError("no streaming stores in this build");
@@ -208,6 +223,7 @@ void blend_sizes(benchmark::internal::Benchmark* b) {
 }  // namespace
 
 BENCHMARK(BM_fill_bandwidth)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_fill_device)->UseManualTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_fill_bandwidth_streaming)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_blend_device)->Apply(blend_sizes)->UseManualTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_blend_device_per_vertex)->Args({100'000, 64, 2})->UseManualTime()->Unit(benchmark::kMillisecond);

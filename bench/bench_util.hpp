@@ -17,6 +17,7 @@
 #include <emmintrin.h>
 #endif
 
+#include "cl_runtime.hpp"
 #include "morphcl/device.hpp"
 
 namespace morphcl::bench {
@@ -127,6 +128,34 @@ inline double fill_bandwidth() {
       for (const int threads : {1, 2}) best = std::max(best, fill_rate(threads, store, 7));
     }
     return best;
+  }();
+  return rate;
+}
+
+/// The device's own write ceiling in bytes per second, measured once: kernels/fill_values.cl over 256 MiB of
+/// floats, the median of 7 event-timed launches after one warm-up; 0 when there is no device.
+inline double device_fill_bandwidth() {
+  static const double rate = [] {
+    const auto& device = bench_device();
+    if (!device) return 0.0;
+    auto& cl = device->impl();
+    const int n_values = static_cast<int>(FillBuffer::kValues);
+    cl::Buffer out(cl.context, CL_MEM_WRITE_ONLY | CL_MEM_ALLOC_HOST_PTR, FillBuffer::kBytes);
+    cl::Kernel kernel(cl.program("fill_values.cl", Precision::f32), "fill_values");
+    kernel.setArg(0, out);
+    kernel.setArg(1, n_values);
+    const std::size_t items = static_cast<std::size_t>(n_values / 16 + 1);
+    std::vector<double> seconds;
+    for (int r = 0; r < 8; ++r) {
+      kernel.setArg(2, static_cast<float>(r));
+      cl::Event done;
+      cl.queue.enqueueNDRangeKernel(kernel, cl::NullRange, cl::NDRange((items + 63) / 64 * 64), cl::NullRange, nullptr,
+                                    &done);
+      done.wait();
+      if (r > 0) seconds.push_back(event_seconds(done));
+    }
+    std::nth_element(seconds.begin(), seconds.begin() + 3, seconds.end());
+    return static_cast<double>(FillBuffer::kBytes) / seconds[3];
   }();
   return rate;
 }
