@@ -35,6 +35,7 @@ set(MORPHCL_KERNELS
   kernels/apply_affine_frames.cl
   kernels/blend_frames.cl
   kernels/fill_values.cl
+  kernels/intrinsic_frames.cl
 )
 set(MORPHCL_KERNEL_CPP ${CMAKE_CURRENT_BINARY_DIR}/generated/kernel_sources.cpp)
 string(REPLACE ";" "|" MORPHCL_KERNEL_LIST "${MORPHCL_KERNELS}")
@@ -58,6 +59,8 @@ add_library(morphcl STATIC
   host/demo.cpp
   host/device_frames.cpp
   host/device.cpp
+  host/intrinsic.cpp
+  host/intrinsic_plan.cpp
   host/io_read.cpp
   host/io_write.cpp
   ${MORPHCL_KERNEL_CPP}

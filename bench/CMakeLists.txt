@@ -5,3 +5,8 @@ find_package(Threads REQUIRED)
 add_executable(morphcl_bench_blend bench_blend.cpp)
 target_compile_options(morphcl_bench_blend PRIVATE ${MORPHCL_WARNINGS})
 target_link_libraries(morphcl_bench_blend PRIVATE morphcl benchmark::benchmark Threads::Threads)
+
+# Throughput of the affine kernel against the Eigen reference and the fill bandwidth, and the plan's host cost.
+add_executable(morphcl_bench_affine bench_affine.cpp)
+target_compile_options(morphcl_bench_affine PRIVATE ${MORPHCL_WARNINGS})
+target_link_libraries(morphcl_bench_affine PRIVATE morphcl benchmark::benchmark Threads::Threads)

@@ -46,7 +46,7 @@ struct DeviceAffine::Impl {
   DeviceFrames frames;
   int dim;
   cl::Kernel kernel;
-  cl::Buffer columns, residual, matrices, ts;
+  cl::Buffer columns, residual, matrices, coefficients, ts;
 
   Impl(const Device& device, Precision precision, const Eigen::MatrixXd& s, int n_frames, int max_block_frames)
       : frames(device, precision, static_cast<int>(s.rows()), static_cast<int>(s.cols()), n_frames, max_block_frames),
@@ -60,7 +60,8 @@ DeviceAffine::DeviceAffine(const Device& device, Precision precision, const Eige
   Impl& m = *impl_;
   with_cl_errors("preparing the affine frames on " + device.info().name, [&] {
     m.kernel = cl::Kernel(device.impl().program("apply_affine_frames.cl", precision,
-                                                "-DAFFINE_FRAMES_PER_ITEM=" + std::to_string(kFramesPerItem)),
+                                                "-DAFFINE_FRAMES_PER_ITEM=" + std::to_string(kFramesPerItem) +
+                                                    " -DAFFINE_DIM=" + std::to_string(m.dim)),
                           "apply_affine_frames");
   });
   // The source as dim columns spread over the values, columns[d][i * dim + c] = source(i, d), so the kernel reads
@@ -74,6 +75,8 @@ DeviceAffine::DeviceAffine(const Device& device, Precision precision, const Eige
   m.columns = m.frames.upload(columns);
   m.residual = m.frames.upload(row_major(residual));
   m.matrices = m.frames.allocate(static_cast<std::size_t>(m.dim * (m.dim + 1)) * m.frames.block_frames());
+  m.coefficients = m.frames.allocate(static_cast<std::size_t>(m.dim * m.dim * (m.dim + 1) * m.frames.vector_width()) *
+                                     m.frames.block_frames());
   m.ts = m.frames.allocate(static_cast<std::size_t>(m.frames.block_frames()));
 }
 
@@ -93,16 +96,25 @@ double DeviceAffine::compute(int first, const std::vector<Eigen::MatrixXd>& matr
     packed.insert(packed.end(), rows.begin(), rows.end());
   }
   m.frames.write(m.matrices, packed);
+  // Each matrix entry per lane, for each phase p = j % dim of a vector starting at value j (see the kernel).
+  const int width = m.frames.vector_width();
+  std::vector<double> lanes;
+  lanes.reserve(static_cast<std::size_t>(count * m.dim * (m.dim + 1) * width));
+  for (const auto& matrix : matrices)
+    for (int phase = 0; phase < m.dim; ++phase)
+      for (int entry = 0; entry <= m.dim; ++entry)
+        for (int lane = 0; lane < width; ++lane) lanes.push_back(matrix((phase + lane) % m.dim, entry));
+  m.frames.write(m.coefficients, lanes);
   m.frames.write(m.ts, ts);
   with_cl_errors("setting the affine kernel's arguments", [&] {
     int arg = 0;
     m.kernel.setArg(arg++, m.columns);
     m.kernel.setArg(arg++, m.residual);
     m.kernel.setArg(arg++, m.matrices);
+    m.kernel.setArg(arg++, m.coefficients);
     m.kernel.setArg(arg++, m.ts);
     m.kernel.setArg(arg++, m.frames.out());
     m.kernel.setArg(arg++, m.frames.n_values());
-    m.kernel.setArg(arg++, m.dim);
     m.kernel.setArg(arg++, count);
   });
   const std::size_t chunks = static_cast<std::size_t>(m.frames.n_values() / m.frames.vector_width()) + 1;

@@ -74,4 +74,35 @@ Shape squashed_copy(const Shape& sphere) {
   return out;
 }
 
+Shape bent_arm(double bend, int segments) {
+  const double width = 0.12;
+  // The heading turns smoothly over the middle 40% of the centreline; its radius of curvature, at least
+  // 0.4 / (1.5 bend), stays above half the width for bends up to 180 degrees, so the outline never crosses itself.
+  std::vector<Eigen::Vector2d> centre, normal;
+  Eigen::Vector2d c(0, 0);
+  const double step = 1.0 / segments;
+  for (int k = 0; k <= segments; ++k) {
+    const double s = k * step;
+    const double x = std::min(1.0, std::max(0.0, (s - 0.3) / 0.4));
+    const double heading = bend * x * x * (3 - 2 * x);
+    if (k > 0) {
+      const double s_mid = (k - 0.5) * step;
+      const double x_mid = std::min(1.0, std::max(0.0, (s_mid - 0.3) / 0.4));
+      const double h_mid = bend * x_mid * x_mid * (3 - 2 * x_mid);
+      c += step * Eigen::Vector2d(std::cos(h_mid), std::sin(h_mid));
+    }
+    centre.push_back(c);
+    normal.emplace_back(-std::sin(heading), std::cos(heading));
+  }
+  Shape arm;
+  arm.V.resize(2 * (segments + 1), 2);
+  for (int k = 0; k <= segments; ++k) {
+    arm.V.row(k) = (centre[k] - 0.5 * width * normal[k]).transpose();
+    arm.V.row(2 * segments + 1 - k) = (centre[k] + 0.5 * width * normal[k]).transpose();
+  }
+  arm.F.resize(0, 3);
+  arm.source = "<built-in arm bent by " + std::to_string(bend) + " rad>";
+  return arm;
+}
+
 }  // namespace morphcl

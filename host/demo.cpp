@@ -11,6 +11,7 @@
 #include "morphcl/affine_frames.hpp"
 #include "morphcl/blend.hpp"
 #include "morphcl/builtin_shapes.hpp"
+#include "morphcl/intrinsic.hpp"
 #include "morphcl/io.hpp"
 
 namespace morphcl {
@@ -23,6 +24,7 @@ struct Job {
   std::string name, what, output;
   BlendProblem problem;
   std::shared_ptr<AffinePlan> affine;  ///< set for the affine jobs, which ignore `problem` but its frame count
+  std::shared_ptr<IntrinsicPlan> intrinsic;  ///< set for the 2-D intrinsic job, likewise
 };
 
 void write_text(const std::string& path, const std::string& text) {
@@ -54,14 +56,14 @@ void run_demo(const Backend& backend, const std::string& dir, std::ostream& repo
 
   std::vector<Job> jobs;
   {
-    Job j{"linear", "sphere to bumpy copy, linear blend (eq. 4.1)", dir + "/linear", {}, {}};
+    Job j{"linear", "sphere to bumpy copy, linear blend (eq. 4.1)", dir + "/linear", {}, {}, {}};
     j.problem.shapes = {sphere.V, bumpy.V};
     j.problem.weights = two_shape_weights(kFrames);
     jobs.push_back(std::move(j));
   }
   {
     // A local morph: only the upper cap changes, fading in across the equator.
-    Job j{"local", "the same, only the upper cap (per-vertex transition state from mask.txt)", dir + "/local", {}, {}};
+    Job j{"local", "the same, only the upper cap (per-vertex transition state from mask.txt)", dir + "/local", {}, {}, {}};
     j.problem.shapes = {sphere.V, bumpy.V};
     j.problem.weights = two_shape_weights(kFrames);
     j.problem.mask.resize(sphere.n_vertices());
@@ -77,7 +79,7 @@ void run_demo(const Backend& backend, const std::string& dir, std::ostream& repo
   }
   {
     // Three shapes around a closed loop: sphere -> bumpy -> squashed -> sphere.
-    Job j{"three-way", "sphere, bumpy and squashed copies, 3-way blend along weights.txt", dir + "/three-way.npy", {}, {}};
+    Job j{"three-way", "sphere, bumpy and squashed copies, 3-way blend along weights.txt", dir + "/three-way.npy", {}, {}, {}};
     j.problem.shapes = {sphere.V, bumpy.V, squashed.V};
     const int n = 3 * kFrames;
     j.problem.weights.resize(n, 3);
@@ -110,6 +112,7 @@ void run_demo(const Backend& backend, const std::string& dir, std::ostream& repo
                                                   : "the same with A(t) = (1-t) I + t A, for comparison",
             dir + "/" + name,
             {},
+            {},
             {}};
       j.problem.weights = two_shape_weights(kFrames);
       j.affine = std::make_shared<AffinePlan>(make_affine_plan(sphere.V, turned.V, options));
@@ -117,17 +120,37 @@ void run_demo(const Backend& backend, const std::string& dir, std::ostream& repo
     }
   }
 
+  // 2-D: an arm bent by 150 degrees straightens; intrinsic interpolation keeps its length, linear shortens it.
+  const Shape bent = bent_arm(150.0 * 3.14159265358979323846 / 180.0, 40), straight = bent_arm(0.0, 40);
+  {
+    Job j{"intrinsic", "a 2-D arm bent by 150 degrees straightens, edge lengths and angles (section 4.2)",
+          dir + "/intrinsic", {}, {}, {}};
+    j.problem.weights = two_shape_weights(kFrames);
+    j.intrinsic = std::make_shared<IntrinsicPlan>(make_intrinsic_plan(bent.V, straight.V, IntrinsicOptions{Anchor::vertex, 0}));
+    jobs.push_back(std::move(j));
+  }
+  {
+    Job j{"intrinsic-linear", "the same arm by linear vertex interpolation, for comparison", dir + "/intrinsic-linear",
+          {}, {}, {}};
+    j.problem.shapes = {bent.V, straight.V};
+    j.problem.weights = two_shape_weights(kFrames);
+    jobs.push_back(std::move(j));
+  }
+
   for (const Job& job : jobs) {
     const auto start = std::chrono::steady_clock::now();
-    const OutputSpec spec = make_output_spec(job.output, "", "frame", sphere, job.problem.n_frames());
-    FrameWriter writer(spec, sphere, job.problem.n_frames());
+    const bool flat = job.intrinsic || job.problem.dim() == 2;
+    const Shape& topology = flat ? bent : sphere;
+    const OutputSpec spec = make_output_spec(job.output, "", "frame", topology, job.problem.n_frames());
+    FrameWriter writer(spec, topology, job.problem.n_frames());
     const FrameSink sink = [&](const FrameBlock& block) { writer.write(block); };
     if (job.affine) affine(backend, *job.affine, sphere.V, uniform_ts(job.problem.n_frames()), sink);
+    else if (job.intrinsic) intrinsic(backend, *job.intrinsic, uniform_ts(job.problem.n_frames()), sink);
     else blend(backend, job.problem, sink);
     const auto paths = writer.finish();
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     char line[512];
-    std::snprintf(line, sizeof line, "  %-10s %3d frames in %7.3f s  %s\n             -> %s%s\n", job.name.c_str(),
+    std::snprintf(line, sizeof line, "  %-16s %3d frames in %7.3f s  %s\n                   -> %s%s\n", job.name.c_str(),
                   job.problem.n_frames(), seconds, job.what.c_str(), paths.front().c_str(),
                   paths.size() > 1 ? (" ... " + paths.back()).c_str() : "");
     report << line;

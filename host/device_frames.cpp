@@ -71,11 +71,12 @@ void DeviceFrames::check_block(int first, int count) const {
                                     std::to_string(n_frames_) + " frames");
 }
 
-double DeviceFrames::launch(cl::Kernel& kernel, int first, int count, const cl::NDRange& global) {
+double DeviceFrames::launch(cl::Kernel& kernel, int first, int count, const cl::NDRange& global,
+                            const cl::NDRange& local) {
   check_block(first, count);
   return with_cl_errors("computing frames on " + device_.info().name, [&] {
     cl::Event done;
-    device_.impl().queue.enqueueNDRangeKernel(kernel, cl::NullRange, global, cl::NullRange, nullptr, &done);
+    device_.impl().queue.enqueueNDRangeKernel(kernel, cl::NullRange, global, local, nullptr, &done);
     done.wait();
     last_first_ = first;
     last_count_ = count;

@@ -39,7 +39,8 @@ class DeviceFrames {
   void check_block(int first, int count) const;
   /// Launches `kernel` over `global` (default: global_range()), waits, records the block, returns the kernel's
   /// seconds.
-  double launch(cl::Kernel& kernel, int first, int count, const cl::NDRange& global);
+  double launch(cl::Kernel& kernel, int first, int count, const cl::NDRange& global,
+                const cl::NDRange& local = cl::NullRange);
   double launch(cl::Kernel& kernel, int first, int count) { return launch(kernel, first, count, global_range()); }
   /// Values in one 64-byte vector of the device precision (REALV_WIDTH of kernels/common.clh).
   int vector_width() const { return precision_ == Precision::f32 ? 16 : 8; }

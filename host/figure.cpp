@@ -9,7 +9,12 @@
 #include <cstdio>
 #include <filesystem>
 
+#include <functional>
+
 #include "morphcl/affine_frames.hpp"
+#include "morphcl/blend.hpp"
+#include "morphcl/builtin_shapes.hpp"
+#include "morphcl/intrinsic.hpp"
 #include "morphcl/error.hpp"
 
 namespace morphcl {
@@ -145,18 +150,19 @@ void commit(const std::string& part, const std::string& path) {
   if (error) throw Error(Exit::cant_create, "cannot rename " + part + " to " + path + ": " + error.message());
 }
 
-}  // namespace
 
-std::vector<std::string> write_triangle_figure(const std::string& stem) {
+// Draws with `paint` onto an SVG and a PNG surface of width by height points, each written as .part and renamed.
+std::vector<std::string> write_figure(const std::string& stem, double width, double height,
+                                      const std::function<void(cairo_t*)>& paint) {
   const std::string svg = stem + ".svg", png = stem + ".png";
   const auto parent = std::filesystem::path(stem).parent_path();
   std::error_code error;
   if (!parent.empty()) std::filesystem::create_directories(parent, error);
   if (error) throw Error(Exit::cant_create, "cannot create " + parent.string() + ": " + error.message());
   {
-    cairo_surface_t* surface = cairo_svg_surface_create((svg + ".part").c_str(), kWidth, kHeight);
+    cairo_surface_t* surface = cairo_svg_surface_create((svg + ".part").c_str(), width, height);
     cairo_t* cr = cairo_create(surface);
-    draw(cr);
+    paint(cr);
     cairo_destroy(cr);
     cairo_surface_finish(surface);
     const cairo_status_t status = cairo_surface_status(surface);
@@ -167,9 +173,9 @@ std::vector<std::string> write_triangle_figure(const std::string& stem) {
   }
   {
     cairo_surface_t* surface =
-        cairo_image_surface_create(CAIRO_FORMAT_RGB24, static_cast<int>(kWidth), static_cast<int>(kHeight));
+        cairo_image_surface_create(CAIRO_FORMAT_RGB24, static_cast<int>(width), static_cast<int>(height));
     cairo_t* cr = cairo_create(surface);
-    draw(cr);
+    paint(cr);
     cairo_destroy(cr);
     const cairo_status_t status = cairo_surface_write_to_png(surface, (png + ".part").c_str());
     cairo_surface_destroy(surface);
@@ -178,6 +184,81 @@ std::vector<std::string> write_triangle_figure(const std::string& stem) {
     commit(png + ".part", png);
   }
   return {svg, png};
+}
+
+// Frames of a polygon morph: n frames of #V by 2 from row-major values.
+std::vector<Eigen::MatrixXd> unpack_frames(const std::vector<double>& values, int n_frames, int n_vertices) {
+  std::vector<Eigen::MatrixXd> frames;
+  for (int f = 0; f < n_frames; ++f) {
+    Eigen::MatrixXd frame(n_vertices, 2);
+    for (int i = 0; i < n_vertices; ++i)
+      for (int c = 0; c < 2; ++c) frame(i, c) = values[(static_cast<std::size_t>(f) * n_vertices + i) * 2 + c];
+    frames.push_back(frame);
+  }
+  return frames;
+}
+
+void draw_arms(cairo_t* cr, const std::vector<std::vector<Eigen::MatrixXd>>& panels, const char* const* labels,
+               double panel_width, double panel_height) {
+  Eigen::Array2d lo = Eigen::Array2d::Constant(1e300), hi = Eigen::Array2d::Constant(-1e300);
+  for (const auto& frames : panels)
+    for (const auto& f : frames) {
+      lo = lo.min(f.colwise().minCoeff().transpose().array());
+      hi = hi.max(f.colwise().maxCoeff().transpose().array());
+    }
+  const double pad = 0.05 * (hi - lo).maxCoeff();
+  lo -= pad;
+  hi += pad;
+  const double scale = std::min(panel_width / (hi(0) - lo(0)), panel_height / (hi(1) - lo(1)));
+  cairo_set_source_rgb(cr, 1, 1, 1);
+  cairo_paint(cr);
+  cairo_select_font_face(cr, "sans-serif", CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+  cairo_set_font_size(cr, 13);
+  for (std::size_t p = 0; p < panels.size(); ++p) {
+    const double left = kMargin + static_cast<double>(p) * (panel_width + kMargin), top = kMargin + kLabelHeight;
+    cairo_set_source_rgb(cr, 0.1, 0.1, 0.1);
+    cairo_move_to(cr, left, kMargin + 16);
+    cairo_show_text(cr, labels[p]);
+    const View v{scale, lo(0), lo(1), left, top};
+    cairo_set_source_rgb(cr, 0.85, 0.85, 0.85);
+    cairo_set_line_width(cr, 1);
+    cairo_rectangle(cr, left, top, panel_width, panel_height);
+    cairo_stroke(cr);
+    const auto& frames = panels[p];
+    for (std::size_t f = 0; f < frames.size(); ++f) {
+      const double t = frames.size() > 1 ? static_cast<double>(f) / static_cast<double>(frames.size() - 1) : 0.0;
+      cairo_set_source_rgba(cr, t, 0.25, 1 - t, 0.85);
+      cairo_set_line_width(cr, 1.4);
+      const auto& poly = frames[f];
+      cairo_move_to(cr, v.x(poly(0, 0)), v.y(poly(0, 1)));
+      for (Eigen::Index i = 1; i < poly.rows(); ++i) cairo_line_to(cr, v.x(poly(i, 0)), v.y(poly(i, 1)));
+      cairo_close_path(cr);
+      cairo_stroke(cr);
+    }
+  }
+}
+
+}  // namespace
+
+std::vector<std::string> write_triangle_figure(const std::string& stem) {
+  return write_figure(stem, kWidth, kHeight, draw);
+}
+
+std::vector<std::string> write_arm_figure(const std::string& stem) {
+  constexpr int kArmFrames = 9;
+  const Shape bent = bent_arm(150.0 * 3.14159265358979323846 / 180.0, 40), straight = bent_arm(0.0, 40);
+  const IntrinsicPlan plan = make_intrinsic_plan(bent.V, straight.V, IntrinsicOptions{Anchor::vertex, 0});
+  const auto ts = uniform_ts(kArmFrames);
+  BlendProblem linear;
+  linear.shapes = {bent.V, straight.V};
+  linear.weights = two_shape_weights(kArmFrames);
+  const std::vector<std::vector<Eigen::MatrixXd>> panels = {
+      unpack_frames(intrinsic_frames_reference(plan, ts), kArmFrames, bent.n_vertices()),
+      unpack_frames(blend_reference(linear, 0, kArmFrames), kArmFrames, bent.n_vertices())};
+  const char* labels[] = {"intrinsic (edge lengths and angles, closed; section 4.2)", "linear vertex interpolation"};
+  const double panel_width = 420, panel_height = 300;
+  return write_figure(stem, 2 * panel_width + 3 * kMargin, panel_height + kLabelHeight + 2 * kMargin,
+                      [&](cairo_t* cr) { draw_arms(cr, panels, labels, panel_width, panel_height); });
 }
 
 }  // namespace morphcl

@@ -12,4 +12,8 @@ namespace morphcl {
 /// <stem>.png (each via <name>.part, renamed when complete) and returns their paths.
 std::vector<std::string> write_triangle_figure(const std::string& stem);
 
+/// Intrinsic interpolation (section 4.2) next to linear interpolation of the same pair: a bent arm that
+/// straightens, frames overlaid from blue (t = 0) to red (t = 1). Writes <stem>.svg and <stem>.png.
+std::vector<std::string> write_arm_figure(const std::string& stem);
+
 }  // namespace morphcl

@@ -2,6 +2,7 @@
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -11,6 +12,7 @@
 #include "morphcl/blend.hpp"
 #include "morphcl/check.hpp"
 #include "morphcl/demo.hpp"
+#include "morphcl/intrinsic.hpp"
 #include "morphcl/io.hpp"
 #include "figure.hpp"
 
@@ -169,18 +171,55 @@ int run_affine(const AffineArgs& args, const Common& common) {
       });
 }
 
+struct IntrinsicArgs {
+  std::vector<std::string> inputs;
+  int n_frames = 0;
+  std::string anchor = "centroid";
+  OutputArgs out;
+};
+
+int run_intrinsic(const IntrinsicArgs& args, const Common& common) {
+  const auto shapes = read_corresponding(args.inputs);
+  if (!shapes[0].is_polygon())
+    throw Error(Exit::usage, shapes[0].source + ": intrinsic interpolation is for 2-D polygons (.txt or .xy files)");
+  IntrinsicOptions options;
+  if (args.anchor != "centroid") {
+    const std::string prefix = "vertex:";
+    const std::string index = args.anchor.rfind(prefix, 0) == 0 ? args.anchor.substr(prefix.size()) : "";
+    char* end = nullptr;
+    const long k = std::strtol(index.c_str(), &end, 10);
+    if (index.empty() || *end != '\0' || k < 0 || k >= shapes[0].n_vertices())
+      throw Error(Exit::usage, "--anchor " + args.anchor + ": expected centroid or vertex:K with 0 <= K < " +
+                                   std::to_string(shapes[0].n_vertices()));
+    options.anchor = Anchor::vertex;
+    options.anchor_vertex = static_cast<int>(k);
+  }
+  const IntrinsicPlan plan = make_intrinsic_plan(shapes[0].V, shapes[1].V, options);
+  const auto ts = uniform_ts(args.n_frames);
+  const Backend backend = open_backend(common);
+  return write_frames(
+      backend, shapes[0], args.n_frames, args.out, common,
+      [&](const FrameSink& sink) { intrinsic(backend, plan, ts, sink); },
+      [&](int first, int count) {
+        return intrinsic_frames_reference(plan, std::vector<double>(ts.begin() + first, ts.begin() + first + count));
+      });
+}
+
 int run_demo_command(const std::string& dir, const Common& common) {
   const Backend backend = open_backend(common);
   run_demo(backend, dir, std::cout);
   const auto figure = write_triangle_figure(dir + "/figure-4-4");
-  std::cout << "  figure     the chapter's Figure 4.4 (one triangle, four interpolations)\n             -> " << figure[0]
-            << ", " << figure[1] << "\n";
+  const auto arm = write_arm_figure(dir + "/figure-arm");
+  std::cout << "  figures          the chapter's Figure 4.4 (one triangle, four interpolations); the arm, intrinsic "
+               "vs linear\n                   -> "
+            << figure[0] << ", " << figure[1] << ", " << arm[0] << ", " << arm[1] << "\n";
   return 0;
 }
 
 int run_figure(const std::string& name, const std::string& stem) {
-  if (name != "triangle") throw Error(Exit::usage, "unknown figure '" + name + "' (known: triangle)");
-  for (const auto& path : write_triangle_figure(stem)) std::printf("%s\n", path.c_str());
+  if (name != "triangle" && name != "arm") throw Error(Exit::usage, "unknown figure '" + name + "' (known: triangle, arm)");
+  for (const auto& path : name == "triangle" ? write_triangle_figure(stem) : write_arm_figure(stem))
+    std::printf("%s\n", path.c_str());
   return 0;
 }
 
@@ -232,9 +271,25 @@ int main(int argc, char** argv) {
   add_output(*affine_cmd, affine_args.out);
   add_common(*affine_cmd, common);
 
+  IntrinsicArgs intrinsic_args;
+  auto* intrinsic_cmd =
+      app.add_subcommand("intrinsic", "2-D polygons: edge lengths and headings interpolated, closed (Sederberg)");
+  intrinsic_cmd->add_option("shapes", intrinsic_args.inputs, "source and target polygons: .txt or .xy")
+      ->required()
+      ->expected(2);
+  intrinsic_cmd->add_option("-n,--frames", intrinsic_args.n_frames, "number of frames: t = i/(N-1)")
+      ->required()
+      ->check(CLI::Range(1, 100000000));
+  intrinsic_cmd->add_option("--anchor", intrinsic_args.anchor,
+                            "centroid (default: the vertex centroid moves linearly) or vertex:K");
+  add_output(*intrinsic_cmd, intrinsic_args.out);
+  add_common(*intrinsic_cmd, common);
+
   std::string figure_name, figure_stem = "figure-4-4";
   auto* figure = app.add_subcommand("figure", "draw a figure of the chapter as SVG and PNG");
-  figure->add_option("name", figure_name, "triangle: Figure 4.4, one triangle by four interpolations")->required();
+  figure->add_option("name", figure_name,
+                     "triangle: Figure 4.4, one triangle by four interpolations; arm: intrinsic vs linear, a bent arm")
+      ->required();
   figure->add_option("-o,--output", figure_stem, "output name without extension (writes NAME.svg and NAME.png)");
 
   try {
@@ -255,6 +310,7 @@ int main(int argc, char** argv) {
     if (*demo) return run_demo_command(demo_dir, common);
     if (*linear) return run_linear(linear_args, common);
     if (*affine_cmd) return run_affine(affine_args, common);
+    if (*intrinsic_cmd) return run_intrinsic(intrinsic_args, common);
     if (*figure) return run_figure(figure_name, figure_stem);
   } catch (const Error& e) {
     std::fprintf(stderr, "morphcl: error: %s\n", e.what());

@@ -3,9 +3,12 @@
 #include "common.clh"
 #endif
 
-// Frames per work-item; the host sets it with -DAFFINE_FRAMES_PER_ITEM.
+// Frames per work-item and the dimension (2 or 3); the host sets both with -D, so the loops unroll.
 #ifndef AFFINE_FRAMES_PER_ITEM
 #define AFFINE_FRAMES_PER_ITEM 8
+#endif
+#ifndef AFFINE_DIM
+#define AFFINE_DIM 3
 #endif
 
 // Value j of frame f (vertex i = j / dim, coordinate c = j % dim):
@@ -26,43 +29,39 @@ inline real affine_value(__global const real* columns, __global const real* resi
   return acc;
 }
 
-// Entry (row, col) of M for each lane, whose rows are the lanes' coordinates.
-inline realv lane_entries(__global const real* m, intv row, int dim, int col) {
-  const int stride = dim + 1;
-  realv v = (realv)(m[col]);
-  v = select(v, (realv)(m[stride + col]), row == (intv)1);
-  if (dim == 3) v = select(v, (realv)(m[2 * stride + col]), row == (intv)2);
-  return v;
-}
-
 // As blend_frames: work-item (q, tile) writes the q-th 64-byte-aligned vector of each frame of its tile, and the
-// work-item just past the last whole vector writes the frame's unaligned head and tail value by value.
+// work-item just past the last whole vector writes the frame's unaligned head and tail value by value. A vector
+// starting at value j has lane l on coordinate (j + l) % dim: the host lays out M's entries per lane for each of
+// the dim phases j % dim, so the kernel loads its coefficients as vectors instead of picking them lane by lane.
+//   coefficients  n_frames by dim (phase) by (dim + 1) (entry) by REALV_WIDTH (lane):
+//                 lane l of phase p, entry d is M_f[(p + l) % dim][d]
 // Global size: (at least n_values / REALV_WIDTH + 1, ceil(n_frames / AFFINE_FRAMES_PER_ITEM)).
 __kernel void apply_affine_frames(__global const real* restrict columns, __global const real* restrict residual,
-                                  __global const real* restrict matrices, __global const real* restrict ts,
-                                  __global real* restrict out, const int n_values, const int dim,
+                                  __global const real* restrict matrices, __global const real* restrict coefficients,
+                                  __global const real* restrict ts, __global real* restrict out, const int n_values,
                                   const int n_frames) {
   const int q = (int)get_global_id(0);
   if (q > n_values / REALV_WIDTH) return;
   const int f0 = (int)get_global_id(1) * AFFINE_FRAMES_PER_ITEM;
   const int f1 = min(f0 + AFFINE_FRAMES_PER_ITEM, n_frames);
   for (int f = f0; f < f1; ++f) {
-    __global const real* m = matrices + (size_t)f * (size_t)(dim * (dim + 1));
     const real t = ts[f];
     const size_t start = (size_t)f * (size_t)n_values;
     const int pad = min(aligned_offset(start), n_values);
     const int n_whole = (n_values - pad) / REALV_WIDTH;
     if (q < n_whole) {
       const int j = pad + q * REALV_WIDTH;
-      const intv row = (REALV_LANES + (intv)j) % (intv)dim;
-      realv acc = lane_entries(m, row, dim, dim) + t * vload_realv(0, residual + j);
-      for (int d = 0; d < dim; ++d)
-        acc += lane_entries(m, row, dim, d) * vload_realv(0, columns + (size_t)d * (size_t)n_values + j);
+      __global const real* cf = coefficients + ((size_t)f * AFFINE_DIM + (size_t)(j % AFFINE_DIM)) *
+                                                   (size_t)(AFFINE_DIM + 1) * REALV_WIDTH;
+      realv acc = vload_realv(AFFINE_DIM, cf) + t * vload_realv(0, residual + j);
+      for (int d = 0; d < AFFINE_DIM; ++d)
+        acc += vload_realv(d, cf) * vload_realv(0, columns + (size_t)d * (size_t)n_values + j);
       store_realv_streaming(acc, out + start + j);
     } else if (q == n_whole) {
-      for (int j = 0; j < pad; ++j) out[start + j] = affine_value(columns, residual, m, t, n_values, dim, j);
+      __global const real* m = matrices + (size_t)f * (size_t)(AFFINE_DIM * (AFFINE_DIM + 1));
+      for (int j = 0; j < pad; ++j) out[start + j] = affine_value(columns, residual, m, t, n_values, AFFINE_DIM, j);
       for (int j = pad + n_whole * REALV_WIDTH; j < n_values; ++j)
-        out[start + j] = affine_value(columns, residual, m, t, n_values, dim, j);
+        out[start + j] = affine_value(columns, residual, m, t, n_values, AFFINE_DIM, j);
     }
   }
 }

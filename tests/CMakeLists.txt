@@ -10,6 +10,7 @@ add_executable(morphcl_tests_host
   test_affine_math.cpp
   test_io.cpp
   test_blend_reference.cpp
+  test_intrinsic_reference.cpp
 )
 target_compile_options(morphcl_tests_host PRIVATE ${MORPHCL_WARNINGS})
 target_compile_definitions(morphcl_tests_host PRIVATE MORPHCL_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
@@ -23,6 +24,7 @@ if(MORPHCL_OPENCL_TESTS)
     test_affine_frames.cpp
     test_blend.cpp
     test_device.cpp
+    test_intrinsic.cpp
     test_kernels_build.cpp
   )
   target_compile_options(morphcl_tests_cl PRIVATE ${MORPHCL_WARNINGS})

@@ -14,4 +14,9 @@ Shape bumpy_copy(const Shape& sphere, double angle);
 /// A corresponding copy squashed along z and widened along x.
 Shape squashed_copy(const Shape& sphere);
 
+/// A closed 2-D polygon: the outline of an arm (a strip of width 0.12 along a unit-length centreline) bent at its
+/// middle by `bend` radians, over `segments` centreline segments: 2 (segments + 1) vertices, counter-clockwise.
+/// Every bend gives the same vertex count, so arms with different bends correspond.
+Shape bent_arm(double bend, int segments);
+
 }  // namespace morphcl

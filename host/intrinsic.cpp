@@ -1,0 +1,85 @@
+// Intrinsic polygon frames on a device: the wrapper of kernels/intrinsic_frames.cl.
+#include "morphcl/intrinsic.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "device_frames.hpp"
+
+namespace morphcl {
+namespace {
+
+// Edges per work-item below which a smaller work-group serves better (small polygons, many frames).
+constexpr int kEdgesPerItem = 8;
+constexpr int kMaxGroup = 256;
+
+int work_group_size(int n_edges, std::size_t kernel_limit) {
+  int size = 1;
+  while (size < kMaxGroup && size * kEdgesPerItem < n_edges && static_cast<std::size_t>(size) * 2 <= kernel_limit)
+    size *= 2;
+  return size;
+}
+
+std::vector<double> to_vector(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
+
+}  // namespace
+
+void intrinsic(const Backend& backend, const IntrinsicPlan& plan, const std::vector<double>& ts, const FrameSink& sink) {
+  if (ts.empty()) throw Error(Exit::usage, "no frames to compute");
+  for (double t : ts)
+    if (!std::isfinite(t)) throw Error(Exit::data, "a transition parameter is not finite");
+  const int n_frames = static_cast<int>(ts.size());
+  if (backend.is_reference()) {
+    const int block = static_cast<int>(std::max<std::size_t>(1, kMaxBlockBytes / (static_cast<std::size_t>(plan.n) * 2 * sizeof(double))));
+    for (int first = 0; first < n_frames; first += block) {
+      const int count = std::min(block, n_frames - first);
+      const auto values = intrinsic_frames_reference(plan, std::vector<double>(ts.begin() + first, ts.begin() + first + count));
+      FrameBlock b;
+      b.first_frame = first;
+      b.n_frames = count;
+      b.n_vertices = plan.n;
+      b.dim = 2;
+      b.f64 = values.data();
+      sink(b);
+    }
+    return;
+  }
+  DeviceFrames frames(backend.device, backend.precision, plan.n, 2, n_frames, 0);
+  const auto& device = backend.device;
+  cl::Kernel kernel = with_cl_errors("preparing the intrinsic frames on " + device.info().name, [&] {
+    return cl::Kernel(device.impl().program("intrinsic_frames.cl", backend.precision), "intrinsic_frames");
+  });
+  const std::size_t kernel_limit = with_cl_errors("querying the intrinsic kernel", [&] {
+    return kernel.getWorkGroupInfo<CL_KERNEL_WORK_GROUP_SIZE>(device.impl().device);
+  });
+  const int group = work_group_size(plan.n, kernel_limit);
+  cl::Buffer LP = frames.upload(to_vector(plan.LP)), LQ = frames.upload(to_vector(plan.LQ));
+  cl::Buffer alphaP = frames.upload(to_vector(plan.alphaP)), alphaQ = frames.upload(to_vector(plan.alphaQ));
+  cl::Buffer weights = frames.upload(to_vector(plan.w));
+  cl::Buffer block_ts = frames.allocate(static_cast<std::size_t>(frames.block_frames()));
+  cl::Buffer anchors = frames.allocate(static_cast<std::size_t>(frames.block_frames()) * 2);
+  for (int first = 0; first < n_frames; first += frames.block_frames()) {
+    const int count = std::min(frames.block_frames(), n_frames - first);
+    const std::vector<double> t(ts.begin() + first, ts.begin() + first + count);
+    std::vector<double> anchor_points;
+    for (double x : t) {
+      const Eigen::RowVector2d a = (1 - x) * plan.anchorP + x * plan.anchorQ;
+      anchor_points.push_back(a.x());
+      anchor_points.push_back(a.y());
+    }
+    frames.write(block_ts, t);
+    frames.write(anchors, anchor_points);
+    with_cl_errors("setting the intrinsic kernel's arguments", [&] {
+      int arg = 0;
+      for (cl::Buffer* b : {&LP, &LQ, &alphaP, &alphaQ, &weights, &block_ts, &anchors, &frames.out()})
+        kernel.setArg(arg++, *b);
+      kernel.setArg(arg++, plan.n);
+      kernel.setArg(arg++, plan.anchor == Anchor::vertex ? plan.anchor_vertex : -1);
+      kernel.setArg(arg++, cl::Local(static_cast<std::size_t>(group) * 4 * frames.real_size()));
+    });
+    frames.launch(kernel, first, count, cl::NDRange(static_cast<std::size_t>(group) * count), cl::NDRange(group));
+    frames.deliver(sink);
+  }
+}
+
+}  // namespace morphcl
