@@ -245,3 +245,41 @@ TEST_CASE("cli: figure triangle writes an SVG and a PNG", "[cli][affine]") {
   CHECK(run("figure square -o " + q(dir / "x")).code == 64);
   fs::remove_all(dir);
 }
+
+TEST_CASE("cli: intrinsic morphs polygons into closed frames and refuses what it cannot morph", "[cli][intrinsic]") {
+  const fs::path dir = fresh_dir("intrinsic");
+  std::ofstream(dir / "a.txt") << "0 0\n2 0\n2 1\n0 1\n";
+  std::ofstream(dir / "b.txt") << "3 3\n1 3\n1 2\n3 2\n";  // the rectangle turned by 180 degrees and moved
+  const Run r = run("intrinsic " + q(dir / "a.txt") + " " + q(dir / "b.txt") + " -n 17 --check -o " + q(dir / "out"));
+  INFO(r.output);
+  REQUIRE(r.code == 0);
+  CHECK(r.output.find(": ok") != std::string::npos);
+  // The middle frame is the same rectangle (edge lengths 2 and 1), turned halfway.
+  std::ifstream middle(dir / "out" / "frame.0009.txt");
+  std::vector<double> xy;
+  for (double v; middle >> v;) xy.push_back(v);
+  REQUIRE(xy.size() == 8);
+  for (int i = 0; i < 4; ++i) {
+    const double length = std::hypot(xy[2 * ((i + 1) % 4)] - xy[2 * i], xy[2 * ((i + 1) % 4) + 1] - xy[2 * i + 1]);
+    CHECK(length == Approx(i % 2 ? 1.0 : 2.0).epsilon(1e-5));
+  }
+  CHECK(run("intrinsic " + q(dir / "a.txt") + " " + q(dir / "b.txt") + " -n 5 --anchor vertex:2 --check -o " +
+            q(dir / "v.npy")).code == 0);
+  CHECK(run("intrinsic " + q(dir / "a.txt") + " " + q(dir / "b.txt") + " -n 5 --anchor vertex:9 -o " + q(dir / "x"))
+            .code == 64);
+  std::ofstream(dir / "bowtie.txt") << "0 0\n2 0\n0 1\n2 1\n";
+  const Run crossing = run("intrinsic " + q(dir / "a.txt") + " " + q(dir / "bowtie.txt") + " -n 5 -o " + q(dir / "x"));
+  INFO(crossing.output);
+  CHECK(crossing.code == 65);
+  CHECK(crossing.output.find("intersect") != std::string::npos);
+  std::ofstream(dir / "clockwise.txt") << "0 1\n2 1\n2 0\n0 0\n";
+  const Run reversed = run("intrinsic " + q(dir / "a.txt") + " " + q(dir / "clockwise.txt") + " -n 5 -o " + q(dir / "x"));
+  INFO(reversed.output);
+  CHECK(reversed.code == 65);
+  CHECK(reversed.output.find("clockwise") != std::string::npos);
+  const Shape sphere = icosphere(1);
+  write_obj(dir / "s.obj", sphere);
+  CHECK(run("intrinsic " + q(dir / "s.obj") + " " + q(dir / "s.obj") + " -n 5 -o " + q(dir / "x")).code == 64);
+  CHECK_FALSE(fs::exists(dir / "x"));
+  fs::remove_all(dir);
+}
