@@ -107,7 +107,8 @@ DeviceBlend::DeviceBlend(const Device& device, Precision precision, const BlendP
   Impl& m = *impl_;
   with_cl_errors("preparing the blend on " + device.info().name, [&] {
     m.kernel = cl::Kernel(device.impl().program("blend_frames.cl", precision,
-                                                "-DBLEND_FRAMES_PER_ITEM=" + std::to_string(kFramesPerItem)),
+                                                "-DBLEND_FRAMES_PER_ITEM=" + std::to_string(kFramesPerItem) +
+                                                    " -DBLEND_N_SHAPES=" + std::to_string(problem.n_shapes())),
                           problem.per_vertex() ? "blend_frames_per_vertex" : "blend_frames");
   });
   // Shapes as #shapes blocks of #V * dim values, the layout of the frames.

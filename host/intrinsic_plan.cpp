@@ -18,6 +18,8 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kTwoPi = 2 * kPi;
+// 2 pi as a double and the rest: 2 pi - kTwoPi, so whole turns can be added without rounding 2 pi first.
+constexpr double kTwoPiRest = 2.4492935982947064e-16;
 // The floor of |LP_i - LQ_i| in the weights, relative to the largest difference and to the mean edge length.
 constexpr double kWeightFloor = 1e-4;
 // Below det <= kSingular * trace^2 the 2 by 2 closure system is singular: the headings are (nearly) parallel.
@@ -259,8 +261,17 @@ double signed_area(const std::vector<Point>& v) {
   return twice.value() / 2;
 }
 
-// The multiple of 2 pi that brings `raw` within pi of `near`, in (-pi, pi] (a tie turns counter-clockwise).
-double unwrap_near(double raw, double near) { return raw + kTwoPi * std::floor((near - raw) / kTwoPi + 0.5); }
+// raw + 2 pi k, rounded once. Adding k * kTwoPi instead would shift every heading with the same k by the same
+// 2.4e-16 k; the edges it shifts together (all outward or all inward ones, say) then walk off by n * 1e-16.
+double add_turns(double raw, double k) {
+  double p, p_e, s, s_e;
+  two_product(k, kTwoPi, p, p_e);
+  two_sum(raw, p, s, s_e);
+  return s + (s_e + (p_e + k * kTwoPiRest));
+}
+
+// `raw` plus the multiple of 2 pi that brings it within pi of `near`, in (-pi, pi] (a tie turns counter-clockwise).
+double unwrap_near(double raw, double near) { return add_turns(raw, std::floor((near - raw) / kTwoPi + 0.5)); }
 
 // Edge lengths and headings. Each heading is its edge's own atan2 plus the multiple of 2 pi that the accumulated
 // exterior angles call for, so the headings are unwrapped without summing n rounding errors.

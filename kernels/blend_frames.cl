@@ -21,6 +21,13 @@ inline real blend_value(__global const real* shapes, __global const real* w, __g
 #define BLEND_FRAMES_PER_ITEM 8
 #endif
 
+// The shape count, when the host fixes it at build time (-DBLEND_N_SHAPES), unrolls the loop over shapes.
+#ifdef BLEND_N_SHAPES
+#define N_SHAPES BLEND_N_SHAPES
+#else
+#define N_SHAPES n_shapes
+#endif
+
 // Work-item (q, tile) writes the q-th 64-byte-aligned vector of each frame of its tile of BLEND_FRAMES_PER_ITEM frames,
 // so every store is a whole cache line; the inputs it reads stay in L1 across the tile. The work-item just past
 // a frame's last whole vector writes that frame's unaligned head and tail value by value.
@@ -45,7 +52,7 @@ __kernel void blend_frames(__global const real* restrict shapes, __global const 
       const int j = pad + q * REALV_WIDTH;
       const realv source = vload_realv(0, shapes + j);
       realv acc = w[0] * source;
-      for (int k = 1; k < n_shapes; ++k) acc += w[k] * vload_realv(0, shapes + (size_t)k * (size_t)n_values + j);
+      for (int k = 1; k < N_SHAPES; ++k) acc += w[k] * vload_realv(0, shapes + (size_t)k * (size_t)n_values + j);
       if (has_mask) acc = source + vload_realv(0, mask + j) * (acc - source);
       store_realv_streaming(acc, out + start + j);
     } else if (q == n_whole) {
