@@ -3,10 +3,12 @@
 #include <cctype>
 #include <cerrno>
 #include <charconv>
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <limits>
 #include <memory>
 #include <string>
 #include <string_view>
@@ -31,6 +33,8 @@ bool format_from_extension(const std::string& ext, FrameFormat& format) {
     format = FrameFormat::polygon;
   } else if (ext == "npy") {
     format = FrameFormat::npy;
+  } else if (ext == "svg") {
+    format = FrameFormat::svg;
   } else {
     return false;
   }
@@ -83,12 +87,14 @@ std::string escape_percent(const std::string& text) {
 void check_shape_format(const Shape& shape, FrameFormat format) {
   const std::string source = shape.source.empty() ? std::string("the shape") : shape.source;
   const bool mesh_format = format == FrameFormat::obj || format == FrameFormat::ply || format == FrameFormat::off;
+  const bool polygon_format = format == FrameFormat::polygon || format == FrameFormat::svg;
   if (shape.is_polygon() && mesh_format) {
-    throw Error(Exit::usage,
-                source + " is a 2-D polygon: it cannot be written as " + extension_of(format) + " (use txt or npy)");
+    throw Error(Exit::usage, source + " is a 2-D polygon: it cannot be written as " + extension_of(format) +
+                                 " (use txt, svg or npy)");
   }
-  if (!shape.is_polygon() && format == FrameFormat::polygon) {
-    throw Error(Exit::usage, source + " is a mesh: it cannot be written as txt (use obj, ply, off or npy)");
+  if (!shape.is_polygon() && polygon_format) {
+    throw Error(Exit::usage, source + " is a mesh: it cannot be written as " + extension_of(format) +
+                                 " (use obj, ply, off or npy)");
   }
 }
 
@@ -130,6 +136,60 @@ void append_number(std::string& out, double value, Precision precision) {
           ? std::to_chars(buffer, buffer + sizeof buffer, static_cast<float>(value), std::chars_format::general, 9)
           : std::to_chars(buffer, buffer + sizeof buffer, value, std::chars_format::general, 17);
   out.append(buffer, result.ptr);
+}
+
+/// The shortest text that reads back as exactly `value`.
+void append_shortest(std::string& out, double value) {
+  char buffer[40];
+  const auto result = std::to_chars(buffer, buffer + sizeof buffer, value);
+  out.append(buffer, result.ptr);
+}
+
+/// One axis of an SVG viewBox: [min, min + size] holds [lo - margin, hi + margin], with min + size computed in
+/// double (as a reader does) never short of hi + margin.
+struct ViewSpan {
+  double min = 0.0;
+  double size = 0.0;
+};
+
+ViewSpan view_span(double lo, double hi, double margin) {
+  ViewSpan span;
+  span.min = lo - margin;
+  const double top = hi + margin;
+  span.size = top - span.min;
+  for (int step = 0; step < 64 && span.min + span.size < top; ++step) {
+    span.size = std::nextafter(span.size, std::numeric_limits<double>::infinity());
+  }
+  return span;
+}
+
+/// The start of a standalone SVG 1.1 document that shows the frame whose vertices lie in [x0, x1] by [y0, y1]:
+/// a viewBox with a margin of 5% of the larger side, +y up (the polygon is drawn in a group that flips y), and
+/// the polygon element up to its points attribute's opening quote.
+std::string svg_start(double x0, double x1, double y0, double y1) {
+  double extent = std::max(x1 - x0, y1 - y0);
+  if (!(extent > 0.0)) extent = std::max({std::abs(x0), std::abs(x1), std::abs(y0), std::abs(y1)});  // one point
+  if (!(extent > 0.0) || !std::isfinite(extent)) extent = 1.0;
+  const ViewSpan x = view_span(x0, x1, 0.05 * extent);
+  const ViewSpan y = view_span(-y1, -y0, 0.05 * extent);  // the flipped y of the vertices
+  const double longest = std::max(x.size, y.size);
+  const auto pixels = [&](double size) {
+    const double px = 512.0 * size / longest;
+    return std::to_string(std::isfinite(px) ? std::max(1L, std::lround(px)) : 512L);
+  };
+
+  std::string out = "<?xml version=\"1.0\" encoding=\"UTF-8\" standalone=\"no\"?>\n"
+                    "<svg xmlns=\"http://www.w3.org/2000/svg\" version=\"1.1\" width=\"" +
+                    pixels(x.size) + "\" height=\"" + pixels(y.size) + "\" viewBox=\"";
+  const double box[4] = {x.min, y.min, x.size, y.size};
+  for (int k = 0; k < 4; ++k) {
+    if (k) out += ' ';
+    append_shortest(out, box[k]);
+  }
+  out += "\">\n<g transform=\"scale(1,-1)\">\n<polygon fill=\"none\" stroke=\"black\" stroke-width=\"";
+  append_shortest(out, 0.005 * extent);
+  out += "\" stroke-linejoin=\"round\" points=\"";
+  return out;
 }
 
 /// A file being written; removed again unless it was committed under its final name.
@@ -224,7 +284,7 @@ FrameFormat parse_frame_format(const std::string& name) {
   for (char& c : lower) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   FrameFormat format = FrameFormat::obj;
   if (lower != "xy" && format_from_extension(lower, format)) return format;
-  throw Error(Exit::usage, "unknown frame format '" + name + "': expected obj, ply, off, txt or npy");
+  throw Error(Exit::usage, "unknown frame format '" + name + "': expected obj, ply, off, txt, svg or npy");
 }
 
 FrameFormat frame_format_from_path(const std::string& path, FrameFormat fallback) {
@@ -239,6 +299,7 @@ const char* extension_of(FrameFormat format) {
     case FrameFormat::off: return "off";
     case FrameFormat::polygon: return "txt";
     case FrameFormat::npy: return "npy";
+    case FrameFormat::svg: return "svg";
   }
   return "obj";
 }
@@ -374,6 +435,27 @@ struct FrameWriter::State {
       case FrameFormat::polygon:
         for (int i = 0; i < n_vertices; ++i) vertex_line("", i);
         break;
+      case FrameFormat::svg: {
+        double x0 = 0.0, x1 = 0.0, y0 = 0.0, y1 = 0.0;
+        for (int i = 0; i < n_vertices; ++i) {
+          const double x = block.at(f, i, 0);
+          const double y = block.at(f, i, 1);
+          x0 = i ? std::min(x0, x) : x;
+          x1 = i ? std::max(x1, x) : x;
+          y0 = i ? std::min(y0, y) : y;
+          y1 = i ? std::max(y1, y) : y;
+        }
+        buffer += svg_start(x0, x1, y0, y1);
+        for (int i = 0; i < n_vertices; ++i) {
+          if (i) buffer += ' ';
+          append_number(buffer, block.at(f, i, 0), precision);
+          buffer += ',';
+          append_number(buffer, block.at(f, i, 1), precision);
+          flush(false);
+        }
+        buffer += "\"/>\n</g>\n</svg>\n";
+        break;
+      }
       case FrameFormat::ply: {
         const char* type = precision == Precision::f32 ? "float" : "double";
         buffer += std::string("ply\nformat binary_little_endian 1.0\ncomment written by morphcl\nelement vertex ") +

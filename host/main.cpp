@@ -59,7 +59,7 @@ struct OutputArgs {
 void add_output(CLI::App& app, OutputArgs& out) {
   app.add_option("-o,--output", out.output,
                  "a folder, a pattern (name.%04d.obj), name.obj (-> name.0001.obj ...) or name.npy");
-  app.add_option("--format", out.format, "obj, ply, off, txt or npy (default: from -o, else the input's)");
+  app.add_option("--format", out.format, "obj, ply, off, txt, svg or npy (default: from -o, else the input's)");
   app.add_flag("--check", out.check, "compare with the Eigen reference; exit 70 past the tolerance");
 }
 

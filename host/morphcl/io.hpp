@@ -33,14 +33,19 @@ Eigen::VectorXd read_mask(const std::string& path, int n_vertices);
 /// blank lines and '#' comments ignored; at least one row. Returns #frames by #shapes.
 Eigen::MatrixXd read_weights(const std::string& path, int n_shapes);
 
-/// Output formats of a frame sequence.
-enum class FrameFormat { obj, ply, off, polygon, npy };
+/// Output formats of a frame sequence. obj, ply and off are for meshes; polygon (.txt) and svg for 2-D polygons
+/// only; npy for both. An svg frame is a standalone SVG 1.1 document: a viewBox fitted to that frame's bounding
+/// box with a margin of 5% of its larger side, +y up (a scale(1,-1) group), and one closed <polygon> with
+/// fill="none", a stroke width relative to the frame's size and its points "x,y x,y ..." written like txt's.
+enum class FrameFormat { obj, ply, off, polygon, npy, svg };
 
-/// Parses "obj|ply|off|txt|npy" (throws Error(usage) otherwise).
+/// Parses "obj|ply|off|txt|svg|npy", in any case (throws Error(usage) otherwise).
 FrameFormat parse_frame_format(const std::string& name);
-/// The format an output path's extension implies (.obj .ply .off .txt/.xy .npy), or the fallback when it has none of
-/// ours.
+/// The format an output path's extension implies (.obj .ply .off .txt/.xy .svg .npy, in any case), or the fallback
+/// when it has none of ours.
 FrameFormat frame_format_from_path(const std::string& path, FrameFormat fallback);
+/// The file extension of a format, without the dot ("txt" for polygon, "svg" for svg); parse_frame_format reads it
+/// back.
 const char* extension_of(FrameFormat format);
 
 /// Where frames go. `output` is a directory (frames named <stem>.0001.<ext> inside it), a printf pattern with
