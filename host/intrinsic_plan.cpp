@@ -6,6 +6,7 @@
 #include <cmath>
 #include <iterator>
 #include <set>
+#include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
@@ -140,21 +141,20 @@ class CrossingSweep {
   /// A pair of non-adjacent edges that cross or touch, or (-1, -1).
   std::pair<int, int> find() const {
     struct Event {
+      double x, y;
       int edge;
       bool insert;
     };
     std::vector<Event> events;
     events.reserve(2 * static_cast<std::size_t>(n_));
     for (int e = 0; e < n_; ++e) {
-      events.push_back({e, true});
-      events.push_back({e, false});
+      events.push_back({v_[left_[e]].x, v_[left_[e]].y, e, true});
+      events.push_back({v_[right_[e]].x, v_[right_[e]].y, e, false});
     }
     // At one point, insertions come first: an edge that ends where another begins is still there to be met.
-    std::sort(events.begin(), events.end(), [this](const Event& a, const Event& b) {
-      const Point& pa = v_[a.insert ? left_[a.edge] : right_[a.edge]];
-      const Point& pb = v_[b.insert ? left_[b.edge] : right_[b.edge]];
-      if (lex_less(pa, pb)) return true;
-      if (lex_less(pb, pa)) return false;
+    std::sort(events.begin(), events.end(), [](const Event& a, const Event& b) {
+      if (a.x != b.x) return a.x < b.x;
+      if (a.y != b.y) return a.y < b.y;
       if (a.insert != b.insert) return a.insert;
       return a.edge < b.edge;
     });
@@ -242,8 +242,8 @@ void check_simple(const std::vector<Point>& v, const std::string& which) {
   }
 }
 
-// +1 counter-clockwise, -1 clockwise: the turn at the lowest-leftmost vertex, a corner of the convex hull, which
-// for a simple polygon has the sign of its area and is never collinear.
+// +1 counter-clockwise, -1 clockwise: the turn at the leftmost (then lowest) vertex, a corner of the convex hull,
+// which for a simple polygon has the sign of its area and is never straight.
 int orientation_of(const std::vector<Point>& v) {
   const int n = static_cast<int>(v.size());
   int low = 0;
@@ -252,17 +252,19 @@ int orientation_of(const std::vector<Point>& v) {
   return orient(v[(low + n - 1) % n], v[low], v[(low + 1) % n]);
 }
 
-double signed_area(const std::vector<Point>& v) {
+std::string signed_area_text(const std::vector<Point>& v) {
   CompensatedSum twice;
   for (std::size_t i = 0; i < v.size(); ++i) {
     const Point &a = v[i], &b = v[(i + 1) % v.size()];
     twice.add((a.x - v[0].x) * (b.y - v[0].y) - (b.x - v[0].x) * (a.y - v[0].y));
   }
-  return twice.value() / 2;
+  std::ostringstream text;
+  text << twice.value() / 2;
+  return text.str();
 }
 
-// raw + 2 pi k, rounded once. Adding k * kTwoPi instead would shift every heading with the same k by the same
-// 2.4e-16 k; the edges it shifts together (all outward or all inward ones, say) then walk off by n * 1e-16.
+// raw + 2 pi k, rounded once. Adding k * kTwoPi would shift every heading with the same k by 2.4e-16 k, and a
+// shift shared by many parallel edges (all the outward edges of a jagged outline, say) adds up along the walk.
 double add_turns(double raw, double k) {
   double p, p_e, s, s_e;
   two_product(k, kTwoPi, p, p_e);
@@ -304,8 +306,7 @@ void check_input(const Eigen::MatrixXd& P, const Eigen::MatrixXd& Q, const Intri
   if (P.rows() != Q.rows())
     throw Error(Exit::data, "the polygons do not correspond: the source has " + std::to_string(P.rows()) +
                                 " vertices, the target " + std::to_string(Q.rows()));
-  if (P.rows() < 3)
-    throw Error(Exit::data, "a polygon needs at least 3 vertices, got " + std::to_string(P.rows()));
+  if (P.rows() < 3) throw Error(Exit::data, "a polygon needs at least 3 vertices, got " + std::to_string(P.rows()));
   for (int k = 0; k < 2; ++k) {
     const Eigen::MatrixXd& V = k == 0 ? P : Q;
     for (Eigen::Index i = 0; i < V.rows(); ++i)
@@ -332,8 +333,8 @@ void check_plan(const IntrinsicPlan& plan) {
 // directions with eigenvalues above kSingular * trace are solved, which closes the polygon in least squares.
 Eigen::Vector2d solve_closure(const Eigen::Matrix2d& M, const Eigen::Vector2d& rhs) {
   const double trace = M.trace(), det = M.determinant();
-  if (det > kSingular * trace * trace) return Eigen::Vector2d(M(1, 1) * rhs(0) - M(0, 1) * rhs(1),
-                                                              M(0, 0) * rhs(1) - M(1, 0) * rhs(0)) / det;
+  if (det > kSingular * trace * trace)
+    return Eigen::Vector2d(M(1, 1) * rhs(0) - M(0, 1) * rhs(1), M(0, 0) * rhs(1) - M(1, 0) * rhs(0)) / det;
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eigen(M);
   Eigen::Vector2d lambda = Eigen::Vector2d::Zero();
   for (int k = 0; k < 2; ++k) {
@@ -387,8 +388,8 @@ IntrinsicPlan make_intrinsic_plan(const Eigen::MatrixXd& P, const Eigen::MatrixX
   if (orientation_p != orientation_q) {
     const auto name = [](int o) { return o > 0 ? std::string("counter-clockwise") : std::string("clockwise"); };
     throw Error(Exit::data, "the polygons have opposite orientations: the source is " + name(orientation_p) +
-                                " (signed area " + std::to_string(signed_area(p)) + "), the target " +
-                                name(orientation_q) + " (signed area " + std::to_string(signed_area(q)) +
+                                " (signed area " + signed_area_text(p) + "), the target " + name(orientation_q) +
+                                " (signed area " + signed_area_text(q) +
                                 "); they are mirror images whose correspondence would turn the shape inside out: "
                                 "reverse the vertex order of one of them, and its correspondence");
   }
@@ -444,9 +445,9 @@ std::vector<double> intrinsic_frames_reference(const IntrinsicPlan& plan, const 
       y.add(length * edges.sin(i));
     }
     const Eigen::RowVector2d target = (1 - t) * plan.anchorP + t * plan.anchorQ;
-    const Eigen::RowVector2d at = plan.anchor == Anchor::vertex
-                                      ? Eigen::RowVector2d(frame[2 * plan.anchor_vertex], frame[2 * plan.anchor_vertex + 1])
-                                      : Eigen::RowVector2d(cx.value() / n, cy.value() / n);
+    const Eigen::RowVector2d at = plan.anchor == Anchor::vertex ? Eigen::RowVector2d(frame[2 * plan.anchor_vertex],
+                                                                                     frame[2 * plan.anchor_vertex + 1])
+                                                                : Eigen::RowVector2d(cx.value() / n, cy.value() / n);
     const Eigen::RowVector2d shift = target - at;
     for (int i = 0; i < n; ++i) {
       frame[2 * i] += shift(0);

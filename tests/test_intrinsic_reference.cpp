@@ -17,8 +17,11 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 // Exact up to rounding: the walk along n edges and the unwrapped headings stay within a few hundred ulps.
 constexpr double kExact = 1e-12;
-// How far a frame's edge may leave the range of its ends' lengths: the closing change S, bounded below.
-constexpr double kLengthSlack = 0.03;
+// How far (relative) a frame's edge may leave the range of its ends' lengths. Edges whose ends agree weigh L_tol^2,
+// about 1e-6 of a changing edge's weight, so the closing change S falls on the changing edges almost entirely.
+constexpr double kLengthSlack = 1e-6;
+// The closing change is a correction: small beside the edges it corrects.
+constexpr double kSmallChange = 0.01;
 
 double degrees(double d) { return d * kPi / 180; }
 
@@ -70,6 +73,12 @@ double signed_area(const Eigen::MatrixXd& V) {
 }
 
 double size_of(const Eigen::MatrixXd& V) { return V.cwiseAbs().maxCoeff(); }
+
+// The largest distance from the centroid: the size that rounding along the walk scales with.
+double extent(const Eigen::MatrixXd& V) {
+  const Eigen::RowVector2d c = V.colwise().mean();
+  return (V.rowwise() - c).rowwise().norm().maxCoeff();
+}
 
 double max_abs(const Eigen::MatrixXd& M) { return M.cwiseAbs().maxCoeff(); }
 
@@ -213,9 +222,9 @@ TEST_CASE("intrinsic: the plan holds the lengths, unwrapped headings and weights
         double worst_edge = 0, worst_turn = 0;
         for (int i = 0; i < n; ++i) {
           const Eigen::RowVector2d e = V.row((i + 1) % n) - V.row(i);
-          worst_edge = std::max(worst_edge, (L(i) * Eigen::RowVector2d(std::cos(alpha(i)), std::sin(alpha(i))) - e)
-                                                .cwiseAbs()
-                                                .maxCoeff());
+          worst_edge =
+              std::max(worst_edge,
+                       (L(i) * Eigen::RowVector2d(std::cos(alpha(i)), std::sin(alpha(i))) - e).cwiseAbs().maxCoeff());
           if (i > 0) worst_turn = std::max(worst_turn, std::abs(alpha(i) - alpha(i - 1) - exterior_angle(V, i)));
         }
         CHECK(worst_edge <= kExact);
@@ -241,9 +250,9 @@ TEST_CASE("intrinsic: every frame is closed", "[intrinsic]") {
   std::uniform_real_distribution<double> angle(-kPi, kPi), scale(0.5, 2);
   for (int n : {3, 4, 7, 93, 1000, 100003})
     for (int target = 0; target < 3; ++target) {
-      const int n_frames = n > 1000 ? 3 : (target == 0 ? 1 : target == 1 ? 3 : 17);
-      INFO("#V " << n << ", target " << (target == 0 ? "random star" : target == 1 ? "similar copy" : "reversed")
-                 << ", frames " << n_frames);
+      const char* const names[] = {"random star", "similar copy", "random star, both clockwise"};
+      const int n_frames = target == 0 ? 1 : target == 1 ? 3 : 17;
+      INFO("#V " << n << ", target " << names[target] << ", frames " << n_frames);
       Eigen::MatrixXd P = star_polygon(rng, n), Q;
       if (target == 1) {
         Q = rigidly_moved(scale(rng) * P, angle(rng), Eigen::RowVector2d(3, -4));
@@ -287,9 +296,8 @@ TEST_CASE("intrinsic: t = 0 and t = 1 reproduce P and Q", "[intrinsic]") {
       options.anchor_vertex = std::uniform_int_distribution<int>(0, n - 1)(rng);
       const IntrinsicPlan plan = make_intrinsic_plan(P, Q, options);
       const std::vector<double> frames = intrinsic_frames_reference(plan, {0.0, 1.0});
-      const double size = std::max(size_of(P), size_of(Q));
-      CHECK(max_abs(frame(frames, 0, n) - P) <= kExact * size);
-      CHECK(max_abs(frame(frames, 1, n) - Q) <= kExact * size);
+      CHECK(max_abs(frame(frames, 0, n) - P) <= kExact * extent(P));
+      CHECK(max_abs(frame(frames, 1, n) - Q) <= kExact * extent(Q));
       // P and Q are closed: their closing changes vanish.
       CHECK(max_abs(closing_length_changes(plan, 0)) <= kExact * plan.LP.maxCoeff());
       CHECK(max_abs(closing_length_changes(plan, 1)) <= kExact * plan.LQ.maxCoeff());
@@ -367,8 +375,7 @@ TEST_CASE("intrinsic: a rotated, moved copy turns rigidly the short way", "[intr
         const Eigen::MatrixXd V = frame(frames, f, n);
         worst_length = std::max(worst_length, max_abs(edge_lengths(V) - plan.LP) / plan.LP.maxCoeff());
         // Turned by t times the angle about the moving centroid.
-        const Eigen::MatrixXd want =
-            rigidly_moved(P.rowwise() - cP, t * degrees(angle), (1 - t) * cP + t * cQ);
+        const Eigen::MatrixXd want = rigidly_moved(P.rowwise() - cP, t * degrees(angle), (1 - t) * cP + t * cQ);
         worst_vertex = std::max(worst_vertex, max_abs(V - want));
       }
       CHECK(worst_length <= kExact);
@@ -440,16 +447,16 @@ TEST_CASE("intrinsic: edge lengths stay between the ends' where the linear blend
         check_frame_is_closed_walk(plan, t, frame(frames, f, n));
         const Eigen::ArrayXd L = edge_lengths(frame(frames, f, n)).array();
         worst_out = std::max(worst_out, ((lo.array() - L).max(L - hi.array()) / lo.array()).maxCoeff());
-        worst_change = std::max(worst_change, max_abs(closing_length_changes(plan, t)));
+        worst_change = std::max(worst_change, (closing_length_changes(plan, t).array() / lo.array()).abs().maxCoeff());
         const Eigen::ArrayXd linear = edge_lengths((1 - t) * P + t * Q).array();
         worst_linear = std::max(worst_linear, ((lo.array() - linear) / lo.array()).maxCoeff());
       }
-      INFO("worst relative excursion " << worst_out << ", linear shortening " << worst_linear << ", largest S "
+      INFO("worst relative excursion " << worst_out << ", linear shortening " << worst_linear << ", largest relative S "
                                        << worst_change);
       CHECK(worst_out <= kLengthSlack);
-      CHECK(worst_change <= kLengthSlack * lo.minCoeff());
-      // The test can fail: the linear blend shortens some edge far below both ends.
-      CHECK(worst_linear >= 5 * kLengthSlack);
+      CHECK(worst_change <= kSmallChange);
+      // The test can fail: the linear blend shortens some edge by over a tenth of both ends' lengths.
+      CHECK(worst_linear >= 0.1);
     }
   }
 }
@@ -487,8 +494,7 @@ TEST_CASE("intrinsic: headings cross the branch cut of atan2 continuously and a 
   }
 }
 
-TEST_CASE("intrinsic: a singular closure system (parallel headings) takes the least-squares solution",
-          "[intrinsic]") {
+TEST_CASE("intrinsic: a singular closure system (parallel headings) takes the least-squares solution", "[intrinsic]") {
   // No plan of two simple polygons has all headings parallel, so the plan is made by hand: a needle of four edges
   // along one line, whose closure needs only the lengths along it.
   for (double heading : {0.0, 0.7, kPi / 2}) {
@@ -579,8 +585,8 @@ TEST_CASE("intrinsic: invalid polygons are refused with the reason", "[intrinsic
     require_error([&] { make_intrinsic_plan(square, five); }, Exit::data, {"4 vertices", "5"});
   }
   SECTION("not 2-D") {
-    require_error([&] { make_intrinsic_plan(Eigen::MatrixXd::Zero(4, 3), Eigen::MatrixXd::Zero(4, 3)); },
-                  Exit::data, {"2-D"});
+    require_error([&] { make_intrinsic_plan(Eigen::MatrixXd::Zero(4, 3), Eigen::MatrixXd::Zero(4, 3)); }, Exit::data,
+                  {"2-D"});
   }
   SECTION("fewer than 3 vertices") {
     Eigen::MatrixXd two(2, 2);
@@ -629,7 +635,8 @@ TEST_CASE("intrinsic: invalid polygons are refused with the reason", "[intrinsic
     Eigen::MatrixXd mirrored = square;
     mirrored.col(0) *= -1;
     require_error([&] { make_intrinsic_plan(square, mirrored); }, Exit::data,
-                  {"opposite orientations", "source is counter-clockwise", "target clockwise", "reverse"});
+                  {"opposite orientations", "source is counter-clockwise (signed area 1)",
+                   "target clockwise (signed area -1)", "reverse"});
   }
   SECTION("anchor vertex out of range") {
     for (int k : {-1, 4}) {
