@@ -10,3 +10,8 @@ target_link_libraries(morphcl_bench_blend PRIVATE morphcl benchmark::benchmark T
 add_executable(morphcl_bench_affine bench_affine.cpp)
 target_compile_options(morphcl_bench_affine PRIVATE ${MORPHCL_WARNINGS})
 target_link_libraries(morphcl_bench_affine PRIVATE morphcl benchmark::benchmark Threads::Threads)
+
+# Throughput of the whole intrinsic() call on the device against the double reference, and the plan's host cost.
+add_executable(morphcl_bench_intrinsic bench_intrinsic.cpp)
+target_compile_options(morphcl_bench_intrinsic PRIVATE ${MORPHCL_WARNINGS})
+target_link_libraries(morphcl_bench_intrinsic PRIVATE morphcl benchmark::benchmark Threads::Threads)

@@ -28,8 +28,9 @@ DeviceFrames::DeviceFrames(const Device& device, Precision precision, int n_vert
   if (device.impl().device.getInfo<CL_DEVICE_MEM_BASE_ADDR_ALIGN>() < 512)
     throw Error(Exit::unavailable, "device '" + device.info().name + "' aligns buffers to less than 64 bytes");
   with_cl_errors("allocating frames on " + device.info().name, [&] {
-    // Host-allocatable memory: on CPU devices mapping it is free, where a read would copy every frame.
-    out_ = cl::Buffer(device.impl().context, CL_MEM_WRITE_ONLY | CL_MEM_ALLOC_HOST_PTR, frame_bytes * block_frames_);
+    // Host-allocatable memory: on CPU devices mapping it is free, where a read would copy every frame. Kernels
+    // may use a frame's own slots as scratch before writing it (intrinsic_frames does), hence read-write.
+    out_ = cl::Buffer(device.impl().context, CL_MEM_READ_WRITE | CL_MEM_ALLOC_HOST_PTR, frame_bytes * block_frames_);
   });
 }
 

@@ -13,8 +13,11 @@ namespace {
 constexpr int kEdgesPerItem = 8;
 constexpr int kMaxGroup = 256;
 
-int work_group_size(int n_edges, std::size_t kernel_limit) {
+// On a CPU device one work-group runs on one core, so more work-items only add barriers: one per frame is
+// fastest there (measured on PoCL: 2x at 1000 edges); a GPU needs many.
+int work_group_size(int n_edges, std::size_t kernel_limit, bool cpu) {
   int size = 1;
+  if (cpu) return size;
   while (size < kMaxGroup && size * kEdgesPerItem < n_edges && static_cast<std::size_t>(size) * 2 <= kernel_limit)
     size *= 2;
   return size;
@@ -24,7 +27,10 @@ std::vector<double> to_vector(const Eigen::VectorXd& v) { return std::vector<dou
 
 }  // namespace
 
-void intrinsic(const Backend& backend, const IntrinsicPlan& plan, const std::vector<double>& ts, const FrameSink& sink) {
+void intrinsic(const Backend& backend, const IntrinsicPlan& plan, const std::vector<double>& ts, const FrameSink& sink,
+               int work_group) {
+  if (work_group < 0 || (work_group & (work_group - 1)) != 0)
+    throw Error(Exit::usage, "the work-group size must be 0 (automatic) or a power of two");
   if (ts.empty()) throw Error(Exit::usage, "no frames to compute");
   for (double t : ts)
     if (!std::isfinite(t)) throw Error(Exit::data, "a transition parameter is not finite");
@@ -52,7 +58,10 @@ void intrinsic(const Backend& backend, const IntrinsicPlan& plan, const std::vec
   const std::size_t kernel_limit = with_cl_errors("querying the intrinsic kernel", [&] {
     return kernel.getWorkGroupInfo<CL_KERNEL_WORK_GROUP_SIZE>(device.impl().device);
   });
-  const int group = work_group_size(plan.n, kernel_limit);
+  const int group = work_group > 0 ? work_group : work_group_size(plan.n, kernel_limit, device.is_cpu());
+  if (static_cast<std::size_t>(group) > kernel_limit)
+    throw Error(Exit::unavailable, "work-groups of " + std::to_string(group) + " exceed the device's limit of " +
+                                       std::to_string(kernel_limit) + " for intrinsic_frames");
   cl::Buffer LP = frames.upload(to_vector(plan.LP)), LQ = frames.upload(to_vector(plan.LQ));
   cl::Buffer alphaP = frames.upload(to_vector(plan.alphaP)), alphaQ = frames.upload(to_vector(plan.alphaQ));
   cl::Buffer weights = frames.upload(to_vector(plan.w));

@@ -41,7 +41,7 @@ inline real2 exclusive_scan_real2(real2 value, __local real2* scratch) {
 //   weights         n_edges closure weights w_i
 //   ts              n_frames transition parameters of the block
 //   anchors         n_frames by 2: where each frame's anchor goes, (1 - t) anchorP + t anchorQ
-//   out             n_frames by n_edges by 2 vertex positions
+//   out             n_frames by n_edges by 2 vertex positions (first used for each edge's (cos, sin), then its vector)
 // anchor_vertex < 0 anchors the vertex centroid, else that vertex. scratch: local size real4, a power of two.
 __kernel void intrinsic_frames(__global const real* restrict LP, __global const real* restrict LQ,
                                __global const real* restrict alphaP, __global const real* restrict alphaQ,
@@ -54,7 +54,10 @@ __kernel void intrinsic_frames(__global const real* restrict LP, __global const 
   const int begin = min(l * chunk, n_edges), end = min(begin + chunk, n_edges);
   const real t = ts[frame];
 
-  // The closure system: sums of w c^2, w s c, w s^2 and of L c, L s over the interpolated edges.
+  // The closure system: sums of w c^2, w s c, w s^2 and of L c, L s over the interpolated edges. Each heading's
+  // (cos, sin) is computed once and parked in the frame's own output slot of that edge, which later passes
+  // overwrite with the edge vector and then the vertex.
+  __global real* frame_out = out + (size_t)frame * (size_t)n_edges * 2;
   real4 a = (real4)(0);
   real2 b = (real2)(0);
   for (int i = begin; i < end; ++i) {
@@ -62,6 +65,7 @@ __kernel void intrinsic_frames(__global const real* restrict LP, __global const 
     const real alpha = ((real)1 - t) * alphaP[i] + t * alphaQ[i];
     real c;
     const real s = sincos(alpha, &c);
+    vstore2((real2)(c, s), i, frame_out);
     const real w = weights[i];
     a += (real4)(w * c * c, w * s * c, w * s * s, L * c);
     b.x += L * s;
@@ -90,11 +94,10 @@ __kernel void intrinsic_frames(__global const real* restrict LP, __global const 
   real2 own = (real2)(0), anchor = (real2)(0);
   for (int i = begin; i < end; ++i) {
     const real L = ((real)1 - t) * LP[i] + t * LQ[i];
-    const real alpha = ((real)1 - t) * alphaP[i] + t * alphaQ[i];
-    real c;
-    const real s = sincos(alpha, &c);
-    const real S = (real)-0.5 * weights[i] * (lambda.x * c + lambda.y * s);
-    const real2 e = (L + S) * (real2)(c, s);
+    const real2 cs = vload2(i, frame_out);
+    const real S = (real)-0.5 * weights[i] * (lambda.x * cs.x + lambda.y * cs.y);
+    const real2 e = (L + S) * cs;
+    vstore2(e, i, frame_out);
     own += e;
     if (anchor_vertex < 0) anchor += (real)(n_edges - 1 - i) / (real)n_edges * e;
     else if (i < anchor_vertex) anchor += e;
@@ -105,14 +108,9 @@ __kernel void intrinsic_frames(__global const real* restrict LP, __global const 
 
   // Vertex i is the sum of the edges before it, moved so the anchor lands where it should.
   real2 v = offset + shift;
-  __global real* frame_out = out + (size_t)frame * (size_t)n_edges * 2;
   for (int i = begin; i < end; ++i) {
+    const real2 e = vload2(i, frame_out);
     vstore2(v, i, frame_out);
-    const real L = ((real)1 - t) * LP[i] + t * LQ[i];
-    const real alpha = ((real)1 - t) * alphaP[i] + t * alphaQ[i];
-    real c;
-    const real s = sincos(alpha, &c);
-    const real S = (real)-0.5 * weights[i] * (lambda.x * c + lambda.y * s);
-    v += (L + S) * (real2)(c, s);
+    v += e;
   }
 }

@@ -1,8 +1,7 @@
 // The intrinsic polygon kernel against its Eigen reference, and its frames' closure in float.
-#include "morphcl/intrinsic.hpp"
-
 #include "morphcl/affine_frames.hpp"
 #include "morphcl/builtin_shapes.hpp"
+#include "morphcl/intrinsic.hpp"
 #include "test_util.hpp"
 
 using namespace morphcl;
@@ -27,29 +26,33 @@ struct DeviceRun {
   double worst_gap = 0;  // largest closing gap over the frames, relative to the frame's perimeter
 };
 
-DeviceRun device_vs_reference(const IntrinsicPlan& plan, const std::vector<double>& ts, Precision precision) {
+DeviceRun device_vs_reference(const IntrinsicPlan& plan, const std::vector<double>& ts, Precision precision,
+                              int work_group = 0) {
   const auto reference = intrinsic_frames_reference(plan, ts);
   DeviceRun run;
-  intrinsic(Backend{test_device(), precision}, plan, ts, [&](const FrameBlock& block) {
-    run.d.merge(compare(block, reference.data() + block.values_per_frame() * block.first_frame));
-    for (int f = 0; f < block.n_frames; ++f) {
-      // The closing edge is the interpolated edge n - 1 with its length change; compare the polygon the device
-      // wrote against that edge from the reference's last vertex.
-      const double t = ts[block.first_frame + f];
-      const Eigen::VectorXd S = closing_length_changes(plan, t);
-      const int n = plan.n;
-      const double L = (1 - t) * plan.LP(n - 1) + t * plan.LQ(n - 1) + S(n - 1);
-      const double alpha = (1 - t) * plan.alphaP(n - 1) + t * plan.alphaQ(n - 1);
-      double perimeter = 0;
-      for (int i = 0; i < n; ++i) {
-        const int k = (i + 1) % n;
-        perimeter += std::hypot(block.at(f, k, 0) - block.at(f, i, 0), block.at(f, k, 1) - block.at(f, i, 1));
-      }
-      const double gx = block.at(f, n - 1, 0) + L * std::cos(alpha) - block.at(f, 0, 0);
-      const double gy = block.at(f, n - 1, 1) + L * std::sin(alpha) - block.at(f, 0, 1);
-      run.worst_gap = std::max(run.worst_gap, std::hypot(gx, gy) / perimeter);
-    }
-  });
+  intrinsic(
+      Backend{test_device(), precision}, plan, ts,
+      [&](const FrameBlock& block) {
+        run.d.merge(compare(block, reference.data() + block.values_per_frame() * block.first_frame));
+        for (int f = 0; f < block.n_frames; ++f) {
+          // The closing edge is the interpolated edge n - 1 with its length change; compare the polygon the device
+          // wrote against that edge from the reference's last vertex.
+          const double t = ts[block.first_frame + f];
+          const Eigen::VectorXd S = closing_length_changes(plan, t);
+          const int n = plan.n;
+          const double L = (1 - t) * plan.LP(n - 1) + t * plan.LQ(n - 1) + S(n - 1);
+          const double alpha = (1 - t) * plan.alphaP(n - 1) + t * plan.alphaQ(n - 1);
+          double perimeter = 0;
+          for (int i = 0; i < n; ++i) {
+            const int k = (i + 1) % n;
+            perimeter += std::hypot(block.at(f, k, 0) - block.at(f, i, 0), block.at(f, k, 1) - block.at(f, i, 1));
+          }
+          const double gx = block.at(f, n - 1, 0) + L * std::cos(alpha) - block.at(f, 0, 0);
+          const double gy = block.at(f, n - 1, 1) + L * std::sin(alpha) - block.at(f, 0, 1);
+          run.worst_gap = std::max(run.worst_gap, std::hypot(gx, gy) / perimeter);
+        }
+      },
+      work_group);
   return run;
 }
 
@@ -70,16 +73,20 @@ TEST_CASE("intrinsic: device frames match reference for odd vertex and frame cou
         const IntrinsicPlan plan = make_intrinsic_plan(P, Q, options);
         for (Precision precision : {Precision::f32, Precision::f64}) {
           if (precision == Precision::f64 && !test_device().info().fp64) continue;
-          const DeviceRun run = device_vs_reference(plan, uniform_ts(n_frames), precision);
-          INFO("n " << n << ", F " << n_frames << ", anchor " << (anchor == Anchor::centroid ? "centroid" : "vertex")
-                    << ", " << (precision == Precision::f32 ? "float" : "double") << ": " << run.d.describe()
-                    << ", worst closing gap " << run.worst_gap << " of the perimeter");
-          CHECK(run.d.compared == static_cast<long long>(n) * n_frames * 2);
-          // A prefix sum of n float edges drifts like sqrt(n) ulps of the polygon's size.
-          const double tol = precision == Precision::f32 ? kFloatTolerance * std::max(1.0, std::sqrt(n / 1000.0))
-                                                         : kDoubleTolerance * std::max(1.0, std::sqrt(n / 1000.0));
-          CHECK(run.d.within(tol));
-          CHECK(run.worst_gap <= (precision == Precision::f32 ? 1e-6 : 1e-12) * std::max(1.0, std::sqrt(n / 1000.0)));
+          // The automatic group (1 work-item per frame on a CPU) and the reductions and scans of larger groups.
+          for (int group : {0, 4, 64, 256}) {
+            const DeviceRun run = device_vs_reference(plan, uniform_ts(n_frames), precision, group);
+            INFO("group " << group << ", n " << n << ", F " << n_frames << ", anchor "
+                          << (anchor == Anchor::centroid ? "centroid" : "vertex") << ", "
+                          << (precision == Precision::f32 ? "float" : "double") << ": " << run.d.describe()
+                          << ", worst closing gap " << run.worst_gap << " of the perimeter");
+            CHECK(run.d.compared == static_cast<long long>(n) * n_frames * 2);
+            // A prefix sum of n float edges drifts like sqrt(n) ulps of the polygon's size.
+            const double tol = precision == Precision::f32 ? kFloatTolerance * std::max(1.0, std::sqrt(n / 1000.0))
+                                                           : kDoubleTolerance * std::max(1.0, std::sqrt(n / 1000.0));
+            CHECK(run.d.within(tol));
+            CHECK(run.worst_gap <= (precision == Precision::f32 ? 1e-6 : 1e-12) * std::max(1.0, std::sqrt(n / 1000.0)));
+          }
         }
       }
 }

@@ -49,6 +49,9 @@ Eigen::VectorXd closing_length_changes(const IntrinsicPlan& plan, double t);
 std::vector<double> intrinsic_frames_reference(const IntrinsicPlan& plan, const std::vector<double>& ts);
 
 /// Every frame on `backend`, block by block, in order (kernels/intrinsic_frames.cl on a device).
-void intrinsic(const Backend& backend, const IntrinsicPlan& plan, const std::vector<double>& ts, const FrameSink& sink);
+/// work_group: work-items per frame on a device, a power of two; 0 chooses (1 on CPU devices, where one
+/// work-group runs on one core, else up to 256 with at least 8 edges per work-item).
+void intrinsic(const Backend& backend, const IntrinsicPlan& plan, const std::vector<double>& ts, const FrameSink& sink,
+               int work_group = 0);
 
 }  // namespace morphcl
