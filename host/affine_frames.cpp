@@ -119,7 +119,7 @@ double DeviceAffine::compute(int first, const std::vector<Eigen::MatrixXd>& matr
   });
   const std::size_t chunks = static_cast<std::size_t>(m.frames.n_values() / m.frames.vector_width()) + 1;
   const std::size_t tiles = static_cast<std::size_t>((count + kFramesPerItem - 1) / kFramesPerItem);
-  return m.frames.launch(m.kernel, first, count, cl::NDRange((chunks + 63) / 64 * 64, tiles));
+  return m.frames.launch(m.kernel, first, count, cl::NDRange((chunks + 255) / 256 * 256, tiles));
 }
 
 void DeviceAffine::deliver(const FrameSink& sink) { impl_->frames.deliver(sink); }

@@ -108,7 +108,8 @@ DeviceBlend::DeviceBlend(const Device& device, Precision precision, const BlendP
   with_cl_errors("preparing the blend on " + device.info().name, [&] {
     m.kernel = cl::Kernel(device.impl().program("blend_frames.cl", precision,
                                                 "-DBLEND_FRAMES_PER_ITEM=" + std::to_string(kFramesPerItem) +
-                                                    " -DBLEND_N_SHAPES=" + std::to_string(problem.n_shapes())),
+                                                    " -DBLEND_N_SHAPES=" + std::to_string(problem.n_shapes()) +
+                                                    " -DBLEND_MASKED=" + (problem.mask.size() != 0 ? "1" : "0")),
                           problem.per_vertex() ? "blend_frames_per_vertex" : "blend_frames");
   });
   // Shapes as #shapes blocks of #V * dim values, the layout of the frames.
@@ -157,10 +158,10 @@ double DeviceBlend::compute(int first, int count) {
     m.kernel.setArg(arg++, count);
     m.kernel.setArg(arg++, p.mask.size() != 0 ? 1 : 0);
     // One work-item per whole vector of a frame plus one for its head and tail, by tiles of frames; a multiple
-    // of 64 work-items so that the runtime can pick a large work-group for any size.
+    // of 256 work-items so that the runtime can pick a large work-group for any size.
     const std::size_t chunks = static_cast<std::size_t>(m.frames.n_values() / m.frames.vector_width()) + 1;
     const std::size_t tiles = static_cast<std::size_t>((count + kFramesPerItem - 1) / kFramesPerItem);
-    return m.frames.launch(m.kernel, first, count, cl::NDRange((chunks + 63) / 64 * 64, tiles));
+    return m.frames.launch(m.kernel, first, count, cl::NDRange((chunks + 255) / 256 * 256, tiles));
   });
 }
 

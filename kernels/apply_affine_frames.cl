@@ -36,32 +36,33 @@ inline real affine_value(__global const real* columns, __global const real* resi
 //   coefficients  n_frames by dim (phase) by (dim + 1) (entry) by REALV_WIDTH (lane):
 //                 lane l of phase p, entry d is M_f[(p + l) % dim][d]
 // Global size: (at least n_values / REALV_WIDTH + 1, ceil(n_frames / AFFINE_FRAMES_PER_ITEM)).
+// Indices are unsigned, as in blend_frames (PoCL vectorises this form better).
 __kernel void apply_affine_frames(__global const real* restrict columns, __global const real* restrict residual,
                                   __global const real* restrict matrices, __global const real* restrict coefficients,
                                   __global const real* restrict ts, __global real* restrict out, const int n_values,
                                   const int n_frames) {
-  const int q = (int)get_global_id(0);
-  if (q > n_values / REALV_WIDTH) return;
+  const uint q = (uint)get_global_id(0);
+  const uint n = (uint)n_values;
+  if (q > n / REALV_WIDTH) return;
   const int f0 = (int)get_global_id(1) * AFFINE_FRAMES_PER_ITEM;
   const int f1 = min(f0 + AFFINE_FRAMES_PER_ITEM, n_frames);
   for (int f = f0; f < f1; ++f) {
     const real t = ts[f];
-    const size_t start = (size_t)f * (size_t)n_values;
-    const int pad = min(aligned_offset(start), n_values);
-    const int n_whole = (n_values - pad) / REALV_WIDTH;
+    __global real* frame = out + (size_t)f * n;
+    const uint pad = min((uint)aligned_offset((size_t)f * n), n);
+    const uint n_whole = (n - pad) / REALV_WIDTH;
     if (q < n_whole) {
-      const int j = pad + q * REALV_WIDTH;
-      __global const real* cf = coefficients + ((size_t)f * AFFINE_DIM + (size_t)(j % AFFINE_DIM)) *
-                                                   (size_t)(AFFINE_DIM + 1) * REALV_WIDTH;
+      const uint j = pad + q * REALV_WIDTH;
+      __global const real* cf =
+          coefficients + ((size_t)f * AFFINE_DIM + (size_t)(j % AFFINE_DIM)) * (size_t)(AFFINE_DIM + 1) * REALV_WIDTH;
       realv acc = vload_realv(AFFINE_DIM, cf) + t * vload_realv(0, residual + j);
-      for (int d = 0; d < AFFINE_DIM; ++d)
-        acc += vload_realv(d, cf) * vload_realv(0, columns + (size_t)d * (size_t)n_values + j);
-      store_realv_streaming(acc, out + start + j);
+      for (int d = 0; d < AFFINE_DIM; ++d) acc += vload_realv(d, cf) * vload_realv(0, columns + (size_t)d * n + j);
+      store_realv_streaming(acc, frame + j);
     } else if (q == n_whole) {
       __global const real* m = matrices + (size_t)f * (size_t)(AFFINE_DIM * (AFFINE_DIM + 1));
-      for (int j = 0; j < pad; ++j) out[start + j] = affine_value(columns, residual, m, t, n_values, AFFINE_DIM, j);
-      for (int j = pad + n_whole * REALV_WIDTH; j < n_values; ++j)
-        out[start + j] = affine_value(columns, residual, m, t, n_values, AFFINE_DIM, j);
+      for (uint j = 0; j < pad; ++j) frame[j] = affine_value(columns, residual, m, t, n_values, AFFINE_DIM, (int)j);
+      for (uint j = pad + n_whole * REALV_WIDTH; j < n; ++j)
+        frame[j] = affine_value(columns, residual, m, t, n_values, AFFINE_DIM, (int)j);
     }
   }
 }
