@@ -136,31 +136,28 @@ void affine(const Backend& backend, const AffinePlan& plan, const Eigen::MatrixX
     throw Error(Exit::software, "affine: the source does not match the plan");
   if (ts.empty()) throw Error(Exit::usage, "no frames to compute");
   const int n_frames = static_cast<int>(ts.size());
-  const std::size_t frame_values = static_cast<std::size_t>(V0.size());
-  std::unique_ptr<DeviceAffine> device;
-  int block = static_cast<int>(std::max<std::size_t>(1, kMaxBlockBytes / (frame_values * sizeof(double))));
-  if (!backend.is_reference()) {
-    device = std::make_unique<DeviceAffine>(backend.device, backend.precision, V0, plan.E, n_frames);
-    block = device->block_frames();
-  }
-  for (int first = 0; first < n_frames; first += block) {
-    const int count = std::min(block, n_frames - first);
-    const std::vector<double> block_ts(ts.begin() + first, ts.begin() + first + count);
+  const auto matrices_for = [&](int first, int count) {
     std::vector<Eigen::MatrixXd> matrices;
-    for (double t : block_ts) matrices.push_back(affine_frame_matrix(plan, t));
-    if (device) {
-      device->compute(first, matrices, block_ts);
-      device->deliver(sink);
-      continue;
-    }
-    const auto values = apply_affine_reference(V0, plan.E, matrices, block_ts);
-    FrameBlock b;
-    b.first_frame = first;
-    b.n_frames = count;
-    b.n_vertices = static_cast<int>(V0.rows());
-    b.dim = plan.dim;
-    b.f64 = values.data();
-    sink(b);
+    for (int f = first; f < first + count; ++f) matrices.push_back(affine_frame_matrix(plan, ts[f]));
+    return matrices;
+  };
+  const auto ts_for = [&](int first, int count) {
+    return std::vector<double>(ts.begin() + first, ts.begin() + first + count);
+  };
+  if (backend.is_reference()) {
+    reference_blocks(
+        n_frames, static_cast<int>(V0.rows()), plan.dim,
+        [&](int first, int count) {
+          return apply_affine_reference(V0, plan.E, matrices_for(first, count), ts_for(first, count));
+        },
+        sink);
+    return;
+  }
+  DeviceAffine device(backend.device, backend.precision, V0, plan.E, n_frames);
+  for (int first = 0; first < n_frames; first += device.block_frames()) {
+    const int count = std::min(device.block_frames(), n_frames - first);
+    device.compute(first, matrices_for(first, count), ts_for(first, count));
+    device.deliver(sink);
   }
 }
 

@@ -171,19 +171,9 @@ void blend(const Backend& backend, const BlendProblem& problem, const FrameSink&
   validate(problem);
   const int n_frames = problem.n_frames();
   if (backend.is_reference()) {
-    const std::size_t frame_values = static_cast<std::size_t>(problem.n_vertices()) * problem.dim();
-    const int block = static_cast<int>(std::max<std::size_t>(1, kMaxBlockBytes / (frame_values * sizeof(double))));
-    for (int first = 0; first < n_frames; first += block) {
-      const int count = std::min(block, n_frames - first);
-      const auto values = blend_reference(problem, first, count);
-      FrameBlock b;
-      b.first_frame = first;
-      b.n_frames = count;
-      b.n_vertices = problem.n_vertices();
-      b.dim = problem.dim();
-      b.f64 = values.data();
-      sink(b);
-    }
+    reference_blocks(
+        n_frames, problem.n_vertices(), problem.dim(),
+        [&](int first, int count) { return blend_reference(problem, first, count); }, sink);
     return;
   }
   DeviceBlend device_blend(backend.device, backend.precision, problem);

@@ -11,6 +11,22 @@ std::vector<double> row_major(const Eigen::MatrixXd& m) {
   return values;
 }
 
+void reference_blocks(int n_frames, int n_vertices, int dim, const ReferenceFrames& compute, const FrameSink& sink) {
+  const std::size_t frame_bytes = static_cast<std::size_t>(n_vertices) * dim * sizeof(double);
+  const int block = static_cast<int>(std::max<std::size_t>(1, kMaxBlockBytes / std::max<std::size_t>(1, frame_bytes)));
+  for (int first = 0; first < n_frames; first += block) {
+    const int count = std::min(block, n_frames - first);
+    const std::vector<double> values = compute(first, count);
+    FrameBlock b;
+    b.first_frame = first;
+    b.n_frames = count;
+    b.n_vertices = n_vertices;
+    b.dim = dim;
+    b.f64 = values.data();
+    sink(b);
+  }
+}
+
 DeviceFrames::DeviceFrames(const Device& device, Precision precision, int n_vertices, int dim, int n_frames,
                            int max_block_frames)
     : device_(device), precision_(precision), n_vertices_(n_vertices), dim_(dim), n_frames_(n_frames),

@@ -2,6 +2,7 @@
 // Private to the library: what every frame-generating kernel wrapper shares. Inputs go up once, converted to the
 // device precision; frames are computed a block at a time into one output buffer that leaves by mapping.
 #include <Eigen/Core>
+#include <functional>
 #include <vector>
 
 #include "cl_runtime.hpp"
@@ -10,6 +11,12 @@ namespace morphcl {
 
 /// The most frame memory one block takes on a device (also bounded by the device's largest buffer).
 constexpr std::size_t kMaxBlockBytes = std::size_t(256) << 20;
+
+/// Frames [first, first + count) of a reference in double: count by #V by dim values, row-major.
+using ReferenceFrames = std::function<std::vector<double>(int first, int count)>;
+
+/// Runs a method's reference a block at a time (at most kMaxBlockBytes of doubles) and hands each block to sink.
+void reference_blocks(int n_frames, int n_vertices, int dim, const ReferenceFrames& compute, const FrameSink& sink);
 
 /// `m` (rows by cols) as rows * cols values, row by row: #V by dim vertices become the frames' layout.
 std::vector<double> row_major(const Eigen::MatrixXd& m);

@@ -36,18 +36,12 @@ void intrinsic(const Backend& backend, const IntrinsicPlan& plan, const std::vec
     if (!std::isfinite(t)) throw Error(Exit::data, "a transition parameter is not finite");
   const int n_frames = static_cast<int>(ts.size());
   if (backend.is_reference()) {
-    const int block = static_cast<int>(std::max<std::size_t>(1, kMaxBlockBytes / (static_cast<std::size_t>(plan.n) * 2 * sizeof(double))));
-    for (int first = 0; first < n_frames; first += block) {
-      const int count = std::min(block, n_frames - first);
-      const auto values = intrinsic_frames_reference(plan, std::vector<double>(ts.begin() + first, ts.begin() + first + count));
-      FrameBlock b;
-      b.first_frame = first;
-      b.n_frames = count;
-      b.n_vertices = plan.n;
-      b.dim = 2;
-      b.f64 = values.data();
-      sink(b);
-    }
+    reference_blocks(
+        n_frames, plan.n, 2,
+        [&](int first, int count) {
+          return intrinsic_frames_reference(plan, std::vector<double>(ts.begin() + first, ts.begin() + first + count));
+        },
+        sink);
     return;
   }
   DeviceFrames frames(backend.device, backend.precision, plan.n, 2, n_frames, 0);
