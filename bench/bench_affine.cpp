@@ -117,21 +117,9 @@ const AffineProblem& problem_of(const benchmark::State& state) {
 void set_counters(benchmark::State& state, const AffineProblem& p, std::size_t real_size, double timed_seconds) {
   const double values = static_cast<double>(p.n_vertices()) * p.dim();
   const double size = static_cast<double>(real_size);
-  const double written = values * p.n_frames() * size;
   // What must come in at least once: the source as dim spread columns, the residual, and the frame matrices.
   const double read = (values * (p.dim() + 1) + static_cast<double>(p.n_frames()) * p.dim() * (p.dim() + 2)) * size;
-  const double fill = fill_bandwidth();
-  using benchmark::Counter;
-  state.counters["bytes_written_per_second"] = Counter(written, Counter::kIsIterationInvariantRate);
-  state.counters["bytes_read_per_second"] = Counter(read, Counter::kIsIterationInvariantRate);
-  state.counters["frames_per_second"] = Counter(p.n_frames(), Counter::kIsIterationInvariantRate);
-  state.counters["fill_bytes_per_second"] = Counter(fill);
-  if (timed_seconds > 0) {
-    const double rate = written * static_cast<double>(state.iterations()) / timed_seconds;
-    state.counters["fraction_of_fill"] = Counter(rate / fill);
-    const double device_fill = morphcl::bench::device_fill_bandwidth();
-    if (device_fill > 0) state.counters["fraction_of_device_fill"] = Counter(rate / device_fill);
-  }
+  morphcl::bench::set_frame_counters(state, values * p.n_frames() * size, read, p.n_frames(), timed_seconds);
 }
 
 double compute_all(DeviceAffine& affine, const std::vector<FrameRange>& blocks) {
@@ -237,14 +225,4 @@ BENCHMARK(BM_affine_fit)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_polar)->Arg(0)->Arg(1)->Unit(benchmark::kNanosecond);
 
-int main(int argc, char** argv) {
-  benchmark::Initialize(&argc, argv);
-  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  std::string why;
-  const auto& device = bench_device(&why);
-  benchmark::AddCustomContext("morphcl_device", device ? device->info().index() + " " + device->info().name
-                                                       : "none (" + why + ")");
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
-}
+int main(int argc, char** argv) { return morphcl::bench::bench_main(argc, argv); }

@@ -80,23 +80,10 @@ const BlendProblem& problem_of(const benchmark::State& state, bool per_vertex) {
 void set_counters(benchmark::State& state, const BlendProblem& p, std::size_t real_size, double timed_seconds) {
   const double values = static_cast<double>(p.n_vertices()) * p.dim();
   const double size = static_cast<double>(real_size);
-  const double written = values * p.n_frames() * size;
   // What must come in at least once: the shapes and the weights (the full transition state, if any).
   const double weights = static_cast<double>(p.per_vertex() ? p.vertex_weights.size() : p.weights.size());
-  const double read = (values * p.n_shapes() + weights) * size;
-  const double fill = fill_bandwidth();
-  using benchmark::Counter;
-  state.counters["bytes_written_per_second"] = Counter(written, Counter::kIsIterationInvariantRate);
-  state.counters["bytes_read_per_second"] = Counter(read, Counter::kIsIterationInvariantRate);
-  state.counters["frames_per_second"] = Counter(p.n_frames(), Counter::kIsIterationInvariantRate);
-  state.counters["fill_bytes_per_second"] = Counter(fill);
-  if (timed_seconds > 0) {
-    const double rate = written * static_cast<double>(state.iterations()) / timed_seconds;
-    state.counters["fraction_of_fill"] = Counter(rate / fill);
-    // Against what the device itself writes when it only writes: the ceiling of any kernel on it.
-    const double device_fill = morphcl::bench::device_fill_bandwidth();
-    if (device_fill > 0) state.counters["fraction_of_device_fill"] = Counter(rate / device_fill);
-  }
+  morphcl::bench::set_frame_counters(state, values * p.n_frames() * size, (values * p.n_shapes() + weights) * size,
+                                     p.n_frames(), timed_seconds);
 }
 
 /// All frames of the problem, a block of at most block_frames() at a time (a 1M-vertex block holds only 22
@@ -231,14 +218,4 @@ BENCHMARK(BM_blend_device_deliver)->Args({100'000, 64, 2})->UseRealTime()->Unit(
 // One iteration of the 1M-vertex reference takes seconds: the minimum time's first trial already suffices.
 BENCHMARK(BM_blend_reference)->Apply(blend_sizes)->UseRealTime()->Unit(benchmark::kMillisecond);
 
-int main(int argc, char** argv) {
-  benchmark::Initialize(&argc, argv);
-  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  std::string why;
-  const auto& device = bench_device(&why);
-  benchmark::AddCustomContext("morphcl_device", device ? device->info().index() + " " + device->info().name
-                                                       : "none (" + why + ")");
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
-}
+int main(int argc, char** argv) { return morphcl::bench::bench_main(argc, argv); }

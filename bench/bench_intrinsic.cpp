@@ -70,17 +70,8 @@ const morphcl::IntrinsicPlan& plan_of(int n) {
 /// twice the device's bytes for the same frames, so compare frames_per_second.
 void set_counters(benchmark::State& state, int n, int n_frames, std::size_t real_size, double timed_seconds) {
   const double vertices = static_cast<double>(n) * n_frames;
-  const double written = vertices * 2 * static_cast<double>(real_size);
-  using benchmark::Counter;
-  state.counters["frames_per_second"] = Counter(n_frames, Counter::kIsIterationInvariantRate);
-  state.counters["vertices_per_second"] = Counter(vertices, Counter::kIsIterationInvariantRate);
-  state.counters["bytes_written_per_second"] = Counter(written, Counter::kIsIterationInvariantRate);
-  if (timed_seconds > 0) {
-    const double rate = written * static_cast<double>(state.iterations()) / timed_seconds;
-    state.counters["fraction_of_fill"] = Counter(rate / fill_bandwidth());
-    const double device_fill = morphcl::bench::device_fill_bandwidth();
-    if (device_fill > 0) state.counters["fraction_of_device_fill"] = Counter(rate / device_fill);
-  }
+  morphcl::bench::set_frame_counters(state, vertices * 2 * static_cast<double>(real_size), 0, n_frames, timed_seconds);
+  state.counters["vertices_per_second"] = benchmark::Counter(vertices, benchmark::Counter::kIsIterationInvariantRate);
 }
 
 /// Arguments n, F. Wall-clock time of the whole public call: the output buffer's allocation, the uploads, every
@@ -156,14 +147,4 @@ BENCHMARK(BM_intrinsic_reference)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_intrinsic_plan)->Arg(1'000)->Arg(100'000)->UseRealTime()->Unit(benchmark::kMillisecond);
 
-int main(int argc, char** argv) {
-  benchmark::Initialize(&argc, argv);
-  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  std::string why;
-  const auto& device = bench_device(&why);
-  benchmark::AddCustomContext("morphcl_device", device ? device->info().index() + " " + device->info().name
-                                                       : "none (" + why + ")");
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
-}
+int main(int argc, char** argv) { return morphcl::bench::bench_main(argc, argv); }

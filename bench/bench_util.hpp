@@ -160,4 +160,36 @@ inline double device_fill_bandwidth() {
   return rate;
 }
 
+/// The counters every frame benchmark reports, per iteration: `written` and `read` bytes, `frames` frames.
+/// Rate counters divide by the benchmark's own time (the kernel event time where manual time is used); the
+/// fractions divide the same rate, from the seconds the caller summed, by the host's fill bandwidth and by the
+/// device's own write ceiling, and print as plain numbers.
+inline void set_frame_counters(benchmark::State& state, double written, double read, int frames, double timed_seconds) {
+  using benchmark::Counter;
+  state.counters["bytes_written_per_second"] = Counter(written, Counter::kIsIterationInvariantRate);
+  if (read > 0) state.counters["bytes_read_per_second"] = Counter(read, Counter::kIsIterationInvariantRate);
+  state.counters["frames_per_second"] = Counter(frames, Counter::kIsIterationInvariantRate);
+  const double fill = fill_bandwidth();
+  state.counters["fill_bytes_per_second"] = Counter(fill);
+  if (timed_seconds > 0) {
+    const double rate = written * static_cast<double>(state.iterations()) / timed_seconds;
+    state.counters["fraction_of_fill"] = Counter(rate / fill);
+    const double device_fill = device_fill_bandwidth();
+    if (device_fill > 0) state.counters["fraction_of_device_fill"] = Counter(rate / device_fill);
+  }
+}
+
+/// main() of every benchmark binary: names the device in the context, then runs what the flags select.
+inline int bench_main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  std::string why;
+  const auto& device = bench_device(&why);
+  benchmark::AddCustomContext("morphcl_device", device ? device->info().index() + " " + device->info().name
+                                                       : "none (" + why + ")");
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}
+
 }  // namespace morphcl::bench
