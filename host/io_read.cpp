@@ -1014,6 +1014,26 @@ Eigen::VectorXd read_mask(const std::string& path, int n_vertices) {
   return Eigen::Map<const Eigen::VectorXd>(values.data(), static_cast<Eigen::Index>(values.size()));
 }
 
+std::vector<int> read_indices(const std::string& path, int n_vertices) {
+  const std::string text = read_file(path);
+  LineCursor lines(text);
+  std::vector<std::string_view> tokens;
+  std::vector<int> indices;
+  while (next_tokens(lines, tokens)) {
+    if (tokens.size() != 1) {
+      fail_at(path, lines.number(), "expected one vertex index per line, found " + std::to_string(tokens.size()));
+    }
+    const double value = number_at(path, lines.number(), tokens[0], "vertex index");
+    if (value != std::floor(value) || value < 0 || value >= n_vertices) {
+      fail_at(path, lines.number(),
+              "vertex index " + quote_token(tokens[0]) + " is not a whole number in [0, " + std::to_string(n_vertices) + ")");
+    }
+    indices.push_back(static_cast<int>(value));
+  }
+  if (indices.empty()) fail_in(path, "no vertex indices: expected one 0-based index per line");
+  return indices;
+}
+
 Eigen::MatrixXd read_weights(const std::string& path, int n_shapes) {
   const std::string text = read_file(path);
   LineCursor lines(text);

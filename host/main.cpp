@@ -12,6 +12,7 @@
 #include "morphcl/blend.hpp"
 #include "morphcl/check.hpp"
 #include "morphcl/demo.hpp"
+#include "morphcl/differential.hpp"
 #include "morphcl/intrinsic.hpp"
 #include "morphcl/io.hpp"
 #include "figure.hpp"
@@ -205,6 +206,55 @@ int run_intrinsic(const IntrinsicArgs& args, const Common& common) {
       });
 }
 
+struct DifferentialArgs {
+  std::vector<std::string> inputs;
+  int n_frames = 0;
+  std::string mask, onset, anchors, solve = "dirichlet", laplacian = "uniform";
+  double duration = 0.25;
+  OutputArgs out;
+};
+
+int run_differential(const DifferentialArgs& args, const Common& common) {
+  const auto shapes = read_corresponding(args.inputs);
+  if (args.mask.empty() == args.onset.empty())
+    throw Error(Exit::usage, "give one transition state: --mask FILE, or --onset FILE with --duration D");
+  if (args.out.check)
+    throw Error(Exit::usage, "--check compares a device with the reference, and differential frames are computed by "
+                             "the reference for now");
+  const int n = shapes[0].n_vertices();
+  const Eigen::MatrixXd state = !args.mask.empty() ? mask_state(read_mask(args.mask, n), args.n_frames)
+                                                   : onset_state(read_mask(args.onset, n), args.duration, args.n_frames);
+  DifferentialOptions options;
+  options.solve = args.solve == "least-squares" ? Solve::least_squares : Solve::dirichlet;
+  options.laplacian = args.laplacian == "cotangent" ? LaplacianKind::cotangent : LaplacianKind::uniform;
+  if (!args.anchors.empty()) options.anchors = read_indices(args.anchors, n);
+  const DifferentialPlan plan = make_differential_plan(shapes[0], shapes[1], state, options);
+  // The batched device solver is not written yet: frames come from the reference (factor once, back-substitute).
+  const Backend backend = open_backend(common);
+  if (!backend.is_reference() && !common.quiet)
+    std::fprintf(stderr, "morphcl: note: differential frames are solved by the CPU reference (Eigen LDLT); the "
+                         "batched device solver is not yet available\n");
+  if (!common.quiet)
+    std::fprintf(stderr, "morphcl: %d free vertices, %d anchors\n", plan.n_free(), plan.n_anchors());
+  const auto frames = differential_frames_reference(plan, state);
+  const std::size_t per_frame = static_cast<std::size_t>(n) * static_cast<std::size_t>(shapes[0].dim());
+  const Backend reference = Backend::open("reference", Precision::f64);
+  return write_frames(
+      reference, shapes[0], args.n_frames, args.out, common,
+      [&](const FrameSink& sink) {
+        FrameBlock b;
+        b.n_frames = args.n_frames;
+        b.n_vertices = n;
+        b.dim = shapes[0].dim();
+        b.f64 = frames.data();
+        sink(b);
+      },
+      [&](int first, int count) {
+        return std::vector<double>(frames.begin() + static_cast<long>(per_frame * first),
+                                   frames.begin() + static_cast<long>(per_frame * (first + count)));
+      });
+}
+
 int run_demo_command(const std::string& dir, const Common& common) {
   const Backend backend = open_backend(common);
   run_demo(backend, dir, std::cout);
@@ -285,6 +335,29 @@ int main(int argc, char** argv) {
   add_output(*intrinsic_cmd, intrinsic_args.out);
   add_common(*intrinsic_cmd, common);
 
+  DifferentialArgs differential_args;
+  auto* differential_cmd = app.add_subcommand(
+      "differential", "local morphing in differential (Laplacian) coordinates, reconstructed by a Poisson solve");
+  differential_cmd->add_option("shapes", differential_args.inputs, "source and target meshes (or polygons)")
+      ->required()
+      ->expected(2);
+  differential_cmd->add_option("-n,--frames", differential_args.n_frames, "number of frames: t = i/(N-1)")
+      ->required()
+      ->check(CLI::Range(1, 100000000));
+  differential_cmd->add_option("--mask", differential_args.mask, "per-vertex factors in [0, 1]: t_i = m_i t");
+  differential_cmd->add_option("--onset", differential_args.onset,
+                               "per-vertex start times in [0, 1]: t_i = smoothstep((t - s_i) / D)");
+  differential_cmd->add_option("--duration", differential_args.duration, "D for --onset (default 0.25)")
+      ->check(CLI::PositiveNumber);
+  differential_cmd->add_option("--anchors", differential_args.anchors,
+                               "0-based vertex indices, one per line (default: the vertices that never move)");
+  differential_cmd->add_option("--solve", differential_args.solve, "dirichlet (default) or least-squares")
+      ->check(CLI::IsMember({"dirichlet", "least-squares"}));
+  differential_cmd->add_option("--laplacian", differential_args.laplacian, "uniform (default) or cotangent")
+      ->check(CLI::IsMember({"uniform", "cotangent"}));
+  add_output(*differential_cmd, differential_args.out);
+  add_common(*differential_cmd, common);
+
   std::string figure_name, figure_stem = "figure-4-4";
   auto* figure = app.add_subcommand("figure", "draw a figure of the chapter as SVG and PNG");
   figure->add_option("name", figure_name,
@@ -311,6 +384,7 @@ int main(int argc, char** argv) {
     if (*linear) return run_linear(linear_args, common);
     if (*affine_cmd) return run_affine(affine_args, common);
     if (*intrinsic_cmd) return run_intrinsic(intrinsic_args, common);
+    if (*differential_cmd) return run_differential(differential_args, common);
     if (*figure) return run_figure(figure_name, figure_stem);
   } catch (const Error& e) {
     std::fprintf(stderr, "morphcl: error: %s\n", e.what());

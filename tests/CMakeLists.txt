@@ -10,6 +10,7 @@ add_executable(morphcl_tests_host
   test_affine_math.cpp
   test_io.cpp
   test_blend_reference.cpp
+  test_differential_reference.cpp
   test_intrinsic_reference.cpp
 )
 target_compile_options(morphcl_tests_host PRIVATE ${MORPHCL_WARNINGS})

@@ -283,3 +283,35 @@ TEST_CASE("cli: intrinsic morphs polygons into closed frames and refuses what it
   CHECK_FALSE(fs::exists(dir / "x"));
   fs::remove_all(dir);
 }
+
+TEST_CASE("cli: differential keeps unmasked vertices put and reports bad transition states", "[cli][differential]") {
+  const fs::path dir = fresh_dir("differential");
+  const Shape sphere = icosphere(2);
+  write_obj(dir / "a.obj", sphere);
+  write_obj(dir / "b.obj", bumpy_copy(sphere, 0.4));
+  {
+    std::ofstream mask(dir / "mask.txt");
+    for (int i = 0; i < sphere.n_vertices(); ++i) mask << (sphere.V(i, 2) > 0.3 ? "1\n" : "0\n");
+  }
+  const Run r = run("differential " + q(dir / "a.obj") + " " + q(dir / "b.obj") + " -n 3 --mask " + q(dir / "mask.txt") +
+                    " -o " + q(dir / "out.npy") + " --device reference");
+  INFO(r.output);
+  REQUIRE(r.code == 0);
+  CHECK(r.output.find("anchors") != std::string::npos);
+  CHECK(fs::exists(dir / "out.npy"));
+  const Run onset = run("differential " + q(dir / "a.obj") + " " + q(dir / "b.obj") + " -n 3 --onset " +
+                        q(dir / "mask.txt") + " --duration 0.5 -o " + q(dir / "wave"));
+  INFO(onset.output);
+  CHECK(onset.code == 0);
+  CHECK(fs::exists(dir / "wave" / "frame.0003.obj"));
+  CHECK(run("differential " + q(dir / "a.obj") + " " + q(dir / "b.obj") + " -n 3 -o " + q(dir / "x")).code == 64);
+  CHECK(run("differential " + q(dir / "a.obj") + " " + q(dir / "b.obj") + " -n 3 --mask " + q(dir / "mask.txt") +
+            " --check -o " + q(dir / "x")).code == 64);
+  std::ofstream(dir / "anchors.txt") << "0\n7.5\n";
+  const Run bad = run("differential " + q(dir / "a.obj") + " " + q(dir / "b.obj") + " -n 3 --mask " + q(dir / "mask.txt") +
+                      " --anchors " + q(dir / "anchors.txt") + " -o " + q(dir / "x"));
+  INFO(bad.output);
+  CHECK(bad.code == 65);
+  CHECK(bad.output.find("anchors.txt:2") != std::string::npos);
+  fs::remove_all(dir);
+}

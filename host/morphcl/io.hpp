@@ -29,6 +29,10 @@ void check_correspondence(const std::vector<Shape>& shapes);
 /// finite number in [0, 1]. Returns #V values.
 Eigen::VectorXd read_mask(const std::string& path, int n_vertices);
 
+/// A vertex index file: one 0-based index in [0, n_vertices) per line (blank lines and '#' comments ignored), at least
+/// one. Errors name the file and line.
+std::vector<int> read_indices(const std::string& path, int n_vertices);
+
 /// A weights file: one row per frame, one whitespace-separated column per shape (n_shapes values, finite),
 /// blank lines and '#' comments ignored; at least one row. Returns #frames by #shapes.
 Eigen::MatrixXd read_weights(const std::string& path, int n_shapes);

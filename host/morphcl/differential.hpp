@@ -1,0 +1,125 @@
+#pragma once
+// Local morphing by interpolating differential (Laplacian) coordinates (section 4.3): every vertex has its own
+// transition state, the differential coordinates of the two shapes are interpolated per vertex, and each frame is
+// reconstructed from them with anchored vertices following their linear paths.
+#include <Eigen/Core>
+#include <Eigen/SparseCore>
+#include <vector>
+
+#include "shape.hpp"
+
+namespace morphcl {
+
+/// The operator L = I - D^-1 A: A is the (weighted) adjacency of the mesh graph, D its row sums.
+enum class LaplacianKind {
+  uniform,    ///< the "umbrella" operator: A_ij = 1 for every edge (the default)
+  cotangent,  ///< A_ij = (cot alpha_ij + cot beta_ij) / 2 of the source shape, guarded (see cotangent_laplacian)
+};
+
+/// How a frame is reconstructed from its differential coordinates.
+enum class Solve {
+  dirichlet,      ///< anchors fixed, (D - A)_ff x_f = (D delta)_f - (D - A)_fa x_a on the free vertices (default)
+  /// Soft anchors: minimise |L x - delta|^2 + w^2 |x_a - a|^2 over every vertex (normal equations
+  /// L^T L + w^2 P^T P). L^T L squares the condition number: exact data are recovered to about 2e-12 relative at
+  /// 642 vertices and 5e-9 at 40 962.
+  least_squares,
+};
+
+struct DifferentialOptions {
+  LaplacianKind laplacian = LaplacianKind::uniform;
+  Solve solve = Solve::dirichlet;
+  /// Explicit anchor vertices (any order, repeats ignored); empty chooses the default anchors: every vertex whose
+  /// transition state is 0 in every frame, plus, in a connected component that has none, its lowest vertex.
+  std::vector<int> anchors;
+  /// w of the least-squares form: the weight of an anchor's distance from its path against the Laplacian residual
+  /// (both are lengths, so 1 weighs an anchor like one vertex's differential coordinate; must be > 0).
+  double anchor_weight = 1.0;
+};
+
+/// The uniform Laplacian L = I - D^-1 A of the graph of F's edges: #V by #V, n_vertices = #V; F: #F by 3, indices
+/// in [0, n_vertices). Row i of an isolated vertex (in no face) is zero, so L * ones = 0 always holds.
+Eigen::SparseMatrix<double> uniform_laplacian(const Eigen::MatrixXi& F, int n_vertices);
+
+/// The cotangent Laplacian L = I - D^-1 W of V (#V by 3) and F (#F by 3): W_ij = (cot alpha + cot beta) / 2 over
+/// the (one or two) triangles at edge ij. Guards against degenerate triangles: a cotangent uses
+/// |u x v| >= 1e-12 |u| |v| and is clamped to [-1e3, 1e3] (angles down to about 0.06 degrees), and every edge
+/// weight is floored at 1e-6 times the mean |weight|, so that W keeps the uniform operator's pattern and D - W
+/// stays a positive-weighted graph Laplacian (SPD once every component is anchored) even where obtuse angles
+/// would make cot alpha + cot beta negative. Isolated vertices have zero rows.
+Eigen::SparseMatrix<double> cotangent_laplacian(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F);
+
+/// Connected components of the graph of F's edges over n_vertices vertices: #V component ids in [0, #components),
+/// numbered in the order of their lowest vertex (vertex 0 is in component 0); an isolated vertex is a component.
+Eigen::VectorXi connected_components(const Eigen::MatrixXi& F, int n_vertices);
+
+/// x^2 (3 - 2 x), for x in [0, 1].
+double smoothstep(double x);
+
+/// The transition state of a mask: #frames by #V with t_i(f) = mask_i * ts_f, ts_f = f / (n_frames - 1) (0 for a
+/// single frame). mask: #V values in [0, 1] (Error(data) otherwise); n_frames >= 1 (Error(usage) otherwise).
+Eigen::MatrixXd mask_state(const Eigen::VectorXd& mask, int n_frames);
+
+/// The transition state of an onset schedule: #frames by #V with t_i(f) = smoothstep(clamp((ts_f - onset_i) /
+/// duration, 0, 1)), ts_f as in mask_state. onset: #V finite values (Error(data) otherwise); duration > 0 and
+/// n_frames >= 1 (Error(usage) otherwise).
+Eigen::MatrixXd onset_state(const Eigen::VectorXd& onset, double duration, int n_frames);
+
+/// Everything a frame needs, computed once. Vertices are split into free ones (the unknowns of the solve) and
+/// anchors; with Solve::least_squares every vertex is free (the anchors are soft) and anchors lists the softly
+/// anchored ones.
+struct DifferentialPlan {
+  LaplacianKind laplacian = LaplacianKind::uniform;
+  Solve solve = Solve::dirichlet;
+  int n_vertices = 0;                    ///< #V
+  int dim = 0;                           ///< 3 for meshes, 2 for polygons (whose graph is the cycle)
+  Eigen::MatrixXd V0, V1;                ///< #V by dim: the source A and the target B
+  Eigen::SparseMatrix<double> L;         ///< #V by #V: I - D^-1 A
+  Eigen::VectorXd degree;                ///< #V: D_ii, the (weighted) degree
+  Eigen::MatrixXd delta0, delta1;        ///< #V by dim: L V0 and L V1
+  Eigen::VectorXi component;             ///< #V connected component ids (see connected_components)
+  std::vector<int> free;                 ///< #free vertex indices, ascending
+  std::vector<int> anchors;              ///< #anchors vertex indices, ascending
+  Eigen::VectorXi slot;                  ///< #V: index into free (Dirichlet: anchors get -1 - index into anchors)
+  /// The SPD system matrix, #free by #free: (D - A)_ff (Dirichlet) or L^T L + w^2 P^T P (least squares).
+  Eigen::SparseMatrix<double, Eigen::RowMajor> K;
+  /// #free by #anchors: (D - A)_fa, the anchors' coupling in the Dirichlet right-hand side; empty for least squares.
+  Eigen::SparseMatrix<double, Eigen::RowMajor> K_fa;
+  double anchor_weight = 1.0;            ///< w of the least-squares form
+
+  int n_free() const { return static_cast<int>(free.size()); }
+  int n_anchors() const { return static_cast<int>(anchors.size()); }
+};
+
+/// Builds the plan. A, B: corresponding shapes (same #V by dim, same F; a 2-D polygon has no faces and its graph is
+/// the cycle (i, i + 1 mod #V)); state: #frames by #V transition states in [0, 1].
+/// Throws Error(data) for shapes that differ in size or faces, NaN/Inf, face indices out of range, a 3-D shape
+/// without faces, a state of the wrong size or with values outside [0, 1], an anchor out of range, and a connected
+/// component without an anchor (named by its size and lowest vertex); Error(usage) for no frames, a cotangent
+/// Laplacian of a polygon, or anchor_weight <= 0.
+DifferentialPlan make_differential_plan(const Shape& A, const Shape& B, const Eigen::MatrixXd& state,
+                                        const DifferentialOptions& options = {});
+
+/// The interpolated differential coordinates of frame f: #V by dim, row i = (1 - t_i) delta0_i + t_i delta1_i.
+Eigen::MatrixXd interpolated_delta(const DifferentialPlan& plan, const Eigen::MatrixXd& state, int frame);
+
+/// Where the anchors are in frame f: #anchors by dim, row k = (1 - t_a) V0_a + t_a V1_a with a = anchors[k].
+Eigen::MatrixXd anchor_positions(const DifferentialPlan& plan, const Eigen::MatrixXd& state, int frame);
+
+/// The right-hand side of frame f: #free by dim, (D delta)_f - (D - A)_fa x_a (Dirichlet) or
+/// L^T delta + w^2 P^T a (least squares).
+Eigen::MatrixXd differential_rhs(const DifferentialPlan& plan, const Eigen::MatrixXd& state, int frame);
+
+/// Frame f from the free vertices' solution: #V by dim; free_positions: #free by dim. Dirichlet anchors are put on
+/// their paths; with least squares every vertex comes from free_positions.
+Eigen::MatrixXd assemble_frame(const DifferentialPlan& plan, const Eigen::MatrixXd& free_positions,
+                               const Eigen::MatrixXd& state, int frame);
+
+/// The linear blend with the same transition state, restricted to the free vertices: #free by dim,
+/// row k = (1 - t_i) V0_i + t_i V1_i with i = free[k] (an iterative solver's warm start).
+Eigen::MatrixXd linear_warm_start(const DifferentialPlan& plan, const Eigen::MatrixXd& state, int frame);
+
+/// The reference, in double: K factored once (Eigen::SimplicialLDLT), every frame's dim columns back-substituted;
+/// #frames by #V by dim values, row-major. Throws Error(software) if the factorisation fails.
+std::vector<double> differential_frames_reference(const DifferentialPlan& plan, const Eigen::MatrixXd& state);
+
+}  // namespace morphcl
