@@ -69,6 +69,7 @@ add_library(morphcl STATIC
 add_library(morphcl::morphcl ALIAS morphcl)
 target_include_directories(morphcl PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/host>
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/solvers>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_options(morphcl PRIVATE ${MORPHCL_WARNINGS})
 target_link_libraries(morphcl PUBLIC Eigen3::Eigen PRIVATE OpenCL::OpenCL tinyobjloader::tinyobjloader_double)
@@ -85,6 +86,7 @@ target_link_libraries(morphcl_cli PRIVATE morphcl CLI11::CLI11 PkgConfig::CAIRO)
 install(TARGETS morphcl EXPORT morphclTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(TARGETS morphcl_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY host/morphcl DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY solvers/morphcl DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(EXPORT morphclTargets NAMESPACE morphcl:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/morphcl)
 include(CMakePackageConfigHelpers)
 configure_package_config_file(cmake/morphclConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/morphclConfig.cmake

@@ -12,6 +12,7 @@ add_executable(morphcl_tests_host
   test_blend_reference.cpp
   test_differential_reference.cpp
   test_intrinsic_reference.cpp
+  test_batched_pcg.cpp
 )
 target_compile_options(morphcl_tests_host PRIVATE ${MORPHCL_WARNINGS})
 target_compile_definitions(morphcl_tests_host PRIVATE MORPHCL_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
