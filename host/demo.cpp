@@ -1,15 +1,18 @@
 // The built-in demo: a sphere morphing into a bumpy, rotated copy, globally, locally and three ways.
 #include "morphcl/demo.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <memory>
 
 #include "morphcl/affine_frames.hpp"
 #include "morphcl/blend.hpp"
+#include "morphcl/differential.hpp"
 #include "morphcl/builtin_shapes.hpp"
 #include "morphcl/intrinsic.hpp"
 #include "morphcl/io.hpp"
@@ -25,6 +28,7 @@ struct Job {
   BlendProblem problem;
   std::shared_ptr<AffinePlan> affine;  ///< set for the affine jobs, which ignore `problem` but its frame count
   std::shared_ptr<IntrinsicPlan> intrinsic;  ///< set for the 2-D intrinsic job, likewise
+  std::function<void(const FrameSink&)> produce;  ///< set for jobs that make their frames themselves
 };
 
 void write_text(const std::string& path, const std::string& text) {
@@ -40,11 +44,6 @@ void write_text(const std::string& path, const std::string& text) {
   if (std::rename(part.c_str(), path.c_str()) != 0) throw Error(Exit::cant_create, "cannot rename " + part + " to " + path);
 }
 
-double smoothstep(double x) {
-  x = std::min(1.0, std::max(0.0, x));
-  return x * x * (3.0 - 2.0 * x);
-}
-
 }  // namespace
 
 void run_demo(const Backend& backend, const std::string& dir, std::ostream& report) {
@@ -56,20 +55,20 @@ void run_demo(const Backend& backend, const std::string& dir, std::ostream& repo
 
   std::vector<Job> jobs;
   {
-    Job j{"linear", "sphere to bumpy copy, linear blend (eq. 4.1)", dir + "/linear", {}, {}, {}};
+    Job j{"linear", "sphere to bumpy copy, linear blend (eq. 4.1)", dir + "/linear", {}, {}, {}, {}};
     j.problem.shapes = {sphere.V, bumpy.V};
     j.problem.weights = two_shape_weights(kFrames);
     jobs.push_back(std::move(j));
   }
   {
     // A local morph: only the upper cap changes, fading in across the equator.
-    Job j{"local", "the same, only the upper cap (per-vertex transition state from mask.txt)", dir + "/local", {}, {}, {}};
+    Job j{"local", "the same, only the upper cap (per-vertex transition state from mask.txt)", dir + "/local", {}, {}, {}, {}};
     j.problem.shapes = {sphere.V, bumpy.V};
     j.problem.weights = two_shape_weights(kFrames);
     j.problem.mask.resize(sphere.n_vertices());
     std::string mask_text = "# per-vertex transition factor m_i in [0, 1], one per line, vertex order of the mesh\n";
     for (int i = 0; i < sphere.n_vertices(); ++i) {
-      j.problem.mask(i) = smoothstep((sphere.V(i, 2) + 0.1) / 0.5);
+      j.problem.mask(i) = smoothstep(std::clamp((sphere.V(i, 2) + 0.1) / 0.5, 0.0, 1.0));
       char line[32];
       std::snprintf(line, sizeof line, "%.6g\n", j.problem.mask(i));
       mask_text += line;
@@ -79,7 +78,7 @@ void run_demo(const Backend& backend, const std::string& dir, std::ostream& repo
   }
   {
     // Three shapes around a closed loop: sphere -> bumpy -> squashed -> sphere.
-    Job j{"three-way", "sphere, bumpy and squashed copies, 3-way blend along weights.txt", dir + "/three-way.npy", {}, {}, {}};
+    Job j{"three-way", "sphere, bumpy and squashed copies, 3-way blend along weights.txt", dir + "/three-way.npy", {}, {}, {}, {}};
     j.problem.shapes = {sphere.V, bumpy.V, squashed.V};
     const int n = 3 * kFrames;
     j.problem.weights.resize(n, 3);
@@ -113,6 +112,7 @@ void run_demo(const Backend& backend, const std::string& dir, std::ostream& repo
             dir + "/" + name,
             {},
             {},
+            {},
             {}};
       j.problem.weights = two_shape_weights(kFrames);
       j.affine = std::make_shared<AffinePlan>(make_affine_plan(sphere.V, turned.V, options));
@@ -120,18 +120,38 @@ void run_demo(const Backend& backend, const std::string& dir, std::ostream& repo
     }
   }
 
+  {
+    // The local morph again in differential coordinates: the cap's shape changes, and it stays attached.
+    const Eigen::VectorXd mask = jobs[1].problem.mask;
+    Job j{"differential", "the same local morph in differential coordinates (section 4.3, CPU reference solver)",
+          dir + "/differential", {}, {}, {}, {}};
+    j.problem.weights = two_shape_weights(kFrames);
+    const Eigen::MatrixXd state = mask_state(mask, kFrames);
+    auto plan = std::make_shared<DifferentialPlan>(make_differential_plan(sphere, bumpy, state));
+    j.produce = [plan, state](const FrameSink& sink) {
+      const auto values = differential_frames_reference(*plan, state);
+      FrameBlock b;
+      b.n_frames = static_cast<int>(state.rows());
+      b.n_vertices = plan->n_vertices;
+      b.dim = plan->dim;
+      b.f64 = values.data();
+      sink(b);
+    };
+    jobs.push_back(std::move(j));
+  }
+
   // 2-D: an arm bent by 150 degrees straightens; intrinsic interpolation keeps its length, linear shortens it.
   const Shape bent = bent_arm(150.0 * 3.14159265358979323846 / 180.0, 40), straight = bent_arm(0.0, 40);
   {
     Job j{"intrinsic", "a 2-D arm bent by 150 degrees straightens, edge lengths and angles (section 4.2)",
-          dir + "/intrinsic", {}, {}, {}};
+          dir + "/intrinsic", {}, {}, {}, {}};
     j.problem.weights = two_shape_weights(kFrames);
     j.intrinsic = std::make_shared<IntrinsicPlan>(make_intrinsic_plan(bent.V, straight.V, IntrinsicOptions{Anchor::vertex, 0}));
     jobs.push_back(std::move(j));
   }
   {
     Job j{"intrinsic-linear", "the same arm by linear vertex interpolation, for comparison", dir + "/intrinsic-linear",
-          {}, {}, {}};
+          {}, {}, {}, {}};
     j.problem.shapes = {bent.V, straight.V};
     j.problem.weights = two_shape_weights(kFrames);
     jobs.push_back(std::move(j));
@@ -144,7 +164,8 @@ void run_demo(const Backend& backend, const std::string& dir, std::ostream& repo
     const OutputSpec spec = make_output_spec(job.output, "", "frame", topology, job.problem.n_frames());
     FrameWriter writer(spec, topology, job.problem.n_frames());
     const FrameSink sink = [&](const FrameBlock& block) { writer.write(block); };
-    if (job.affine) affine(backend, *job.affine, sphere.V, uniform_ts(job.problem.n_frames()), sink);
+    if (job.produce) job.produce(sink);
+    else if (job.affine) affine(backend, *job.affine, sphere.V, uniform_ts(job.problem.n_frames()), sink);
     else if (job.intrinsic) intrinsic(backend, *job.intrinsic, uniform_ts(job.problem.n_frames()), sink);
     else blend(backend, job.problem, sink);
     const auto paths = writer.finish();
