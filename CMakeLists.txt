@@ -34,6 +34,7 @@ set(MORPHCL_KERNELS
   kernels/common.clh
   kernels/apply_affine_frames.cl
   kernels/blend_frames.cl
+  kernels/cg_columns.cl
   kernels/fill_values.cl
   kernels/intrinsic_frames.cl
 )
@@ -64,6 +65,7 @@ add_library(morphcl STATIC
   host/intrinsic_plan.cpp
   host/io_read.cpp
   host/io_write.cpp
+  host/pcg_device.cpp
   ${MORPHCL_KERNEL_CPP}
 )
 add_library(morphcl::morphcl ALIAS morphcl)

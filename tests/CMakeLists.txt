@@ -28,6 +28,7 @@ if(MORPHCL_OPENCL_TESTS)
     test_device.cpp
     test_intrinsic.cpp
     test_kernels_build.cpp
+    test_pcg_device.cpp
   )
   target_compile_options(morphcl_tests_cl PRIVATE ${MORPHCL_WARNINGS})
   target_link_libraries(morphcl_tests_cl PRIVATE morphcl morphcl_catch_main)

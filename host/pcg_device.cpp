@@ -1,0 +1,434 @@
+// The OpenCL backend of batched_pcg: one kernel of kernels/cg_columns.cl per operation, on one in-order queue.
+#include "morphcl/pcg_device.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "cl_runtime.hpp"
+
+namespace morphcl {
+
+struct OpenclPcgBackend::Buffer {
+  cl::Buffer buffer;
+};
+
+struct OpenclPcgBackend::Kernels {
+  cl::Kernel spmm, dot, axpy, xpay, jacobi, copy, zero, update, precondition;
+};
+
+namespace {
+
+// Must match CG_DOT_GROUP and CG_DOT_ROWS of kernels/cg_columns.cl.
+constexpr std::size_t kDotGroup = 128;
+constexpr std::size_t kDotRows = 16;
+constexpr std::size_t kEntryGroup = 256;
+
+int checked_int(Eigen::Index value, const char* what) {
+  if (value < 0 || value > std::numeric_limits<int>::max())
+    throw Error(Exit::data, std::string("OpenclPcgBackend: ") + what + " " + std::to_string(value) +
+                                " does not fit the kernels' int indices");
+  return static_cast<int>(value);
+}
+
+void check_same_shape(const OpenclPcgBackend::Block& X, const OpenclPcgBackend::Block& Y, const char* op) {
+  if (X.rows != Y.rows || X.cols != Y.cols)
+    throw Error(Exit::software, std::string("OpenclPcgBackend::") + op + ": blocks are " + std::to_string(X.rows) +
+                                    " by " + std::to_string(X.cols) + " and " + std::to_string(Y.rows) + " by " +
+                                    std::to_string(Y.cols));
+}
+
+}  // namespace
+
+OpenclPcgBackend::OpenclPcgBackend(const Device& device)
+    : OpenclPcgBackend(device, device.info().fp64 ? Precision::f64 : Precision::f32) {}
+
+OpenclPcgBackend::OpenclPcgBackend(const Device& device, Precision precision)
+    : device_(device), precision_(precision), kernels_(std::make_shared<Kernels>()) {
+  device.require(precision);
+  with_cl_errors("creating the cg_columns kernels on " + device.info().name, [&] {
+    cl::Program& program = device_.impl().program("cg_columns.cl", precision_);
+    kernels_->spmm = cl::Kernel(program, "cg_spmm_columns");
+    kernels_->dot = cl::Kernel(program, "cg_dot_columns");
+    kernels_->axpy = cl::Kernel(program, "cg_axpy_columns");
+    kernels_->xpay = cl::Kernel(program, "cg_xpay_columns");
+    kernels_->jacobi = cl::Kernel(program, "cg_jacobi_columns");
+    kernels_->copy = cl::Kernel(program, "cg_copy_columns");
+    kernels_->zero = cl::Kernel(program, "cg_zero_columns");
+    kernels_->update = cl::Kernel(program, "cg_update_columns");
+    kernels_->precondition = cl::Kernel(program, "cg_precondition_columns");
+  });
+}
+
+std::shared_ptr<OpenclPcgBackend::Buffer> OpenclPcgBackend::allocate(std::size_t bytes) const {
+  return with_cl_errors("allocating a PCG buffer on " + device_.info().name, [&] {
+    auto b = std::make_shared<Buffer>();
+    b->buffer = cl::Buffer(device_.impl().context, CL_MEM_READ_WRITE, std::max<std::size_t>(1, bytes));
+    return b;
+  });
+}
+
+void OpenclPcgBackend::write_reals(Buffer& buffer, const double* values, std::size_t count) const {
+  if (count == 0) return;
+  with_cl_errors("uploading to " + device_.info().name, [&] {
+    auto& queue = device_.impl().queue;
+    if (precision_ == Precision::f64) {
+      queue.enqueueWriteBuffer(buffer.buffer, CL_TRUE, 0, count * sizeof(double), values);
+    } else {
+      const std::vector<float> narrow(values, values + count);
+      queue.enqueueWriteBuffer(buffer.buffer, CL_TRUE, 0, count * sizeof(float), narrow.data());
+    }
+  });
+}
+
+std::shared_ptr<OpenclPcgBackend::Buffer> OpenclPcgBackend::upload_reals(const std::vector<double>& values) const {
+  auto b = allocate(values.size() * real_size());
+  write_reals(*b, values.data(), values.size());
+  return b;
+}
+
+void OpenclPcgBackend::upload_mask(const Mask& mask) {
+  // The writes are blocking on an in-order queue, so reusing one buffer never races an earlier kernel.
+  if (mask.size() > mask_bytes_ || !mask_) {
+    mask_bytes_ = std::max<std::size_t>(1, mask.size());
+    mask_ = allocate(mask_bytes_);
+    last_mask_.clear();
+  }
+  // The mask changes only when a column stops: most calls find it on the device already.
+  if (mask.empty() || mask == last_mask_) return;
+  with_cl_errors("uploading a mask to " + device_.info().name, [&] {
+    device_.impl().queue.enqueueWriteBuffer(mask_->buffer, CL_TRUE, 0, mask.size(), mask.data());
+  });
+  last_mask_ = mask;
+}
+
+void OpenclPcgBackend::upload_scalars(const Columns& values) {
+  const std::size_t bytes = values.size() * real_size();
+  if (bytes > scalars_bytes_ || !scalars_) {
+    scalars_bytes_ = std::max<std::size_t>(1, bytes);
+    scalars_ = allocate(scalars_bytes_);
+  }
+  write_reals(*scalars_, values.data(), values.size());
+}
+
+OpenclPcgBackend::Matrix OpenclPcgBackend::upload_matrix(const HostMatrix& A) const {
+  HostMatrix compressed = A;
+  compressed.makeCompressed();
+  Matrix M;
+  M.rows = compressed.rows();
+  M.cols = compressed.cols();
+  const auto n = static_cast<std::size_t>(M.rows);
+  const auto nnz = static_cast<std::size_t>(compressed.nonZeros());
+  checked_int(compressed.nonZeros(), "the number of nonzeros");
+  M.row_ptr = allocate((n + 1) * sizeof(int));
+  M.col_idx = allocate(nnz * sizeof(int));
+  with_cl_errors("uploading a matrix to " + device_.info().name, [&] {
+    auto& queue = device_.impl().queue;
+    queue.enqueueWriteBuffer(M.row_ptr->buffer, CL_TRUE, 0, (n + 1) * sizeof(int), compressed.outerIndexPtr());
+    if (nnz > 0) queue.enqueueWriteBuffer(M.col_idx->buffer, CL_TRUE, 0, nnz * sizeof(int), compressed.innerIndexPtr());
+  });
+  M.values = upload_reals(std::vector<double>(compressed.valuePtr(), compressed.valuePtr() + nnz));
+  M.diagonal.assign(static_cast<std::size_t>(std::min(M.rows, M.cols)), 0.0);
+  const Eigen::VectorXd d = compressed.diagonal();
+  for (Index i = 0; i < d.size(); ++i) M.diagonal[static_cast<std::size_t>(i)] = d(i);
+  return M;
+}
+
+OpenclPcgBackend::Block OpenclPcgBackend::upload_block(const HostBlock& X) const {
+  Block B;
+  B.rows = X.rows();
+  B.cols = X.cols();
+  B.data = allocate(static_cast<std::size_t>(X.size()) * real_size());
+  write_reals(*B.data, X.data(), static_cast<std::size_t>(X.size()));
+  return B;
+}
+
+OpenclPcgBackend::HostBlock OpenclPcgBackend::download_block(const Block& X) const {
+  HostBlock out(X.rows, X.cols);
+  const auto count = static_cast<std::size_t>(out.size());
+  if (count == 0) return out;
+  with_cl_errors("downloading a block from " + device_.info().name, [&] {
+    auto& queue = device_.impl().queue;
+    if (precision_ == Precision::f64) {
+      queue.enqueueReadBuffer(X.data->buffer, CL_TRUE, 0, count * sizeof(double), out.data());
+    } else {
+      std::vector<float> narrow(count);
+      queue.enqueueReadBuffer(X.data->buffer, CL_TRUE, 0, count * sizeof(float), narrow.data());
+      std::copy(narrow.begin(), narrow.end(), out.data());
+    }
+  });
+  return out;
+}
+
+OpenclPcgBackend::Index OpenclPcgBackend::rows(const Matrix& A) const {
+  if (A.rows != A.cols)
+    throw Error(Exit::data,
+                "batched_pcg: A is " + std::to_string(A.rows) + " by " + std::to_string(A.cols) + ", not square");
+  return A.rows;
+}
+
+OpenclPcgBackend::Block OpenclPcgBackend::make_block(Index n, Index m) const {
+  Block B;
+  B.rows = n;
+  B.cols = m;
+  const std::size_t bytes = static_cast<std::size_t>(n * m) * real_size();
+  B.data = allocate(bytes);
+  if (n * m > 0)
+    with_cl_errors("zeroing a block on " + device_.info().name, [&] {
+      // Filling a byte pattern of zeros gives 0.0 in float and in double alike.
+      const cl_uchar zero = 0;
+      device_.impl().queue.enqueueFillBuffer(B.data->buffer, zero, 0, bytes);
+    });
+  return B;
+}
+
+OpenclPcgBackend::Vector OpenclPcgBackend::inverse_diagonal(const Matrix& A) const {
+  Vector v;
+  v.host.resize(A.diagonal.size());
+  for (std::size_t i = 0; i < A.diagonal.size(); ++i) {
+    const double d = A.diagonal[i];
+    v.host[i] = d > 0 ? 1.0 / d : (d == 0 ? std::numeric_limits<double>::infinity() : -1.0);
+  }
+  v.data = upload_reals(v.host);
+  return v;
+}
+
+OpenclPcgBackend::Index OpenclPcgBackend::first_bad_diagonal(const Vector& dinv) const {
+  for (std::size_t i = 0; i < dinv.host.size(); ++i) {
+    // In float a tiny diagonal's inverse overflows to inf on the device: judge the value the kernels will use.
+    const double d = dinv.host[i];
+    const double used = precision_ == Precision::f64 ? d : static_cast<double>(static_cast<float>(d));
+    if (!(used > 0) || !std::isfinite(used)) return static_cast<Index>(i);
+  }
+  return -1;
+}
+
+namespace {
+
+// One work-item per entry, in whole groups of kEntryGroup: prime #n still gets large work-groups.
+void launch_entries(const Device& device, cl::Kernel& kernel, Eigen::Index n, Eigen::Index m, const char* name) {
+  const auto entries = static_cast<std::size_t>(n * m);
+  if (entries == 0) return;
+  with_cl_errors(std::string("running ") + name + " on " + device.info().name, [&] {
+    device.impl().queue.enqueueNDRangeKernel(kernel, cl::NullRange,
+                                             cl::NDRange((entries + kEntryGroup - 1) / kEntryGroup * kEntryGroup));
+  });
+}
+
+// Groups of kDotGroup work-items, each work-item summing kDotRows rows: how many groups cover `rows`.
+std::size_t reduction_groups(Eigen::Index rows) {
+  return (static_cast<std::size_t>(rows) + kDotGroup * kDotRows - 1) / (kDotGroup * kDotRows);
+}
+
+// Launches `kernel` (its other arguments set) over reduction_groups(rows) groups with `partial` (at least groups by
+// cols reals) as argument `partial_arg`, and adds the groups' sums into out: #cols, 0 for the inactive columns.
+void reduce_columns(const Device& device, Precision precision, cl::Kernel& kernel, cl_uint partial_arg,
+                    OpenclPcgBackend::Buffer& partial, Eigen::Index rows, Eigen::Index cols,
+                    const OpenclPcgBackend::Mask& active, OpenclPcgBackend::Columns& out) {
+  const auto m = static_cast<std::size_t>(cols);
+  out.assign(m, 0.0);
+  if (rows == 0 || cols == 0) return;
+  const std::size_t groups = reduction_groups(rows);
+  const std::size_t n_partial = groups * m;
+  with_cl_errors("running a column reduction on " + device.info().name, [&] {
+    kernel.setArg(partial_arg, partial.buffer);
+    auto& queue = device.impl().queue;
+    queue.enqueueNDRangeKernel(kernel, cl::NullRange, cl::NDRange(groups * kDotGroup), cl::NDRange(kDotGroup));
+    // The groups' sums are added on the host in double, in group order: the same result on every run.
+    const auto add = [&](const auto& sums) {
+      for (std::size_t g = 0; g < groups; ++g)
+        for (std::size_t j = 0; j < m; ++j)
+          if (active[j]) out[j] += static_cast<double>(sums[g * m + j]);
+    };
+    if (precision == Precision::f64) {
+      std::vector<double> sums(n_partial);
+      queue.enqueueReadBuffer(partial.buffer, CL_TRUE, 0, n_partial * sizeof(double), sums.data());
+      add(sums);
+    } else {
+      std::vector<float> sums(n_partial);
+      queue.enqueueReadBuffer(partial.buffer, CL_TRUE, 0, n_partial * sizeof(float), sums.data());
+      add(sums);
+    }
+  });
+}
+
+}  // namespace
+
+void OpenclPcgBackend::spmm(const Matrix& A, const Block& X, Block& Y, const Mask& active) {
+  check_same_shape(X, Y, "spmm");
+  const int n = checked_int(X.rows, "rows"), m = checked_int(X.cols, "columns");
+  checked_int(X.rows * X.cols, "entries");
+  upload_mask(active);
+  auto& k = kernels_->spmm;
+  with_cl_errors("setting cg_spmm_columns' arguments", [&] {
+    k.setArg(0, n);
+    k.setArg(1, m);
+    k.setArg(2, A.row_ptr->buffer);
+    k.setArg(3, A.col_idx->buffer);
+    k.setArg(4, A.values->buffer);
+    k.setArg(5, X.data->buffer);
+    k.setArg(6, Y.data->buffer);
+    k.setArg(7, mask_->buffer);
+  });
+  launch_entries(device_, k, X.rows, X.cols, "cg_spmm_columns");
+}
+
+void OpenclPcgBackend::residual(const Matrix& A, const Block& B, const Block& X, Block& R) {
+  const Mask all(static_cast<std::size_t>(X.cols), 1);
+  spmm(A, X, R, all);
+  // R = B + (-1) R is B - A X exactly: negation rounds nothing.
+  xpay_columns(B, Columns(all.size(), -1.0), R, all);
+}
+
+void OpenclPcgBackend::dots(const Block& X, const Block& Y, Columns& out, const Mask& active) {
+  check_same_shape(X, Y, "dots");
+  const int n = checked_int(X.rows, "rows"), m = checked_int(X.cols, "columns");
+  checked_int(X.rows * X.cols, "entries");
+  upload_mask(active);
+  auto& k = kernels_->dot;
+  with_cl_errors("setting cg_dot_columns' arguments", [&] {
+    k.setArg(0, n);
+    k.setArg(1, m);
+    k.setArg(2, X.data->buffer);
+    k.setArg(3, Y.data->buffer);
+    k.setArg(4, mask_->buffer);
+  });
+  auto& partial = partial_buffer(reduction_groups(X.rows) * static_cast<std::size_t>(X.cols) * real_size());
+  reduce_columns(device_, precision_, k, 5, partial, X.rows, X.cols, active, out);
+}
+
+void OpenclPcgBackend::update_solution(const Columns& alpha, const Block& P, const Block& Q, Block& X, Block& R,
+                                       Columns& rr, const Mask& active) {
+  check_same_shape(P, Q, "update_solution");
+  check_same_shape(P, X, "update_solution");
+  check_same_shape(P, R, "update_solution");
+  const int n = checked_int(P.rows, "rows"), m = checked_int(P.cols, "columns");
+  checked_int(P.rows * P.cols, "entries");
+  upload_mask(active);
+  upload_scalars(alpha);
+  auto& k = kernels_->update;
+  with_cl_errors("setting cg_update_columns' arguments", [&] {
+    k.setArg(0, n);
+    k.setArg(1, m);
+    k.setArg(2, scalars_->buffer);
+    k.setArg(3, P.data->buffer);
+    k.setArg(4, Q.data->buffer);
+    k.setArg(5, X.data->buffer);
+    k.setArg(6, R.data->buffer);
+    k.setArg(7, mask_->buffer);
+  });
+  auto& partial = partial_buffer(reduction_groups(P.rows) * static_cast<std::size_t>(P.cols) * real_size());
+  reduce_columns(device_, precision_, k, 8, partial, P.rows, P.cols, active, rr);
+}
+
+void OpenclPcgBackend::precondition_dots(const Vector& dinv, const Block& R, Block& Z, Columns& rz,
+                                         const Mask& active) {
+  check_same_shape(R, Z, "precondition_dots");
+  const int n = checked_int(R.rows, "rows"), m = checked_int(R.cols, "columns");
+  checked_int(R.rows * R.cols, "entries");
+  upload_mask(active);
+  auto& k = kernels_->precondition;
+  with_cl_errors("setting cg_precondition_columns' arguments", [&] {
+    k.setArg(0, n);
+    k.setArg(1, m);
+    k.setArg(2, dinv.data->buffer);
+    k.setArg(3, R.data->buffer);
+    k.setArg(4, Z.data->buffer);
+    k.setArg(5, mask_->buffer);
+  });
+  auto& partial = partial_buffer(reduction_groups(R.rows) * static_cast<std::size_t>(R.cols) * real_size());
+  reduce_columns(device_, precision_, k, 6, partial, R.rows, R.cols, active, rz);
+}
+
+OpenclPcgBackend::Buffer& OpenclPcgBackend::partial_buffer(std::size_t bytes) {
+  if (bytes > partial_bytes_ || !partial_) {
+    partial_bytes_ = std::max<std::size_t>(1, bytes);
+    partial_ = allocate(partial_bytes_);
+  }
+  return *partial_;
+}
+
+void OpenclPcgBackend::axpy_columns(const Columns& alpha, const Block& X, Block& Y, const Mask& active) {
+  check_same_shape(X, Y, "axpy_columns");
+  const int n = checked_int(X.rows, "rows"), m = checked_int(X.cols, "columns");
+  checked_int(X.rows * X.cols, "entries");
+  upload_mask(active);
+  upload_scalars(alpha);
+  auto& k = kernels_->axpy;
+  with_cl_errors("setting cg_axpy_columns' arguments", [&] {
+    k.setArg(0, n);
+    k.setArg(1, m);
+    k.setArg(2, scalars_->buffer);
+    k.setArg(3, X.data->buffer);
+    k.setArg(4, Y.data->buffer);
+    k.setArg(5, mask_->buffer);
+  });
+  launch_entries(device_, k, X.rows, X.cols, "cg_axpy_columns");
+}
+
+void OpenclPcgBackend::xpay_columns(const Block& X, const Columns& beta, Block& Y, const Mask& active) {
+  check_same_shape(X, Y, "xpay_columns");
+  const int n = checked_int(X.rows, "rows"), m = checked_int(X.cols, "columns");
+  checked_int(X.rows * X.cols, "entries");
+  upload_mask(active);
+  upload_scalars(beta);
+  auto& k = kernels_->xpay;
+  with_cl_errors("setting cg_xpay_columns' arguments", [&] {
+    k.setArg(0, n);
+    k.setArg(1, m);
+    k.setArg(2, X.data->buffer);
+    k.setArg(3, scalars_->buffer);
+    k.setArg(4, Y.data->buffer);
+    k.setArg(5, mask_->buffer);
+  });
+  launch_entries(device_, k, X.rows, X.cols, "cg_xpay_columns");
+}
+
+void OpenclPcgBackend::apply_jacobi(const Vector& dinv, const Block& R, Block& Z, const Mask& active) {
+  check_same_shape(R, Z, "apply_jacobi");
+  const int n = checked_int(R.rows, "rows"), m = checked_int(R.cols, "columns");
+  checked_int(R.rows * R.cols, "entries");
+  upload_mask(active);
+  auto& k = kernels_->jacobi;
+  with_cl_errors("setting cg_jacobi_columns' arguments", [&] {
+    k.setArg(0, n);
+    k.setArg(1, m);
+    k.setArg(2, dinv.data->buffer);
+    k.setArg(3, R.data->buffer);
+    k.setArg(4, Z.data->buffer);
+    k.setArg(5, mask_->buffer);
+  });
+  launch_entries(device_, k, R.rows, R.cols, "cg_jacobi_columns");
+}
+
+void OpenclPcgBackend::copy_columns(const Block& X, Block& Y, const Mask& active) {
+  check_same_shape(X, Y, "copy_columns");
+  const int n = checked_int(X.rows, "rows"), m = checked_int(X.cols, "columns");
+  checked_int(X.rows * X.cols, "entries");
+  upload_mask(active);
+  auto& k = kernels_->copy;
+  with_cl_errors("setting cg_copy_columns' arguments", [&] {
+    k.setArg(0, n);
+    k.setArg(1, m);
+    k.setArg(2, X.data->buffer);
+    k.setArg(3, Y.data->buffer);
+    k.setArg(4, mask_->buffer);
+  });
+  launch_entries(device_, k, X.rows, X.cols, "cg_copy_columns");
+}
+
+void OpenclPcgBackend::zero_columns(Block& X, const Mask& which) {
+  const int n = checked_int(X.rows, "rows"), m = checked_int(X.cols, "columns");
+  checked_int(X.rows * X.cols, "entries");
+  upload_mask(which);
+  auto& k = kernels_->zero;
+  with_cl_errors("setting cg_zero_columns' arguments", [&] {
+    k.setArg(0, n);
+    k.setArg(1, m);
+    k.setArg(2, X.data->buffer);
+    k.setArg(3, mask_->buffer);
+  });
+  launch_entries(device_, k, X.rows, X.cols, "cg_zero_columns");
+}
+
+}  // namespace morphcl

@@ -1,0 +1,295 @@
+// The batched Jacobi PCG on the OpenCL backend: each kernel against Eigen with masks, manufactured solutions whose
+// residuals are recomputed on the host, and agreement with the Eigen reference backend.
+#include <Eigen/SparseCore>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "morphcl/batched_pcg.hpp"
+#include "morphcl/eigen_backend.hpp"
+#include "morphcl/pcg_device.hpp"
+#include "test_util.hpp"
+
+using namespace morphcl;
+using namespace morphcl_test;
+
+namespace {
+
+using HostMatrix = OpenclPcgBackend::HostMatrix;
+using HostBlock = OpenclPcgBackend::HostBlock;
+
+// Solver tolerance per precision: float cannot reach a residual of 1e-10.
+double solve_tolerance(Precision p) { return p == Precision::f64 ? 1e-10 : 1e-4; }
+// The recurrence's residual drifts from the true one by rounding; a tenfold margin covers it (as in the Eigen tests).
+double true_residual_tolerance(Precision p) { return 10 * solve_tolerance(p); }
+// Two solutions with relative residuals below 1e-10 differ by at most cond · 1e-10, and cond reaches 1e4 here.
+double device_vs_eigen_tolerance(Precision p) { return p == Precision::f64 ? 1e-5 : 1e-1; }
+// Summing in another order changes the iteration at which a column crosses the tolerance by a step or two.
+constexpr int kIterationSlack = 2;
+// One pass of a kernel rounds once per entry (a CSR row sums a handful of products).
+double kernel_tolerance(Precision p) { return p == Precision::f64 ? 1e-13 : 1e-5; }
+
+// A Dirichlet grid Laplacian with random weights in [0.5, 2] and a few random long edges: every 100th vertex of
+// n + n/100 is anchored (its row and column dropped), which leaves #n by #n SPD.
+HostMatrix grid_laplacian(std::mt19937& rng, int n) {
+  int total = n;
+  while (total - (total + 99) / 100 != n) ++total;
+  std::vector<int> index(static_cast<std::size_t>(total), -1);
+  for (int v = 0, k = 0; v < total; ++v)
+    if (v % 100 != 0) index[static_cast<std::size_t>(v)] = k++;
+  const int width = std::max(1, static_cast<int>(std::ceil(std::sqrt(static_cast<double>(total)))));
+  std::uniform_real_distribution<double> weight(0.5, 2.0);
+  std::uniform_int_distribution<int> vertex(0, total - 1);
+  std::vector<Eigen::Triplet<double>> t;
+  std::vector<double> degree(static_cast<std::size_t>(n), 0.0);
+  const auto edge = [&](int u, int v) {
+    if (u == v) return;
+    const double w = weight(rng);
+    const int iu = index[static_cast<std::size_t>(u)], iv = index[static_cast<std::size_t>(v)];
+    if (iu >= 0) degree[static_cast<std::size_t>(iu)] += w;
+    if (iv >= 0) degree[static_cast<std::size_t>(iv)] += w;
+    if (iu >= 0 && iv >= 0) {
+      t.emplace_back(iu, iv, -w);
+      t.emplace_back(iv, iu, -w);
+    }
+  };
+  for (int v = 0; v < total; ++v) {
+    if ((v + 1) % width != 0 && v + 1 < total) edge(v, v + 1);
+    if (v + width < total) edge(v, v + width);
+  }
+  for (int e = 0; e < total / 50; ++e) edge(vertex(rng), vertex(rng));
+  for (int i = 0; i < n; ++i) t.emplace_back(i, i, degree[static_cast<std::size_t>(i)]);
+  HostMatrix K(n, n);
+  K.setFromTriplets(t.begin(), t.end());
+  return K;
+}
+
+HostBlock random_block(std::mt19937& rng, Eigen::Index n, Eigen::Index m) { return random_matrix(rng, n, m, -1, 1); }
+
+// The largest over columns of ‖B_j - A X_j‖ / ‖B_j‖, by Eigen's sparse × dense product.
+double worst_true_residual(const HostMatrix& A, const HostBlock& B, const HostBlock& X) {
+  const Eigen::MatrixXd R = Eigen::MatrixXd(B) - A * Eigen::MatrixXd(X);
+  double worst = 0;
+  for (Eigen::Index j = 0; j < B.cols(); ++j) worst = std::max(worst, R.col(j).norm() / B.col(j).norm());
+  return worst;
+}
+
+// The largest over columns of ‖X_j - Y_j‖ / ‖Y_j‖.
+double worst_relative_difference(const HostBlock& X, const HostBlock& Y) {
+  double worst = 0;
+  for (Eigen::Index j = 0; j < X.cols(); ++j)
+    worst = std::max(worst, (X.col(j) - Y.col(j)).norm() / std::max(Y.col(j).norm(), 1e-300));
+  return worst;
+}
+
+double max_abs(const Eigen::MatrixXd& M) { return M.size() == 0 ? 0 : M.cwiseAbs().maxCoeff(); }
+
+}  // namespace
+
+TEST_CASE("pcg_device: each operation matches Eigen and leaves masked columns alone", "[kernel][solver]") {
+  const unsigned seed = test_seed(601);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  OpenclPcgBackend device(test_device());
+  const Precision p = device.precision();
+  INFO("precision " << device.precision_name());
+  const double tol = kernel_tolerance(p);
+  for (int n : {1, 7, 93, 1000}) {
+    for (int m : {1, 3, 17}) {
+      INFO("n " << n << ", m " << m);
+      const HostMatrix A = grid_laplacian(rng, n);
+      const HostBlock X = random_block(rng, n, m), Y0 = random_block(rng, n, m);
+      OpenclPcgBackend::Mask mask(static_cast<std::size_t>(m), 1);
+      // Every third column off (column 0 stays on so m = 1 still checks something).
+      for (std::size_t j = 1; j < mask.size(); j += 3) mask[j] = 0;
+      const auto dA = device.upload_matrix(A);
+      const auto dX = device.upload_block(X);
+      const auto expect = [&](const HostBlock& on, const HostBlock& got) {
+        for (Eigen::Index j = 0; j < m; ++j) {
+          if (mask[static_cast<std::size_t>(j)])
+            CHECK(max_abs(got.col(j) - on.col(j)) <= tol * std::max(1.0, max_abs(on.col(j))));
+          else
+            CHECK(max_abs(got.col(j) - Y0.col(j)) == 0);
+        }
+      };
+
+      auto dY = device.upload_block(Y0);
+      device.spmm(dA, dX, dY, mask);
+      expect(A * Eigen::MatrixXd(X), device.download_block(dY));
+
+      std::vector<double> alpha(static_cast<std::size_t>(m));
+      for (auto& a : alpha) a = std::uniform_real_distribution<double>(-2, 2)(rng);
+      const Eigen::Map<const Eigen::RowVectorXd> a_row(alpha.data(), m);
+      dY = device.upload_block(Y0);
+      device.axpy_columns(alpha, dX, dY, mask);
+      expect(Y0 + X * a_row.asDiagonal(), device.download_block(dY));
+
+      dY = device.upload_block(Y0);
+      device.xpay_columns(dX, alpha, dY, mask);
+      expect(X + Y0 * a_row.asDiagonal(), device.download_block(dY));
+
+      const auto dinv = device.inverse_diagonal(dA);
+      CHECK(device.first_bad_diagonal(dinv) == -1);
+      dY = device.upload_block(Y0);
+      device.apply_jacobi(dinv, dX, dY, mask);
+      const Eigen::VectorXd d = Eigen::VectorXd(A.diagonal()).cwiseInverse();
+      expect(d.asDiagonal() * Eigen::MatrixXd(X), device.download_block(dY));
+
+      dY = device.upload_block(Y0);
+      device.copy_columns(dX, dY, mask);
+      expect(X, device.download_block(dY));
+
+      dY = device.upload_block(Y0);
+      device.zero_columns(dY, mask);
+      expect(HostBlock::Zero(n, m), device.download_block(dY));
+
+      const auto dY0 = device.upload_block(Y0);
+      std::vector<double> dots;
+      device.dots(dX, dY0, dots, mask);
+      REQUIRE(dots.size() == static_cast<std::size_t>(m));
+      for (Eigen::Index j = 0; j < m; ++j) {
+        if (!mask[static_cast<std::size_t>(j)]) continue;
+        const double exact = X.col(j).dot(Y0.col(j));
+        const double scale = X.col(j).norm() * Y0.col(j).norm();
+        CHECK(std::abs(dots[static_cast<std::size_t>(j)] - exact) <= tol * std::max(1.0, scale) * 10);
+      }
+
+      // The fused operations against their compositions on the host.
+      const HostBlock P = random_block(rng, n, m), Q = random_block(rng, n, m);
+      auto dR = device.upload_block(Y0);
+      dY = device.upload_block(Y0);
+      std::vector<double> sums;
+      device.update_solution(alpha, device.upload_block(P), device.upload_block(Q), dY, dR, sums, mask);
+      const HostBlock R_expected = Y0 - Q * a_row.asDiagonal();
+      expect(Y0 + P * a_row.asDiagonal(), device.download_block(dY));
+      expect(R_expected, device.download_block(dR));
+      for (Eigen::Index j = 0; j < m; ++j)
+        if (mask[static_cast<std::size_t>(j)])
+          CHECK(std::abs(sums[static_cast<std::size_t>(j)] - R_expected.col(j).squaredNorm()) <=
+                tol * 10 * std::max(1.0, R_expected.col(j).squaredNorm()));
+
+      dY = device.upload_block(Y0);
+      device.precondition_dots(dinv, dX, dY, sums, mask);
+      const HostBlock Z_expected = d.asDiagonal() * Eigen::MatrixXd(X);
+      expect(Z_expected, device.download_block(dY));
+      for (Eigen::Index j = 0; j < m; ++j)
+        if (mask[static_cast<std::size_t>(j)]) {
+          const double exact = X.col(j).dot(Z_expected.col(j));
+          CHECK(std::abs(sums[static_cast<std::size_t>(j)] - exact) <= tol * 10 * std::max(1.0, std::abs(exact)));
+        }
+    }
+  }
+}
+
+TEST_CASE("pcg_device: manufactured solutions, and agreement with the Eigen backend", "[kernel][solver]") {
+  const unsigned seed = test_seed(602);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  OpenclPcgBackend device(test_device());
+  EigenBackend reference;
+  const Precision p = device.precision();
+  INFO("precision " << device.precision_name());
+  for (int n : {1, 7, 93, 1000, 100003}) {
+    const HostMatrix A = grid_laplacian(rng, n);
+    const auto dA = device.upload_matrix(A);
+    for (int m : {1, 3, 17}) {
+      // The largest size only with a shape's few coordinates: it alone takes most of the time.
+      if (n > 1000 && m != 3) continue;
+      INFO("n " << n << ", m " << m);
+      const HostBlock X_true = random_block(rng, n, m);
+      const HostBlock B = A * Eigen::MatrixXd(X_true);
+      PcgOptions options;
+      options.tolerance = solve_tolerance(p);
+      options.max_iterations = 5000;
+
+      auto dX = device.make_block(n, m);
+      const auto t0 = std::chrono::steady_clock::now();
+      const PcgResult on_device = batched_pcg(device, dA, device.upload_block(B), dX, options);
+      const auto t1 = std::chrono::steady_clock::now();
+      const HostBlock X = device.download_block(dX);
+      HostBlock X_eigen = HostBlock::Zero(n, m);
+      const auto t2 = std::chrono::steady_clock::now();
+      const PcgResult on_host = batched_pcg(reference, A, B, X_eigen, options);
+      const auto t3 = std::chrono::steady_clock::now();
+      const auto ms = [](auto a, auto b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
+      if (n == 100003)
+        WARN("n " << n << ", m " << m << " (" << device.precision_name() << "): device " << on_device.iterations
+                  << " iterations in " << ms(t0, t1) << " ms, Eigen " << on_host.iterations << " iterations in "
+                  << ms(t2, t3) << " ms");
+      INFO("iterations: device " << on_device.iterations << ", Eigen " << on_host.iterations);
+
+      for (const auto& c : on_device.columns) {
+        CHECK(c.status == PcgStatus::converged);
+        CHECK(c.relative_residual <= options.tolerance);
+      }
+      CHECK(on_device.spmm_count == on_device.iterations + 1);
+      const double residual = worst_true_residual(A, B, X);
+      INFO("worst true residual " << residual);
+      CHECK(residual <= true_residual_tolerance(p));
+      for (std::size_t j = 0; j < static_cast<std::size_t>(m); ++j)
+        CHECK(std::abs(on_device.columns[j].iterations - on_host.columns[j].iterations) <= kIterationSlack);
+      const double difference = worst_relative_difference(X, X_eigen);
+      INFO("worst device-versus-Eigen difference " << difference);
+      CHECK(difference <= device_vs_eigen_tolerance(p));
+    }
+  }
+}
+
+TEST_CASE("pcg_device: a zero right-hand side gives exactly zero; a bad diagonal stops at once", "[kernel][solver]") {
+  const unsigned seed = test_seed(603);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  OpenclPcgBackend device(test_device());
+  const int n = 93, m = 3;
+  HostMatrix A = grid_laplacian(rng, n);
+  HostBlock B = A * Eigen::MatrixXd(random_block(rng, n, m));
+  B.col(1).setZero();
+  PcgOptions options;
+  options.tolerance = solve_tolerance(device.precision());
+  auto dX = device.upload_block(random_block(rng, n, m));
+  const PcgResult r = batched_pcg(device, device.upload_matrix(A), device.upload_block(B), dX, options);
+  CHECK(r.columns[0].status == PcgStatus::converged);
+  CHECK(r.columns[1].status == PcgStatus::zero_rhs);
+  CHECK(r.columns[2].status == PcgStatus::converged);
+  CHECK(max_abs(device.download_block(dX).col(1)) == 0);
+
+  A.coeffRef(40, 40) = -A.coeff(40, 40);
+  B = A * Eigen::MatrixXd(random_block(rng, n, m));
+  auto dX2 = device.make_block(n, m);
+  const PcgResult bad = batched_pcg(device, device.upload_matrix(A), device.upload_block(B), dX2, options);
+  for (const auto& c : bad.columns) {
+    CHECK(c.status == PcgStatus::breakdown);
+    CHECK(c.iterations == 0);
+    CHECK(c.reason.find("diagonal entry 40") != std::string::npos);
+  }
+}
+
+TEST_CASE("pcg_device: the float backend solves to a float tolerance", "[kernel][solver]") {
+  const unsigned seed = test_seed(604);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  OpenclPcgBackend device(test_device(), Precision::f32);
+  CHECK(device.precision_name() == "float");
+  for (int n : {7, 93, 1000}) {
+    for (int m : {1, 3, 17}) {
+      INFO("n " << n << ", m " << m);
+      const HostMatrix A = grid_laplacian(rng, n);
+      const HostBlock X_true = random_block(rng, n, m);
+      const HostBlock B = A * Eigen::MatrixXd(X_true);
+      PcgOptions options;
+      options.tolerance = solve_tolerance(Precision::f32);
+      auto dX = device.make_block(n, m);
+      const PcgResult r = batched_pcg(device, device.upload_matrix(A), device.upload_block(B), dX, options);
+      INFO("iterations " << r.iterations);
+      CHECK(r.all_converged());
+      const HostBlock X = device.download_block(dX);
+      const double residual = worst_true_residual(A, B, X);
+      INFO("worst true residual " << residual);
+      CHECK(residual <= true_residual_tolerance(Precision::f32));
+      // cond reaches 1e4 and float's residual 1e-4 leaves a forward error of a few percent at worst.
+      CHECK(worst_relative_difference(X, X_true) <= 1e-1);
+    }
+  }
+}
