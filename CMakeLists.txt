@@ -60,6 +60,7 @@ add_library(morphcl STATIC
   host/demo.cpp
   host/device_frames.cpp
   host/device.cpp
+  host/differential_device.cpp
   host/differential_plan.cpp
   host/intrinsic.cpp
   host/intrinsic_plan.cpp

@@ -68,7 +68,8 @@ using Reference = std::function<std::vector<double>(int first, int count)>;
 
 // Writes the frames `produce` hands to its sink; with --check compares every block with `reference`.
 int write_frames(const Backend& backend, const Shape& topology, int n_frames, const OutputArgs& args,
-                 const Common& common, const std::function<void(const FrameSink&)>& produce, const Reference& reference) {
+                 const Common& common, const std::function<void(const FrameSink&)>& produce, const Reference& reference,
+                 double check_tolerance = 0) {
   const OutputSpec spec = make_output_spec(args.output, args.format, "frame", topology, n_frames);
   FrameWriter writer(spec, topology, n_frames);
   Discrepancy discrepancy;
@@ -84,7 +85,9 @@ int write_frames(const Backend& backend, const Shape& topology, int n_frames, co
     std::fprintf(stderr, "morphcl: %d frames of %d vertices on %s in %.3f s\n", n_frames, topology.n_vertices(),
                  backend.describe().c_str(), seconds);
   if (args.check) {
-    const double tol = backend.is_reference() ? kDoubleTolerance : tolerance(backend.precision);
+    const double tol = check_tolerance > 0        ? check_tolerance
+                       : backend.is_reference() ? kDoubleTolerance
+                                                : tolerance(backend.precision);
     const bool ok = discrepancy.within(tol);
     std::fprintf(stderr, "morphcl: check against the reference: %s; tolerance %.1e: %s\n",
                  discrepancy.describe().c_str(), tol, ok ? "ok" : "FAILED");
@@ -218,9 +221,7 @@ int run_differential(const DifferentialArgs& args, const Common& common) {
   const auto shapes = read_corresponding(args.inputs);
   if (args.mask.empty() == args.onset.empty())
     throw Error(Exit::usage, "give one transition state: --mask FILE, or --onset FILE with --duration D");
-  if (args.out.check)
-    throw Error(Exit::usage, "--check compares a device with the reference, and differential frames are computed by "
-                             "the reference for now");
+
   const int n = shapes[0].n_vertices();
   const Eigen::MatrixXd state = !args.mask.empty() ? mask_state(read_mask(args.mask, n), args.n_frames)
                                                    : onset_state(read_mask(args.onset, n), args.duration, args.n_frames);
@@ -229,18 +230,29 @@ int run_differential(const DifferentialArgs& args, const Common& common) {
   options.laplacian = args.laplacian == "cotangent" ? LaplacianKind::cotangent : LaplacianKind::uniform;
   if (!args.anchors.empty()) options.anchors = read_indices(args.anchors, n);
   const DifferentialPlan plan = make_differential_plan(shapes[0], shapes[1], state, options);
-  // The batched device solver is not written yet: frames come from the reference (factor once, back-substitute).
   const Backend backend = open_backend(common);
-  if (!backend.is_reference() && !common.quiet)
-    std::fprintf(stderr, "morphcl: note: differential frames are solved by the CPU reference (Eigen LDLT); the "
-                         "batched device solver is not yet available\n");
   if (!common.quiet)
     std::fprintf(stderr, "morphcl: %d free vertices, %d anchors\n", plan.n_free(), plan.n_anchors());
-  const auto frames = differential_frames_reference(plan, state);
+  // On a device, every frame's system is one block for the batched PCG; the reference factors once (LDLT).
+  const double tolerance = backend.precision == Precision::f64 ? 1e-10 : 1e-5;
+  std::vector<double> frames;
+  if (backend.is_reference()) {
+    frames = differential_frames_reference(plan, state);
+  } else {
+    DifferentialSolveStats stats;
+    frames = differential_frames_device(backend.device, backend.precision, plan, state, tolerance, &stats);
+    if (!common.quiet)
+      std::fprintf(stderr,
+                   "morphcl: batched PCG on %s: %d right-hand sides, %d iterations, %ld block products, worst "
+                   "relative residual %.2e (tolerance %.0e)\n",
+                   backend.describe().c_str(), stats.columns, stats.iterations, stats.products, stats.worst_residual,
+                   tolerance);
+  }
   const std::size_t per_frame = static_cast<std::size_t>(n) * static_cast<std::size_t>(shapes[0].dim());
-  const Backend reference = Backend::open("reference", Precision::f64);
+  std::vector<double> reference;
+  if (args.out.check) reference = differential_frames_reference(plan, state);
   return write_frames(
-      reference, shapes[0], args.n_frames, args.out, common,
+      backend, shapes[0], args.n_frames, args.out, common,
       [&](const FrameSink& sink) {
         FrameBlock b;
         b.n_frames = args.n_frames;
@@ -250,9 +262,11 @@ int run_differential(const DifferentialArgs& args, const Common& common) {
         sink(b);
       },
       [&](int first, int count) {
-        return std::vector<double>(frames.begin() + static_cast<long>(per_frame * first),
-                                   frames.begin() + static_cast<long>(per_frame * (first + count)));
-      });
+        return std::vector<double>(reference.begin() + static_cast<long>(per_frame * first),
+                                   reference.begin() + static_cast<long>(per_frame * (first + count)));
+      },
+      // An iterative solve to a relative residual: positions carry about cond(K) times that.
+      backend.precision == Precision::f64 ? 1e-6 : 1e-3);
 }
 
 int run_demo_command(const std::string& dir, const Common& common) {

@@ -26,6 +26,7 @@ if(MORPHCL_OPENCL_TESTS)
     test_affine_frames.cpp
     test_blend.cpp
     test_device.cpp
+    test_differential_device.cpp
     test_intrinsic.cpp
     test_kernels_build.cpp
     test_pcg_device.cpp

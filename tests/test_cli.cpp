@@ -305,8 +305,12 @@ TEST_CASE("cli: differential keeps unmasked vertices put and reports bad transit
   CHECK(onset.code == 0);
   CHECK(fs::exists(dir / "wave" / "frame.0003.obj"));
   CHECK(run("differential " + q(dir / "a.obj") + " " + q(dir / "b.obj") + " -n 3 -o " + q(dir / "x")).code == 64);
-  CHECK(run("differential " + q(dir / "a.obj") + " " + q(dir / "b.obj") + " -n 3 --mask " + q(dir / "mask.txt") +
-            " --check -o " + q(dir / "x")).code == 64);
+  const Run checked = run("differential " + q(dir / "a.obj") + " " + q(dir / "b.obj") + " -n 17 --mask " +
+                          q(dir / "mask.txt") + " --check -o " + q(dir / "checked"));
+  INFO(checked.output);
+  CHECK(checked.code == 0);
+  CHECK(checked.output.find("batched PCG") != std::string::npos);
+  CHECK(checked.output.find(": ok") != std::string::npos);
   std::ofstream(dir / "anchors.txt") << "0\n7.5\n";
   const Run bad = run("differential " + q(dir / "a.obj") + " " + q(dir / "b.obj") + " -n 3 --mask " + q(dir / "mask.txt") +
                       " --anchors " + q(dir / "anchors.txt") + " -o " + q(dir / "x"));

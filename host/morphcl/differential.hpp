@@ -6,6 +6,7 @@
 #include <Eigen/SparseCore>
 #include <vector>
 
+#include "device.hpp"
 #include "shape.hpp"
 
 namespace morphcl {
@@ -121,5 +122,21 @@ Eigen::MatrixXd linear_warm_start(const DifferentialPlan& plan, const Eigen::Mat
 /// The reference, in double: K factored once (Eigen::SimplicialLDLT), every frame's dim columns back-substituted;
 /// #frames by #V by dim values, row-major. Throws Error(software) if the factorisation fails.
 std::vector<double> differential_frames_reference(const DifferentialPlan& plan, const Eigen::MatrixXd& state);
+
+/// Solver statistics of a device solve.
+struct DifferentialSolveStats {
+  int columns = 0;             ///< #frames * dim right-hand sides, solved as one block
+  int iterations = 0;          ///< the most any column took
+  long products = 0;           ///< block matrix products
+  double worst_residual = 0;   ///< largest relative residual ||b - K x|| / ||b|| the solver reached
+};
+
+/// Every frame on an OpenCL device: all frames' right-hand sides (#free by #frames * dim) as one block, solved by
+/// the batched Jacobi PCG (solvers/) on the device, warm-started from the linear blend with the same transition
+/// state, to a relative residual of `tolerance` per column. Returns #frames by #V by dim values, row-major; throws
+/// Error(software) naming the column and the reason when a column does not converge.
+std::vector<double> differential_frames_device(const Device& device, Precision precision, const DifferentialPlan& plan,
+                                               const Eigen::MatrixXd& state, double tolerance,
+                                               DifferentialSolveStats* stats = nullptr);
 
 }  // namespace morphcl

@@ -1,0 +1,69 @@
+// Differential frames solved on the device by the batched PCG, against the LDLT reference.
+#include "morphcl/builtin_shapes.hpp"
+#include "morphcl/differential.hpp"
+#include "test_util.hpp"
+
+using namespace morphcl;
+using namespace morphcl_test;
+
+namespace {
+
+double max_relative_difference(const std::vector<double>& a, const std::vector<double>& b) {
+  double worst = 0, scale = 0;
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    worst = std::max(worst, std::abs(a[k] - b[k]));
+    scale = std::max(scale, std::abs(b[k]));
+  }
+  return worst / scale;
+}
+
+}  // namespace
+
+TEST_CASE("differential: device PCG frames match the LDLT reference for masks and waves", "[kernel][differential]") {
+  const Precision precision = test_device().info().fp64 ? Precision::f64 : Precision::f32;
+  // A residual of 1e-10 leaves positions within cond(K) times that; 1e-6 has ample room on these meshes.
+  const double tolerance = precision == Precision::f64 ? 1e-6 : 1e-3;
+  for (int subdivisions : {1, 3}) {
+    const Shape a = icosphere(subdivisions), b = bumpy_copy(a, 0.5);
+    Eigen::VectorXd mask(a.n_vertices()), onset(a.n_vertices());
+    for (int i = 0; i < a.n_vertices(); ++i) {
+      mask(i) = a.V(i, 2) > 0.2 ? 1.0 : 0.0;
+      onset(i) = 0.5 * (a.V(i, 0) + 1) * 0.7;
+    }
+    for (int n_frames : {1, 3, 17}) {
+      for (const Eigen::MatrixXd& state : {mask_state(mask, n_frames), onset_state(onset, 0.3, n_frames)}) {
+        const DifferentialPlan plan = make_differential_plan(a, b, state);
+        DifferentialSolveStats stats;
+        const auto device =
+            differential_frames_device(test_device(), precision, plan, state, precision == Precision::f64 ? 1e-10 : 1e-5,
+                                       &stats);
+        const auto reference = differential_frames_reference(plan, state);
+        const double difference = max_relative_difference(device, reference);
+        INFO("subdivisions " << subdivisions << ", F " << n_frames << ", free " << plan.n_free() << ", iterations "
+                             << stats.iterations << ", difference " << difference);
+        CHECK(difference <= tolerance);
+        CHECK(stats.worst_residual <= (precision == Precision::f64 ? 1e-10 : 1e-5) * 1.0001);
+      }
+    }
+  }
+}
+
+TEST_CASE("differential: a uniform state on the device reproduces the linear blend", "[kernel][differential]") {
+  const Shape a = icosphere(3), b = bumpy_copy(a, 0.8);
+  const int n_frames = 3;
+  Eigen::MatrixXd state(n_frames, a.n_vertices());
+  for (int f = 0; f < n_frames; ++f) state.row(f).setConstant(static_cast<double>(f) / (n_frames - 1));
+  const DifferentialPlan plan = make_differential_plan(a, b, state);
+  const Precision precision = test_device().info().fp64 ? Precision::f64 : Precision::f32;
+  const auto frames = differential_frames_device(test_device(), precision, plan, state, 1e-10);
+  double worst = 0;
+  for (int f = 0; f < n_frames; ++f) {
+    const double t = state(f, 0);
+    for (int i = 0; i < a.n_vertices(); ++i)
+      for (int c = 0; c < 3; ++c)
+        worst = std::max(worst, std::abs(frames[(static_cast<std::size_t>(f) * a.n_vertices() + i) * 3 + c] -
+                                         ((1 - t) * a.V(i, c) + t * b.V(i, c))));
+  }
+  INFO("worst " << worst);
+  CHECK(worst <= (precision == Precision::f64 ? 1e-8 : 1e-3));
+}
