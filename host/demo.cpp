@@ -123,13 +123,16 @@ void run_demo(const Backend& backend, const std::string& dir, std::ostream& repo
   {
     // The local morph again in differential coordinates: the cap's shape changes, and it stays attached.
     const Eigen::VectorXd mask = jobs[1].problem.mask;
-    Job j{"differential", "the same local morph in differential coordinates (section 4.3, CPU reference solver)",
+    Job j{"differential", "the same local morph in differential coordinates (section 4.3), batched PCG",
           dir + "/differential", {}, {}, {}, {}};
     j.problem.weights = two_shape_weights(kFrames);
     const Eigen::MatrixXd state = mask_state(mask, kFrames);
     auto plan = std::make_shared<DifferentialPlan>(make_differential_plan(sphere, bumpy, state));
-    j.produce = [plan, state](const FrameSink& sink) {
-      const auto values = differential_frames_reference(*plan, state);
+    j.produce = [plan, state, &backend](const FrameSink& sink) {
+      const auto values = backend.is_reference()
+                              ? differential_frames_reference(*plan, state)
+                              : differential_frames_device(backend.device, backend.precision, *plan, state,
+                                                           backend.precision == Precision::f64 ? 1e-10 : 1e-5);
       FrameBlock b;
       b.n_frames = static_cast<int>(state.rows());
       b.n_vertices = plan->n_vertices;
