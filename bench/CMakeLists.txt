@@ -15,3 +15,8 @@ target_link_libraries(morphcl_bench_affine PRIVATE morphcl benchmark::benchmark 
 add_executable(morphcl_bench_intrinsic bench_intrinsic.cpp)
 target_compile_options(morphcl_bench_intrinsic PRIVATE ${MORPHCL_WARNINGS})
 target_link_libraries(morphcl_bench_intrinsic PRIVATE morphcl benchmark::benchmark Threads::Threads)
+
+# Differential frames: the batched PCG on the device against the Eigen PCG and the factor-once LDLT.
+add_executable(morphcl_bench_differential bench_differential.cpp)
+target_compile_options(morphcl_bench_differential PRIVATE ${MORPHCL_WARNINGS})
+target_link_libraries(morphcl_bench_differential PRIVATE morphcl benchmark::benchmark Threads::Threads)
