@@ -11,6 +11,7 @@
 #include "morphcl/batched_pcg.hpp"
 #include "morphcl/eigen_backend.hpp"
 #include "morphcl/ldlt_solve.hpp"
+#include "test_spd.hpp"
 #include "test_util.hpp"
 
 using namespace morphcl;
@@ -29,45 +30,6 @@ constexpr double kTrueResidualTol = 10 * kSolveTol;
 constexpr double kLooseForwardError = 1e-5;
 // Solving a column inside a block or alone takes the same arithmetic, up to the order of threaded partial sums.
 constexpr double kIndependence = 1e-12;
-
-// The Laplacian K = D - A of a grid-like graph on free + anchored vertices, with random edge weights in [0.5, 2]
-// and a few random long edges; anchors are every 100th vertex, and their rows and columns are removed (Dirichlet),
-// which leaves an SPD #n by #n matrix. anchored = false keeps every vertex: a singular (PSD) Laplacian.
-Matrix grid_laplacian(std::mt19937& rng, int n, bool anchored = true) {
-  int total = n;
-  if (anchored)
-    while (total - (total + 99) / 100 != n) ++total;
-  const auto is_anchor = [&](int v) { return anchored && v % 100 == 0; };
-  std::vector<int> index(static_cast<std::size_t>(total), -1);
-  for (int v = 0, k = 0; v < total; ++v)
-    if (!is_anchor(v)) index[static_cast<std::size_t>(v)] = k++;
-
-  const int width = std::max(1, static_cast<int>(std::ceil(std::sqrt(static_cast<double>(total)))));
-  std::uniform_real_distribution<double> weight(0.5, 2.0);
-  std::uniform_int_distribution<int> vertex(0, total - 1);
-  std::vector<Eigen::Triplet<double>> t;
-  std::vector<double> degree(static_cast<std::size_t>(n), 0.0);
-  const auto edge = [&](int u, int v) {
-    if (u == v) return;
-    const double w = weight(rng);
-    const int iu = index[static_cast<std::size_t>(u)], iv = index[static_cast<std::size_t>(v)];
-    if (iu >= 0) degree[static_cast<std::size_t>(iu)] += w;
-    if (iv >= 0) degree[static_cast<std::size_t>(iv)] += w;
-    if (iu >= 0 && iv >= 0) {
-      t.emplace_back(iu, iv, -w);
-      t.emplace_back(iv, iu, -w);
-    }
-  };
-  for (int v = 0; v < total; ++v) {
-    if ((v + 1) % width != 0 && v + 1 < total) edge(v, v + 1);
-    if (v + width < total) edge(v, v + width);
-  }
-  for (int e = 0; e < total / 50; ++e) edge(vertex(rng), vertex(rng));
-  for (int i = 0; i < n; ++i) t.emplace_back(i, i, degree[static_cast<std::size_t>(i)]);
-  Matrix K(n, n);
-  K.setFromTriplets(t.begin(), t.end());
-  return K;
-}
 
 Block random_block(std::mt19937& rng, Eigen::Index n, Eigen::Index m) { return random_matrix(rng, n, m, -1, 1); }
 

@@ -10,6 +10,7 @@
 #include "morphcl/batched_pcg.hpp"
 #include "morphcl/eigen_backend.hpp"
 #include "morphcl/pcg_device.hpp"
+#include "test_spd.hpp"
 #include "test_util.hpp"
 
 using namespace morphcl;
@@ -30,41 +31,6 @@ double device_vs_eigen_tolerance(Precision p) { return p == Precision::f64 ? 1e-
 constexpr int kIterationSlack = 2;
 // One pass of a kernel rounds once per entry (a CSR row sums a handful of products).
 double kernel_tolerance(Precision p) { return p == Precision::f64 ? 1e-13 : 1e-5; }
-
-// A Dirichlet grid Laplacian with random weights in [0.5, 2] and a few random long edges: every 100th vertex of
-// n + n/100 is anchored (its row and column dropped), which leaves #n by #n SPD.
-HostMatrix grid_laplacian(std::mt19937& rng, int n) {
-  int total = n;
-  while (total - (total + 99) / 100 != n) ++total;
-  std::vector<int> index(static_cast<std::size_t>(total), -1);
-  for (int v = 0, k = 0; v < total; ++v)
-    if (v % 100 != 0) index[static_cast<std::size_t>(v)] = k++;
-  const int width = std::max(1, static_cast<int>(std::ceil(std::sqrt(static_cast<double>(total)))));
-  std::uniform_real_distribution<double> weight(0.5, 2.0);
-  std::uniform_int_distribution<int> vertex(0, total - 1);
-  std::vector<Eigen::Triplet<double>> t;
-  std::vector<double> degree(static_cast<std::size_t>(n), 0.0);
-  const auto edge = [&](int u, int v) {
-    if (u == v) return;
-    const double w = weight(rng);
-    const int iu = index[static_cast<std::size_t>(u)], iv = index[static_cast<std::size_t>(v)];
-    if (iu >= 0) degree[static_cast<std::size_t>(iu)] += w;
-    if (iv >= 0) degree[static_cast<std::size_t>(iv)] += w;
-    if (iu >= 0 && iv >= 0) {
-      t.emplace_back(iu, iv, -w);
-      t.emplace_back(iv, iu, -w);
-    }
-  };
-  for (int v = 0; v < total; ++v) {
-    if ((v + 1) % width != 0 && v + 1 < total) edge(v, v + 1);
-    if (v + width < total) edge(v, v + width);
-  }
-  for (int e = 0; e < total / 50; ++e) edge(vertex(rng), vertex(rng));
-  for (int i = 0; i < n; ++i) t.emplace_back(i, i, degree[static_cast<std::size_t>(i)]);
-  HostMatrix K(n, n);
-  K.setFromTriplets(t.begin(), t.end());
-  return K;
-}
 
 HostBlock random_block(std::mt19937& rng, Eigen::Index n, Eigen::Index m) { return random_matrix(rng, n, m, -1, 1); }
 
