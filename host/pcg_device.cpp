@@ -252,6 +252,15 @@ void reduce_columns(const Device& device, Precision precision, cl::Kernel& kerne
   });
 }
 
+// Sets a kernel's arguments in order; a failure names the kernel.
+template <class... Args>
+void set_args(cl::Kernel& kernel, const char* name, const Args&... args) {
+  with_cl_errors(std::string("setting ") + name + "' arguments", [&] {
+    cl_uint index = 0;
+    (kernel.setArg(index++, args), ...);
+  });
+}
+
 }  // namespace
 
 void OpenclPcgBackend::spmm(const Matrix& A, const Block& X, Block& Y, const Mask& active) {
@@ -260,16 +269,8 @@ void OpenclPcgBackend::spmm(const Matrix& A, const Block& X, Block& Y, const Mas
   checked_int(X.rows * X.cols, "entries");
   upload_mask(active);
   auto& k = kernels_->spmm;
-  with_cl_errors("setting cg_spmm_columns' arguments", [&] {
-    k.setArg(0, n);
-    k.setArg(1, m);
-    k.setArg(2, A.row_ptr->buffer);
-    k.setArg(3, A.col_idx->buffer);
-    k.setArg(4, A.values->buffer);
-    k.setArg(5, X.data->buffer);
-    k.setArg(6, Y.data->buffer);
-    k.setArg(7, mask_->buffer);
-  });
+  set_args(k, "cg_spmm_columns",
+           n, m, A.row_ptr->buffer, A.col_idx->buffer, A.values->buffer, X.data->buffer, Y.data->buffer, mask_->buffer);
   launch_entries(device_, k, X.rows, X.cols, "cg_spmm_columns");
 }
 
@@ -286,13 +287,7 @@ void OpenclPcgBackend::dots(const Block& X, const Block& Y, Columns& out, const 
   checked_int(X.rows * X.cols, "entries");
   upload_mask(active);
   auto& k = kernels_->dot;
-  with_cl_errors("setting cg_dot_columns' arguments", [&] {
-    k.setArg(0, n);
-    k.setArg(1, m);
-    k.setArg(2, X.data->buffer);
-    k.setArg(3, Y.data->buffer);
-    k.setArg(4, mask_->buffer);
-  });
+  set_args(k, "cg_dot_columns", n, m, X.data->buffer, Y.data->buffer, mask_->buffer);
   auto& partial = partial_buffer(reduction_groups(X.rows) * static_cast<std::size_t>(X.cols) * real_size());
   reduce_columns(device_, precision_, k, 5, partial, X.rows, X.cols, active, out);
 }
@@ -307,16 +302,8 @@ void OpenclPcgBackend::update_solution(const Columns& alpha, const Block& P, con
   upload_mask(active);
   upload_scalars(alpha);
   auto& k = kernels_->update;
-  with_cl_errors("setting cg_update_columns' arguments", [&] {
-    k.setArg(0, n);
-    k.setArg(1, m);
-    k.setArg(2, scalars_->buffer);
-    k.setArg(3, P.data->buffer);
-    k.setArg(4, Q.data->buffer);
-    k.setArg(5, X.data->buffer);
-    k.setArg(6, R.data->buffer);
-    k.setArg(7, mask_->buffer);
-  });
+  set_args(k, "cg_update_columns",
+           n, m, scalars_->buffer, P.data->buffer, Q.data->buffer, X.data->buffer, R.data->buffer, mask_->buffer);
   auto& partial = partial_buffer(reduction_groups(P.rows) * static_cast<std::size_t>(P.cols) * real_size());
   reduce_columns(device_, precision_, k, 8, partial, P.rows, P.cols, active, rr);
 }
@@ -328,14 +315,7 @@ void OpenclPcgBackend::precondition_dots(const Vector& dinv, const Block& R, Blo
   checked_int(R.rows * R.cols, "entries");
   upload_mask(active);
   auto& k = kernels_->precondition;
-  with_cl_errors("setting cg_precondition_columns' arguments", [&] {
-    k.setArg(0, n);
-    k.setArg(1, m);
-    k.setArg(2, dinv.data->buffer);
-    k.setArg(3, R.data->buffer);
-    k.setArg(4, Z.data->buffer);
-    k.setArg(5, mask_->buffer);
-  });
+  set_args(k, "cg_precondition_columns", n, m, dinv.data->buffer, R.data->buffer, Z.data->buffer, mask_->buffer);
   auto& partial = partial_buffer(reduction_groups(R.rows) * static_cast<std::size_t>(R.cols) * real_size());
   reduce_columns(device_, precision_, k, 6, partial, R.rows, R.cols, active, rz);
 }
@@ -355,14 +335,7 @@ void OpenclPcgBackend::axpy_columns(const Columns& alpha, const Block& X, Block&
   upload_mask(active);
   upload_scalars(alpha);
   auto& k = kernels_->axpy;
-  with_cl_errors("setting cg_axpy_columns' arguments", [&] {
-    k.setArg(0, n);
-    k.setArg(1, m);
-    k.setArg(2, scalars_->buffer);
-    k.setArg(3, X.data->buffer);
-    k.setArg(4, Y.data->buffer);
-    k.setArg(5, mask_->buffer);
-  });
+  set_args(k, "cg_axpy_columns", n, m, scalars_->buffer, X.data->buffer, Y.data->buffer, mask_->buffer);
   launch_entries(device_, k, X.rows, X.cols, "cg_axpy_columns");
 }
 
@@ -373,14 +346,7 @@ void OpenclPcgBackend::xpay_columns(const Block& X, const Columns& beta, Block& 
   upload_mask(active);
   upload_scalars(beta);
   auto& k = kernels_->xpay;
-  with_cl_errors("setting cg_xpay_columns' arguments", [&] {
-    k.setArg(0, n);
-    k.setArg(1, m);
-    k.setArg(2, X.data->buffer);
-    k.setArg(3, scalars_->buffer);
-    k.setArg(4, Y.data->buffer);
-    k.setArg(5, mask_->buffer);
-  });
+  set_args(k, "cg_xpay_columns", n, m, X.data->buffer, scalars_->buffer, Y.data->buffer, mask_->buffer);
   launch_entries(device_, k, X.rows, X.cols, "cg_xpay_columns");
 }
 
@@ -390,14 +356,7 @@ void OpenclPcgBackend::apply_jacobi(const Vector& dinv, const Block& R, Block& Z
   checked_int(R.rows * R.cols, "entries");
   upload_mask(active);
   auto& k = kernels_->jacobi;
-  with_cl_errors("setting cg_jacobi_columns' arguments", [&] {
-    k.setArg(0, n);
-    k.setArg(1, m);
-    k.setArg(2, dinv.data->buffer);
-    k.setArg(3, R.data->buffer);
-    k.setArg(4, Z.data->buffer);
-    k.setArg(5, mask_->buffer);
-  });
+  set_args(k, "cg_jacobi_columns", n, m, dinv.data->buffer, R.data->buffer, Z.data->buffer, mask_->buffer);
   launch_entries(device_, k, R.rows, R.cols, "cg_jacobi_columns");
 }
 
@@ -407,13 +366,7 @@ void OpenclPcgBackend::copy_columns(const Block& X, Block& Y, const Mask& active
   checked_int(X.rows * X.cols, "entries");
   upload_mask(active);
   auto& k = kernels_->copy;
-  with_cl_errors("setting cg_copy_columns' arguments", [&] {
-    k.setArg(0, n);
-    k.setArg(1, m);
-    k.setArg(2, X.data->buffer);
-    k.setArg(3, Y.data->buffer);
-    k.setArg(4, mask_->buffer);
-  });
+  set_args(k, "cg_copy_columns", n, m, X.data->buffer, Y.data->buffer, mask_->buffer);
   launch_entries(device_, k, X.rows, X.cols, "cg_copy_columns");
 }
 
@@ -422,12 +375,7 @@ void OpenclPcgBackend::zero_columns(Block& X, const Mask& which) {
   checked_int(X.rows * X.cols, "entries");
   upload_mask(which);
   auto& k = kernels_->zero;
-  with_cl_errors("setting cg_zero_columns' arguments", [&] {
-    k.setArg(0, n);
-    k.setArg(1, m);
-    k.setArg(2, X.data->buffer);
-    k.setArg(3, mask_->buffer);
-  });
+  set_args(k, "cg_zero_columns", n, m, X.data->buffer, mask_->buffer);
   launch_entries(device_, k, X.rows, X.cols, "cg_zero_columns");
 }
 
