@@ -326,15 +326,25 @@ Eigen::MatrixXd interpolated_delta(const DifferentialPlan& plan, const Eigen::Ma
   return plan.delta0 + ((plan.delta1 - plan.delta0).array().colwise() * t.array()).matrix();
 }
 
+namespace {
+
+// Each listed vertex on its own linear path at its transition state in `frame`: #vertices by dim.
+Eigen::MatrixXd linear_paths(const DifferentialPlan& plan, const Eigen::MatrixXd& state, int frame,
+                             const std::vector<int>& vertices) {
+  Eigen::MatrixXd x(static_cast<Eigen::Index>(vertices.size()), plan.dim);
+  for (std::size_t k = 0; k < vertices.size(); ++k) {
+    const int i = vertices[k];
+    const double t = state(frame, i);
+    x.row(static_cast<Eigen::Index>(k)) = (1 - t) * plan.V0.row(i) + t * plan.V1.row(i);
+  }
+  return x;
+}
+
+}  // namespace
+
 Eigen::MatrixXd anchor_positions(const DifferentialPlan& plan, const Eigen::MatrixXd& state, int frame) {
   check_frame(plan, state, frame);
-  Eigen::MatrixXd a(plan.n_anchors(), plan.dim);
-  for (int k = 0; k < plan.n_anchors(); ++k) {
-    const int i = plan.anchors[k];
-    const double t = state(frame, i);
-    a.row(k) = (1 - t) * plan.V0.row(i) + t * plan.V1.row(i);
-  }
-  return a;
+  return linear_paths(plan, state, frame, plan.anchors);
 }
 
 Eigen::MatrixXd differential_rhs(const DifferentialPlan& plan, const Eigen::MatrixXd& state, int frame) {
@@ -369,13 +379,7 @@ Eigen::MatrixXd assemble_frame(const DifferentialPlan& plan, const Eigen::Matrix
 
 Eigen::MatrixXd linear_warm_start(const DifferentialPlan& plan, const Eigen::MatrixXd& state, int frame) {
   check_frame(plan, state, frame);
-  Eigen::MatrixXd x(plan.n_free(), plan.dim);
-  for (int k = 0; k < plan.n_free(); ++k) {
-    const int i = plan.free[k];
-    const double t = state(frame, i);
-    x.row(k) = (1 - t) * plan.V0.row(i) + t * plan.V1.row(i);
-  }
-  return x;
+  return linear_paths(plan, state, frame, plan.free);
 }
 
 std::vector<double> differential_frames_reference(const DifferentialPlan& plan, const Eigen::MatrixXd& state) {
