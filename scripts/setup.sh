@@ -9,6 +9,8 @@ packages=(
   ocl-icd-opencl-dev opencl-clhpp-headers pocl-opencl-icd clinfo
   libcairo2-dev fonts-dejavu-core
   libeigen3-dev catch2 libbenchmark-dev libtinyobjloader-dev libcli11-dev
+  libtinygltf-dev nlohmann-json3-dev libstb-dev
+  libsuitesparse-dev libopenblas-dev libviennacl-dev
   python3 python3-numpy
 )
 missing=()
