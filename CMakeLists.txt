@@ -62,6 +62,7 @@ add_library(morphcl STATIC
   host/device.cpp
   host/differential_device.cpp
   host/differential_plan.cpp
+  host/differential_separable.cpp
   host/intrinsic.cpp
   host/intrinsic_plan.cpp
   host/io_read.cpp

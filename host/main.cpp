@@ -214,6 +214,7 @@ struct DifferentialArgs {
   int n_frames = 0;
   std::string mask, onset, anchors, solve = "dirichlet", laplacian = "uniform";
   double duration = 0.25;
+  bool per_frame = false;
   OutputArgs out;
 };
 
@@ -235,6 +236,29 @@ int run_differential(const DifferentialArgs& args, const Common& common) {
     std::fprintf(stderr, "morphcl: %d free vertices, %d anchors\n", plan.n_free(), plan.n_anchors());
   // On a device, every frame's system is one block for the batched PCG; the reference factors once (LDLT).
   const double tolerance = backend.precision == Precision::f64 ? 1e-10 : 1e-5;
+  const std::size_t per_frame = static_cast<std::size_t>(n) * static_cast<std::size_t>(shapes[0].dim());
+  // A mask is separable: one solve, then every frame is a blend of the source and that solution.
+  if (!args.mask.empty() && !args.per_frame) {
+    const SeparableState separable = *separable_form(state);
+    DifferentialSolveStats stats;
+    const auto basis = separable_basis(backend, plan, separable, tolerance, &stats);
+    const BlendProblem problem = separable_blend_problem(plan, separable, basis);
+    if (!common.quiet)
+      std::fprintf(stderr,
+                   "morphcl: separable mask: %d solve%s (%d iterations, worst relative residual %.2e), then the "
+                   "frames by the blend kernel\n",
+                   separable.n_terms(), separable.n_terms() == 1 ? "" : "s", stats.iterations, stats.worst_residual);
+    std::vector<double> reference;
+    if (args.out.check) reference = differential_frames_reference(plan, state);
+    return write_frames(
+        backend, shapes[0], args.n_frames, args.out, common,
+        [&](const FrameSink& sink) { blend(backend, problem, sink); },
+        [&](int first, int count) {
+          return std::vector<double>(reference.begin() + static_cast<long>(per_frame * first),
+                                     reference.begin() + static_cast<long>(per_frame * (first + count)));
+        },
+        backend.precision == Precision::f64 ? 1e-6 : 1e-3);
+  }
   std::vector<double> frames;
   if (backend.is_reference()) {
     frames = differential_frames_reference(plan, state);
@@ -248,7 +272,6 @@ int run_differential(const DifferentialArgs& args, const Common& common) {
                    backend.describe().c_str(), stats.columns, stats.iterations, stats.products, stats.worst_residual,
                    tolerance);
   }
-  const std::size_t per_frame = static_cast<std::size_t>(n) * static_cast<std::size_t>(shapes[0].dim());
   std::vector<double> reference;
   if (args.out.check) reference = differential_frames_reference(plan, state);
   return write_frames(
@@ -367,6 +390,9 @@ int main(int argc, char** argv) {
                                "0-based vertex indices, one per line (default: the vertices that never move)");
   differential_cmd->add_option("--solve", differential_args.solve, "dirichlet (default) or least-squares")
       ->check(CLI::IsMember({"dirichlet", "least-squares"}));
+  differential_cmd->add_flag("--per-frame", differential_args.per_frame,
+                             "solve every frame even when the state is separable (a --mask: by default one solve, "
+                             "then the frames by the blend kernel)");
   differential_cmd->add_option("--laplacian", differential_args.laplacian, "uniform (default) or cotangent")
       ->check(CLI::IsMember({"uniform", "cotangent"}));
   add_output(*differential_cmd, differential_args.out);

@@ -15,6 +15,8 @@ struct OpenclPcgBackend::Buffer {
 
 struct OpenclPcgBackend::Kernels {
   cl::Kernel spmm, dot, axpy, xpay, jacobi, copy, zero, update, precondition;
+  cl::Kernel update_precondition, precondition_xpay;                            // entries layout
+  cl::Kernel rows_spmm_dots, rows_update_precondition, rows_precondition_xpay;  // rows layout
 };
 
 namespace {
@@ -43,9 +45,10 @@ void check_same_shape(const OpenclPcgBackend::Block& X, const OpenclPcgBackend::
 OpenclPcgBackend::OpenclPcgBackend(const Device& device)
     : OpenclPcgBackend(device, device.info().fp64 ? Precision::f64 : Precision::f32) {}
 
-OpenclPcgBackend::OpenclPcgBackend(const Device& device, Precision precision)
+OpenclPcgBackend::OpenclPcgBackend(const Device& device, Precision precision, Layout layout)
     : device_(device), precision_(precision), kernels_(std::make_shared<Kernels>()) {
   device.require(precision);
+  layout_ = layout != Layout::automatic ? layout : device.info().type == "cpu" ? Layout::rows : Layout::entries;
   with_cl_errors("creating the cg_columns kernels on " + device.info().name, [&] {
     cl::Program& program = device_.impl().program("cg_columns.cl", precision_);
     kernels_->spmm = cl::Kernel(program, "cg_spmm_columns");
@@ -57,6 +60,11 @@ OpenclPcgBackend::OpenclPcgBackend(const Device& device, Precision precision)
     kernels_->zero = cl::Kernel(program, "cg_zero_columns");
     kernels_->update = cl::Kernel(program, "cg_update_columns");
     kernels_->precondition = cl::Kernel(program, "cg_precondition_columns");
+    kernels_->update_precondition = cl::Kernel(program, "cg_update_precondition_columns");
+    kernels_->precondition_xpay = cl::Kernel(program, "cg_precondition_xpay_columns");
+    kernels_->rows_spmm_dots = cl::Kernel(program, "cg_rows_spmm_dots");
+    kernels_->rows_update_precondition = cl::Kernel(program, "cg_rows_update_precondition");
+    kernels_->rows_precondition_xpay = cl::Kernel(program, "cg_rows_precondition_xpay");
   });
 }
 
@@ -261,7 +269,125 @@ void set_args(cl::Kernel& kernel, const char* name, const Args&... args) {
   });
 }
 
+// The rows layout's slabs: enough work-items for every core several times over, at least 16 rows each.
+struct Slabs {
+  std::size_t items = 0;
+  int rows_per_item = 0;
+};
+
+Slabs slabs(const Device& device, Eigen::Index rows) {
+  const auto n = static_cast<std::size_t>(rows);
+  const std::size_t wanted = std::max<std::size_t>(1, 16 * std::max(1u, device.info().compute_units));
+  const std::size_t items = std::max<std::size_t>(1, std::min(wanted, (n + 15) / 16));
+  const auto per = static_cast<int>((n + items - 1) / items);
+  return {per > 0 ? (n + per - 1) / per : 1, std::max(per, 1)};
+}
+
+// Launches a rows-layout kernel whose arguments are set but the partial sums' (argument `partial_arg`, when
+// `sums` > 0), then adds the slabs' sums into out[s][j] for the active columns (the kernel writes `sums` rows of
+// #cols per slab), in slab order, in double: the same result on every run.
+void run_rows(const Device& device, Precision precision, cl::Kernel& kernel, const char* name, const Slabs& plan,
+              Eigen::Index cols, cl_uint partial_arg, OpenclPcgBackend::Buffer* partial,
+              const std::vector<OpenclPcgBackend::Columns*>& out, const OpenclPcgBackend::Mask& active) {
+  const auto m = static_cast<std::size_t>(cols);
+  for (auto* o : out) o->assign(m, 0.0);
+  if (plan.rows_per_item == 0 || cols == 0) return;
+  with_cl_errors(std::string("running ") + name + " on " + device.info().name, [&] {
+    auto& queue = device.impl().queue;
+    if (partial) kernel.setArg(partial_arg, partial->buffer);
+    queue.enqueueNDRangeKernel(kernel, cl::NullRange, cl::NDRange(plan.items));
+    if (out.empty()) return;
+    const std::size_t stride = out.size() * m, count = plan.items * stride;
+    const auto add = [&](const auto& values) {
+      for (std::size_t g = 0; g < plan.items; ++g)
+        for (std::size_t s = 0; s < out.size(); ++s)
+          for (std::size_t j = 0; j < m; ++j)
+            if (active[j]) (*out[s])[j] += static_cast<double>(values[g * stride + s * m + j]);
+    };
+    if (precision == Precision::f64) {
+      std::vector<double> values(count);
+      queue.enqueueReadBuffer(partial->buffer, CL_TRUE, 0, count * sizeof(double), values.data());
+      add(values);
+    } else {
+      std::vector<float> values(count);
+      queue.enqueueReadBuffer(partial->buffer, CL_TRUE, 0, count * sizeof(float), values.data());
+      add(values);
+    }
+  });
+}
+
 }  // namespace
+
+void OpenclPcgBackend::spmm_dots(const Matrix& A, const Block& P, Block& Q, Columns& pq, const Mask& active) {
+  if (layout_ == Layout::entries) {
+    spmm(A, P, Q, active);
+    dots(P, Q, pq, active);
+    return;
+  }
+  check_same_shape(P, Q, "spmm_dots");
+  const int n = checked_int(P.rows, "rows"), m = checked_int(P.cols, "columns");
+  checked_int(P.rows * P.cols, "entries");
+  upload_mask(active);
+  const Slabs plan = slabs(device_, P.rows);
+  auto& partial = partial_buffer(plan.items * static_cast<std::size_t>(m) * real_size());
+  auto& k = kernels_->rows_spmm_dots;
+  set_args(k, "cg_rows_spmm_dots", n, m, plan.rows_per_item, A.row_ptr->buffer, A.col_idx->buffer, A.values->buffer,
+           P.data->buffer, Q.data->buffer, mask_->buffer);
+  run_rows(device_, precision_, k, "cg_rows_spmm_dots", plan, P.cols, 9, &partial, {&pq}, active);
+}
+
+void OpenclPcgBackend::update_precondition(const Columns& alpha, const Block& P, const Block& Q, Block& X, Block& R,
+                                           const Vector& dinv, Columns& rr, Columns& rz, const Mask& active) {
+  check_same_shape(P, Q, "update_precondition");
+  check_same_shape(P, X, "update_precondition");
+  check_same_shape(P, R, "update_precondition");
+  const int n = checked_int(P.rows, "rows"), m = checked_int(P.cols, "columns");
+  checked_int(P.rows * P.cols, "entries");
+  upload_mask(active);
+  upload_scalars(alpha);
+  if (layout_ == Layout::entries) {
+    auto& k = kernels_->update_precondition;
+    set_args(k, "cg_update_precondition_columns", n, m, scalars_->buffer, P.data->buffer, Q.data->buffer,
+             X.data->buffer, R.data->buffer, dinv.data->buffer, mask_->buffer);
+    const std::size_t groups = reduction_groups(P.rows);
+    auto& partial = partial_buffer(groups * 2 * static_cast<std::size_t>(m) * real_size());
+    // The kernel interleaves rr and rz per group: reduce 2m columns with both halves' masks, then split.
+    Mask both(active);
+    both.insert(both.end(), active.begin(), active.end());
+    Columns sums;
+    reduce_columns(device_, precision_, k, 9, partial, P.rows, 2 * P.cols, both, sums);
+    rr.assign(sums.begin(), sums.begin() + m);
+    rz.assign(sums.begin() + m, sums.end());
+    return;
+  }
+  const Slabs plan = slabs(device_, P.rows);
+  auto& partial = partial_buffer(plan.items * 2 * static_cast<std::size_t>(m) * real_size());
+  auto& k = kernels_->rows_update_precondition;
+  set_args(k, "cg_rows_update_precondition", n, m, plan.rows_per_item, scalars_->buffer, P.data->buffer,
+           Q.data->buffer, X.data->buffer, R.data->buffer, dinv.data->buffer, mask_->buffer);
+  run_rows(device_, precision_, k, "cg_rows_update_precondition", plan, P.cols, 10, &partial, {&rr, &rz}, active);
+}
+
+void OpenclPcgBackend::precondition_xpay(const Vector& dinv, const Block& R, const Columns& beta, Block& P,
+                                         const Mask& active) {
+  check_same_shape(R, P, "precondition_xpay");
+  const int n = checked_int(R.rows, "rows"), m = checked_int(R.cols, "columns");
+  checked_int(R.rows * R.cols, "entries");
+  upload_mask(active);
+  upload_scalars(beta);
+  if (layout_ == Layout::entries) {
+    auto& k = kernels_->precondition_xpay;
+    set_args(k, "cg_precondition_xpay_columns", n, m, dinv.data->buffer, R.data->buffer, scalars_->buffer,
+             P.data->buffer, mask_->buffer);
+    launch_entries(device_, k, R.rows, R.cols, "cg_precondition_xpay_columns");
+    return;
+  }
+  const Slabs plan = slabs(device_, R.rows);
+  auto& k = kernels_->rows_precondition_xpay;
+  set_args(k, "cg_rows_precondition_xpay", n, m, plan.rows_per_item, dinv.data->buffer, R.data->buffer,
+           scalars_->buffer, P.data->buffer, mask_->buffer);
+  run_rows(device_, precision_, k, "cg_rows_precondition_xpay", plan, R.cols, 0, nullptr, {}, active);
+}
 
 void OpenclPcgBackend::spmm(const Matrix& A, const Block& X, Block& Y, const Mask& active) {
   check_same_shape(X, Y, "spmm");

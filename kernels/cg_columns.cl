@@ -165,3 +165,150 @@ __kernel void cg_precondition_columns(const int n, const int m, __global const r
     cg_group_sum(sum, scratch, partial, m, j);
   }
 }
+
+// ---- The row-slab layout (for CPU devices) -------------------------------------------------------------------
+// Work-item g owns the rows [g * rows_per_item, min(n, (g + 1) * rows_per_item)) and every column: it reads each
+// row's m values as whole 64-byte vectors, front to back, and keeps its per-column sums in its own row of
+// `partial` (no barriers, no local memory). Masked columns are left untouched, as in the kernels above.
+
+#ifdef MORPHCL_DOUBLE
+typedef long8 maskv;
+#define mask_tile(mask, j0) (-convert_long8(vload8(0, (mask) + (j0))))
+#else
+typedef int16 maskv;
+#define mask_tile(mask, j0) (-convert_int16(vload16(0, (mask) + (j0))))
+#endif
+
+// Q = A P and pq(j) = sum_i P(i, j) Q(i, j) over the work-item's rows, into partial[g * m + j].
+__kernel void cg_rows_spmm_dots(const int n, const int m, const int rows_per_item,
+                                __global const int* restrict row_ptr, __global const int* restrict col_idx,
+                                __global const real* restrict values, __global const real* restrict P,
+                                __global real* restrict Q, __global const uchar* restrict mask,
+                                __global real* restrict partial) {
+  const int g = (int)get_global_id(0);
+  const int i0 = g * rows_per_item, i1 = min(n, i0 + rows_per_item);
+  __global real* acc = partial + (size_t)g * m;
+  const int whole = m - m % REALV_WIDTH;
+  for (int j = 0; j < m; ++j) acc[j] = 0;
+  for (int i = i0; i < i1; ++i) {
+    const int k0 = row_ptr[i], k1 = row_ptr[i + 1];
+    __global const real* p_i = P + (size_t)i * m;
+    __global real* q_i = Q + (size_t)i * m;
+    for (int j0 = 0; j0 < whole; j0 += REALV_WIDTH) {
+      realv q = 0;
+      for (int k = k0; k < k1; ++k) q += values[k] * vload_realv(0, P + (size_t)col_idx[k] * m + j0);
+      const maskv on = mask_tile(mask, j0);
+      vstore_realv(select(vload_realv(0, q_i + j0), q, on), 0, q_i + j0);
+      vstore_realv(vload_realv(0, acc + j0) + select((realv)0, vload_realv(0, p_i + j0) * q, on), 0, acc + j0);
+    }
+    for (int j = whole; j < m; ++j) {
+      if (!mask[j]) continue;
+      real q = 0;
+      for (int k = k0; k < k1; ++k) q += values[k] * P[(size_t)col_idx[k] * m + j];
+      q_i[j] = q;
+      acc[j] += p_i[j] * q;
+    }
+  }
+}
+
+// X += alpha P, R -= alpha Q per column, with rr(j) = sum R(i, j)^2 into partial[g * 2m + j] and
+// rz(j) = sum dinv(i) R(i, j)^2 (the Jacobi-preconditioned r^T z) into partial[g * 2m + m + j].
+__kernel void cg_rows_update_precondition(const int n, const int m, const int rows_per_item,
+                                          __global const real* restrict alpha, __global const real* restrict P,
+                                          __global const real* restrict Q, __global real* restrict X,
+                                          __global real* restrict R, __global const real* restrict dinv,
+                                          __global const uchar* restrict mask, __global real* restrict partial) {
+  const int g = (int)get_global_id(0);
+  const int i0 = g * rows_per_item, i1 = min(n, i0 + rows_per_item);
+  __global real* rr = partial + (size_t)g * 2 * m;
+  __global real* rz = rr + m;
+  const int whole = m - m % REALV_WIDTH;
+  for (int j = 0; j < 2 * m; ++j) rr[j] = 0;
+  for (int i = i0; i < i1; ++i) {
+    const size_t row = (size_t)i * m;
+    const real d = dinv[i];
+    for (int j0 = 0; j0 < whole; j0 += REALV_WIDTH) {
+      const maskv on = mask_tile(mask, j0);
+      const realv a = vload_realv(0, alpha + j0);
+      const realv x = vload_realv(0, X + row + j0);
+      vstore_realv(select(x, x + a * vload_realv(0, P + row + j0), on), 0, X + row + j0);
+      const realv r0 = vload_realv(0, R + row + j0);
+      const realv r = select(r0, r0 - a * vload_realv(0, Q + row + j0), on);
+      vstore_realv(r, 0, R + row + j0);
+      const realv r2 = select((realv)0, r * r, on);
+      vstore_realv(vload_realv(0, rr + j0) + r2, 0, rr + j0);
+      vstore_realv(vload_realv(0, rz + j0) + d * r2, 0, rz + j0);
+    }
+    for (int j = whole; j < m; ++j) {
+      if (!mask[j]) continue;
+      X[row + j] += alpha[j] * P[row + j];
+      const real r = R[row + j] - alpha[j] * Q[row + j];
+      R[row + j] = r;
+      rr[j] += r * r;
+      rz[j] += d * r * r;
+    }
+  }
+}
+
+// P = dinv R + beta P per column: the Jacobi step and the new search direction in one pass, with no Z block.
+__kernel void cg_rows_precondition_xpay(const int n, const int m, const int rows_per_item,
+                                        __global const real* restrict dinv, __global const real* restrict R,
+                                        __global const real* restrict beta, __global real* restrict P,
+                                        __global const uchar* restrict mask) {
+  const int g = (int)get_global_id(0);
+  const int i0 = g * rows_per_item, i1 = min(n, i0 + rows_per_item);
+  const int whole = m - m % REALV_WIDTH;
+  for (int i = i0; i < i1; ++i) {
+    const size_t row = (size_t)i * m;
+    const real d = dinv[i];
+    for (int j0 = 0; j0 < whole; j0 += REALV_WIDTH) {
+      const realv p = vload_realv(0, P + row + j0);
+      const realv next = d * vload_realv(0, R + row + j0) + vload_realv(0, beta + j0) * p;
+      vstore_realv(select(p, next, mask_tile(mask, j0)), 0, P + row + j0);
+    }
+    for (int j = whole; j < m; ++j)
+      if (mask[j]) P[row + j] = d * R[row + j] + beta[j] * P[row + j];
+  }
+}
+
+// The same two fused steps in the one-work-item-per-entry layout of the kernels above (for GPUs): rr and rz
+// partial sums per group, at partial[group * 2m + j] and partial[group * 2m + m + j].
+__kernel void cg_update_precondition_columns(const int n, const int m, __global const real* restrict alpha,
+                                             __global const real* restrict P, __global const real* restrict Q,
+                                             __global real* restrict X, __global real* restrict R,
+                                             __global const real* restrict dinv, __global const uchar* restrict mask,
+                                             __global real* restrict partial) {
+  __local real scratch[CG_DOT_GROUP];
+  const int first = (int)get_group_id(0) * CG_DOT_GROUP * CG_DOT_ROWS + (int)get_local_id(0);
+  // cg_group_sum writes partial[group * stride + j]: a stride of 2m interleaves the two sums per group.
+  __global real* rr_part = partial;
+  __global real* rz_part = partial + m;
+  for (int j = 0; j < m; ++j) {
+    if (!mask[j]) continue;
+    const real a = alpha[j];
+    real rr = 0, rz = 0;
+    for (int k = 0; k < CG_DOT_ROWS; ++k) {
+      const int i = first + k * CG_DOT_GROUP;
+      if (i < n) {
+        const size_t q = (size_t)i * m + j;
+        X[q] += a * P[q];
+        const real r = R[q] - a * Q[q];
+        R[q] = r;
+        rr += r * r;
+        rz += dinv[i] * r * r;
+      }
+    }
+    cg_group_sum(rr, scratch, rr_part, 2 * m, j);
+    cg_group_sum(rz, scratch, rz_part, 2 * m, j);
+  }
+}
+
+// P(i, j) = dinv(i) R(i, j) + beta(j) P(i, j).
+__kernel void cg_precondition_xpay_columns(const int n, const int m, __global const real* restrict dinv,
+                                           __global const real* restrict R, __global const real* restrict beta,
+                                           __global real* restrict P, __global const uchar* restrict mask) {
+  const int q = (int)get_global_id(0);
+  if (q >= n * m) return;
+  const int i = q / m, j = q - i * m;
+  if (mask[j]) P[q] = dinv[i] * R[q] + beta[j] * P[q];
+}

@@ -67,3 +67,34 @@ TEST_CASE("differential: a uniform state on the device reproduces the linear ble
   INFO("worst " << worst);
   CHECK(worst <= (precision == Precision::f64 ? 1e-8 : 1e-3));
 }
+
+TEST_CASE("differential: a separable mask on the device (one solve, then the blend kernel) matches the per-frame "
+          "reference",
+          "[kernel][differential][separable]") {
+  const unsigned seed = test_seed(52);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> unit(0, 1);
+  const Backend backend{test_device(), Precision::f32};
+  for (int subdivisions : {1, 3}) {
+    const Shape a = icosphere(subdivisions), b = bumpy_copy(a, 0.5);
+    Eigen::VectorXd mask(a.n_vertices());
+    for (int i = 0; i < a.n_vertices(); ++i) mask(i) = a.V(i, 2) > 0.2 ? unit(rng) : 0.0;
+    for (int n_frames : {1, 3, 17}) {
+      const Eigen::MatrixXd state = mask_state(mask, n_frames);
+      const DifferentialPlan plan = make_differential_plan(a, b, state);
+      const SeparableState separable = *separable_form(state);
+      DifferentialSolveStats stats;
+      const auto basis = separable_basis(backend, plan, separable, 1e-5, &stats);
+      std::vector<double> device;
+      blend(backend, separable_blend_problem(plan, separable, basis), [&](const FrameBlock& block) {
+        for (std::size_t k = 0; k < block.values_per_frame() * block.n_frames; ++k) device.push_back(block.f32[k]);
+      });
+      const double difference = max_relative_difference(device, differential_frames_reference(plan, state));
+      INFO("subdivisions " << subdivisions << ", F " << n_frames << ", basis iterations " << stats.iterations
+                           << ", difference " << difference);
+      // The basis is solved in double where the device has it; the frames are float blends of it.
+      CHECK(difference <= (test_device().info().fp64 ? 1e-6 : 1e-3));
+    }
+  }
+}

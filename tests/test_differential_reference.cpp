@@ -492,3 +492,47 @@ TEST_CASE("differential: reference timing at icosphere(6), 64 frames", "[.][diff
     CHECK(frames.size() == static_cast<std::size_t>(n_frames) * n * 3);
   }
 }
+
+TEST_CASE("differential: separable states are found, and K solves then a blend equal the per-frame solve",
+          "[differential][separable]") {
+  const unsigned seed = test_seed(51);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  const Shape a = icosphere(2), b = bumpy_copy(a, 0.6);
+  const int n = a.n_vertices();
+  std::uniform_real_distribution<double> unit(0, 1);
+  Eigen::VectorXd mask(n), onset(n);
+  for (int i = 0; i < n; ++i) {
+    mask(i) = a.V(i, 2) > 0.3 ? unit(rng) : 0.0;
+    onset(i) = 0.6 * unit(rng);
+  }
+  // The rank-one test: a mask's state is found (with its curve), a wave's is not.
+  for (int n_frames : {1, 3, 17}) {
+    const Eigen::MatrixXd state = mask_state(mask, n_frames);
+    const auto separable = separable_form(state);
+    REQUIRE(separable);
+    CHECK((separable->expand() - state).cwiseAbs().maxCoeff() <= 1e-15);
+    CHECK(separable->masks.maxCoeff() <= 1.0);
+    // One frame is always rank one; more frames of a wave are not.
+    CHECK(separable_form(onset_state(onset, 0.3, n_frames)).has_value() == (n_frames == 1));
+  }
+  // K = 1 (a mask) and K = 2 (two regions, each on its own random curve, the sum within [0, 1]).
+  const int n_frames = 17;
+  SeparableState two;
+  two.masks = Eigen::MatrixXd::Zero(n, 2);
+  for (int i = 0; i < n; ++i) (a.V(i, 0) > 0 ? two.masks(i, 0) : two.masks(i, 1)) = a.V(i, 2) > 0.3 ? unit(rng) : 0.0;
+  two.curves = 0.5 * random_matrix(rng, n_frames, 2, 0, 1);
+  for (const SeparableState& separable : {*separable_form(mask_state(mask, n_frames)), two}) {
+    const Eigen::MatrixXd state = separable.expand();
+    const DifferentialPlan plan = make_differential_plan(a, b, state);
+    const auto basis = separable_basis(Backend{}, plan, separable, 0);
+    const BlendProblem problem = separable_blend_problem(plan, separable, basis);
+    const auto per_frame = differential_frames_reference(plan, state);
+    const auto blended = blend_reference(problem, 0, n_frames);
+    double worst = 0;
+    for (std::size_t k = 0; k < per_frame.size(); ++k) worst = std::max(worst, std::abs(per_frame[k] - blended[k]));
+    INFO("K " << separable.n_terms() << ", worst difference " << worst);
+    // Both sides are one LDLT factorisation away from exact; the blend adds a few roundings.
+    CHECK(worst <= 1e-12);
+  }
+}

@@ -58,9 +58,11 @@ TEST_CASE("pcg_device: each operation matches Eigen and leaves masked columns al
   const unsigned seed = test_seed(601);
   INFO("seed " << seed);
   std::mt19937 rng(seed);
-  OpenclPcgBackend device(test_device());
+  for (const auto layout : {OpenclPcgBackend::Layout::rows, OpenclPcgBackend::Layout::entries}) {
+  OpenclPcgBackend device(test_device(), test_device().info().fp64 ? Precision::f64 : Precision::f32, layout);
   const Precision p = device.precision();
-  INFO("precision " << device.precision_name());
+  INFO("precision " << device.precision_name() << ", layout "
+                    << (layout == OpenclPcgBackend::Layout::rows ? "rows" : "entries"));
   const double tol = kernel_tolerance(p);
   for (int n : {1, 7, 93, 1000}) {
     for (int m : {1, 3, 17}) {
@@ -145,7 +147,37 @@ TEST_CASE("pcg_device: each operation matches Eigen and leaves masked columns al
           const double exact = X.col(j).dot(Z_expected.col(j));
           CHECK(std::abs(sums[static_cast<std::size_t>(j)] - exact) <= tol * 10 * std::max(1.0, std::abs(exact)));
         }
+
+      // The fused Jacobi operations: the product with its dots, the update with rr and rz, the new direction.
+      const auto check_sums = [&](const std::vector<double>& got, const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+        REQUIRE(got.size() == static_cast<std::size_t>(m));
+        for (Eigen::Index j = 0; j < m; ++j)
+          if (mask[static_cast<std::size_t>(j)]) {
+            const double exact = a.col(j).dot(b.col(j));
+            CHECK(std::abs(got[static_cast<std::size_t>(j)] - exact) <=
+                  tol * 10 * std::max(1.0, a.col(j).norm() * b.col(j).norm()));
+          }
+      };
+      dY = device.upload_block(Y0);
+      device.spmm_dots(dA, dX, dY, sums, mask);
+      const Eigen::MatrixXd AX = A * Eigen::MatrixXd(X);
+      expect(AX, device.download_block(dY));
+      check_sums(sums, X, AX);
+
+      dY = device.upload_block(Y0);
+      dR = device.upload_block(Y0);
+      std::vector<double> rz;
+      device.update_precondition(alpha, device.upload_block(P), device.upload_block(Q), dY, dR, dinv, sums, rz, mask);
+      expect(Y0 + P * a_row.asDiagonal(), device.download_block(dY));
+      expect(R_expected, device.download_block(dR));
+      check_sums(sums, R_expected, R_expected);
+      check_sums(rz, R_expected, d.asDiagonal() * Eigen::MatrixXd(R_expected));
+
+      dY = device.upload_block(Y0);
+      device.precondition_xpay(dinv, dX, alpha, dY, mask);
+      expect(d.asDiagonal() * Eigen::MatrixXd(X) + Y0 * a_row.asDiagonal(), device.download_block(dY));
     }
+  }
   }
 }
 
@@ -153,11 +185,15 @@ TEST_CASE("pcg_device: manufactured solutions, and agreement with the Eigen back
   const unsigned seed = test_seed(602);
   INFO("seed " << seed);
   std::mt19937 rng(seed);
-  OpenclPcgBackend device(test_device());
+  for (const auto layout : {OpenclPcgBackend::Layout::rows, OpenclPcgBackend::Layout::entries}) {
+  OpenclPcgBackend device(test_device(), test_device().info().fp64 ? Precision::f64 : Precision::f32, layout);
   EigenBackend reference;
   const Precision p = device.precision();
-  INFO("precision " << device.precision_name());
+  INFO("precision " << device.precision_name() << ", layout "
+                    << (layout == OpenclPcgBackend::Layout::rows ? "rows" : "entries"));
   for (int n : {1, 7, 93, 1000, 100003}) {
+    // The largest size in the default layout of a CPU device only: it alone takes most of the time.
+    if (n > 1000 && layout != OpenclPcgBackend::Layout::rows) continue;
     const HostMatrix A = grid_laplacian(rng, n);
     const auto dA = device.upload_matrix(A);
     for (int m : {1, 3, 17}) {
@@ -200,6 +236,7 @@ TEST_CASE("pcg_device: manufactured solutions, and agreement with the Eigen back
       INFO("worst device-versus-Eigen difference " << difference);
       CHECK(difference <= device_vs_eigen_tolerance(p));
     }
+  }
   }
 }
 

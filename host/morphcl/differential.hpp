@@ -4,8 +4,11 @@
 // reconstructed from them with anchored vertices following their linear paths.
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
+#include <optional>
 #include <vector>
 
+#include "backend.hpp"
+#include "blend.hpp"
 #include "device.hpp"
 #include "shape.hpp"
 
@@ -138,5 +141,37 @@ struct DifferentialSolveStats {
 std::vector<double> differential_frames_device(const Device& device, Precision precision, const DifferentialPlan& plan,
                                                const Eigen::MatrixXd& state, double tolerance,
                                                DifferentialSolveStats* stats = nullptr);
+
+
+/// A transition state that is a sum of K separable terms, state(f, i) = sum_k curves(f, k) masks(i, k): a mask
+/// times one per-frame curve (what --mask makes) is K = 1. The reconstruction is linear in the state, so
+/// frame f = A + sum_k curves(f, k) (X_k - A), where X_k is the frame whose state is masks.col(k): K solves, then
+/// every frame is an n-way blend of {A, X_1, ..., X_K} (exact, and as fast as the blend kernel).
+struct SeparableState {
+  Eigen::MatrixXd masks;   ///< #V by K
+  Eigen::MatrixXd curves;  ///< #frames by K
+
+  int n_terms() const { return static_cast<int>(masks.cols()); }
+  int n_frames() const { return static_cast<int>(curves.rows()); }
+  /// The full #frames by #V state.
+  Eigen::MatrixXd expand() const { return curves * masks.transpose(); }
+};
+
+/// The rank-one form of `state` (#frames by #V) when every frame's row is a multiple of one mask to within
+/// `tolerance` per entry, with the mask taken from the frame of the largest entry (so it stays in [0, 1] and its
+/// curve value there is 1); empty otherwise. A state of zeros is the mask 0 with the curve 0.
+std::optional<SeparableState> separable_form(const Eigen::MatrixXd& state, double tolerance = 1e-12);
+
+/// The K basis frames X_k (#V by dim each): by the LDLT reference when `backend` is the reference, else by the
+/// batched PCG on its device, all K * dim columns in one block: in double to min(tolerance, 1e-10) where the
+/// device has fp64, else in the backend's precision to `tolerance`.
+std::vector<Eigen::MatrixXd> separable_basis(const Backend& backend, const DifferentialPlan& plan,
+                                             const SeparableState& separable, double tolerance,
+                                             DifferentialSolveStats* stats = nullptr);
+
+/// The blend that makes every frame from the basis: shapes {A, X_1, ..., X_K}, frame f's weights
+/// (1 - sum_k curves(f, k), curves(f, 1), ..., curves(f, K)).
+BlendProblem separable_blend_problem(const DifferentialPlan& plan, const SeparableState& separable,
+                                     const std::vector<Eigen::MatrixXd>& basis);
 
 }  // namespace morphcl

@@ -42,12 +42,20 @@ class OpenclPcgBackend {
     std::shared_ptr<Buffer> data;
   };
 
+  /// How work-items map to a block's entries. rows: a work-item per slab of consecutive rows, every column, read and
+  /// written as 64-byte vectors front to back with no barriers (CPU devices: each core streams through memory);
+  /// entries: a work-item per entry, reductions by work-groups (GPUs: neighbouring work-items touch neighbouring
+  /// values). automatic: rows on CPU devices, entries elsewhere.
+  enum class Layout { automatic, rows, entries };
+
   /// Works in `precision` on `device`; Error(unavailable) for f64 on a device without fp64.
-  OpenclPcgBackend(const Device& device, Precision precision);
+  OpenclPcgBackend(const Device& device, Precision precision, Layout layout = Layout::automatic);
   /// Works in double where the device has fp64, in float otherwise.
   explicit OpenclPcgBackend(const Device& device);
 
   Precision precision() const { return precision_; }
+  /// rows or entries (never automatic).
+  Layout layout() const { return layout_; }
   /// "double" or "float".
   std::string precision_name() const { return precision_ == Precision::f64 ? "double" : "float"; }
 
@@ -77,6 +85,14 @@ class OpenclPcgBackend {
                        const Mask& active);
   /// Fused: Z_j = dinv ∘ R_j, rz_j = R_jᵀ Z_j in one kernel.
   void precondition_dots(const Vector& dinv, const Block& R, Block& Z, Columns& rz, const Mask& active);
+  /// Fused: Q_j = A P_j and pq_j = P_jᵀ Q_j (one kernel in the rows layout).
+  void spmm_dots(const Matrix& A, const Block& P, Block& Q, Columns& pq, const Mask& active);
+  /// Fused Jacobi step without a Z block: X_j += alpha_j P_j, R_j -= alpha_j Q_j, rr_j = R_jᵀ R_j and
+  /// rz_j = R_jᵀ (dinv ∘ R_j) in one kernel.
+  void update_precondition(const Columns& alpha, const Block& P, const Block& Q, Block& X, Block& R,
+                           const Vector& dinv, Columns& rr, Columns& rz, const Mask& active);
+  /// Fused: P_j = dinv ∘ R_j + beta_j P_j in one kernel.
+  void precondition_xpay(const Vector& dinv, const Block& R, const Columns& beta, Block& P, const Mask& active);
 
  private:
   struct Kernels;
@@ -96,6 +112,7 @@ class OpenclPcgBackend {
 
   Device device_;
   Precision precision_;
+  Layout layout_ = Layout::rows;
   std::shared_ptr<Kernels> kernels_;
   std::shared_ptr<Buffer> mask_, scalars_, partial_;
   std::size_t mask_bytes_ = 0, scalars_bytes_ = 0, partial_bytes_ = 0;

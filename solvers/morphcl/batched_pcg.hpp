@@ -37,6 +37,15 @@
 //   void precondition_dots(const Vector& dinv, const Block& R, Block& Z, Columns& rz, const Mask& active);
 //       // Z_j = dinv ∘ R_j, rz_j = R_jᵀ Z_j
 //
+// A backend with both of these runs the Jacobi PCG without a Z block (two passes per iteration after the
+// product instead of three):
+//
+//   void update_precondition(const Columns& alpha, const Block& P, const Block& Q, Block& X, Block& R,
+//                            const Vector& dinv, Columns& rr, Columns& rz, const Mask& active);
+//       // X_j += alpha_j P_j, R_j -= alpha_j Q_j, rr_j = R_jᵀ R_j, rz_j = R_jᵀ (dinv ∘ R_j)
+//   void precondition_xpay(const Vector& dinv, const Block& R, const Columns& beta, Block& P, const Mask& active);
+//       // P_j = dinv ∘ R_j + beta_j P_j
+//
 // Every operation with a Mask must leave the columns with active_j == 0 untouched, and may skip
 // their work; the Columns outputs are unspecified for them. Results needed on the host (Columns)
 // are complete when the call returns.
@@ -139,6 +148,21 @@ struct HasPreconditionDots<B, std::void_t<decltype(std::declval<B&>().preconditi
                                   std::declval<const typename B::Vector&>(), std::declval<const typename B::Block&>(),
                                   std::declval<typename B::Block&>(), std::declval<typename B::Columns&>(),
                                   std::declval<const typename B::Mask&>()))>> : std::true_type {};
+
+/// Backends that fuse the Jacobi step into the update (rz without a Z block) and into the new direction.
+template <class B, class = void>
+struct HasFusedJacobi : std::false_type {};
+template <class B>
+struct HasFusedJacobi<B, std::void_t<decltype(std::declval<B&>().update_precondition(
+                             std::declval<const typename B::Columns&>(), std::declval<const typename B::Block&>(),
+                             std::declval<const typename B::Block&>(), std::declval<typename B::Block&>(),
+                             std::declval<typename B::Block&>(), std::declval<const typename B::Vector&>(),
+                             std::declval<typename B::Columns&>(), std::declval<typename B::Columns&>(),
+                             std::declval<const typename B::Mask&>())),
+                         decltype(std::declval<B&>().precondition_xpay(
+                             std::declval<const typename B::Vector&>(), std::declval<const typename B::Block&>(),
+                             std::declval<const typename B::Columns&>(), std::declval<typename B::Block&>(),
+                             std::declval<const typename B::Mask&>()))>> : std::true_type {};
 
 /// Q_j = A P_j and pq_j = P_jᵀ Q_j.
 template <class B>
@@ -274,17 +298,34 @@ PcgResult batched_pcg(Backend& backend, const typename Backend::Matrix& A, const
   }
   if (n_active == 0) return result;
 
-  // Without a preconditioner Z is R itself, and r^T z is the r^T r already known.
-  auto Z = options.jacobi ? backend.make_block(n, m) : backend.make_block(0, m);
+  // Without a preconditioner Z is R itself, and r^T z is the r^T r already known. A backend with the fused
+  // Jacobi operations never forms Z: rz comes with the update, dinv ∘ R goes straight into P.
+  constexpr bool kFusable = pcg_ops::HasFusedJacobi<Backend>::value;
+  const bool fused = kFusable && options.jacobi;
+  auto Z = options.jacobi && !fused ? backend.make_block(n, m) : backend.make_block(0, m);
   const auto& Zr = options.jacobi ? Z : R;
   auto P = backend.make_block(n, m);
   auto Q = backend.make_block(n, m);
+  Columns rz_next(mc), zeros(mc, 0.0);
   auto precondition = [&]() {
-    if (options.jacobi)
+    if (fused)
+      rz = rz_next;
+    else if (options.jacobi)
       pcg_ops::precondition_dots(backend, dinv, R, Z, rz, active);
     else
       rz = rr;
   };
+  // P_j = Z_j + beta_j P_j.
+  auto next_direction = [&](const Columns& b) {
+    if constexpr (kFusable)
+      if (fused) return backend.precondition_xpay(dinv, R, b, P, active);
+    backend.xpay_columns(Zr, b, P, active);
+  };
+  if constexpr (kFusable)
+    if (fused) {
+      // X and R unchanged (alpha = 0, Q = 0): only rr and rz = R^T (dinv ∘ R) come back.
+      backend.update_precondition(zeros, P, Q, X, R, dinv, rr, rz_next, active);
+    }
   auto check_rz = [&](int k) {
     for (std::size_t j = 0; j < mc; ++j)
       if (active[j] && !(rz[j] > 0 && std::isfinite(rz[j])))
@@ -292,7 +333,10 @@ PcgResult batched_pcg(Backend& backend, const typename Backend::Matrix& A, const
              "r^T z = " + pcg_ops::number(rz[j]) + " is not positive: the preconditioner is not SPD");
   };
   precondition();
-  backend.copy_columns(Zr, P, active);
+  if (fused)
+    next_direction(zeros);
+  else
+    backend.copy_columns(Zr, P, active);
   check_rz(0);
 
   for (int k = 1; k <= options.max_iterations && n_active > 0; ++k) {
@@ -310,7 +354,14 @@ PcgResult batched_pcg(Backend& backend, const typename Backend::Matrix& A, const
       alpha[j] = rz[j] / pq[j];
     }
     if (n_active == 0) break;
-    pcg_ops::update_solution(backend, alpha, P, Q, X, R, rr, active);
+    if constexpr (kFusable) {
+      if (fused)
+        backend.update_precondition(alpha, P, Q, X, R, dinv, rr, rz_next, active);
+      else
+        pcg_ops::update_solution(backend, alpha, P, Q, X, R, rr, active);
+    } else {
+      pcg_ops::update_solution(backend, alpha, P, Q, X, R, rr, active);
+    }
 
     for (std::size_t j = 0; j < mc; ++j) {
       if (!active[j]) continue;
@@ -335,7 +386,7 @@ PcgResult batched_pcg(Backend& backend, const typename Backend::Matrix& A, const
     precondition();
     check_rz(k);
     for (std::size_t j = 0; j < mc; ++j) beta[j] = active[j] ? rz[j] / rz_old[j] : 0;
-    backend.xpay_columns(Zr, beta, P, active);
+    next_direction(beta);
   }
   for (std::size_t j = 0; j < mc; ++j)
     if (active[j]) stop(j, PcgStatus::max_iterations, options.max_iterations, "");
