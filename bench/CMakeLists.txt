@@ -16,7 +16,19 @@ add_executable(morphcl_bench_intrinsic bench_intrinsic.cpp)
 target_compile_options(morphcl_bench_intrinsic PRIVATE ${MORPHCL_WARNINGS})
 target_link_libraries(morphcl_bench_intrinsic PRIVATE morphcl benchmark::benchmark Threads::Threads)
 
-# Differential frames: the batched PCG on the device against the Eigen PCG and the factor-once LDLT.
+# Differential frames: the batched PCG on the device against CHOLMOD (with OpenBLAS), Eigen's LDLT and CG, and
+# ViennaCL's CG on the same OpenCL device.
+find_path(MORPHCL_CHOLMOD_INCLUDE cholmod.h PATH_SUFFIXES suitesparse REQUIRED)
+find_library(MORPHCL_CHOLMOD cholmod REQUIRED)
+find_path(MORPHCL_VIENNACL_INCLUDE viennacl/linalg/cg.hpp REQUIRED)
+# ViennaCL's headers are not warning-clean: its one file builds without the project's warnings.
+add_library(morphcl_viennacl_peer OBJECT viennacl_peer.cpp)
+target_include_directories(morphcl_viennacl_peer SYSTEM PRIVATE ${MORPHCL_VIENNACL_INCLUDE})
+target_compile_definitions(morphcl_viennacl_peer PRIVATE CL_TARGET_OPENCL_VERSION=120)
+target_compile_options(morphcl_viennacl_peer PRIVATE -w)
+target_link_libraries(morphcl_viennacl_peer PRIVATE Eigen3::Eigen OpenCL::OpenCL)
 add_executable(morphcl_bench_differential bench_differential.cpp)
 target_compile_options(morphcl_bench_differential PRIVATE ${MORPHCL_WARNINGS})
-target_link_libraries(morphcl_bench_differential PRIVATE morphcl benchmark::benchmark Threads::Threads)
+target_include_directories(morphcl_bench_differential SYSTEM PRIVATE ${MORPHCL_CHOLMOD_INCLUDE})
+target_link_libraries(morphcl_bench_differential PRIVATE morphcl morphcl_viennacl_peer benchmark::benchmark
+                                                        Threads::Threads ${MORPHCL_CHOLMOD} OpenCL::OpenCL)

@@ -1,28 +1,40 @@
-// Differential frames: the batched PCG on the device against the Eigen PCG (same solver text) and the
-// factor-once LDLT reference, on subdivided spheres with every 100th vertex anchored and a wave (onset) schedule.
+// Differential frames: the batched PCG on the device (three warm starts) against CHOLMOD's supernodal Cholesky,
+// Eigen's LDLT, Eigen's CG and ViennaCL's CG on the same OpenCL device, on subdivided spheres with every 100th
+// vertex anchored and a wave (onset) schedule of 64 frames, converged to a relative residual of 1e-5 in float;
+// and a separable mask (one solve, then the blend kernel) against the plain two-shape blend.
 #include <benchmark/benchmark.h>
-#include <morphcl/batched_pcg.hpp>
-#include <morphcl/eigen_backend.hpp>
 
+#include <Eigen/CholmodSupport>
+#include <Eigen/IterativeLinearSolvers>
+#include <Eigen/SparseCholesky>
 #include <chrono>
 #include <map>
 #include <memory>
 
 #include "bench_util.hpp"
+#include "morphcl/blend.hpp"
 #include "morphcl/builtin_shapes.hpp"
 #include "morphcl/differential.hpp"
+#include "viennacl_peer.hpp"
 
 namespace {
 
 using morphcl::bench::bench_device;
 using Clock = std::chrono::steady_clock;
 constexpr int kFrames = 64;
+constexpr double kTolerance = 1e-5;
 
-// The workload of the issue: a sphere, a bumpy copy, anchors every 100th vertex, a wave across x.
+double seconds_since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
+
+// The workload: a sphere, a bumpy copy, anchors every 100th vertex, a wave across x; the direct solution (LDLT)
+// to check every solver's positions against.
 struct Workload {
   morphcl::Shape a, b;
   Eigen::MatrixXd state;
   morphcl::DifferentialPlan plan;
+  Eigen::MatrixXd B, X0;           // #free by 3 * kFrames right-hand sides and linear warm starts
+  std::vector<double> direct;      // the LDLT reference frames
+  double diagonal = 0;             // the bounding-box diagonal of the source
 };
 
 const Workload& workload(int subdivisions) {
@@ -38,17 +50,47 @@ const Workload& workload(int subdivisions) {
     morphcl::DifferentialOptions options;
     for (int i = 0; i < w->a.n_vertices(); i += 100) options.anchors.push_back(i);
     w->plan = morphcl::make_differential_plan(w->a, w->b, w->state, options);
+    w->B.resize(w->plan.n_free(), 3 * kFrames);
+    w->X0.resize(w->plan.n_free(), 3 * kFrames);
+    for (int f = 0; f < kFrames; ++f) {
+      w->B.middleCols(3 * f, 3) = morphcl::differential_rhs(w->plan, w->state, f);
+      w->X0.middleCols(3 * f, 3) = morphcl::linear_warm_start(w->plan, w->state, f);
+    }
+    w->direct = morphcl::differential_frames_reference(w->plan, w->state);
+    w->diagonal = (w->a.V.colwise().maxCoeff() - w->a.V.colwise().minCoeff()).norm();
   }
   return *w;
 }
 
-void set_counters(benchmark::State& state, const Workload& w, int iterations) {
-  using benchmark::Counter;
-  state.counters["frames_per_second"] = Counter(kFrames, Counter::kIsIterationInvariantRate);
-  state.counters["right_hand_sides_per_second"] = Counter(3.0 * kFrames, Counter::kIsIterationInvariantRate);
-  state.counters["vertices"] = Counter(w.plan.n_vertices);
-  if (iterations >= 0) state.counters["pcg_iterations"] = Counter(iterations);
+// The largest distance of a solver's free-vertex positions (#free by 3 * kFrames) from the direct solution, over the
+// bounding-box diagonal.
+double error_of_free(const Workload& w, const Eigen::MatrixXd& X) {
+  double worst = 0;
+  const int n = w.plan.n_vertices;
+  for (int f = 0; f < kFrames; ++f)
+    for (int k = 0; k < w.plan.n_free(); ++k)
+      for (int c = 0; c < 3; ++c) {
+        const std::size_t at = (static_cast<std::size_t>(f) * n + static_cast<std::size_t>(w.plan.free[k])) * 3 + c;
+        worst = std::max(worst, std::abs(X(k, 3 * f + c) - w.direct[at]));
+      }
+  return worst / w.diagonal;
 }
+
+double error_of_frames(const Workload& w, const std::vector<double>& frames) {
+  double worst = 0;
+  for (std::size_t k = 0; k < frames.size(); ++k) worst = std::max(worst, std::abs(frames[k] - w.direct[k]));
+  return worst / w.diagonal;
+}
+
+// frames/s from the time of `rhs_per_iteration` right-hand sides per benchmark iteration.
+void set_counters(benchmark::State& state, const Workload& w, double rhs_per_iteration, double error) {
+  using benchmark::Counter;
+  state.counters["frames_per_second"] = Counter(rhs_per_iteration / 3, Counter::kIsIterationInvariantRate);
+  state.counters["vertices"] = Counter(w.plan.n_vertices);
+  state.counters["error_over_diagonal"] = Counter(error);
+}
+
+const char* kWarmNames[] = {"zero", "linear", "neighbours"};
 
 void BM_differential_device(benchmark::State& state) {
   const auto& device = bench_device();
@@ -57,52 +99,159 @@ void BM_differential_device(benchmark::State& state) {
     return;
   }
   const Workload& w = workload(static_cast<int>(state.range(0)));
-  const auto precision = device->info().fp64 ? morphcl::Precision::f64 : morphcl::Precision::f32;
+  const auto warm = static_cast<morphcl::WarmStart>(state.range(1));
+  state.SetLabel(std::string("float, warm start ") + kWarmNames[state.range(1)]);
   morphcl::DifferentialSolveStats stats;
-  // Warm-up builds the programs; positions to 1e-6 of the size need no tighter residual than this.
-  const double tolerance = precision == morphcl::Precision::f64 ? 1e-8 : 1e-5;
-  morphcl::differential_frames_device(*device, precision, w.plan, w.state, tolerance, &stats);
+  std::vector<double> frames;
   for (auto _ : state) {
-    auto frames = morphcl::differential_frames_device(*device, precision, w.plan, w.state, tolerance, &stats);
+    frames = morphcl::differential_frames_device(*device, morphcl::Precision::f32, w.plan, w.state, kTolerance,
+                                                 &stats, warm);
     benchmark::DoNotOptimize(frames.data());
   }
-  set_counters(state, w, stats.iterations);
+  set_counters(state, w, 3.0 * kFrames, error_of_frames(w, frames));
+  state.counters["pcg_iterations"] = stats.iterations;
+  if (warm == morphcl::WarmStart::neighbours) state.counters["second_pass_iterations"] = stats.second_pass_iterations;
+  state.counters["column_iterations"] = static_cast<double>(stats.column_iterations);
 }
 
-void BM_differential_eigen_pcg(benchmark::State& state) {
+void BM_differential_cholmod(benchmark::State& state) {
   const Workload& w = workload(static_cast<int>(state.range(0)));
-  using Block = morphcl::EigenBackend::Block;
-  const Eigen::Index m = 3 * kFrames;
-  Block B(w.plan.n_free(), m), X0(w.plan.n_free(), m);
-  for (int f = 0; f < kFrames; ++f) {
-    B.middleCols(3 * f, 3) = morphcl::differential_rhs(w.plan, w.state, f);
-    X0.middleCols(3 * f, 3) = morphcl::linear_warm_start(w.plan, w.state, f);
+  const Eigen::SparseMatrix<double> K = w.plan.K;
+  const auto start = Clock::now();
+  Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>> cholmod(K);
+  const double factor_seconds = seconds_since(start);
+  if (cholmod.info() != Eigen::Success) {
+    state.SkipWithError("CHOLMOD could not factor K");
+    return;
   }
-  morphcl::EigenBackend backend(2);
-  morphcl::PcgOptions options;
-  options.tolerance = 1e-8;
-  int iterations = 0;
+  Eigen::MatrixXd X;
   for (auto _ : state) {
-    Block X = X0;
-    iterations = morphcl::batched_pcg(backend, w.plan.K, B, X, options).iterations;
+    X = cholmod.solve(w.B);
     benchmark::DoNotOptimize(X.data());
   }
-  set_counters(state, w, iterations);
+  state.SetLabel("supernodal, factor once, 192 right-hand sides in one solve");
+  set_counters(state, w, 3.0 * kFrames, error_of_free(w, X));
+  state.counters["factor_seconds"] = factor_seconds;
 }
 
-void BM_differential_ldlt(benchmark::State& state) {
+void BM_differential_eigen_ldlt(benchmark::State& state) {
   const Workload& w = workload(static_cast<int>(state.range(0)));
+  const Eigen::SparseMatrix<double> K = w.plan.K;
+  const auto start = Clock::now();
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(K);
+  const double factor_seconds = seconds_since(start);
+  Eigen::MatrixXd X;
   for (auto _ : state) {
-    auto frames = morphcl::differential_frames_reference(w.plan, w.state);
-    benchmark::DoNotOptimize(frames.data());
+    X = ldlt.solve(w.B);
+    benchmark::DoNotOptimize(X.data());
   }
-  set_counters(state, w, -1);
+  state.SetLabel("factor once, 192 right-hand sides");
+  set_counters(state, w, 3.0 * kFrames, error_of_free(w, X));
+  state.counters["factor_seconds"] = factor_seconds;
+}
+
+// Eigen's CG with the diagonal preconditioner, one column at a time from the linear warm start; a sample of
+// columns (the time per right-hand side is what counts).
+void BM_differential_eigen_cg(benchmark::State& state) {
+  const Workload& w = workload(static_cast<int>(state.range(0)));
+  const int columns = 12;
+  const Eigen::SparseMatrix<double> K = w.plan.K;
+  Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Lower | Eigen::Upper> cg(K);
+  cg.setTolerance(kTolerance);
+  int iterations = 0;
+  for (auto _ : state) {
+    for (int j = 0; j < columns; ++j) {
+      // Spread over the run: every 16th column.
+      const int col = (16 * j) % (3 * kFrames);
+      Eigen::VectorXd x = cg.solveWithGuess(w.B.col(col), w.X0.col(col));
+      iterations = std::max(iterations, static_cast<int>(cg.iterations()));
+      benchmark::DoNotOptimize(x.data());
+    }
+  }
+  state.SetLabel("diagonal preconditioner, one column at a time, linear warm start");
+  set_counters(state, w, columns, 0);
+  state.counters["pcg_iterations"] = iterations;
+}
+
+void BM_differential_viennacl_cg(benchmark::State& state) {
+  const Workload& w = workload(static_cast<int>(state.range(0)));
+  const int columns = 6;
+  morphcl::bench::ViennaclRun run;
+  for (auto _ : state) {
+    run = morphcl::bench::viennacl_cg(w.plan.K, w.B, w.X0, columns, kTolerance);
+    state.SetIterationTime(run.seconds_per_rhs * columns);
+  }
+  state.SetLabel("float, Jacobi, one column at a time, linear warm start, default OpenCL device");
+  set_counters(state, w, columns, 0);
+  state.counters["pcg_iterations"] = run.iterations;
+}
+
+// A separable mask (a cap of the sphere): one solve of 3 columns, then every frame by the blend kernel; against
+// the two-shape blend of the same size.
+void BM_differential_separable(benchmark::State& state) {
+  const auto& device = bench_device();
+  if (!device) {
+    state.SkipWithError("no OpenCL device");
+    return;
+  }
+  const morphcl::Backend backend{*device, morphcl::Precision::f32};
+  const Workload& w = workload(static_cast<int>(state.range(0)));
+  Eigen::VectorXd mask(w.a.n_vertices());
+  for (int i = 0; i < w.a.n_vertices(); ++i) mask(i) = w.a.V(i, 2) > 0.3 ? 1.0 : 0.0;
+  const Eigen::MatrixXd cap = morphcl::mask_state(mask, kFrames);
+  const morphcl::DifferentialPlan plan = morphcl::make_differential_plan(w.a, w.b, cap);
+  const morphcl::SeparableState separable = *morphcl::separable_form(cap);
+  const auto start = Clock::now();
+  const auto basis = morphcl::separable_basis(backend, plan, separable, kTolerance);
+  const double solve_seconds = seconds_since(start);
+  const morphcl::BlendProblem problem = morphcl::separable_blend_problem(plan, separable, basis);
+  morphcl::DeviceBlend blend(*device, morphcl::Precision::f32, problem);
+  for (auto _ : state) {
+    double seconds = 0;
+    for (int first = 0; first < kFrames; first += blend.block_frames())
+      seconds += blend.compute(first, std::min(blend.block_frames(), kFrames - first));
+    state.SetIterationTime(seconds);
+  }
+  state.SetLabel("one solve, then the blend kernel (device time)");
+  state.counters["frames_per_second"] = benchmark::Counter(kFrames, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["solve_seconds"] = solve_seconds;
+  state.counters["vertices"] = w.plan.n_vertices;
+}
+
+void BM_blend_same_size(benchmark::State& state) {
+  const auto& device = bench_device();
+  if (!device) {
+    state.SkipWithError("no OpenCL device");
+    return;
+  }
+  const Workload& w = workload(static_cast<int>(state.range(0)));
+  morphcl::BlendProblem problem;
+  problem.shapes = {w.a.V, w.b.V};
+  problem.weights = morphcl::two_shape_weights(kFrames);
+  morphcl::DeviceBlend blend(*device, morphcl::Precision::f32, problem);
+  for (auto _ : state) {
+    double seconds = 0;
+    for (int first = 0; first < kFrames; first += blend.block_frames())
+      seconds += blend.compute(first, std::min(blend.block_frames(), kFrames - first));
+    state.SetIterationTime(seconds);
+  }
+  state.SetLabel("two-shape blend (device time)");
+  state.counters["frames_per_second"] = benchmark::Counter(kFrames, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["vertices"] = w.plan.n_vertices;
 }
 
 }  // namespace
 
-BENCHMARK(BM_differential_device)->Arg(5)->Arg(6)->UseRealTime()->Unit(benchmark::kMillisecond)->Iterations(2);
-BENCHMARK(BM_differential_eigen_pcg)->Arg(5)->Arg(6)->UseRealTime()->Unit(benchmark::kMillisecond)->Iterations(2);
-BENCHMARK(BM_differential_ldlt)->Arg(5)->Arg(6)->UseRealTime()->Unit(benchmark::kMillisecond)->Iterations(2);
+BENCHMARK(BM_differential_device)
+    ->ArgsProduct({{6, 7}, {0, 1, 2}})
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK(BM_differential_cholmod)->Arg(6)->Arg(7)->UseRealTime()->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_differential_eigen_ldlt)->Arg(6)->Arg(7)->UseRealTime()->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_differential_eigen_cg)->Arg(6)->Arg(7)->UseRealTime()->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_differential_viennacl_cg)->Arg(6)->Arg(7)->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_differential_separable)->Arg(6)->Arg(7)->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);
+BENCHMARK(BM_blend_same_size)->Arg(6)->Arg(7)->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);
 
 int main(int argc, char** argv) { return morphcl::bench::bench_main(argc, argv); }

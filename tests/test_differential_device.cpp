@@ -98,3 +98,28 @@ TEST_CASE("differential: a separable mask on the device (one solve, then the ble
     }
   }
 }
+
+TEST_CASE("differential: every warm start converges to the reference; neighbours' second pass starts closer",
+          "[kernel][differential]") {
+  const Shape a = icosphere(3), b = bumpy_copy(a, 0.5);
+  Eigen::VectorXd onset(a.n_vertices());
+  for (int i = 0; i < a.n_vertices(); ++i) onset(i) = 0.5 * (a.V(i, 0) + 1) * 0.7;
+  for (int n_frames : {1, 3, 17}) {
+    const Eigen::MatrixXd state = onset_state(onset, 0.3, n_frames);
+    DifferentialOptions options;
+    for (int i = 0; i < a.n_vertices(); i += 50) options.anchors.push_back(i);
+    const DifferentialPlan plan = make_differential_plan(a, b, state, options);
+    const auto reference = differential_frames_reference(plan, state);
+    for (const WarmStart warm : {WarmStart::zero, WarmStart::linear, WarmStart::neighbours}) {
+      DifferentialSolveStats stats;
+      const auto frames = differential_frames_device(test_device(), Precision::f32, plan, state, 1e-5, &stats, warm);
+      const double difference = max_relative_difference(frames, reference);
+      INFO("F " << n_frames << ", warm start " << static_cast<int>(warm) << ", iterations " << stats.iterations
+                << " then " << stats.second_pass_iterations << ", difference " << difference);
+      CHECK(difference <= 1e-3);
+      CHECK(stats.worst_residual <= 1e-5 * 1.0001);
+      CHECK(stats.columns == 3 * n_frames);
+      if (warm == WarmStart::neighbours && n_frames >= 17) CHECK(stats.second_pass_iterations < stats.iterations);
+    }
+  }
+}

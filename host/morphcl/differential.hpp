@@ -128,19 +128,31 @@ std::vector<double> differential_frames_reference(const DifferentialPlan& plan, 
 
 /// Solver statistics of a device solve.
 struct DifferentialSolveStats {
-  int columns = 0;             ///< #frames * dim right-hand sides, solved as one block
-  int iterations = 0;          ///< the most any column took
-  long products = 0;           ///< block matrix products
-  double worst_residual = 0;   ///< largest relative residual ||b - K x|| / ||b|| the solver reached
+  int columns = 0;                 ///< #frames * dim right-hand sides
+  int iterations = 0;              ///< the most any column took (in the first pass with WarmStart::neighbours)
+  int second_pass_iterations = 0;  ///< WarmStart::neighbours: the most any column of the second pass took
+  long products = 0;               ///< block matrix products
+  long column_iterations = 0;      ///< the sum over products of the columns still iterating: the work done
+  double worst_residual = 0;       ///< largest relative residual ||b - K x|| / ||b|| the solver reached
 };
 
-/// Every frame on an OpenCL device: all frames' right-hand sides (#free by #frames * dim) as one block, solved by
-/// the batched Jacobi PCG (solvers/) on the device, warm-started from the linear blend with the same transition
-/// state, to a relative residual of `tolerance` per column. Returns #frames by #V by dim values, row-major; throws
-/// Error(software) naming the column and the reason when a column does not converge.
+/// Where the iterative solve starts.
+enum class WarmStart {
+  zero,        ///< x = 0
+  linear,      ///< the linear blend with the same transition state (exact for a uniform state)
+  neighbours,  ///< every other frame from its linear blend first, then each frame between two solved ones from its
+               ///< linear blend plus the mean of its neighbours' departures from theirs (two passes; the default)
+};
+
+/// Every frame on an OpenCL device: the frames' right-hand sides (#free by #frames * dim) as blocks solved by the
+/// batched Jacobi PCG (solvers/) on the device, to a relative residual of `tolerance` per column, from
+/// `warm_start` (neighbours by default: measured fastest on the wave benchmark, see README). Returns #frames by #V
+/// by dim values, row-major; throws Error(software) naming the frame, the coordinate and the reason when a column
+/// does not converge.
 std::vector<double> differential_frames_device(const Device& device, Precision precision, const DifferentialPlan& plan,
                                                const Eigen::MatrixXd& state, double tolerance,
-                                               DifferentialSolveStats* stats = nullptr);
+                                               DifferentialSolveStats* stats = nullptr,
+                                               WarmStart warm_start = WarmStart::neighbours);
 
 
 /// A transition state that is a sum of K separable terms, state(f, i) = sum_k curves(f, k) masks(i, k): a mask
