@@ -123,3 +123,30 @@ TEST_CASE("differential: every warm start converges to the reference; neighbours
     }
   }
 }
+
+TEST_CASE("differential: streamed blocks of any size give the same frames as one block", "[kernel][differential]") {
+  const Shape a = icosphere(2), b = bumpy_copy(a, 0.5);
+  Eigen::VectorXd onset(a.n_vertices());
+  for (int i = 0; i < a.n_vertices(); ++i) onset(i) = 0.5 * (a.V(i, 0) + 1) * 0.7;
+  const int n_frames = 17;
+  const Eigen::MatrixXd state = onset_state(onset, 0.3, n_frames);
+  const DifferentialPlan plan = make_differential_plan(a, b, state);
+  const auto reference = differential_frames_reference(plan, state);
+  CHECK(differential_block_frames(test_device(), Precision::f32, plan) >= 1);
+  for (int block : {1, 3, 5, 17, 100}) {
+    std::vector<double> frames;
+    int next = 0;
+    differential_frames_device(
+        test_device(), Precision::f32, plan, state, 1e-5,
+        [&](const FrameBlock& blk) {
+          CHECK(blk.first_frame == next);
+          CHECK(blk.n_frames <= block);
+          next += blk.n_frames;
+          frames.insert(frames.end(), blk.f64, blk.f64 + blk.values_per_frame() * blk.n_frames);
+        },
+        nullptr, WarmStart::neighbours, block);
+    INFO("block " << block);
+    CHECK(next == n_frames);
+    CHECK(max_relative_difference(frames, reference) <= 1e-3);
+  }
+}

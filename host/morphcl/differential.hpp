@@ -10,6 +10,7 @@
 #include "backend.hpp"
 #include "blend.hpp"
 #include "device.hpp"
+#include "frames.hpp"
 #include "shape.hpp"
 
 namespace morphcl {
@@ -153,6 +154,18 @@ std::vector<double> differential_frames_device(const Device& device, Precision p
                                                const Eigen::MatrixXd& state, double tolerance,
                                                DifferentialSolveStats* stats = nullptr,
                                                WarmStart warm_start = WarmStart::neighbours);
+
+/// The same, streamed: frames go to `sink` in blocks of consecutive frames (f64), each block solved on its own
+/// (its own two passes with WarmStart::neighbours) so that memory is bounded by the block, not the run.
+/// max_block_frames = 0 sizes blocks by differential_block_frames.
+void differential_frames_device(const Device& device, Precision precision, const DifferentialPlan& plan,
+                                const Eigen::MatrixXd& state, double tolerance, const FrameSink& sink,
+                                DifferentialSolveStats* stats = nullptr, WarmStart warm_start = WarmStart::neighbours,
+                                int max_block_frames = 0);
+
+/// How many frames the solver's five #free by 3 * frames blocks may hold at once on `device`: a quarter of its
+/// memory, at most 2 GiB, and no buffer past its allocation limit.
+int differential_block_frames(const Device& device, Precision precision, const DifferentialPlan& plan);
 
 
 /// A transition state that is a sum of K separable terms, state(f, i) = sum_k curves(f, k) masks(i, k): a mask
