@@ -90,7 +90,7 @@ void set_counters(benchmark::State& state, const Workload& w, double rhs_per_ite
   state.counters["error_over_diagonal"] = Counter(error);
 }
 
-const char* kWarmNames[] = {"zero", "linear", "neighbours"};
+const char* kWarmNames[] = {"zero", "linear", "neighbours", "bisection"};
 
 void BM_differential_device(benchmark::State& state) {
   const auto& device = bench_device();
@@ -110,7 +110,8 @@ void BM_differential_device(benchmark::State& state) {
   }
   set_counters(state, w, 3.0 * kFrames, error_of_frames(w, frames));
   state.counters["pcg_iterations"] = stats.iterations;
-  if (warm == morphcl::WarmStart::neighbours) state.counters["second_pass_iterations"] = stats.second_pass_iterations;
+  if (warm == morphcl::WarmStart::neighbours || warm == morphcl::WarmStart::bisection)
+    state.counters["later_pass_iterations"] = stats.second_pass_iterations;
   state.counters["column_iterations"] = static_cast<double>(stats.column_iterations);
 }
 
@@ -243,7 +244,7 @@ void BM_blend_same_size(benchmark::State& state) {
 }  // namespace
 
 BENCHMARK(BM_differential_device)
-    ->ArgsProduct({{6, 7}, {0, 1, 2}})
+    ->ArgsProduct({{6, 7}, {0, 1, 2, 3}})
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);

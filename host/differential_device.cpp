@@ -106,6 +106,34 @@ void differential_frames_device(const Device& device, Precision precision, const
         };
         return linear(f) + 0.5 * (departure(f - 1) + departure(f + 1));
       }, st.second_pass_iterations);
+    } else if (warm_start == WarmStart::bisection && count >= 3) {
+      // Frames every `stride` apart (and the block's last) first, from their linear blends; then, halving the
+      // stride, each new frame from its linear blend plus its solved neighbours' departures, weighted by distance.
+      int stride = 1;
+      while (stride * 16 <= count) stride *= 2;
+      std::vector<char> done(static_cast<std::size_t>(count), 0);
+      std::vector<int> coarse;
+      for (int k = 0; k < count; k += stride) coarse.push_back(first + k);
+      if (coarse.back() != first + count - 1) coarse.push_back(first + count - 1);
+      pass(coarse, linear, st.iterations);
+      for (const int f : coarse) done[static_cast<std::size_t>(f - first)] = 1;
+      const auto from_neighbours = [&](int f) -> Eigen::MatrixXd {
+        int below = f - first, above = f - first;
+        while (!done[static_cast<std::size_t>(below)]) --below;
+        while (!done[static_cast<std::size_t>(above)]) ++above;
+        const double w = static_cast<double>(f - first - below) / (above - below);
+        const auto departure = [&](int k) -> Eigen::MatrixXd {
+          return solved[static_cast<std::size_t>(k)] - linear(first + k);
+        };
+        return linear(f) + (1 - w) * departure(below) + w * departure(above);
+      };
+      for (stride /= 2; stride >= 1; stride /= 2) {
+        std::vector<int> level;
+        for (int k = stride; k < count; k += 2 * stride)
+          if (!done[static_cast<std::size_t>(k)]) level.push_back(first + k);
+        pass(level, from_neighbours, st.second_pass_iterations);
+        for (const int f : level) done[static_cast<std::size_t>(f - first)] = 1;
+      }
     } else {
       pass(all, warm_start == WarmStart::zero ? std::function<Eigen::MatrixXd(int)>(zero) : linear, st.iterations);
     }

@@ -131,7 +131,7 @@ std::vector<double> differential_frames_reference(const DifferentialPlan& plan, 
 struct DifferentialSolveStats {
   int columns = 0;                 ///< #frames * dim right-hand sides
   int iterations = 0;              ///< the most any column took (in the first pass with WarmStart::neighbours)
-  int second_pass_iterations = 0;  ///< WarmStart::neighbours: the most any column of the second pass took
+  int second_pass_iterations = 0;  ///< neighbours / bisection: the most any column of a later pass took
   long products = 0;               ///< block matrix products
   long column_iterations = 0;      ///< the sum over products of the columns still iterating: the work done
   double worst_residual = 0;       ///< largest relative residual ||b - K x|| / ||b|| the solver reached
@@ -143,6 +143,8 @@ enum class WarmStart {
   linear,      ///< the linear blend with the same transition state (exact for a uniform state)
   neighbours,  ///< every other frame from its linear blend first, then each frame between two solved ones from its
                ///< linear blend plus the mean of its neighbours' departures from theirs (two passes; the default)
+  bisection,   ///< frames every s apart first (s the largest power of two with 16 s <= #frames), then the frames
+               ///< halfway between solved ones from their neighbours' departures, halving s down to 1
 };
 
 /// Every frame on an OpenCL device: the frames' right-hand sides (#free by #frames * dim) as blocks solved by the
