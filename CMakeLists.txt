@@ -21,6 +21,13 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenCL REQUIRED)
 find_package(tinyobjloader REQUIRED)
 find_package(CLI11 REQUIRED)
+# GLB frames: tinygltf is used header-only (its implementation is compiled into the library, io_gltf.cpp), with
+# nlohmann json; neither is needed by a program that links the installed library.
+find_path(MORPHCL_TINYGLTF_INCLUDE tiny_gltf.h)
+find_path(MORPHCL_NLOHMANN_JSON_INCLUDE nlohmann/json.hpp)
+if(NOT MORPHCL_TINYGLTF_INCLUDE OR NOT MORPHCL_NLOHMANN_JSON_INCLUDE)
+  message(FATAL_ERROR "tiny_gltf.h and nlohmann/json.hpp are needed: install libtinygltf-dev and nlohmann-json3-dev")
+endif()
 
 if(MORPHCL_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
@@ -33,10 +40,12 @@ set(MORPHCL_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-co
 set(MORPHCL_KERNELS
   kernels/common.clh
   kernels/apply_affine_frames.cl
+  kernels/arap_rhs.cl
   kernels/blend_frames.cl
   kernels/cg_columns.cl
   kernels/fill_values.cl
   kernels/intrinsic_frames.cl
+  kernels/vertex_normals.cl
 )
 set(MORPHCL_KERNEL_CPP ${CMAKE_CURRENT_BINARY_DIR}/generated/kernel_sources.cpp)
 string(REPLACE ";" "|" MORPHCL_KERNEL_LIST "${MORPHCL_KERNELS}")
@@ -52,6 +61,8 @@ add_custom_command(
 add_library(morphcl STATIC
   host/affine_frames.cpp
   host/affine_math.cpp
+  host/arap_device.cpp
+  host/arap_plan.cpp
   host/backend.cpp
   host/blend.cpp
   host/builtin_shapes.cpp
@@ -63,11 +74,17 @@ add_library(morphcl STATIC
   host/differential_device.cpp
   host/differential_plan.cpp
   host/differential_separable.cpp
+  host/info.cpp
   host/intrinsic.cpp
   host/intrinsic_plan.cpp
+  host/io_anim.cpp
+  host/io_gltf.cpp
   host/io_read.cpp
   host/io_write.cpp
+  host/normals.cpp
   host/pcg_device.cpp
+  host/preview.cpp
+  host/progress.cpp
   ${MORPHCL_KERNEL_CPP}
 )
 add_library(morphcl::morphcl ALIAS morphcl)
@@ -76,12 +93,13 @@ target_include_directories(morphcl PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/solvers>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_options(morphcl PRIVATE ${MORPHCL_WARNINGS})
+target_include_directories(morphcl SYSTEM PRIVATE ${MORPHCL_TINYGLTF_INCLUDE} ${MORPHCL_NLOHMANN_JSON_INCLUDE})
 target_link_libraries(morphcl PUBLIC Eigen3::Eigen PRIVATE OpenCL::OpenCL tinyobjloader::tinyobjloader_double)
 
 # cairo draws the figures; only the command line needs it.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
-add_executable(morphcl_cli host/main.cpp host/figure.cpp)
+add_executable(morphcl_cli host/main.cpp host/figure.cpp host/info_cli.cpp host/preview_cli.cpp)
 set_target_properties(morphcl_cli PROPERTIES OUTPUT_NAME morphcl)
 target_compile_options(morphcl_cli PRIVATE ${MORPHCL_WARNINGS})
 target_link_libraries(morphcl_cli PRIVATE morphcl CLI11::CLI11 PkgConfig::CAIRO)

@@ -32,3 +32,14 @@ target_compile_options(morphcl_bench_differential PRIVATE ${MORPHCL_WARNINGS})
 target_include_directories(morphcl_bench_differential SYSTEM PRIVATE ${MORPHCL_CHOLMOD_INCLUDE})
 target_link_libraries(morphcl_bench_differential PRIVATE morphcl morphcl_viennacl_peer benchmark::benchmark
                                                         Threads::Threads ${MORPHCL_CHOLMOD} OpenCL::OpenCL)
+
+# FrameWriter's bytes/s per output format to a tmpfs and to the disk, against a plain fwrite of the same bytes.
+add_executable(morphcl_bench_write bench_write.cpp)
+target_compile_options(morphcl_bench_write PRIVATE ${MORPHCL_WARNINGS})
+target_link_libraries(morphcl_bench_write PRIVATE morphcl benchmark::benchmark)
+
+# As-rigid-as-possible frames: the device (right-hand-side kernel + batched PCG) against the factor-once LDLT
+# reference and per-frame refactoring.
+add_executable(morphcl_bench_arap bench_arap.cpp)
+target_compile_options(morphcl_bench_arap PRIVATE ${MORPHCL_WARNINGS})
+target_link_libraries(morphcl_bench_arap PRIVATE morphcl benchmark::benchmark Threads::Threads)

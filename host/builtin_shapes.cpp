@@ -1,11 +1,14 @@
 // Built-in corresponding shapes.
 #include "morphcl/builtin_shapes.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <map>
 #include <utility>
 #include <vector>
+
+#include "morphcl/error.hpp"
 
 namespace morphcl {
 
@@ -103,6 +106,44 @@ Shape bent_arm(double bend, int segments) {
   arm.F.resize(0, 3);
   arm.source = "<built-in arm bent by " + std::to_string(bend) + " rad>";
   return arm;
+}
+
+Shape bending_strip(double bend, int segments, int across) {
+  if (segments < 1 || across < 1)
+    throw Error(Exit::usage, "a bending strip needs at least one segment along and one across");
+  const double width = 0.12;
+  // As bent_arm: the heading turns smoothly over the middle 40% of the unit-length centreline, the radius of
+  // curvature staying above half the width for bends up to 180 degrees, so no triangle turns over.
+  const auto heading_at = [bend](double s) {
+    const double x = std::min(1.0, std::max(0.0, (s - 0.3) / 0.4));
+    return bend * x * x * (3 - 2 * x);
+  };
+  Shape strip;
+  strip.V.resize(static_cast<Eigen::Index>(segments + 1) * (across + 1), 3);
+  Eigen::Vector2d c(0, 0);
+  const double step = 1.0 / segments;
+  for (int k = 0; k <= segments; ++k) {
+    if (k > 0) {
+      const double h_mid = heading_at((k - 0.5) * step);
+      c += step * Eigen::Vector2d(std::cos(h_mid), std::sin(h_mid));
+    }
+    const double heading = heading_at(k * step);
+    const Eigen::Vector2d normal(-std::sin(heading), std::cos(heading));
+    for (int a = 0; a <= across; ++a) {
+      const Eigen::Vector2d p = c + width * (static_cast<double>(a) / across - 0.5) * normal;
+      strip.V.row(static_cast<Eigen::Index>(k) * (across + 1) + a) << p.x(), p.y(), 0.0;
+    }
+  }
+  strip.F.resize(static_cast<Eigen::Index>(2) * segments * across, 3);
+  Eigen::Index f = 0;
+  for (int k = 0; k < segments; ++k)
+    for (int a = 0; a < across; ++a) {
+      const int v00 = k * (across + 1) + a, v10 = v00 + across + 1;
+      strip.F.row(f++) << v00, v10, v10 + 1;
+      strip.F.row(f++) << v00, v10 + 1, v00 + 1;
+    }
+  strip.source = "<built-in strip bent by " + std::to_string(bend) + " rad>";
+  return strip;
 }
 
 }  // namespace morphcl

@@ -11,11 +11,13 @@
 #include <memory>
 
 #include "morphcl/affine_frames.hpp"
+#include "morphcl/arap.hpp"
 #include "morphcl/blend.hpp"
 #include "morphcl/differential.hpp"
 #include "morphcl/builtin_shapes.hpp"
 #include "morphcl/intrinsic.hpp"
 #include "morphcl/io.hpp"
+#include "morphcl/preview.hpp"
 
 namespace morphcl {
 namespace {
@@ -46,7 +48,7 @@ void write_text(const std::string& path, const std::string& text) {
 
 }  // namespace
 
-void run_demo(const Backend& backend, const std::string& dir, std::ostream& report) {
+void run_demo(const Backend& backend, const std::string& dir, std::ostream& report, const PreviewWriter& preview) {
   const Shape sphere = icosphere(kSubdivisions);
   const Shape bumpy = bumpy_copy(sphere, 0.6);
   const Shape squashed = squashed_copy(sphere);
@@ -166,18 +168,62 @@ void run_demo(const Backend& backend, const std::string& dir, std::ostream& repo
     const Shape& topology = flat ? bent : sphere;
     const OutputSpec spec = make_output_spec(job.output, "", "frame", topology, job.problem.n_frames());
     FrameWriter writer(spec, topology, job.problem.n_frames());
-    const FrameSink sink = [&](const FrameBlock& block) { writer.write(block); };
+    // A preview of every job: 8 frames, the first and the last among them.
+    PreviewCapture capture(preview_frame_indices(job.problem.n_frames(), 8));
+    const FrameSink sink = [&](const FrameBlock& block) {
+      writer.write(block);
+      capture(block);
+    };
     if (job.produce) job.produce(sink);
     else if (job.affine) affine(backend, *job.affine, sphere.V, uniform_ts(job.problem.n_frames()), sink);
     else if (job.intrinsic) intrinsic(backend, *job.intrinsic, uniform_ts(job.problem.n_frames()), sink);
     else blend(backend, job.problem, sink);
     const auto paths = writer.finish();
+    const std::string preview_path = dir + "/preview-" + job.name + ".png";
+    const bool previewed = preview || !topology.is_polygon();
+    if (preview) preview(preview_path, topology, capture.indices(), capture.frames());
+    else if (previewed) write_preview(preview_path, topology, capture.indices(), capture.frames());
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     char line[512];
     std::snprintf(line, sizeof line, "  %-16s %3d frames in %7.3f s  %s\n                   -> %s%s\n", job.name.c_str(),
                   job.problem.n_frames(), seconds, job.what.c_str(), paths.front().c_str(),
                   paths.size() > 1 ? (" ... " + paths.back()).c_str() : "");
     report << line;
+    if (previewed) report << "                   -> " << preview_path << "\n";
+  }
+  {
+    // A planar strip whose far half turns by 150 degrees about a joint, as rigid as possible and linearly: on a
+    // topology of its own, so it runs apart from the jobs above.
+    const Shape straight_strip = bending_strip(0.0, 60, 6), bent_strip = bending_strip(150.0 * 3.14159265358979323846 / 180.0, 60, 6);
+    const ArapPlan plan = make_arap_plan(straight_strip, bent_strip);
+    BlendProblem linear_problem;
+    linear_problem.shapes = {straight_strip.V, bent_strip.V};
+    linear_problem.weights = two_shape_weights(kFrames);
+    for (const bool rigid : {true, false}) {
+      const std::string name = rigid ? "arap" : "arap-linear";
+      const auto start = std::chrono::steady_clock::now();
+      const OutputSpec spec = make_output_spec(dir + "/" + name, "", "frame", straight_strip, kFrames);
+      FrameWriter writer(spec, straight_strip, kFrames);
+      PreviewCapture capture(preview_frame_indices(kFrames, 8));
+      const FrameSink sink = [&](const FrameBlock& block) {
+        writer.write(block);
+        capture(block);
+      };
+      if (rigid) arap(backend, plan, uniform_ts(kFrames), sink);
+      else blend(backend, linear_problem, sink);
+      const auto paths = writer.finish();
+      const std::string preview_path = dir + "/preview-" + name + ".png";
+      if (preview) preview(preview_path, straight_strip, capture.indices(), capture.frames());
+      else write_preview(preview_path, straight_strip, capture.indices(), capture.frames());
+      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      char line[512];
+      std::snprintf(line, sizeof line, "  %-16s %3d frames in %7.3f s  %s\n                   -> %s%s\n", name.c_str(),
+                    kFrames, seconds,
+                    rigid ? "a strip bending by 150 degrees, as rigid as possible (batched PCG)"
+                          : "the same strip by linear vertex interpolation: the joint shrinks",
+                    paths.front().c_str(), paths.size() > 1 ? (" ... " + paths.back()).c_str() : "");
+      report << line << "                   -> " << preview_path << "\n";
+    }
   }
   report << "  example inputs: " << dir << "/local/mask.txt, " << dir << "/three-way-weights.txt\n";
 }

@@ -16,6 +16,7 @@
 #include <utility>
 #include <vector>
 
+#include "io_anim.hpp"
 #include "io_internal.hpp"
 #include "morphcl/io.hpp"
 
@@ -35,6 +36,14 @@ bool format_from_extension(const std::string& ext, FrameFormat& format) {
     format = FrameFormat::npy;
   } else if (ext == "svg") {
     format = FrameFormat::svg;
+  } else if (ext == "pc2") {
+    format = FrameFormat::pc2;
+  } else if (ext == "mdd") {
+    format = FrameFormat::mdd;
+  } else if (ext == "glb") {
+    format = FrameFormat::glb;
+  } else if (ext == "usda") {
+    format = FrameFormat::usda;
   } else {
     return false;
   }
@@ -86,15 +95,16 @@ std::string escape_percent(const std::string& text) {
 
 void check_shape_format(const Shape& shape, FrameFormat format) {
   const std::string source = shape.source.empty() ? std::string("the shape") : shape.source;
-  const bool mesh_format = format == FrameFormat::obj || format == FrameFormat::ply || format == FrameFormat::off;
+  const bool mesh_format = format == FrameFormat::obj || format == FrameFormat::ply || format == FrameFormat::off ||
+                           format == FrameFormat::glb;
   const bool polygon_format = format == FrameFormat::polygon || format == FrameFormat::svg;
   if (shape.is_polygon() && mesh_format) {
     throw Error(Exit::usage, source + " is a 2-D polygon: it cannot be written as " + extension_of(format) +
-                                 " (use txt, svg or npy)");
+                                 " (use txt, svg, npy, pc2, mdd or usda)");
   }
   if (!shape.is_polygon() && polygon_format) {
     throw Error(Exit::usage, source + " is a mesh: it cannot be written as " + extension_of(format) +
-                                 " (use obj, ply, off or npy)");
+                                 " (use obj, ply, off, npy, pc2, mdd, glb or usda)");
   }
 }
 
@@ -284,7 +294,8 @@ FrameFormat parse_frame_format(const std::string& name) {
   for (char& c : lower) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   FrameFormat format = FrameFormat::obj;
   if (lower != "xy" && format_from_extension(lower, format)) return format;
-  throw Error(Exit::usage, "unknown frame format '" + name + "': expected obj, ply, off, txt, svg or npy");
+  throw Error(Exit::usage,
+              "unknown frame format '" + name + "': expected obj, ply, off, txt, svg, npy, pc2, mdd, glb or usda");
 }
 
 FrameFormat frame_format_from_path(const std::string& path, FrameFormat fallback) {
@@ -300,8 +311,21 @@ const char* extension_of(FrameFormat format) {
     case FrameFormat::polygon: return "txt";
     case FrameFormat::npy: return "npy";
     case FrameFormat::svg: return "svg";
+    case FrameFormat::pc2: return "pc2";
+    case FrameFormat::mdd: return "mdd";
+    case FrameFormat::glb: return "glb";
+    case FrameFormat::usda: return "usda";
   }
   return "obj";
+}
+
+bool is_single_file(FrameFormat format) {
+  return format == FrameFormat::npy || format == FrameFormat::pc2 || format == FrameFormat::mdd ||
+         format == FrameFormat::glb || format == FrameFormat::usda;
+}
+
+bool carries_normals(FrameFormat format) {
+  return format == FrameFormat::obj || format == FrameFormat::ply || format == FrameFormat::glb;
 }
 
 OutputSpec make_output_spec(const std::string& output, const std::string& format_name, const std::string& stem,
@@ -328,26 +352,27 @@ OutputSpec make_output_spec(const std::string& output, const std::string& format
   if (is_pattern) {
     const std::string problem = pattern_problem(output);
     if (!problem.empty()) throw Error(Exit::usage, "bad output pattern '" + output + "': " + problem);
-    if (spec.format == FrameFormat::npy) {
-      throw Error(Exit::usage, "bad output pattern '" + output + "': NPY output is a single file, not a pattern");
+    if (is_single_file(spec.format)) {
+      throw Error(Exit::usage, "bad output pattern '" + output + "': " + extension_of(spec.format) +
+                                   " output is a single file, not a pattern");
     }
     spec.pattern = output;
-  } else if (has_implied && spec.format == FrameFormat::npy) {
+  } else if (has_implied && is_single_file(spec.format)) {
     spec.pattern = output;
   } else if (has_implied) {
     const std::size_t dot = output.rfind('.');
     spec.pattern = output.substr(0, dot) + "." + number + output.substr(dot);
   } else {
     const std::filesystem::path dir = make_directory(output);
-    const std::string file =
-        spec.format == FrameFormat::npy ? name + ".npy" : name + "." + number + "." + extension_of(spec.format);
+    const std::string file = is_single_file(spec.format) ? name + "." + extension_of(spec.format)
+                                                         : name + "." + number + "." + extension_of(spec.format);
     spec.pattern = (dir / file).string();
   }
   return spec;
 }
 
 std::string frame_path(const OutputSpec& spec, int frame) {
-  if (spec.format == FrameFormat::npy) return spec.pattern;
+  if (is_single_file(spec.format)) return spec.pattern;
   const std::string problem = pattern_problem(spec.pattern);
   if (!problem.empty()) throw Error(Exit::usage, "bad output pattern '" + spec.pattern + "': " + problem);
   const int number = frame + 1;
@@ -357,6 +382,79 @@ std::string frame_path(const OutputSpec& spec, int frame) {
   std::snprintf(&path[0], path.size(), spec.pattern.c_str(), number);
   path.resize(static_cast<std::size_t>(length));
   return path;
+}
+
+// ---------------------------------------------------------------------------------------------------- selection
+
+namespace {
+
+[[noreturn]] void bad_item(const std::string& text, const std::string& item, const std::string& why) {
+  throw Error(Exit::usage, "--frames '" + text + "': item '" + item + "': " + why);
+}
+
+/// A frame number of an item: digits only, in [1, n_frames].
+int frame_number(const std::string& text, const std::string& item, std::string_view digits, int n_frames,
+                 const char* what) {
+  long long value = 0;
+  const auto result = std::from_chars(digits.data(), digits.data() + digits.size(), value);
+  if (digits.empty() || result.ec != std::errc() || result.ptr != digits.data() + digits.size())
+    bad_item(text, item, std::string("expected the ") + what + " as a whole number, like 7, 1-100 or 1-100:2");
+  if (value < 1 || value > n_frames)
+    bad_item(text, item, std::string(what) + " " + std::to_string(value) + " is outside the frames 1-" +
+                             std::to_string(n_frames));
+  return static_cast<int>(value);
+}
+
+}  // namespace
+
+std::vector<int> parse_frame_selection(const std::string& text, int n_frames) {
+  std::vector<int> all;
+  if (text.find_first_not_of(" \t") == std::string::npos) {
+    for (int k = 0; k < n_frames; ++k) all.push_back(k);
+    return all;
+  }
+  std::vector<char> chosen(static_cast<std::size_t>(std::max(0, n_frames)), 0);
+  std::size_t start = 0;
+  for (;;) {
+    const std::size_t comma = text.find(',', start);
+    std::string item = text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    const std::size_t first = item.find_first_not_of(" \t");
+    item = first == std::string::npos ? "" : item.substr(first, item.find_last_not_of(" \t") - first + 1);
+    if (item.empty()) bad_item(text, item, "an empty item (items are N, A-B or A-B:S, separated by commas)");
+    const std::string_view view = item;
+    const std::size_t colon = view.find(':');
+    const std::string_view range = view.substr(0, colon);
+    const std::size_t dash = range.find('-');
+    int step = 1;
+    if (colon != std::string_view::npos) {
+      if (dash == std::string_view::npos) bad_item(text, item, "a step needs a range: A-B:S");
+      long long s = 0;
+      const std::string_view digits = view.substr(colon + 1);
+      const auto result = std::from_chars(digits.data(), digits.data() + digits.size(), s);
+      if (digits.empty() || result.ec != std::errc() || result.ptr != digits.data() + digits.size() || s < 1)
+        bad_item(text, item, "the step after ':' must be a whole number >= 1");
+      step = static_cast<int>(std::min<long long>(s, n_frames + 1LL));
+    }
+    const bool single = dash == std::string_view::npos;
+    const int a = frame_number(text, item, range.substr(0, dash), n_frames, single ? "frame" : "first frame");
+    const int b = single ? a : frame_number(text, item, range.substr(dash + 1), n_frames, "last frame");
+    if (b < a) bad_item(text, item, "the range ends before it starts");
+    for (long long k = a; k <= b; k += step) chosen[static_cast<std::size_t>(k - 1)] = 1;
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  for (int k = 0; k < n_frames; ++k)
+    if (chosen[static_cast<std::size_t>(k)]) all.push_back(k);
+  return all;
+}
+
+std::vector<int> frames_not_written(const OutputSpec& spec, const std::vector<int>& selection) {
+  std::error_code ec;
+  if (is_single_file(spec.format)) return std::filesystem::exists(spec.pattern, ec) ? std::vector<int>{} : selection;
+  std::vector<int> missing;
+  for (const int frame : selection)
+    if (!std::filesystem::exists(frame_path(spec, frame), ec)) missing.push_back(frame);
+  return missing;
 }
 
 // ---------------------------------------------------------------------------------------------------- writer
@@ -376,9 +474,10 @@ struct FrameWriter::State {
   bool finished = false;
   std::vector<Pending> pending;  ///< complete frame files waiting for finish(), in frame order
   std::vector<std::string> written;
-  OutFile npy;
-  bool npy_started = false;
-  Precision npy_precision = Precision::f32;
+  OutFile single;                ///< the file of a single-file format
+  bool single_started = false;   ///< its header is written (NPY's waits for the first block's precision)
+  Precision single_precision = Precision::f32;
+  std::unique_ptr<detail::GlbBuilder> glb;
 
   ~State() {
     for (const Pending& p : pending) std::remove(p.part.c_str());
@@ -386,8 +485,11 @@ struct FrameWriter::State {
 
   [[noreturn]] static void misuse(const std::string& what) { throw Error(Exit::software, "FrameWriter: " + what); }
 
+  /// The global (0-based) frame of the writer's k-th frame.
+  int global(int k) const { return spec.frames.empty() ? k : spec.frames[static_cast<std::size_t>(k)]; }
+
   void write_frame_file(const FrameBlock& block, int f) {
-    const int frame = block.first_frame + f;
+    const int frame = global(block.first_frame + f);
     const std::string final_path = frame_path(spec, frame);
     const std::string part = final_path + ".part";
     const Precision precision = block.precision();
@@ -411,6 +513,15 @@ struct FrameWriter::State {
       buffer += '\n';
       flush(false);
     };
+    const auto normal_line = [&](int i) {
+      buffer += "vn ";
+      for (int c = 0; c < 3; ++c) {
+        if (c) buffer += ' ';
+        append_number(buffer, block.normal_at(f, i, c), precision);
+      }
+      buffer += '\n';
+      flush(false);
+    };
     const auto face_line = [&](const char* prefix, int t, int base) {
       buffer += prefix;
       for (int c = 0; c < 3; ++c) {
@@ -420,12 +531,28 @@ struct FrameWriter::State {
       buffer += '\n';
       flush(false);
     };
+    // With normals, every corner names its vertex's normal, which has the vertex's index.
+    const auto face_line_with_normals = [&](int t) {
+      buffer += "f ";
+      for (int c = 0; c < 3; ++c) {
+        if (c) buffer += ' ';
+        const std::string index = std::to_string(faces(t, c) + 1);
+        buffer += index + "//" + index;
+      }
+      buffer += '\n';
+      flush(false);
+    };
 
     const int n_faces = static_cast<int>(faces.rows());
     switch (spec.format) {
       case FrameFormat::obj:
         for (int i = 0; i < n_vertices; ++i) vertex_line("v ", i);
-        for (int t = 0; t < n_faces; ++t) face_line("f ", t, 1);
+        if (spec.normals) {
+          for (int i = 0; i < n_vertices; ++i) normal_line(i);
+          for (int t = 0; t < n_faces; ++t) face_line_with_normals(t);
+        } else {
+          for (int t = 0; t < n_faces; ++t) face_line("f ", t, 1);
+        }
         break;
       case FrameFormat::off:
         buffer += "OFF\n" + std::to_string(n_vertices) + " " + std::to_string(n_faces) + " 0\n";
@@ -458,12 +585,30 @@ struct FrameWriter::State {
       }
       case FrameFormat::ply: {
         const char* type = precision == Precision::f32 ? "float" : "double";
+        std::string properties;
+        for (const char* name : {"x", "y", "z"}) properties += std::string("property ") + type + " " + name + "\n";
+        if (spec.normals)
+          for (const char* name : {"nx", "ny", "nz"}) properties += std::string("property ") + type + " " + name + "\n";
         buffer += std::string("ply\nformat binary_little_endian 1.0\ncomment written by morphcl\nelement vertex ") +
-                  std::to_string(n_vertices) + "\nproperty " + type + " x\nproperty " + type + " y\nproperty " + type +
-                  " z\nelement face " + std::to_string(n_faces) +
+                  std::to_string(n_vertices) + "\n" + properties + "element face " + std::to_string(n_faces) +
                   "\nproperty list uchar int vertex_indices\nend_header\n";
         const std::size_t offset = static_cast<std::size_t>(f) * block.values_per_frame();
-        if (precision == Precision::f32) {
+        if (spec.normals) {
+          // x y z nx ny nz per vertex.
+          const std::size_t normals_offset = static_cast<std::size_t>(f) * n_vertices * 3;
+          for (int i = 0; i < n_vertices; ++i) {
+            const std::size_t at = offset + static_cast<std::size_t>(i) * 3;
+            const std::size_t n_at = normals_offset + static_cast<std::size_t>(i) * 3;
+            if (precision == Precision::f32) {
+              append_little_endian(buffer, block.f32 + at, 3);
+              append_little_endian(buffer, block.normals_f32 + n_at, 3);
+            } else {
+              append_little_endian(buffer, block.f64 + at, 3);
+              append_little_endian(buffer, block.normals_f64 + n_at, 3);
+            }
+            flush(false);
+          }
+        } else if (precision == Precision::f32) {
           append_little_endian(buffer, block.f32 + offset, block.values_per_frame());
         } else {
           append_little_endian(buffer, block.f64 + offset, block.values_per_frame());
@@ -476,32 +621,90 @@ struct FrameWriter::State {
         }
         break;
       }
-      case FrameFormat::npy: misuse("an NPY output is not a sequence of files");
+      case FrameFormat::npy:
+      case FrameFormat::pc2:
+      case FrameFormat::mdd:
+      case FrameFormat::glb:
+      case FrameFormat::usda:
+        misuse(std::string("a ") + extension_of(spec.format) + " output is not a sequence of files");
     }
     flush(true);
     pending.push_back({out.release(), final_path});
   }
 
-  void append_npy(const FrameBlock& block) {
-    if (!npy_started) {
-      npy_precision = block.precision();
-      npy.write(npy_header(npy_precision, n_frames, n_vertices, dim));
-      npy_started = true;
-    } else if (block.precision() != npy_precision) {
-      misuse("blocks of one NPY file must all have the same precision");
-    }
-    constexpr std::size_t chunk = 1 << 18;  // values per write
-    const std::size_t total = static_cast<std::size_t>(block.n_frames) * block.values_per_frame();
-    std::string bytes;
-    for (std::size_t start = 0; start < total; start += chunk) {
-      const std::size_t n = std::min(chunk, total - start);
-      bytes.clear();
-      if (block.f32) {
-        append_little_endian(bytes, block.f32 + start, n);
-      } else {
-        append_little_endian(bytes, block.f64 + start, n);
+  /// The header of a single file, where it does not depend on the blocks.
+  void start_single() {
+    const int first = n_frames > 0 ? global(0) : 0;
+    switch (spec.format) {
+      case FrameFormat::pc2: {
+        // Blender reads start_frame and sample_rate: evenly spaced frames keep their spacing, others get 1.
+        int step = n_frames > 1 ? global(1) - global(0) : 1;
+        for (int k = 2; k < n_frames; ++k)
+          if (global(k) - global(k - 1) != step) step = 1;
+        single.write(detail::pc2_header(n_vertices, n_frames, first + 1, step));
+        single_started = true;
+        break;
       }
-      npy.write(bytes);
+      case FrameFormat::mdd: {
+        std::vector<double> times;
+        for (int k = 0; k < n_frames; ++k) times.push_back(global(k) / spec.fps);
+        single.write(detail::mdd_header(n_vertices, times));
+        single_started = true;
+        break;
+      }
+      case FrameFormat::usda:
+        single.write(detail::usda_header(faces, n_vertices, dim == 2, first + 1,
+                                         n_frames > 0 ? global(n_frames - 1) + 1 : 1, spec.fps));
+        single_started = true;
+        break;
+      case FrameFormat::glb:
+        glb = std::make_unique<detail::GlbBuilder>(faces, n_vertices, spec.normals);
+        if (n_frames > kGlbFrameWarning)
+          std::fprintf(stderr,
+                       "morphcl: warning: %s: %d frames become %d morph targets; many viewers handle only a few "
+                       "hundred: PC2 or NPY suit long sequences\n",
+                       spec.pattern.c_str(), n_frames, n_frames);
+        break;
+      default: break;
+    }
+  }
+
+  void append_single(const FrameBlock& block) {
+    if (spec.format == FrameFormat::npy) {
+      if (!single_started) {
+        single_precision = block.precision();
+        single.write(npy_header(single_precision, n_frames, n_vertices, dim));
+        single_started = true;
+      } else if (block.precision() != single_precision) {
+        misuse("blocks of one NPY file must all have the same precision");
+      }
+      constexpr std::size_t chunk = 1 << 18;  // values per write
+      const std::size_t total = static_cast<std::size_t>(block.n_frames) * block.values_per_frame();
+      std::string bytes;
+      for (std::size_t start = 0; start < total; start += chunk) {
+        const std::size_t n = std::min(chunk, total - start);
+        bytes.clear();
+        if (block.f32) {
+          append_little_endian(bytes, block.f32 + start, n);
+        } else {
+          append_little_endian(bytes, block.f64 + start, n);
+        }
+        single.write(bytes);
+      }
+      return;
+    }
+    std::string bytes;
+    for (int f = 0; f < block.n_frames; ++f) {
+      const int frame = global(block.first_frame + f);
+      bytes.clear();
+      switch (spec.format) {
+        case FrameFormat::pc2: detail::append_pc2_frame(bytes, block, f); break;
+        case FrameFormat::mdd: detail::append_mdd_frame(bytes, block, f); break;
+        case FrameFormat::usda: detail::append_usda_frame(bytes, block, f, frame + 1); break;
+        case FrameFormat::glb: glb->add_frame(block, f, frame / spec.fps); break;
+        default: misuse("not a single-file format");
+      }
+      single.write(bytes);
     }
   }
 };
@@ -510,12 +713,27 @@ FrameWriter::FrameWriter(OutputSpec spec, const Shape& topology, int n_frames) {
   auto state = std::make_unique<State>();
   if (n_frames < 0) State::misuse("negative frame count");
   check_shape_format(topology, spec.format);
+  if (spec.normals && !carries_normals(spec.format))
+    throw Error(Exit::usage, std::string(extension_of(spec.format)) +
+                                 " files carry no normals: --normals needs obj, ply or glb");
+  if (!spec.frames.empty()) {
+    if (static_cast<int>(spec.frames.size()) != n_frames)
+      State::misuse("spec.frames lists " + std::to_string(spec.frames.size()) + " frames for a writer of " +
+                    std::to_string(n_frames));
+    for (std::size_t k = 0; k < spec.frames.size(); ++k)
+      if (spec.frames[k] < 0 || (k > 0 && spec.frames[k] <= spec.frames[k - 1]))
+        State::misuse("spec.frames must increase from 0 or more");
+  }
+  if (!(spec.fps > 0.0) || !std::isfinite(spec.fps)) throw Error(Exit::usage, "the frame rate must be positive");
   state->spec = std::move(spec);
   state->faces = topology.F;
   state->n_vertices = topology.n_vertices();
   state->dim = topology.dim();
   state->n_frames = n_frames;
-  if (state->spec.format == FrameFormat::npy) state->npy.create(state->spec.pattern + ".part");
+  if (is_single_file(state->spec.format)) {
+    state->single.create(state->spec.pattern + ".part");
+    state->start_single();
+  }
   state_ = std::move(state);
 }
 
@@ -534,8 +752,10 @@ void FrameWriter::write(const FrameBlock& block) {
                   std::to_string(block.first_frame + block.n_frames - 1) + ", expected it to start at frame " +
                   std::to_string(s.next_frame) + " of " + std::to_string(s.n_frames));
   }
-  if (s.spec.format == FrameFormat::npy) {
-    s.append_npy(block);
+  if (s.spec.normals && (block.f32 ? block.normals_f32 == nullptr : block.normals_f64 == nullptr))
+    State::misuse("normals were asked for, but a block has none in its precision");
+  if (is_single_file(s.spec.format)) {
+    s.append_single(block);
   } else {
     for (int f = 0; f < block.n_frames; ++f) s.write_frame_file(block, f);
   }
@@ -550,13 +770,16 @@ std::vector<std::string> FrameWriter::finish() {
   const std::string missing =
       "only " + std::to_string(s.next_frame) + " of " + std::to_string(s.n_frames) + " frames were computed";
 
-  if (s.spec.format == FrameFormat::npy) {
+  if (is_single_file(s.spec.format)) {
     if (!complete) {
-      s.npy.discard();
+      s.single.discard();
       throw Error(Exit::io, s.spec.pattern + ": " + missing + "; nothing was written");
     }
-    if (!s.npy_started) s.npy.write(npy_header(Precision::f32, s.n_frames, s.n_vertices, s.dim));
-    s.npy.commit(s.spec.pattern);
+    if (s.spec.format == FrameFormat::npy && !s.single_started)
+      s.single.write(npy_header(Precision::f32, s.n_frames, s.n_vertices, s.dim));
+    if (s.spec.format == FrameFormat::usda) s.single.write(detail::usda_footer());
+    if (s.spec.format == FrameFormat::glb) s.single.write(s.glb->bytes());
+    s.single.commit(s.spec.pattern);
     s.written.push_back(s.spec.pattern);
     return s.written;
   }

@@ -6,8 +6,12 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <optional>
+
+#include <unistd.h>
 
 #include "morphcl/affine_frames.hpp"
+#include "morphcl/arap.hpp"
 #include "morphcl/backend.hpp"
 #include "morphcl/blend.hpp"
 #include "morphcl/check.hpp"
@@ -15,7 +19,12 @@
 #include "morphcl/differential.hpp"
 #include "morphcl/intrinsic.hpp"
 #include "morphcl/io.hpp"
+#include "morphcl/normals.hpp"
 #include "figure.hpp"
+#include "info_cli.hpp"
+#include "morphcl/preview.hpp"
+#include "preview_cli.hpp"
+#include "progress.hpp"
 
 namespace {
 
@@ -55,30 +64,113 @@ int run_devices() {
 struct OutputArgs {
   std::string output = "morphcl-out", format;
   bool check = false;
+  std::string frames;  ///< --frames selection ("" = every frame)
+  bool normals = false, no_overwrite = false;
+  double fps = 24.0;
+  /// The frames to compute (global, 0-based), set by select_frames and read by write_frames; unset for a command
+  /// that computes every frame.
+  mutable std::optional<std::vector<int>> selected;
+  std::string preview, progress = "auto";
+  int preview_frames = 8;
 };
 
 void add_output(CLI::App& app, OutputArgs& out) {
   app.add_option("-o,--output", out.output,
                  "a folder, a pattern (name.%04d.obj), name.obj (-> name.0001.obj ...) or name.npy");
-  app.add_option("--format", out.format, "obj, ply, off, txt, svg or npy (default: from -o, else the input's)");
+  app.add_option("--format", out.format,
+                 "obj, ply, off, txt, svg (sequences), npy, pc2, mdd, glb, usda (one file) (default: from -o, else the "
+                 "input's)");
+  app.add_option("--frames", out.frames,
+                 "frames to write, 1-based: comma-separated N, A-B or A-B:S (every S-th), e.g. 1-100,120-200:2 "
+                 "(default: all)");
+  app.add_flag("--normals", out.normals, "also write per-frame vertex normals (obj, ply, glb)");
+  app.add_flag("--no-overwrite", out.no_overwrite, "skip frames whose file is already complete");
+  app.add_option("--fps", out.fps, "frames per second of pc2/mdd/glb/usda clocks (default 24)")
+      ->check(CLI::PositiveNumber);
   app.add_flag("--check", out.check, "compare with the Eigen reference; exit 70 past the tolerance");
+  app.add_option("--preview", out.preview, "also write a contact sheet of chosen frames to FILE.png");
+  app.add_option("--preview-frames", out.preview_frames,
+                 "frames in the preview: up to K evenly spaced, first and last included (default 8)")
+      ->check(CLI::Range(1, 1000));
+  app.add_option("--progress", out.progress,
+                 "auto (a bar on a terminal, else a line every 2 s), bar, plain, json (one object per line) or none")
+      ->check(CLI::IsMember({"auto", "bar", "plain", "json", "none"}));
 }
 
 using Reference = std::function<std::vector<double>(int first, int count)>;
+
+// The frames to compute, out of a run of n_total: --frames (all by default), less those already written with
+// --no-overwrite. Every frame is a function of the inputs and its own t alone, so runs can fill a sequence apart.
+std::vector<int> select_frames(const OutputArgs& out, const Shape& topology, int n_total, const Common& common) {
+  std::vector<int> selection = parse_frame_selection(out.frames, n_total);
+  if (out.no_overwrite) {
+    const OutputSpec spec = make_output_spec(out.output, out.format, "frame", topology, n_total);
+    const std::size_t before = selection.size();
+    selection = frames_not_written(spec, selection);
+    if (!common.quiet && selection.size() < before)
+      std::fprintf(stderr, "morphcl: --no-overwrite: %zu of %zu frames are already written\n", before - selection.size(),
+                   before);
+  }
+  out.selected = selection;
+  return selection;
+}
+
+int nothing_to_write(const Common& common) {
+  if (!common.quiet) std::fprintf(stderr, "morphcl: every selected frame is already written; nothing to do\n");
+  return 0;
+}
+
+/// The rows of m (or entries of v) at `selection`, in order.
+Eigen::MatrixXd pick_rows(const Eigen::MatrixXd& m, const std::vector<int>& selection) {
+  Eigen::MatrixXd out(static_cast<Eigen::Index>(selection.size()), m.cols());
+  for (std::size_t k = 0; k < selection.size(); ++k) out.row(static_cast<Eigen::Index>(k)) = m.row(selection[k]);
+  return out;
+}
+std::vector<double> pick(const std::vector<double>& v, const std::vector<int>& selection) {
+  std::vector<double> out;
+  for (const int k : selection) out.push_back(v[static_cast<std::size_t>(k)]);
+  return out;
+}
 
 // Writes the frames `produce` hands to its sink; with --check compares every block with `reference`.
 int write_frames(const Backend& backend, const Shape& topology, int n_frames, const OutputArgs& args,
                  const Common& common, const std::function<void(const FrameSink&)>& produce, const Reference& reference,
                  double check_tolerance = 0) {
-  const OutputSpec spec = make_output_spec(args.output, args.format, "frame", topology, n_frames);
+  // n_frames is the whole run's; the writer gets the selected frames, named by their place in the whole run.
+  if (!args.selected && (!args.frames.empty() || args.no_overwrite))
+    throw Error(Exit::usage, "--frames and --no-overwrite are not available for this command");
+  OutputSpec spec = make_output_spec(args.output, args.format, "frame", topology, n_frames);
+  if (args.selected) spec.frames = *args.selected;
+  spec.normals = args.normals;
+  spec.fps = args.fps;
+  if (args.selected) n_frames = static_cast<int>(args.selected->size());
   FrameWriter writer(spec, topology, n_frames);
+  std::optional<FrameNormals> normals;
+  if (args.normals) normals.emplace(backend, topology.F, topology.n_vertices());
   Discrepancy discrepancy;
+  // Only the preview's frames are copied, and only when a preview is asked for.
+  std::optional<PreviewCapture> preview;
+  if (!args.preview.empty()) preview.emplace(preview_frame_indices(n_frames, args.preview_frames));
+  Progress progress(common.quiet ? ProgressMode::none : parse_progress_mode(args.progress, isatty(STDERR_FILENO) == 1),
+                    n_frames, [](const std::string& text) { std::fputs(text.c_str(), stderr); }, {},
+                    args.progress != "auto");
   const auto start = std::chrono::steady_clock::now();
   produce([&](const FrameBlock& block) {
-    writer.write(block);
+    writer.write(normals ? normals->add_normals(block) : block);
+    if (preview) (*preview)(block);
     if (args.check) discrepancy.merge(compare(block, reference(block.first_frame, block.n_frames).data()));
+    progress.update(block.first_frame + block.n_frames);
   });
-  const auto paths = writer.finish();
+  auto paths = writer.finish();
+  progress.finish();
+  if (preview) {
+    // Labelled by their numbers in the whole run, also when --frames selects some.
+    std::vector<int> numbers = preview->indices();
+    if (args.selected)
+      for (int& f : numbers) f = (*args.selected)[static_cast<std::size_t>(f)];
+    write_cli_preview(args.preview, topology, numbers, preview->frames());
+    paths.push_back(args.preview);
+  }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   for (const auto& p : paths) std::printf("%s\n", p.c_str());
   if (!common.quiet)
@@ -115,7 +207,7 @@ int run_linear(const LinearArgs& args, const Common& common) {
   BlendProblem problem;
   for (const auto& s : shapes) problem.shapes.push_back(s.V);
   if (!args.weights.empty()) {
-    if (args.n_frames != 0) throw Error(Exit::usage, "give either -n/--frames or --weights, not both");
+    if (args.n_frames != 0) throw Error(Exit::usage, "give either -n/--count or --weights, not both");
     problem.weights = read_weights(args.weights, static_cast<int>(shapes.size()));
     for (Eigen::Index f = 0; f < problem.weights.rows(); ++f)
       if (std::abs(problem.weights.row(f).sum() - 1.0) > 1e-6 && !common.quiet) {
@@ -129,15 +221,19 @@ int run_linear(const LinearArgs& args, const Common& common) {
     if (shapes.size() != 2)
       throw Error(Exit::usage, "blending " + std::to_string(shapes.size()) +
                                    " shapes needs --weights FILE (one row per frame, one column per shape)");
-    if (args.n_frames < 1) throw Error(Exit::usage, "-n/--frames N (N >= 1) or --weights FILE is required");
+    if (args.n_frames < 1) throw Error(Exit::usage, "-n/--count N (N >= 1) or --weights FILE is required");
     problem.weights = two_shape_weights(args.n_frames);
   }
+  const int n_total = static_cast<int>(problem.weights.rows());
+  const auto selection = select_frames(args.out, shapes[0], n_total, common);
+  if (selection.empty()) return nothing_to_write(common);
+  problem.weights = pick_rows(problem.weights, selection);
   if (!args.mask.empty()) problem.mask = read_mask(args.mask, shapes[0].n_vertices());
   validate(problem);
 
   const Backend backend = open_backend(common);
   return write_frames(
-      backend, shapes[0], problem.n_frames(), args.out, common,
+      backend, shapes[0], n_total, args.out, common,
       [&](const FrameSink& sink) { blend(backend, problem, sink); },
       [&](int first, int count) { return blend_reference(problem, first, count); });
 }
@@ -160,7 +256,9 @@ int run_affine(const AffineArgs& args, const Common& common) {
   options.reflections = args.reflections == "flip" ? ReflectionPolicy::flip_smallest : ReflectionPolicy::refuse;
   options.turns = args.turns;
   const AffinePlan plan = make_affine_plan(shapes[0].V, shapes[1].V, options);
-  const auto ts = uniform_ts(args.n_frames);
+  const auto selection = select_frames(args.out, shapes[0], args.n_frames, common);
+  if (selection.empty()) return nothing_to_write(common);
+  const auto ts = pick(uniform_ts(args.n_frames), selection);
   const Backend backend = open_backend(common);
   if (!common.quiet) {
     std::fprintf(stderr, "morphcl: affine map of rank %d, rotation %.6g degrees%s\n", plan.rank,
@@ -182,24 +280,33 @@ struct IntrinsicArgs {
   OutputArgs out;
 };
 
+// --anchor centroid | vertex:K with 0 <= K < n_vertices.
+void parse_anchor(const std::string& spec, int n_vertices, Anchor& anchor, int& anchor_vertex) {
+  if (spec == "centroid") {
+    anchor = Anchor::centroid;
+    return;
+  }
+  const std::string prefix = "vertex:";
+  const std::string index = spec.rfind(prefix, 0) == 0 ? spec.substr(prefix.size()) : "";
+  char* end = nullptr;
+  const long k = std::strtol(index.c_str(), &end, 10);
+  if (index.empty() || *end != '\0' || k < 0 || k >= n_vertices)
+    throw Error(Exit::usage,
+                "--anchor " + spec + ": expected centroid or vertex:K with 0 <= K < " + std::to_string(n_vertices));
+  anchor = Anchor::vertex;
+  anchor_vertex = static_cast<int>(k);
+}
+
 int run_intrinsic(const IntrinsicArgs& args, const Common& common) {
   const auto shapes = read_corresponding(args.inputs);
   if (!shapes[0].is_polygon())
     throw Error(Exit::usage, shapes[0].source + ": intrinsic interpolation is for 2-D polygons (.txt or .xy files)");
   IntrinsicOptions options;
-  if (args.anchor != "centroid") {
-    const std::string prefix = "vertex:";
-    const std::string index = args.anchor.rfind(prefix, 0) == 0 ? args.anchor.substr(prefix.size()) : "";
-    char* end = nullptr;
-    const long k = std::strtol(index.c_str(), &end, 10);
-    if (index.empty() || *end != '\0' || k < 0 || k >= shapes[0].n_vertices())
-      throw Error(Exit::usage, "--anchor " + args.anchor + ": expected centroid or vertex:K with 0 <= K < " +
-                                   std::to_string(shapes[0].n_vertices()));
-    options.anchor = Anchor::vertex;
-    options.anchor_vertex = static_cast<int>(k);
-  }
+  parse_anchor(args.anchor, shapes[0].n_vertices(), options.anchor, options.anchor_vertex);
   const IntrinsicPlan plan = make_intrinsic_plan(shapes[0].V, shapes[1].V, options);
-  const auto ts = uniform_ts(args.n_frames);
+  const auto selection = select_frames(args.out, shapes[0], args.n_frames, common);
+  if (selection.empty()) return nothing_to_write(common);
+  const auto ts = pick(uniform_ts(args.n_frames), selection);
   const Backend backend = open_backend(common);
   return write_frames(
       backend, shapes[0], args.n_frames, args.out, common,
@@ -212,7 +319,7 @@ int run_intrinsic(const IntrinsicArgs& args, const Common& common) {
 struct DifferentialArgs {
   std::vector<std::string> inputs;
   int n_frames = 0;
-  std::string mask, onset, anchors, solve = "dirichlet", laplacian = "uniform";
+  std::string mask, onset, anchors, solve = "dirichlet", laplacian = "uniform", warm_start = "neighbours";
   double duration = 0.25;
   bool per_frame = false;
   OutputArgs out;
@@ -224,13 +331,19 @@ int run_differential(const DifferentialArgs& args, const Common& common) {
     throw Error(Exit::usage, "give one transition state: --mask FILE, or --onset FILE with --duration D");
 
   const int n = shapes[0].n_vertices();
-  const Eigen::MatrixXd state = !args.mask.empty() ? mask_state(read_mask(args.mask, n), args.n_frames)
-                                                   : onset_state(read_mask(args.onset, n), args.duration, args.n_frames);
+  const Eigen::VectorXd mask = !args.mask.empty() ? read_mask(args.mask, n) : Eigen::VectorXd();
+  const Eigen::MatrixXd full_state = !args.mask.empty()
+                                        ? mask_state(mask, args.n_frames)
+                                        : onset_state(read_mask(args.onset, n), args.duration, args.n_frames);
   DifferentialOptions options;
   options.solve = args.solve == "least-squares" ? Solve::least_squares : Solve::dirichlet;
   options.laplacian = args.laplacian == "cotangent" ? LaplacianKind::cotangent : LaplacianKind::uniform;
   if (!args.anchors.empty()) options.anchors = read_indices(args.anchors, n);
-  const DifferentialPlan plan = make_differential_plan(shapes[0], shapes[1], state, options);
+  // The plan (its anchors) comes from the whole run, so a frame does not depend on which others are selected.
+  const DifferentialPlan plan = make_differential_plan(shapes[0], shapes[1], full_state, options);
+  const auto selection = select_frames(args.out, shapes[0], args.n_frames, common);
+  if (selection.empty()) return nothing_to_write(common);
+  const Eigen::MatrixXd state = pick_rows(full_state, selection);
   const Backend backend = open_backend(common);
   if (!common.quiet)
     std::fprintf(stderr, "morphcl: %d free vertices, %d anchors\n", plan.n_free(), plan.n_anchors());
@@ -239,7 +352,10 @@ int run_differential(const DifferentialArgs& args, const Common& common) {
   const std::size_t per_frame = static_cast<std::size_t>(n) * static_cast<std::size_t>(shapes[0].dim());
   // A mask is separable: one solve, then every frame is a blend of the source and that solution.
   if (!args.mask.empty() && !args.per_frame) {
-    const SeparableState separable = *separable_form(state);
+    // The mask itself is the basis state, whichever frames are selected: frame k = A + t_k (X_mask - A).
+    SeparableState separable;
+    separable.masks = mask;
+    separable.curves = pick_rows(two_shape_weights(args.n_frames).rightCols(1), selection);
     DifferentialSolveStats stats;
     const auto basis = separable_basis(backend, plan, separable, tolerance, &stats);
     const BlendProblem problem = separable_blend_problem(plan, separable, basis);
@@ -259,30 +375,37 @@ int run_differential(const DifferentialArgs& args, const Common& common) {
         },
         backend.precision == Precision::f64 ? 1e-6 : 1e-3);
   }
-  std::vector<double> frames;
-  if (backend.is_reference()) {
-    frames = differential_frames_reference(plan, state);
-  } else {
-    DifferentialSolveStats stats;
-    frames = differential_frames_device(backend.device, backend.precision, plan, state, tolerance, &stats);
-    if (!common.quiet)
-      std::fprintf(stderr,
-                   "morphcl: batched PCG on %s: %d right-hand sides, %d iterations, %ld block products, worst "
-                   "relative residual %.2e (tolerance %.0e)\n",
-                   backend.describe().c_str(), stats.columns, stats.iterations, stats.products, stats.worst_residual,
-                   tolerance);
-  }
   std::vector<double> reference;
-  if (args.out.check) reference = differential_frames_reference(plan, state);
+  if (args.out.check || backend.is_reference()) reference = differential_frames_reference(plan, state);
+  const WarmStart warm = args.warm_start == "zero"        ? WarmStart::zero
+                         : args.warm_start == "linear"    ? WarmStart::linear
+                         : args.warm_start == "bisection" ? WarmStart::bisection
+                                                          : WarmStart::neighbours;
   return write_frames(
       backend, shapes[0], args.n_frames, args.out, common,
       [&](const FrameSink& sink) {
-        FrameBlock b;
-        b.n_frames = args.n_frames;
-        b.n_vertices = n;
-        b.dim = shapes[0].dim();
-        b.f64 = frames.data();
-        sink(b);
+        if (backend.is_reference()) {
+          // The reference factors K once (LDLT) and back-substitutes every frame.
+          FrameBlock b;
+          b.n_frames = static_cast<int>(state.rows());
+          b.n_vertices = n;
+          b.dim = shapes[0].dim();
+          b.f64 = reference.data();
+          sink(b);
+          return;
+        }
+        // On a device, blocks of frames are solved by the batched PCG and written as they come.
+        DifferentialSolveStats stats;
+        differential_frames_device(backend.device, backend.precision, plan, state, tolerance, sink, &stats, warm);
+        if (!common.quiet)
+          std::fprintf(stderr,
+                       "morphcl: batched PCG on %s: %d right-hand sides, warm start %s, %d iterations%s, %ld block "
+                       "products, worst relative residual %.2e (tolerance %.0e)\n",
+                       backend.describe().c_str(), stats.columns, args.warm_start.c_str(), stats.iterations,
+                       stats.second_pass_iterations > 0
+                           ? (" then " + std::to_string(stats.second_pass_iterations)).c_str()
+                           : "",
+                       stats.products, stats.worst_residual, tolerance);
       },
       [&](int first, int count) {
         return std::vector<double>(reference.begin() + static_cast<long>(per_frame * first),
@@ -292,9 +415,53 @@ int run_differential(const DifferentialArgs& args, const Common& common) {
       backend.precision == Precision::f64 ? 1e-6 : 1e-3);
 }
 
+struct ArapArgs {
+  std::vector<std::string> inputs;
+  int n_frames = 0, seed_face = -1, turns = 0;
+  std::string anchor = "centroid";
+  OutputArgs out;
+};
+
+int run_arap(const ArapArgs& args, const Common& common) {
+  const auto shapes = read_corresponding(args.inputs);
+  ArapOptions options;
+  options.seed_face = args.seed_face;
+  options.turns = args.turns;
+  parse_anchor(args.anchor, shapes[0].n_vertices(), options.anchor, options.anchor_vertex);
+  const ArapPlan plan = make_arap_plan(shapes[0], shapes[1], options);
+  const auto selection = select_frames(args.out, shapes[0], args.n_frames, common);
+  if (selection.empty()) return nothing_to_write(common);
+  const auto ts = pick(uniform_ts(args.n_frames), selection);
+  const Backend backend = open_backend(common);
+  if (!common.quiet)
+    std::fprintf(stderr,
+                 "morphcl: as-rigid-as-possible: %d triangles in %d-D, %d part%s, %d free vertices; rotations from "
+                 "%.6g to %.6g degrees (seed face %d)\n",
+                 plan.n_faces(), plan.dim, plan.n_components(), plan.n_components() == 1 ? "" : "s", plan.n_free(),
+                 plan.angle.minCoeff() * 180 / 3.14159265358979323846,
+                 plan.angle.maxCoeff() * 180 / 3.14159265358979323846, plan.seeds.front());
+  return write_frames(
+      backend, shapes[0], args.n_frames, args.out, common,
+      [&](const FrameSink& sink) {
+        ArapSolveStats stats;
+        arap(backend, plan, ts, sink, &stats);
+        if (!common.quiet && !backend.is_reference())
+          std::fprintf(stderr,
+                       "morphcl: batched PCG on %s: %d right-hand sides, %d iterations, %ld block products, worst "
+                       "relative residual %.2e; right-hand sides %.3f s, solve %.3f s, placing %.3f s\n",
+                       backend.describe().c_str(), stats.columns, stats.iterations, stats.products,
+                       stats.worst_residual, stats.rhs_seconds, stats.solve_seconds, stats.place_seconds);
+      },
+      [&](int first, int count) {
+        return arap_frames_reference(plan, std::vector<double>(ts.begin() + first, ts.begin() + first + count));
+      },
+      // An iterative solve to a relative residual: positions carry about cond(K) times that.
+      backend.precision == Precision::f64 ? 1e-6 : 1e-3);
+}
+
 int run_demo_command(const std::string& dir, const Common& common) {
   const Backend backend = open_backend(common);
-  run_demo(backend, dir, std::cout);
+  run_demo(backend, dir, std::cout, write_cli_preview);
   const auto figure = write_triangle_figure(dir + "/figure-4-4");
   const auto arm = write_arm_figure(dir + "/figure-arm");
   std::cout << "  figures          the chapter's Figure 4.4 (one triangle, four interpolations); the arm, intrinsic "
@@ -330,7 +497,7 @@ int main(int argc, char** argv) {
   linear->add_option("shapes", linear_args.inputs, "corresponding shapes: .obj .off .ply (meshes), .txt .xy (polygons)")
       ->required()
       ->expected(2, 1 << 20);
-  linear->add_option("-n,--frames", linear_args.n_frames, "number of frames for two shapes: t = i/(N-1)")
+  linear->add_option("-n,--count", linear_args.n_frames, "number of frames for two shapes: t = i/(N-1)")
       ->check(CLI::Range(1, 100000000));
   linear->add_option("--weights", linear_args.weights, "weights file: one row per frame, one column per shape");
   linear->add_option("--mask", linear_args.mask, "per-vertex transition factors in [0, 1], one per line");
@@ -342,7 +509,7 @@ int main(int argc, char** argv) {
   affine_cmd->add_option("shapes", affine_args.inputs, "source and target: .obj .off .ply (meshes), .txt .xy (polygons)")
       ->required()
       ->expected(2);
-  affine_cmd->add_option("-n,--frames", affine_args.n_frames, "number of frames: t = i/(N-1)")
+  affine_cmd->add_option("-n,--count", affine_args.n_frames, "number of frames: t = i/(N-1)")
       ->required()
       ->check(CLI::Range(1, 100000000));
   affine_cmd->add_option("--decomposition", affine_args.decomposition,
@@ -364,7 +531,7 @@ int main(int argc, char** argv) {
   intrinsic_cmd->add_option("shapes", intrinsic_args.inputs, "source and target polygons: .txt or .xy")
       ->required()
       ->expected(2);
-  intrinsic_cmd->add_option("-n,--frames", intrinsic_args.n_frames, "number of frames: t = i/(N-1)")
+  intrinsic_cmd->add_option("-n,--count", intrinsic_args.n_frames, "number of frames: t = i/(N-1)")
       ->required()
       ->check(CLI::Range(1, 100000000));
   intrinsic_cmd->add_option("--anchor", intrinsic_args.anchor,
@@ -378,7 +545,7 @@ int main(int argc, char** argv) {
   differential_cmd->add_option("shapes", differential_args.inputs, "source and target meshes (or polygons)")
       ->required()
       ->expected(2);
-  differential_cmd->add_option("-n,--frames", differential_args.n_frames, "number of frames: t = i/(N-1)")
+  differential_cmd->add_option("-n,--count", differential_args.n_frames, "number of frames: t = i/(N-1)")
       ->required()
       ->check(CLI::Range(1, 100000000));
   differential_cmd->add_option("--mask", differential_args.mask, "per-vertex factors in [0, 1]: t_i = m_i t");
@@ -393,10 +560,40 @@ int main(int argc, char** argv) {
   differential_cmd->add_flag("--per-frame", differential_args.per_frame,
                              "solve every frame even when the state is separable (a --mask: by default one solve, "
                              "then the frames by the blend kernel)");
+  differential_cmd->add_option("--warm-start", differential_args.warm_start,
+                               "where the device PCG starts: neighbours (default: every other frame first, the rest "
+                               "from their neighbours), bisection (coarse to fine), linear (the linear blend) or zero")
+      ->check(CLI::IsMember({"neighbours", "bisection", "linear", "zero"}));
   differential_cmd->add_option("--laplacian", differential_args.laplacian, "uniform (default) or cotangent")
       ->check(CLI::IsMember({"uniform", "cotangent"}));
   add_output(*differential_cmd, differential_args.out);
   add_common(*differential_cmd, common);
+
+  ArapArgs arap_args;
+  auto* arap_cmd = app.add_subcommand(
+      "arap", "as-rigid-as-possible: per-triangle rotations and stretches interpolated, the frame by one solve");
+  arap_cmd->add_option("shapes", arap_args.inputs, "source and target triangulations: .obj .off .ply (z = 0: 2-D)")
+      ->required()
+      ->expected(2);
+  arap_cmd->add_option("-n,--count", arap_args.n_frames, "number of frames: t = i/(N-1)")
+      ->required()
+      ->check(CLI::Range(1, 100000000));
+  arap_cmd->add_option("--seed-face", arap_args.seed_face,
+                       "the triangle whose rotation angle seeds the propagation (default: the largest)")
+      ->check(CLI::NonNegativeNumber);
+  arap_cmd->add_option("--turns", arap_args.turns, "extra full turns of the seed's rotation (0: the short way round)")
+      ->check(CLI::Range(-1000, 1000));
+  arap_cmd->add_option("--anchor", arap_args.anchor, "centroid (default: the vertex centroid moves linearly) or vertex:K");
+  add_output(*arap_cmd, arap_args.out);
+  add_common(*arap_cmd, common);
+
+  std::vector<std::string> info_inputs;
+  int info_frames = 100;
+  bool info_json = false;
+  auto* info = app.add_subcommand("info", "shapes: counts, extent, topology, defects, correspondence, memory of a run");
+  info->add_option("shapes", info_inputs, "shapes: .obj .off .ply (meshes), .txt .xy (polygons)")->required()->expected(1, 1 << 20);
+  info->add_option("-n,--count", info_frames, "frames of the run to size (default 100)")->check(CLI::Range(1, 100000000));
+  info->add_flag("--json", info_json, "one JSON document instead of text");
 
   std::string figure_name, figure_stem = "figure-4-4";
   auto* figure = app.add_subcommand("figure", "draw a figure of the chapter as SVG and PNG");
@@ -420,11 +617,13 @@ int main(int argc, char** argv) {
 
   try {
     if (*devices) return run_devices();
+    if (*info) return run_info(info_inputs, info_frames, info_json, stdout);
     if (*demo) return run_demo_command(demo_dir, common);
     if (*linear) return run_linear(linear_args, common);
     if (*affine_cmd) return run_affine(affine_args, common);
     if (*intrinsic_cmd) return run_intrinsic(intrinsic_args, common);
     if (*differential_cmd) return run_differential(differential_args, common);
+    if (*arap_cmd) return run_arap(arap_args, common);
     if (*figure) return run_figure(figure_name, figure_stem);
   } catch (const Error& e) {
     std::fprintf(stderr, "morphcl: error: %s\n", e.what());

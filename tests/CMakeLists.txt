@@ -8,11 +8,16 @@ target_link_libraries(morphcl_catch_main PUBLIC Catch2::Catch2)
 # Tests that need no OpenCL device: I/O, the Eigen reference, error handling. These also run sanitized.
 add_executable(morphcl_tests_host
   test_affine_math.cpp
+  test_arap_reference.cpp
   test_io.cpp
+  test_io_anim.cpp
   test_blend_reference.cpp
   test_differential_reference.cpp
   test_intrinsic_reference.cpp
   test_batched_pcg.cpp
+  test_info.cpp
+  test_preview.cpp
+  test_progress.cpp
 )
 target_compile_options(morphcl_tests_host PRIVATE ${MORPHCL_WARNINGS})
 target_compile_definitions(morphcl_tests_host PRIVATE MORPHCL_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
@@ -24,11 +29,13 @@ catch_discover_tests(morphcl_tests_host PROPERTIES LABELS host ENVIRONMENT "MORP
 if(MORPHCL_OPENCL_TESTS)
   add_executable(morphcl_tests_cl
     test_affine_frames.cpp
+    test_arap_device.cpp
     test_blend.cpp
     test_device.cpp
     test_differential_device.cpp
     test_intrinsic.cpp
     test_kernels_build.cpp
+    test_normals.cpp
     test_pcg_device.cpp
   )
   target_compile_options(morphcl_tests_cl PRIVATE ${MORPHCL_WARNINGS})

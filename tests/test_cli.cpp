@@ -6,7 +6,12 @@
 #include <fstream>
 #include <sstream>
 
+#include <nlohmann/json.hpp>
+
 #include "morphcl/builtin_shapes.hpp"
+#include "morphcl/io.hpp"
+#include "morphcl/normals.hpp"
+#include "morphcl/preview.hpp"
 #include "test_util.hpp"
 
 namespace fs = std::filesystem;
@@ -70,6 +75,8 @@ TEST_CASE("cli: demo writes frames and says where, on what, how long", "[cli]") 
   CHECK(fs::exists(dir / "local" / "frame.0024.obj"));
   CHECK(fs::exists(dir / "local" / "mask.txt"));
   CHECK(fs::exists(dir / "three-way.npy"));
+  for (const char* job : {"linear", "local", "three-way", "affine", "differential", "intrinsic"})
+    CHECK(fs::exists(dir / (std::string("preview-") + job + ".png")));
   for (const auto& entry : fs::recursive_directory_iterator(dir)) CHECK(entry.path().extension() != ".part");
   fs::remove_all(dir);
 }
@@ -160,7 +167,7 @@ TEST_CASE("cli: bad input gets the file, the line and a sysexits code", "[cli]")
       {"linear " + a + " " + q(dir / "bad.obj") + " -n 3" + out, 65, {"bad.obj:3"}},
       {"linear " + a + " " + q(dir / "small.obj") + " -n 3" + out, 65, {"small.obj", "vertices"}},
       {"linear " + a + " " + a + " -n 3 --mask " + q(dir / "badmask.txt") + out, 65, {"badmask.txt:2"}},
-      {"linear " + a + " " + a + out, 64, {"--frames"}},
+      {"linear " + a + " " + a + out, 64, {"--count"}},
       {"linear " + a + " " + a + " " + a + " -n 3" + out, 64, {"--weights"}},
       {"linear " + a + " -n 3" + out, 64, {}},
       {"linear " + a + " " + a + " -n 3 --device no-such-device" + out, 69, {"no-such-device"}},
@@ -309,13 +316,435 @@ TEST_CASE("cli: differential keeps unmasked vertices put and reports bad transit
                           q(dir / "mask.txt") + " --check -o " + q(dir / "checked"));
   INFO(checked.output);
   CHECK(checked.code == 0);
-  CHECK(checked.output.find("batched PCG") != std::string::npos);
+  // A mask is separable: one solve, then the blend kernel; --check compares with the per-frame LDLT solves.
+  CHECK(checked.output.find("separable mask: 1 solve") != std::string::npos);
   CHECK(checked.output.find(": ok") != std::string::npos);
+  const Run per_frame = run("differential " + q(dir / "a.obj") + " " + q(dir / "b.obj") + " -n 17 --mask " +
+                            q(dir / "mask.txt") + " --per-frame --check -o " + q(dir / "per-frame"));
+  INFO(per_frame.output);
+  CHECK(per_frame.code == 0);
+  CHECK(per_frame.output.find("batched PCG") != std::string::npos);
+  CHECK(per_frame.output.find(": ok") != std::string::npos);
+  for (const char* warm : {"zero", "linear", "neighbours", "bisection"}) {
+    const Run wave = run("differential " + q(dir / "a.obj") + " " + q(dir / "b.obj") + " -n 17 --onset " +
+                         q(dir / "mask.txt") + " --duration 0.5 --check --warm-start " + warm + " -o " +
+                         q(dir / (std::string("wave-") + warm)));
+    INFO(wave.output);
+    CHECK(wave.code == 0);
+    CHECK(wave.output.find(std::string("warm start ") + warm) != std::string::npos);
+    CHECK(wave.output.find(": ok") != std::string::npos);
+  }
   std::ofstream(dir / "anchors.txt") << "0\n7.5\n";
   const Run bad = run("differential " + q(dir / "a.obj") + " " + q(dir / "b.obj") + " -n 3 --mask " + q(dir / "mask.txt") +
                       " --anchors " + q(dir / "anchors.txt") + " -o " + q(dir / "x"));
   INFO(bad.output);
   CHECK(bad.code == 65);
   CHECK(bad.output.find("anchors.txt:2") != std::string::npos);
+  fs::remove_all(dir);
+}
+
+namespace {
+
+// Runs the command line with stdout and stderr apart.
+struct SplitRun {
+  int code = -1;
+  std::string out, err;
+};
+
+SplitRun run_split(const std::string& arguments, const fs::path& dir) {
+  const fs::path err = dir / "stderr.txt";
+  const std::string command = "\"" MORPHCL_EXE "\" " + arguments + " 2>" + q(err);
+  SplitRun r;
+  FILE* pipe = popen(command.c_str(), "r");
+  REQUIRE(pipe != nullptr);
+  char buffer[4096];
+  std::size_t n;
+  while ((n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) r.out.append(buffer, n);
+  const int status = pclose(pipe);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  std::ifstream in(err);
+  std::stringstream text;
+  text << in.rdbuf();
+  r.err = text.str();
+  return r;
+}
+
+std::vector<std::string> split_lines(const std::string& text) {
+  std::vector<std::string> lines;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  return lines;
+}
+
+}  // namespace
+
+TEST_CASE("cli: --progress plain and json report on stderr while paths stay on stdout", "[cli][progress]") {
+  const fs::path dir = fresh_dir("progress");
+  const Shape sphere = icosphere(2);
+  write_obj(dir / "a.obj", sphere);
+  write_obj(dir / "b.obj", bumpy_copy(sphere, 0.4));
+  const std::string inputs = q(dir / "a.obj") + " " + q(dir / "b.obj") + " -n 17 -o " + q(dir / "out");
+
+  const SplitRun plain = run_split("linear " + inputs + " --progress plain", dir);
+  INFO(plain.out << plain.err);
+  REQUIRE(plain.code == 0);
+  const auto paths = split_lines(plain.out);
+  CHECK(paths.size() == 17);
+  for (const auto& p : paths) CHECK(fs::exists(p));
+  CHECK(plain.err.find("morphcl: 17/17 frames (100%)") != std::string::npos);
+
+  const SplitRun json = run_split("linear " + inputs + " --progress json", dir);
+  INFO(json.err);
+  REQUIRE(json.code == 0);
+  CHECK(split_lines(json.out).size() == 17);
+  nlohmann::json last;
+  int objects = 0;
+  for (const auto& line : split_lines(json.err))
+    if (!line.empty() && line[0] == '{') {
+      last = nlohmann::json::parse(line);
+      ++objects;
+    }
+  REQUIRE(objects >= 1);
+  CHECK(last.at("frames_done") == 17);
+  CHECK(last.at("frames_total") == 17);
+  CHECK(last.at("eta_s") == 0);
+  CHECK(last.at("fps").get<double>() > 0);
+
+  for (const std::string quiet : {" --progress none", " --progress json -q"}) {
+    const SplitRun none = run_split("linear " + inputs + quiet, dir);
+    CHECK(none.code == 0);
+    CHECK(none.err.find("17/17") == std::string::npos);
+    CHECK(none.err.find("frames_done") == std::string::npos);
+  }
+  const Run bad = run("linear " + inputs + " --progress loud");
+  CHECK(bad.code == 64);
+  fs::remove_all(dir);
+}
+
+TEST_CASE("cli: --preview writes a contact sheet of the chosen frames, the same on every run", "[cli][preview]") {
+  const fs::path dir = fresh_dir("preview");
+  const Shape sphere = icosphere(2);
+  write_obj(dir / "a.obj", sphere);
+  write_obj(dir / "b.obj", bumpy_copy(sphere, 0.4));
+  const std::string inputs = q(dir / "a.obj") + " " + q(dir / "b.obj") + " -n 17 -o " + q(dir / "out") + " -q";
+  for (const std::string method : {"linear", "affine"}) {
+    INFO(method);
+    const SplitRun r = run_split(method + " " + inputs + " --preview " + q(dir / "p.png"), dir);
+    INFO(r.err);
+    REQUIRE(r.code == 0);
+    CHECK(r.out.find((dir / "p.png").string()) != std::string::npos);
+    const Image sheet = read_png((dir / "p.png").string());
+    CHECK(sheet.width == 4 * 192);  // 8 frames by default, 4 to a row
+    CHECK(sheet.height == 2 * 192);
+    REQUIRE(run_split(method + " " + inputs + " --preview " + q(dir / "again.png"), dir).code == 0);
+    CHECK(read_png((dir / "again.png").string()).rgb == sheet.rgb);
+    CHECK(!fs::exists(dir / "p.png.part"));
+  }
+  const SplitRun three = run_split("linear " + inputs + " --preview " + q(dir / "three.png") + " --preview-frames 3", dir);
+  REQUIRE(three.code == 0);
+  const Image sheet = read_png((dir / "three.png").string());
+  CHECK(sheet.width == 3 * 192);
+  CHECK(sheet.height == 192);
+  // With --frames, the preview shows the selected frames.
+  const SplitRun some = run_split("linear " + inputs + " --frames 2-4 --preview " + q(dir / "some.png"), dir);
+  INFO(some.err);
+  REQUIRE(some.code == 0);
+  CHECK(read_png((dir / "some.png").string()).width == 3 * 192);
+
+  // 2-D polygons are drawn with cairo.
+  std::ofstream(dir / "a.txt") << "0 0\n2 0\n2 1\n0 1\n";
+  std::ofstream(dir / "b.txt") << "3 3\n1 3\n1 2\n3 2\n";
+  const SplitRun polygon = run_split("intrinsic " + q(dir / "a.txt") + " " + q(dir / "b.txt") + " -n 5 -q -o " +
+                                         q(dir / "poly") + " --preview " + q(dir / "poly.png"),
+                                     dir);
+  INFO(polygon.err);
+  REQUIRE(polygon.code == 0);
+  const Image flat = read_png((dir / "poly.png").string());
+  CHECK(flat.width == 4 * 192);
+  CHECK(flat.height == 2 * 192);
+  const Run bad = run("linear " + inputs + " --preview " + q(dir / "x.png") + " --preview-frames 0");
+  CHECK(bad.code == 64);
+  fs::remove_all(dir);
+}
+
+TEST_CASE("cli: info reports counts, topology, correspondence and the memory of a run", "[cli][info]") {
+  const fs::path dir = fresh_dir("info");
+  const Shape sphere = icosphere(1);
+  write_obj(dir / "a.obj", sphere);
+  write_obj(dir / "b.obj", bumpy_copy(sphere, 0.4));
+  write_obj(dir / "c.obj", icosphere(2));
+  const Run text = run("info " + q(dir / "a.obj") + " " + q(dir / "b.obj") + " -n 50");
+  INFO(text.output);
+  REQUIRE(text.code == 0);
+  CHECK(text.output.find("42 vertices, 80 faces, 120 edges") != std::string::npos);
+  CHECK(text.output.find("connected components: 1") != std::string::npos);
+  CHECK(text.output.find("boundary loops: 0") != std::string::npos);
+  CHECK(text.output.find("the 2 shapes correspond") != std::string::npos);
+  CHECK(text.output.find("a run of 50 frames") != std::string::npos);
+
+  const Run json = run("info " + q(dir / "a.obj") + " " + q(dir / "c.obj") + " --json");
+  INFO(json.output);
+  REQUIRE(json.code == 0);
+  const auto j = nlohmann::json::parse(json.output);
+  CHECK(j.at("shapes").size() == 2);
+  CHECK(j.at("shapes")[0].at("vertices") == 42);
+  CHECK(j.at("shapes")[1].at("faces") == 320);
+  CHECK(j.at("correspond") == false);
+  CHECK(j.at("differences").size() == 2);
+  CHECK(j.at("run").at("frames") == 100);
+  // NPY: a 128-byte header for this shape, then 100 frames of 42 float xyz.
+  CHECK(j.at("run").at("output_bytes").at("npy") == 128 + 100 * 42 * 12);
+
+  const Run missing = run("info " + q(dir / "none.obj"));
+  CHECK(missing.code == 66);
+  fs::remove_all(dir);
+}
+
+// ============================================================== animation formats, normals, frame selection
+
+namespace {
+
+std::string file_bytes(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream out;
+  out << in.rdbuf();
+  return out.str();
+}
+
+/// The sorted file names in a directory.
+std::vector<std::string> names_in(const fs::path& dir) {
+  std::vector<std::string> names;
+  for (const auto& entry : fs::directory_iterator(dir)) names.push_back(entry.path().filename().string());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+/// GLB frames come back within one float32 rounding of the frames' largest coordinate (frame 0 + a float difference).
+constexpr double kGlbReadTolerance = 2.5e-7;
+
+}  // namespace
+
+TEST_CASE("cli: pc2, mdd, glb and usda, by extension or --format, hold the frames of the npy output", "[cli][formats]") {
+  const fs::path dir = fresh_dir("formats");
+  const Shape sphere = icosphere(1);
+  write_obj(dir / "a.obj", sphere);
+  write_obj(dir / "b.obj", bumpy_copy(sphere, 0.7));
+  const std::string inputs = q(dir / "a.obj") + " " + q(dir / "b.obj") + " -n 5 -q";
+  REQUIRE(run("linear " + inputs + " -o " + q(dir / "x.npy")).code == 0);
+  const FrameData npy = read_frames((dir / "x.npy").string());
+  REQUIRE(npy.n_frames == 5);
+  double scale = 0;
+  for (const double v : npy.positions) scale = std::max(scale, std::abs(v));
+  for (const std::string ext : {"pc2", "mdd", "glb", "usda"}) {
+    INFO(ext);
+    for (const bool by_option : {false, true}) {
+      const fs::path out = by_option ? dir / ("dir-" + ext) : dir / ("x." + ext);
+      const Run r = run("linear " + inputs + " -o " + q(out) + (by_option ? " --format " + ext : ""));
+      INFO(r.output);
+      REQUIRE(r.code == 0);
+      const fs::path file = by_option ? out / ("frame." + ext) : out;
+      CHECK(r.output.find(file.string()) != std::string::npos);
+      const FrameData back = read_frames(file.string());
+      REQUIRE(back.n_frames == 5);
+      REQUIRE(back.positions.size() == npy.positions.size());
+      double worst = 0;
+      for (std::size_t k = 0; k < back.positions.size(); ++k)
+        worst = std::max(worst, std::abs(back.positions[k] - npy.positions[k]));
+      CHECK(worst <= (ext == "glb" ? kGlbReadTolerance * scale : 0.0));
+    }
+  }
+  std::ofstream(dir / "p.txt") << "0 0\n1 0\n1 1\n";
+  std::ofstream(dir / "r.txt") << "0 0\n2 0\n2 1\n";
+  const Run polygon = run("affine " + q(dir / "p.txt") + " " + q(dir / "r.txt") + " -n 3 -o " + q(dir / "p.glb"));
+  INFO(polygon.output);
+  CHECK(polygon.code == 64);
+  CHECK(polygon.output.find("polygon") != std::string::npos);
+  CHECK(run("affine " + q(dir / "p.txt") + " " + q(dir / "r.txt") + " -n 3 -q -o " + q(dir / "p.pc2")).code == 0);
+  CHECK(read_frames((dir / "p.pc2").string()).n_vertices == 3);
+  // Past 200 frames GLB warns (many viewers cap morph targets), and still writes the file.
+  const Run many = run("linear " + q(dir / "a.obj") + " " + q(dir / "b.obj") + " -n 201 -o " + q(dir / "many.glb"));
+  INFO(many.output);
+  CHECK(many.code == 0);
+  CHECK(many.output.find("warning") != std::string::npos);
+  CHECK(many.output.find("PC2") != std::string::npos);
+  CHECK(read_frames((dir / "many.glb").string()).n_frames == 201);
+  fs::remove_all(dir);
+}
+
+TEST_CASE("cli: --normals writes per-frame normals in obj, ply and glb, and is a usage error elsewhere", "[cli][formats]") {
+  const fs::path dir = fresh_dir("normals");
+  const Shape sphere = icosphere(2);
+  write_obj(dir / "a.obj", sphere);
+  write_obj(dir / "b.obj", bumpy_copy(sphere, 0.7));
+  const std::string inputs = q(dir / "a.obj") + " " + q(dir / "b.obj") + " -n 3 -q --normals";
+  for (const std::string method : {"linear", "affine"}) {
+    INFO(method);
+    const Run r = run(method + " " + inputs + " -o " + q(dir / method));
+    INFO(r.output);
+    REQUIRE(r.code == 0);
+    // The normals of frame 2 are those of the frame's own (written) positions.
+    const fs::path frame = dir / method / "frame.0002.obj";
+    const Shape shape = read_shape(frame.string());
+    const Eigen::MatrixXd expected = vertex_normals_reference(shape.V, shape.F);
+    std::istringstream lines(file_bytes(frame));
+    std::string line;
+    int n = 0;
+    double worst = 0;
+    bool corners_name_normals = true;
+    while (std::getline(lines, line)) {
+      if (line.rfind("vn ", 0) == 0) {
+        std::istringstream in(line.substr(3));
+        for (int c = 0; c < 3; ++c) {
+          double x = 0;
+          in >> x;
+          worst = std::max(worst, std::abs(x - expected(n, c)));
+        }
+        ++n;
+      }
+      if (line.rfind("f ", 0) == 0 && line.find("//") == std::string::npos) corners_name_normals = false;
+    }
+    CHECK(n == sphere.n_vertices());
+    CHECK(worst <= 1e-5);
+    CHECK(corners_name_normals);
+  }
+  REQUIRE(run("linear " + inputs + " --format ply -o " + q(dir / "ply")).code == 0);
+  CHECK(file_bytes(dir / "ply" / "frame.0001.ply").find("property float nx") != std::string::npos);
+  REQUIRE(run("linear " + inputs + " -o " + q(dir / "n.glb")).code == 0);
+  const FrameData glb = read_frames((dir / "n.glb").string());
+  REQUIRE(glb.normals.size() == glb.positions.size());
+  std::ofstream(dir / "p.txt") << "0 0\n1 0\n1 1\n";
+  for (const std::string out : {"x.txt", "x.npy", "x.pc2", "x.off"}) {
+    const std::string shapes = out == "x.txt" ? q(dir / "p.txt") + " " + q(dir / "p.txt") : q(dir / "a.obj") + " " + q(dir / "b.obj");
+    const Run bad = run("linear " + shapes + " -n 3 --normals -o " + q(dir / out));
+    INFO(out << "\n" << bad.output);
+    CHECK(bad.code == 64);
+    CHECK(bad.output.find("normals") != std::string::npos);
+    CHECK_FALSE(fs::exists(dir / out));
+  }
+  fs::remove_all(dir);
+}
+
+TEST_CASE("cli: --frames writes the selected frames, the same as in a whole run", "[cli][frames]") {
+  const fs::path dir = fresh_dir("frames");
+  const Shape sphere = icosphere(1);
+  write_obj(dir / "a.obj", sphere);
+  write_obj(dir / "b.obj", bumpy_copy(sphere, 2.0));
+  const std::string inputs = q(dir / "a.obj") + " " + q(dir / "b.obj") + " -q";
+  for (const std::string method : {"linear", "affine"}) {
+    INFO(method);
+    REQUIRE(run(method + " " + inputs + " -n 10 -o " + q(dir / (method + "-all"))).code == 0);
+    const Run some = run(method + " " + inputs + " --count 10 --frames 2-4,9 -o " + q(dir / (method + "-some")));
+    INFO(some.output);
+    REQUIRE(some.code == 0);
+    const std::vector<std::string> expected = {"frame.0002.obj", "frame.0003.obj", "frame.0004.obj", "frame.0009.obj"};
+    CHECK(names_in(dir / (method + "-some")) == expected);
+    for (const std::string& name : expected)
+      CHECK(file_bytes(dir / (method + "-some") / name) == file_bytes(dir / (method + "-all") / name));
+    const Run stepped = run(method + " " + inputs + " -n 10 --frames 1-10:3 -o " + q(dir / (method + "-step")));
+    REQUIRE(stepped.code == 0);
+    CHECK(names_in(dir / (method + "-step")) ==
+          std::vector<std::string>{"frame.0001.obj", "frame.0004.obj", "frame.0007.obj", "frame.0010.obj"});
+    CHECK(file_bytes(dir / (method + "-step") / "frame.0007.obj") == file_bytes(dir / (method + "-all") / "frame.0007.obj"));
+  }
+  // Differential frames: the anchors come from the whole run, so a selected frame is the whole run's (to the
+  // solver's rounding: every frame is its own LDLT back-substitution on the reference backend).
+  {
+    std::ofstream onset(dir / "onset.txt");
+    for (int i = 0; i < sphere.n_vertices(); ++i) onset << 0.5 * (sphere.V(i, 2) + 1.0) << "\n";
+  }
+  const std::string wave = "differential " + inputs + " -n 6 --onset " + q(dir / "onset.txt") + " --device reference";
+  REQUIRE(run(wave + " -o " + q(dir / "wave-all")).code == 0);
+  REQUIRE(run(wave + " --frames 2,5 -o " + q(dir / "wave-some")).code == 0);
+  CHECK(names_in(dir / "wave-some") == std::vector<std::string>{"frame.0002.obj", "frame.0005.obj"});
+  for (const std::string name : {"frame.0002.obj", "frame.0005.obj"}) {
+    const Shape whole = read_shape((dir / "wave-all" / name).string());
+    const Shape some = read_shape((dir / "wave-some" / name).string());
+    CHECK((whole.V - some.V).cwiseAbs().maxCoeff() <= 1e-12 * whole.V.cwiseAbs().maxCoeff());
+  }
+  // A single file holds the selected frames in order, with their global times.
+  REQUIRE(run("linear " + inputs + " -n 10 -o " + q(dir / "all.npy")).code == 0);
+  REQUIRE(run("linear " + inputs + " -n 10 --frames 3-5 -o " + q(dir / "some.pc2")).code == 0);
+  const FrameData all = read_frames((dir / "all.npy").string());
+  const FrameData some = read_frames((dir / "some.pc2").string());
+  REQUIRE(some.n_frames == 3);
+  CHECK(some.times == std::vector<double>{3, 4, 5});
+  const std::size_t per_frame = static_cast<std::size_t>(sphere.n_vertices()) * 3;
+  CHECK(std::vector<double>(some.positions.begin(), some.positions.end()) ==
+        std::vector<double>(all.positions.begin() + 2 * per_frame, all.positions.begin() + 5 * per_frame));
+  // Bad selections name the item and exit 64.
+  for (const std::string bad : {"0", "5-3", "1-11", "x", "2,,3", "4:2"}) {
+    const Run r = run("linear " + inputs + " -n 10 --frames " + bad + " -o " + q(dir / "bad"));
+    INFO(bad << "\n" << r.output);
+    CHECK(r.code == 64);
+    if (bad != "2,,3") CHECK(r.output.find("'" + bad + "'") != std::string::npos);
+    CHECK_FALSE(fs::exists(dir / "bad"));
+  }
+  fs::remove_all(dir);
+}
+
+TEST_CASE("cli: --no-overwrite skips complete frames, so separate runs fill one sequence", "[cli][frames]") {
+  const fs::path dir = fresh_dir("no-overwrite");
+  const Shape sphere = icosphere(1);
+  write_obj(dir / "a.obj", sphere);
+  write_obj(dir / "b.obj", bumpy_copy(sphere, 0.7));
+  const std::string inputs = q(dir / "a.obj") + " " + q(dir / "b.obj") + " -n 6";
+  REQUIRE(run("linear " + inputs + " -q -o " + q(dir / "whole")).code == 0);
+  REQUIRE(run("linear " + inputs + " -q --frames 1-3 -o " + q(dir / "seq")).code == 0);
+  std::ofstream(dir / "seq" / "frame.0002.obj") << "# kept\n";
+  const Run rest = run("linear " + inputs + " --no-overwrite -o " + q(dir / "seq"));
+  INFO(rest.output);
+  REQUIRE(rest.code == 0);
+  CHECK(rest.output.find("3 of 6 frames are already written") != std::string::npos);
+  CHECK(file_bytes(dir / "seq" / "frame.0002.obj") == "# kept\n");
+  CHECK(names_in(dir / "seq") == names_in(dir / "whole"));
+  for (const std::string name : {"frame.0001.obj", "frame.0004.obj", "frame.0006.obj"})
+    CHECK(file_bytes(dir / "seq" / name) == file_bytes(dir / "whole" / name));
+  const Run again = run("linear " + inputs + " --no-overwrite -o " + q(dir / "seq"));
+  CHECK(again.code == 0);
+  CHECK(again.output.find("nothing to do") != std::string::npos);
+  fs::remove_all(dir);
+}
+
+TEST_CASE("cli: arap bends a planar strip, passes --check, and refuses what it cannot morph", "[cli][arap]") {
+  const fs::path dir = fresh_dir("arap");
+  const Shape straight = bending_strip(0, 30, 3), bent = bending_strip(2.6, 30, 3);
+  write_obj(dir / "a.obj", straight);
+  write_obj(dir / "b.obj", bent);
+  const std::string inputs = q(dir / "a.obj") + " " + q(dir / "b.obj");
+  for (const std::string device : {"", " --device reference"}) {
+    const Run r = run("arap " + inputs + " -n 5 --check --anchor vertex:0 -o " + q(dir / "frames") + device);
+    INFO(r.output);
+    REQUIRE(r.code == 0);
+    CHECK(r.output.find("triangles in 2-D") != std::string::npos);
+    CHECK(r.output.find(": ok") != std::string::npos);
+    CHECK(fs::exists(dir / "frames" / "frame.0005.obj"));
+    // The last frame is the target, the planar frames keep z = 0.
+    const Shape last = read_shape((dir / "frames" / "frame.0005.obj").string());
+    CHECK((last.V - bent.V).cwiseAbs().maxCoeff() <= 1e-4);
+    CHECK(last.V.col(2).cwiseAbs().maxCoeff() == 0);
+  }
+  {
+    Shape mirrored = bent;
+    mirrored.V.col(1) *= -1;
+    write_obj(dir / "m.obj", mirrored);
+    const Run r = run("arap " + q(dir / "a.obj") + " " + q(dir / "m.obj") + " -n 3 -o " + q(dir / "x"));
+    INFO(r.output);
+    CHECK(r.code == 65);
+    CHECK(r.output.find("mirrored") != std::string::npos);
+    CHECK(r.output.find("m.obj") != std::string::npos);
+  }
+  {
+    std::ofstream(dir / "p.txt") << "0 0\n1 0\n1 1\n0 1\n";
+    const Run r = run("arap " + q(dir / "p.txt") + " " + q(dir / "p.txt") + " -n 3 -o " + q(dir / "y"));
+    INFO(r.output);
+    CHECK(r.code == 65);
+    CHECK(r.output.find("needs a triangulation") != std::string::npos);
+  }
+  {
+    const Run r = run("arap " + inputs + " -n 3 --seed-face 100000 -o " + q(dir / "z"));
+    INFO(r.output);
+    CHECK(r.code == 64);
+    CHECK(r.output.find("seed face 100000") != std::string::npos);
+  }
   fs::remove_all(dir);
 }

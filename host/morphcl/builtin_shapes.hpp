@@ -19,4 +19,9 @@ Shape squashed_copy(const Shape& sphere);
 /// Every bend gives the same vertex count, so arms with different bends correspond.
 Shape bent_arm(double bend, int segments);
 
+/// A triangulated strip in the plane z = 0 (#V by 3, z = 0): width 0.12 along a unit-length centreline from the
+/// origin, bent like bent_arm's centreline by `bend` radians about a joint over its middle 40%; (segments + 1) by
+/// (across + 1) vertices, 2 segments across triangles, counter-clockwise. Strips with different bends correspond.
+Shape bending_strip(double bend, int segments, int across);
+
 }  // namespace morphcl

@@ -15,6 +15,10 @@ struct FrameBlock {
   /// #n_frames by #n_vertices by dim, row-major; exactly one of the two is set.
   const float* f32 = nullptr;
   const double* f64 = nullptr;
+  /// Optional per-vertex normals, #n_frames by #n_vertices by 3, in the precision of the positions (normals_f32
+  /// with f32, normals_f64 with f64); null when the block carries none.
+  const float* normals_f32 = nullptr;
+  const double* normals_f64 = nullptr;
 
   Precision precision() const { return f32 ? Precision::f32 : Precision::f64; }
   std::size_t values_per_frame() const { return static_cast<std::size_t>(n_vertices) * dim; }
@@ -22,6 +26,12 @@ struct FrameBlock {
   double at(int f, int i, int c) const {
     const std::size_t k = static_cast<std::size_t>(f) * values_per_frame() + static_cast<std::size_t>(i) * dim + c;
     return f32 ? static_cast<double>(f32[k]) : f64[k];
+  }
+  bool has_normals() const { return normals_f32 != nullptr || normals_f64 != nullptr; }
+  /// Coordinate c of vertex i's normal in frame f of the block (has_normals() must hold).
+  double normal_at(int f, int i, int c) const {
+    const std::size_t k = (static_cast<std::size_t>(f) * n_vertices + static_cast<std::size_t>(i)) * 3 + c;
+    return normals_f32 ? static_cast<double>(normals_f32[k]) : normals_f64[k];
   }
 };
 

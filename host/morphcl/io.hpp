@@ -37,42 +37,74 @@ std::vector<int> read_indices(const std::string& path, int n_vertices);
 /// blank lines and '#' comments ignored; at least one row. Returns #frames by #shapes.
 Eigen::MatrixXd read_weights(const std::string& path, int n_shapes);
 
-/// Output formats of a frame sequence. obj, ply and off are for meshes; polygon (.txt) and svg for 2-D polygons
-/// only; npy for both. An svg frame is a standalone SVG 1.1 document: a viewBox fitted to that frame's bounding
-/// box with a margin of 5% of its larger side, +y up (a scale(1,-1) group), and one closed <polygon> with
+/// Output formats. obj, ply and off are sequences of mesh files; polygon (.txt) and svg sequences of 2-D polygons
+/// only; npy is one file for both. An svg frame is a standalone SVG 1.1 document: a viewBox fitted to that frame's
+/// bounding box with a margin of 5% of its larger side, +y up (a scale(1,-1) group), and one closed <polygon> with
 /// fill="none", a stroke width relative to the frame's size and its points "x,y x,y ..." written like txt's.
-enum class FrameFormat { obj, ply, off, polygon, npy, svg };
+/// The animation formats are single files of float32 positions: pc2 (point cache, little-endian), mdd (big-endian),
+/// glb (glTF 2.0 binary: frame 0 as the mesh, one morph target per frame, one-hot weights animated LINEAR; meshes
+/// only) and usda (USD text: a Mesh prim whose point3f points have one time sample per frame, float32 values
+/// written with 9 digits). pc2, mdd, usda and npy take meshes and polygons (a polygon's z is 0; in usda it is one
+/// face).
+enum class FrameFormat { obj, ply, off, polygon, npy, svg, pc2, mdd, glb, usda };
 
-/// Parses "obj|ply|off|txt|svg|npy", in any case (throws Error(usage) otherwise).
+/// Parses "obj|ply|off|txt|svg|npy|pc2|mdd|glb|usda", in any case (throws Error(usage) otherwise).
 FrameFormat parse_frame_format(const std::string& name);
-/// The format an output path's extension implies (.obj .ply .off .txt/.xy .svg .npy, in any case), or the fallback
-/// when it has none of ours.
+/// The format an output path's extension implies (.obj .ply .off .txt/.xy .svg .npy .pc2 .mdd .glb .usda, in any
+/// case), or the fallback when it has none of ours.
 FrameFormat frame_format_from_path(const std::string& path, FrameFormat fallback);
 /// The file extension of a format, without the dot ("txt" for polygon, "svg" for svg); parse_frame_format reads it
 /// back.
 const char* extension_of(FrameFormat format);
+/// Whether the format is one file holding every frame (npy, pc2, mdd, glb, usda) rather than a file per frame.
+bool is_single_file(FrameFormat format);
+/// Whether the format can carry per-vertex normals (obj: vn lines, ply: nx ny nz, glb: NORMAL attributes).
+bool carries_normals(FrameFormat format);
 
 /// Where frames go. `output` is a directory (frames named <stem>.0001.<ext> inside it), a printf pattern with
 /// one %d conversion (name.%04d.obj), a file name whose extension is ours (name.obj -> name.0001.obj,
-/// name.npy -> one NPY file), as documented in README; with format npy a directory gives DIR/<stem>.npy. A format that
-/// contradicts the output's extension (x.obj with ply) is a usage error.
+/// name.npy -> one file), as documented in README; with a single-file format a directory gives DIR/<stem>.<ext>. A
+/// format that contradicts the output's extension (x.obj with ply) is a usage error.
 struct OutputSpec {
   FrameFormat format = FrameFormat::obj;
-  std::string pattern;  ///< printf pattern with one integer conversion, or the NPY file's path
+  std::string pattern;  ///< printf pattern with one integer conversion, or the single file's path
+  /// The global (0-based) frame of each frame the writer receives, in increasing order: sequence files are named
+  /// by it, and single files record it as the frame's time. Empty: the writer's frames are 0, 1, 2, ...
+  std::vector<int> frames;
+  bool normals = false;  ///< write the blocks' normals (the format must carry them, and every block must have them)
+  double fps = 24.0;     ///< frames per second of the animation formats' clocks
 };
+/// n_frames is the whole run's frame count (it sets the digits of sequence file numbers).
 OutputSpec make_output_spec(const std::string& output, const std::string& format_name, const std::string& stem,
                             const Shape& first_shape, int n_frames);
 
-/// The path of frame number `frame` (0-based; files are numbered from 1) of a sequence of n_frames: padding of
-/// 4 digits, wider when n_frames > 9999, when the pattern is the default one.
+/// The path of global frame `frame` (0-based; files are numbered from 1) of a sequence of n_frames: padding of
+/// 4 digits, wider when n_frames > 9999, when the pattern is the default one. A single file's path otherwise.
 std::string frame_path(const OutputSpec& spec, int frame);
 
+/// The frames of `selection` (global, 0-based, increasing) whose output is not already complete: for a sequence,
+/// those whose file does not exist (a file only ever appears under its name complete); for a single-file format,
+/// all of them unless the file exists (then none).
+std::vector<int> frames_not_written(const OutputSpec& spec, const std::vector<int>& selection);
+
+/// A `--frames` selection: comma-separated items, each N, A-B or A-B:S (every S-th frame from A up to B), with
+/// 1-based frame numbers in [1, n_frames] and A <= B, S >= 1; spaces around items are allowed. The result is
+/// the union of the items as 0-based frames, increasing, without repeats. Throws Error(usage) naming the bad
+/// item. An empty text selects every frame.
+std::vector<int> parse_frame_selection(const std::string& text, int n_frames);
+
 /// Writes blocks of frames as they arrive: contiguous, in increasing order, matching the topology (Error(software)
-/// otherwise). Each file is written under a temporary name (<name>.part) and renamed by finish(), so an
-/// interrupted run never leaves a file that looks finished; finish() renames the complete frames of a sequence and
-/// then throws Error(io) if frames are missing (an NPY file is kept only whole). Frames keep shapes[0]'s faces.
+/// otherwise); block frame k is global frame spec.frames[k] (or k). Each file is written under a temporary name
+/// (<name>.part) and renamed by finish(), so an interrupted run never leaves a file that looks finished; finish()
+/// renames the complete frames of a sequence and then throws Error(io) if frames are missing (a single file is kept
+/// only whole). Frames keep shapes[0]'s faces.
 /// OBJ/OFF/TXT write %.9g (float) or %.17g (double); PLY is binary little-endian; NPY is one file of
-/// shape (#frames, #V, dim), '<f4' or '<f8', that numpy.load reads.
+/// shape (#frames, #V, dim), '<f4' or '<f8', that numpy.load reads. PC2, MDD, GLB and USDA hold float32 whatever
+/// the blocks' precision; GLB keeps every frame in memory until finish() and warns on stderr past kGlbFrameWarning
+/// frames. With spec.normals, OBJ writes "vn" lines and "f a//a b//b c//c", PLY nx ny nz after x y z, GLB a
+/// NORMAL attribute on the mesh and on every morph target.
+constexpr int kGlbFrameWarning = 200;
+
 class FrameWriter {
  public:
   FrameWriter(OutputSpec spec, const Shape& topology, int n_frames);
@@ -88,5 +120,27 @@ class FrameWriter {
   struct State;
   std::unique_ptr<State> state_;
 };
+
+/// Frames read back from a PC2, MDD, USDA, GLB (read with tinygltf) or NPY file, chosen by the extension.
+/// Malformed or truncated files throw Error(data) naming the file and the byte offset (or line) and what was
+/// expected; a missing one Error(no_input).
+struct FrameData {
+  int n_frames = 0;
+  int n_vertices = 0;
+  int dim = 3;
+  std::vector<double> positions;  ///< #frames by #V by dim
+  std::vector<double> normals;    ///< #frames by #V by 3 (GLB with normals), else empty
+  /// One per frame: PC2 start + k / rate, MDD's times (seconds), USDA's time codes, GLB's keyframe times
+  /// (seconds); NPY: 0, 1, 2, ...
+  std::vector<double> times;
+  Eigen::MatrixXi faces;  ///< #F by 3 for USDA and GLB (0 rows otherwise)
+  double rate = 0.0;      ///< PC2's sample rate, USDA's timeCodesPerSecond; 0 otherwise
+};
+FrameData read_frames(const std::string& path);
+FrameData read_pc2(const std::string& path);
+FrameData read_mdd(const std::string& path);
+FrameData read_usda(const std::string& path);
+FrameData read_glb(const std::string& path);
+FrameData read_npy(const std::string& path);
 
 }  // namespace morphcl

@@ -1,0 +1,175 @@
+// FrameWriter's throughput per output format (bytes of output per second), to a tmpfs and to a disk, against a
+// plain fwrite of the same number of bytes in the same place (that place's own write rate). Frames are float,
+// V = 100 000 (a 400 by 250 grid, 198 702 triangles), F = 64, written in blocks of 16 frames as the methods deliver
+// them. Neither the writer nor the baseline calls fsync: "disk" rates include the page cache, as a user sees them.
+// The disk is $MORPHCL_BENCH_DIR, else the working directory (run it from the build directory).
+#include <benchmark/benchmark.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "morphcl/io.hpp"
+
+namespace fs = std::filesystem;
+using namespace morphcl;
+
+namespace {
+
+constexpr int kFrames = 64;
+constexpr int kBlock = 16;
+
+struct Workload {
+  Shape mesh;
+  std::vector<float> frames;  ///< kFrames by #V by 3
+  std::vector<float> normals;
+
+  static const Workload& instance() {
+    static const Workload w = [] {
+      Workload out;
+      constexpr int nx = 400, ny = 250;
+      out.mesh.V.resize(nx * ny, 3);
+      for (int i = 0; i < nx * ny; ++i) out.mesh.V.row(i) << i % nx, i / nx, 0.0;
+      out.mesh.F.resize(2 * (nx - 1) * (ny - 1), 3);
+      int t = 0;
+      for (int r = 0; r + 1 < ny; ++r)
+        for (int c = 0; c + 1 < nx; ++c) {
+          const int a = r * nx + c;
+          out.mesh.F.row(t++) << a, a + 1, a + nx + 1;
+          out.mesh.F.row(t++) << a, a + nx + 1, a + nx;
+        }
+      std::mt19937 rng(7);
+      std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+      out.frames.resize(static_cast<std::size_t>(kFrames) * nx * ny * 3);
+      for (float& v : out.frames) v = 100.0f * u(rng);
+      out.normals.resize(out.frames.size());
+      for (float& v : out.normals) v = u(rng);
+      return out;
+    }();
+    return w;
+  }
+};
+
+std::string place_dir(const std::string& place) {
+  if (place == "tmpfs") return "/dev/shm";
+  const char* env = std::getenv("MORPHCL_BENCH_DIR");
+  return env && *env ? env : ".";
+}
+
+/// A scratch directory in the place, removed at the end.
+struct Scratch {
+  fs::path path;
+  explicit Scratch(const std::string& place) {
+    path = fs::path(place_dir(place)) / ("morphcl-bench-write-" + std::to_string(::getpid()));
+    fs::create_directories(path);
+  }
+  ~Scratch() {
+    std::error_code ec;
+    fs::remove_all(path, ec);
+  }
+};
+
+std::uintmax_t bytes_under(const fs::path& dir) {
+  std::uintmax_t total = 0;
+  for (const auto& entry : fs::recursive_directory_iterator(dir))
+    if (entry.is_regular_file()) total += entry.file_size();
+  return total;
+}
+
+void write_format(benchmark::State& state, const std::string& format, const std::string& place, bool normals) {
+  const Workload& w = Workload::instance();
+  const std::size_t per_frame = static_cast<std::size_t>(w.mesh.n_vertices()) * 3;
+  Scratch scratch(place);
+  double bytes = 0;
+  for (auto _ : state) {
+    const fs::path out = scratch.path / "out";
+    fs::remove_all(out);
+    OutputSpec spec =
+        make_output_spec(is_single_file(parse_frame_format(format)) ? (out.string() + "." + format) : out.string(),
+                         format, "frame", w.mesh, kFrames);
+    spec.normals = normals;
+    const auto start = std::chrono::steady_clock::now();
+    FrameWriter writer(spec, w.mesh, kFrames);
+    for (int first = 0; first < kFrames; first += kBlock) {
+      FrameBlock block;
+      block.first_frame = first;
+      block.n_frames = kBlock;
+      block.n_vertices = w.mesh.n_vertices();
+      block.f32 = w.frames.data() + static_cast<std::size_t>(first) * per_frame;
+      if (normals) block.normals_f32 = w.normals.data() + static_cast<std::size_t>(first) * per_frame;
+      writer.write(block);
+    }
+    writer.finish();
+    state.SetIterationTime(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    state.PauseTiming();
+    bytes = static_cast<double>(bytes_under(scratch.path));
+    for (const auto& entry : fs::directory_iterator(scratch.path)) fs::remove_all(entry.path());
+    state.ResumeTiming();
+  }
+  using benchmark::Counter;
+  state.counters["bytes_per_second"] = Counter(bytes, Counter::kIsIterationInvariantRate);
+  state.counters["frames_per_second"] = Counter(kFrames, Counter::kIsIterationInvariantRate);
+  state.counters["output_bytes"] = Counter(bytes);
+}
+
+/// The place's own rate: one fwrite stream of the bytes an NPY of the frames holds, in 1 MiB writes, then fclose.
+void plain_fwrite(benchmark::State& state, const std::string& place) {
+  const Workload& w = Workload::instance();
+  const std::size_t bytes = w.frames.size() * sizeof(float);
+  const char* data = reinterpret_cast<const char*>(w.frames.data());
+  Scratch scratch(place);
+  const std::string path = (scratch.path / "plain.bin").string();
+  for (auto _ : state) {
+    const auto start = std::chrono::steady_clock::now();
+    std::FILE* file = std::fopen(path.c_str(), "wb");
+    if (!file) {
+      state.SkipWithError("cannot create the file");
+      return;
+    }
+    for (std::size_t at = 0; at < bytes; at += 1 << 20)
+      std::fwrite(data + at, 1, std::min<std::size_t>(1 << 20, bytes - at), file);
+    std::fclose(file);
+    state.SetIterationTime(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    state.PauseTiming();
+    std::remove(path.c_str());
+    state.ResumeTiming();
+  }
+  state.counters["bytes_per_second"] =
+      benchmark::Counter(static_cast<double>(bytes), benchmark::Counter::kIsIterationInvariantRate);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  for (const std::string place : {"tmpfs", "disk"}) {
+    benchmark::RegisterBenchmark(("fwrite/" + place).c_str(), [place](benchmark::State& s) { plain_fwrite(s, place); })
+        ->UseManualTime()
+        ->Unit(benchmark::kMillisecond)
+        ->MinTime(0.5);
+    for (const std::string format : {"npy", "pc2", "mdd", "glb", "ply", "usda", "obj"}) {
+      benchmark::RegisterBenchmark(("write/" + format + "/" + place).c_str(),
+                                   [format, place](benchmark::State& s) { write_format(s, format, place, false); })
+          ->UseManualTime()
+          ->Unit(benchmark::kMillisecond)
+          ->Iterations(format == "obj" || format == "usda" ? 1 : 3);
+    }
+    for (const std::string format : {"ply", "glb", "obj"}) {
+      benchmark::RegisterBenchmark(("write_normals/" + format + "/" + place).c_str(),
+                                   [format, place](benchmark::State& s) { write_format(s, format, place, true); })
+          ->UseManualTime()
+          ->Unit(benchmark::kMillisecond)
+          ->Iterations(format == "obj" ? 1 : 3);
+    }
+  }
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -1,0 +1,83 @@
+// As-rigid-as-possible interpolation: every frame's right-hand side of K x = b and its warm start.
+#ifndef MORPHCL_COMMON_CLH
+#include "common.clh"
+#endif
+
+#ifdef MORPHCL_DOUBLE
+typedef double3 real3;
+#else
+typedef float3 real3;
+#endif
+
+// Row r (free vertex r), frame f, coordinate c of the block, #rows by #frames * dim row-major, so one solver
+// product reads K once for every frame:
+//   rhs[r][f * dim + c] = sum over the corners k of r of (A_T(t_f) g_k)_c,
+//   A_T(t) g = R(t angle_T) ((1 - t) g + t S_T g),
+// a gather over the vertex's corners (no atomics: each work-item owns its values), with A_T(t) made in place from
+// the face's parameters rather than read from a #frames by #faces table. The warm start is the linear blend of the
+// vertex relative to its component's pin: guess[r][f * dim + c] = (1 - t) start0[r][c] + t start1[r][c].
+//   corner_ptr   #rows + 1: row r's corners are [corner_ptr[r], corner_ptr[r + 1])
+//   corner_face  #corners face index
+//   corner_g     #corners by dim: area_T times the gradient of the corner's hat function
+//   faces        #faces by 4 (2-D: angle, S00, S01, S11) or by 10 (3-D: angle, axis xyz, S00 S01 S02 S11 S12 S22)
+//   ts           #frames
+//   start0/1     #rows by dim
+//   rhs, guess   #rows by #frames * dim
+// Global size: (#frames, #rows); frames vary fastest, so neighbouring work-items write neighbouring values.
+
+__kernel void arap_rhs_2d(__global const int* restrict corner_ptr, __global const int* restrict corner_face,
+                          __global const real* restrict corner_g, __global const real* restrict faces,
+                          __global const real* restrict ts, __global const real* restrict start0,
+                          __global const real* restrict start1, __global real* restrict rhs,
+                          __global real* restrict guess, const int n_rows, const int n_frames) {
+  const uint f = (uint)get_global_id(0);
+  const uint r = (uint)get_global_id(1);
+  if (f >= (uint)n_frames || r >= (uint)n_rows) return;
+  const real t = ts[f], u = (real)1 - t;
+  real bx = 0, by = 0;
+  const int end = corner_ptr[r + 1];
+  for (int k = corner_ptr[r]; k < end; ++k) {
+    __global const real* p = faces + (size_t)corner_face[k] * 4;
+    const real gx = corner_g[2 * k], gy = corner_g[2 * k + 1];
+    const real hx = u * gx + t * (p[1] * gx + p[2] * gy);
+    const real hy = u * gy + t * (p[2] * gx + p[3] * gy);
+    real c;
+    const real s = sincos(t * p[0], &c);
+    bx += c * hx - s * hy;
+    by += s * hx + c * hy;
+  }
+  const size_t o = ((size_t)r * (size_t)n_frames + f) * 2;
+  rhs[o] = bx;
+  rhs[o + 1] = by;
+  guess[o] = u * start0[2 * r] + t * start1[2 * r];
+  guess[o + 1] = u * start0[2 * r + 1] + t * start1[2 * r + 1];
+}
+
+__kernel void arap_rhs_3d(__global const int* restrict corner_ptr, __global const int* restrict corner_face,
+                          __global const real* restrict corner_g, __global const real* restrict faces,
+                          __global const real* restrict ts, __global const real* restrict start0,
+                          __global const real* restrict start1, __global real* restrict rhs,
+                          __global real* restrict guess, const int n_rows, const int n_frames) {
+  const uint f = (uint)get_global_id(0);
+  const uint r = (uint)get_global_id(1);
+  if (f >= (uint)n_frames || r >= (uint)n_rows) return;
+  const real t = ts[f], u = (real)1 - t;
+  real3 b = (real3)(0, 0, 0);
+  const int end = corner_ptr[r + 1];
+  for (int k = corner_ptr[r]; k < end; ++k) {
+    __global const real* p = faces + (size_t)corner_face[k] * 10;
+    const real3 g = vload3(k, corner_g);
+    const real3 axis = (real3)(p[1], p[2], p[3]);
+    // S is symmetric: rows (S00 S01 S02), (S01 S11 S12), (S02 S12 S22).
+    const real3 sg = (real3)(p[4] * g.x + p[5] * g.y + p[6] * g.z, p[5] * g.x + p[7] * g.y + p[8] * g.z,
+                             p[6] * g.x + p[8] * g.y + p[9] * g.z);
+    const real3 h = u * g + t * sg;
+    // Rodrigues: h cos + (axis x h) sin + axis (axis . h)(1 - cos).
+    real c;
+    const real s = sincos(t * p[0], &c);
+    b += h * c + cross(axis, h) * s + axis * (dot(axis, h) * ((real)1 - c));
+  }
+  const size_t o = ((size_t)r * (size_t)n_frames + f) * 3;
+  vstore3(b, 0, rhs + o);
+  vstore3(u * vload3(r, start0) + t * vload3(r, start1), 0, guess + o);
+}

@@ -1,0 +1,138 @@
+// As-rigid-as-possible frames on the device (right-hand sides by kernels/arap_rhs.cl, batched PCG) against the
+// factor-once reference.
+#include "arap_test_shapes.hpp"
+#include "morphcl/arap.hpp"
+#include "morphcl/builtin_shapes.hpp"
+#include "test_util.hpp"
+
+using namespace morphcl;
+using namespace morphcl_test;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// A solve to a relative residual of 1e-5 (float) or 1e-10 (double) leaves positions within cond(K) times that,
+// and float right-hand sides carry rounding of the sum of corner terms that cancel; measured errors are below a
+// tenth of these on the shapes here.
+double solve_tolerance(Precision precision) { return precision == Precision::f64 ? 1e-9 : 5e-4; }
+
+std::vector<double> collect(const Backend& backend, const ArapPlan& plan, const std::vector<double>& ts,
+                            ArapSolveStats* stats = nullptr) {
+  std::vector<double> out;
+  int next = 0;
+  arap(
+      backend, plan, ts,
+      [&](const FrameBlock& b) {
+        CHECK(b.first_frame == next);
+        next += b.n_frames;
+        for (int f = 0; f < b.n_frames; ++f)
+          for (int i = 0; i < b.n_vertices; ++i)
+            for (int c = 0; c < b.dim; ++c) out.push_back(b.at(f, i, c));
+      },
+      stats);
+  CHECK(next == static_cast<int>(ts.size()));
+  return out;
+}
+
+double relative_difference(const std::vector<double>& a, const std::vector<double>& b) {
+  REQUIRE(a.size() == b.size());
+  double worst = 0, scale = 0;
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    worst = std::max(worst, std::abs(a[k] - b[k]));
+    scale = std::max(scale, std::abs(b[k]));
+  }
+  return scale > 0 ? worst / scale : worst;
+}
+
+std::vector<double> ts_of(int n) {
+  std::vector<double> ts;
+  for (int f = 0; f < n; ++f) ts.push_back(n > 1 ? static_cast<double>(f) / (n - 1) : 0.5);
+  return ts;
+}
+
+}  // namespace
+
+TEST_CASE("arap: device frames match the reference on random triangulations, 2-D and 3-D", "[kernel][arap]") {
+  const unsigned seed = test_seed(201);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  std::vector<std::pair<Shape, Shape>> cases;
+  {
+    Shape one;
+    one.V.resize(3, 3);
+    one.V << 0, 0, 0, 1, 0.2, 0, 0.3, 1, 0;
+    one.F.resize(1, 3);
+    one.F << 0, 1, 2;
+    cases.push_back({one, smoothly_deformed(rng, one)});
+  }
+  cases.push_back({arap_fan(), smoothly_deformed(rng, arap_fan())});  // 7 vertices
+  {
+    const Shape g = jittered_grid(rng, 2, 30);  // 93 vertices
+    cases.push_back({g, smoothly_deformed(rng, g)});
+  }
+  {
+    const Shape g = jittered_grid(rng, 60, 40);  // 2501 vertices
+    cases.push_back({g, smoothly_deformed(rng, g)});
+  }
+  const Shape sphere = icosphere(2);
+  cases.push_back({sphere, bumpy_copy(sphere, 2.8)});
+  cases.push_back({bending_strip(0, 40, 4), bending_strip(150 * kPi / 180, 40, 4)});
+  const Device& device = test_device();
+  for (const Precision precision : {Precision::f32, Precision::f64}) {
+    if (precision == Precision::f64 && !device.info().fp64) continue;
+    const Backend backend{device, precision};
+    for (const auto& [a, b] : cases) {
+      const ArapPlan plan = make_arap_plan(a, b);
+      for (int n_frames : {1, 3, 17}) {
+        const auto ts = ts_of(n_frames);
+        INFO(a.source << " (" << a.n_vertices() << " vertices), " << n_frames << " frames");
+        ArapSolveStats stats;
+        const auto frames = collect(backend, plan, ts, &stats);
+        const auto reference = arap_frames_reference(plan, ts);
+        const double difference = relative_difference(frames, reference);
+        INFO(a.source << " (" << a.n_vertices() << " vertices, dim " << plan.dim << "), " << n_frames << " frames, "
+                      << (precision == Precision::f64 ? "double" : "float") << ": " << stats.iterations
+                      << " iterations, difference " << difference);
+        CHECK(difference <= solve_tolerance(precision));
+        CHECK(stats.worst_residual <= (precision == Precision::f64 ? 1e-10 : 1e-5) * 1.0001);
+        CHECK(stats.columns == n_frames * plan.dim);
+      }
+    }
+  }
+}
+
+TEST_CASE("arap: device frames keep a rigid turn of 270 degrees rigid and land on the target", "[kernel][arap]") {
+  const unsigned seed = test_seed(202);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  const Shape a = jittered_grid(rng, 8, 5);
+  const Shape b = rotated_about_z(a, 270 * kPi / 180, Eigen::Vector3d(1, 2, 0));
+  ArapOptions options;
+  options.turns = 1;
+  options.anchor = Anchor::vertex;
+  options.anchor_vertex = 4;
+  const ArapPlan plan = make_arap_plan(a, b, options);
+  const Backend backend{test_device(), test_device().info().fp64 ? Precision::f64 : Precision::f32};
+  const auto ts = ts_of(17);
+  const auto frames = collect(backend, plan, ts);
+  CHECK(worst_edge_change(a, frames) <= 1e-5);
+  const Eigen::MatrixXd last = frame_matrix(frames, ts.size() - 1, a.n_vertices(), 3);
+  CHECK((last - b.V).cwiseAbs().maxCoeff() <= 1e-6);
+  // Half way the shape has turned by 135 degrees, not -45.
+  const Eigen::MatrixXd half = frame_matrix(frames, 8, a.n_vertices(), 3);
+  const int i = a.F(0, 0), j = a.F(0, 1);
+  const double h0 = std::atan2(a.V(j, 1) - a.V(i, 1), a.V(j, 0) - a.V(i, 0));
+  const double h = std::atan2(half(j, 1) - half(i, 1), half(j, 0) - half(i, 0));
+  CHECK(std::abs(std::remainder(h - h0 - 135 * kPi / 180, 2 * kPi)) <= 1e-5);
+}
+
+TEST_CASE("arap: a column that cannot converge names its frame", "[kernel][arap]") {
+  const Shape a = icosphere(1), b = bumpy_copy(a, 1.0);
+  const ArapPlan plan = make_arap_plan(a, b);
+  const Backend backend{test_device(), Precision::f32};
+  // No float solve reaches a relative residual of 1e-30: every column stagnates.
+  require_error([&] { arap(backend, plan, {0.25, 0.5}, [](const FrameBlock&) {}, nullptr, 1e-30); }, Exit::software,
+                {"ARAP solve of frame 1", "coordinate", "stopped"});
+  require_error([&] { arap(backend, plan, {}, [](const FrameBlock&) {}); }, Exit::usage, {"no frames"});
+}

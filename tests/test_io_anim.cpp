@@ -1,0 +1,690 @@
+// The animation formats (PC2, MDD, GLB, USDA) and NPY read back, byte layouts, independent readers (numpy,
+// tinygltf), frame selection and global frame numbers, normals in OBJ/PLY/GLB, and malformed files.
+#include <catch2/catch.hpp>
+
+// The library holds tinygltf's implementation, built with these options: the declarations must match them.
+#define TINYGLTF_NO_STB_IMAGE
+#define TINYGLTF_NO_STB_IMAGE_WRITE
+#define TINYGLTF_NO_EXTERNAL_IMAGE
+#include <tiny_gltf.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+#include "morphcl/io.hpp"
+#include "test_util.hpp"
+
+namespace fs = std::filesystem;
+using morphcl::Error;
+using morphcl::Exit;
+using morphcl::FrameFormat;
+using morphcl::Shape;
+using morphcl_test::require_error;
+using morphcl_test::test_seed;
+
+namespace {
+
+/// GLB stores frame k as frame 0 plus a float32 difference: reading it back adds two float32 values in double, so a
+/// frame comes back within one float32 rounding of |P_k - P_0| (relative to the frames' largest coordinate, 1.2e-7).
+constexpr double kGlbTolerance = 2.5e-7;
+
+class TempDir {
+ public:
+  TempDir() {
+    std::random_device random;
+    for (int attempt = 0; attempt < 100; ++attempt) {
+      const fs::path candidate = fs::temp_directory_path() / ("morphcl-test-anim-" + std::to_string(random()));
+      if (fs::create_directory(candidate)) {
+        path_ = candidate;
+        return;
+      }
+    }
+    FAIL("cannot create a temporary directory");
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path_, ec);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  std::string file(const std::string& name) const { return (path_ / name).string(); }
+  std::string write(const std::string& name, const std::string& bytes) const {
+    std::ofstream out(file(name), std::ios::binary | std::ios::trunc);
+    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    return file(name);
+  }
+  std::vector<std::string> list() const {
+    std::vector<std::string> names;
+    for (const auto& entry : fs::directory_iterator(path_)) names.push_back(entry.path().filename().string());
+    std::sort(names.begin(), names.end());
+    return names;
+  }
+
+ private:
+  fs::path path_;
+};
+
+std::string read_bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  REQUIRE(in.good());
+  std::ostringstream out;
+  out << in.rdbuf();
+  return out.str();
+}
+
+/// A random mesh: a jittered grid of about n vertices (the rest isolated), random heights; or a random polygon.
+Shape random_shape(std::mt19937& rng, int n_vertices, int dim) {
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  Shape s;
+  s.V.resize(n_vertices, dim);
+  for (int i = 0; i < n_vertices; ++i)
+    for (int c = 0; c < dim; ++c) s.V(i, c) = 10.0 * u(rng);
+  std::vector<int> corners;
+  if (dim == 3) {
+    const int side = static_cast<int>(std::sqrt(static_cast<double>(n_vertices)));
+    for (int r = 0; r + 1 < side; ++r)
+      for (int c = 0; c + 1 < side; ++c) {
+        const int a = r * side + c, b = a + 1, d = a + side, e = d + 1;
+        corners.insert(corners.end(), {a, b, e, a, e, d});
+      }
+  }
+  s.F.resize(static_cast<Eigen::Index>(corners.size() / 3), 3);
+  for (std::size_t k = 0; k < corners.size(); ++k)
+    s.F(static_cast<Eigen::Index>(k / 3), static_cast<Eigen::Index>(k % 3)) = corners[k];
+  s.source = dim == 3 ? "random.obj" : "random.xy";
+  return s;
+}
+
+template <typename T>
+std::vector<T> random_frames(std::mt19937& rng, const Shape& shape, int n_frames) {
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<T> values;
+  for (int f = 0; f < n_frames; ++f)
+    for (int i = 0; i < shape.n_vertices(); ++i)
+      for (int c = 0; c < shape.dim(); ++c) values.push_back(static_cast<T>(shape.V(i, c) + f * u(rng)));
+  return values;
+}
+
+template <typename T>
+morphcl::FrameBlock block_of(const std::vector<T>& values, const Shape& shape, int first, int count, int offset = 0,
+                             const std::vector<T>* normals = nullptr) {
+  morphcl::FrameBlock block;
+  block.first_frame = first;
+  block.n_frames = count;
+  block.n_vertices = shape.n_vertices();
+  block.dim = shape.dim();
+  const std::size_t at = static_cast<std::size_t>(offset) * shape.n_vertices() * shape.dim();
+  const std::size_t at_normals = static_cast<std::size_t>(offset) * shape.n_vertices() * 3;
+  if constexpr (std::is_same_v<T, float>) {
+    block.f32 = values.data() + at;
+    if (normals) block.normals_f32 = normals->data() + at_normals;
+  } else {
+    block.f64 = values.data() + at;
+    if (normals) block.normals_f64 = normals->data() + at_normals;
+  }
+  return block;
+}
+
+/// Writes the frames in blocks of `block_size` and returns the paths.
+template <typename T>
+std::vector<std::string> write_all(const morphcl::OutputSpec& spec, const Shape& shape, const std::vector<T>& values,
+                                   int n_frames, int block_size, const std::vector<T>* normals = nullptr) {
+  morphcl::FrameWriter writer(spec, shape, n_frames);
+  for (int first = 0; first < n_frames; first += block_size)
+    writer.write(block_of(values, shape, first, std::min(block_size, n_frames - first), first, normals));
+  return writer.finish();
+}
+
+/// The value of frame f, vertex i, coordinate c as the format stores it (float32 for every animation format).
+template <typename T>
+double stored(const std::vector<T>& values, const Shape& shape, int f, int i, int c) {
+  if (c >= shape.dim()) return 0.0;
+  const T v = values[(static_cast<std::size_t>(f) * shape.n_vertices() + i) * shape.dim() + c];
+  return static_cast<double>(static_cast<float>(v));
+}
+
+template <typename T>
+void check_read_back(const std::string& format, const Shape& shape, int n_frames, std::mt19937& rng) {
+  TempDir dir;
+  const std::vector<T> values = random_frames<T>(rng, shape, n_frames);
+  const std::string path = dir.file("anim." + format);
+  const morphcl::OutputSpec spec = morphcl::make_output_spec(path, "", "s", shape, n_frames);
+  REQUIRE(morphcl::is_single_file(spec.format));
+  REQUIRE(write_all(spec, shape, values, n_frames, 2) == std::vector<std::string>{path});
+  REQUIRE(dir.list() == std::vector<std::string>{"anim." + format});
+  const morphcl::FrameData back = morphcl::read_frames(path);
+  const int dim = format == "npy" ? shape.dim() : 3;
+  REQUIRE(back.n_frames == n_frames);
+  REQUIRE(back.n_vertices == shape.n_vertices());
+  REQUIRE(back.dim == dim);
+  REQUIRE(back.positions.size() == static_cast<std::size_t>(n_frames) * shape.n_vertices() * dim);
+  REQUIRE(back.times.size() == static_cast<std::size_t>(n_frames));
+  double scale = 0.0, worst = 0.0;
+  for (const T v : values) scale = std::max(scale, std::abs(static_cast<double>(v)));
+  for (int f = 0; f < n_frames; ++f)
+    for (int i = 0; i < shape.n_vertices(); ++i)
+      for (int c = 0; c < dim; ++c) {
+        const double expected =
+            format == "npy"
+                ? static_cast<double>(values[(static_cast<std::size_t>(f) * shape.n_vertices() + i) * shape.dim() + c])
+                : stored(values, shape, f, i, c);
+        const double got = back.positions[(static_cast<std::size_t>(f) * shape.n_vertices() + i) * dim + c];
+        if (format == "glb") {
+          worst = std::max(worst, std::abs(got - expected));
+        } else if (got != expected) {
+          FAIL_CHECK("frame " << f << " vertex " << i << " coordinate " << c << ": read " << got << ", wrote "
+                              << expected);
+          return;
+        }
+      }
+  CHECK(worst <= kGlbTolerance * scale);
+  for (int f = 0; f < n_frames; ++f) {
+    INFO("frame " << f);
+    if (format == "pc2") CHECK(back.times[static_cast<std::size_t>(f)] == f + 1);
+    if (format == "mdd" || format == "glb")
+      CHECK(back.times[static_cast<std::size_t>(f)] == Approx(f / 24.0).margin(1e-7));
+    if (format == "usda") CHECK(back.times[static_cast<std::size_t>(f)] == f + 1);
+  }
+  if (format == "glb" || (format == "usda" && !shape.is_polygon())) CHECK(back.faces == shape.F);
+}
+
+}  // namespace
+
+TEST_CASE("anim: every single-file format reads back the frames written, in float and double", "[io]") {
+  const unsigned seed = test_seed(101);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  for (const int n_vertices : {1, 7, 93}) {
+    for (const int n_frames : {1, 3, 17}) {
+      const Shape mesh = random_shape(rng, n_vertices, 3);
+      const Shape polygon = random_shape(rng, std::max(3, n_vertices), 2);
+      for (const char* format : {"pc2", "mdd", "glb", "usda", "npy"}) {
+        INFO("format " << format << ", " << n_vertices << " vertices, " << n_frames << " frames");
+        check_read_back<float>(format, mesh, n_frames, rng);
+        check_read_back<double>(format, mesh, n_frames, rng);
+        if (std::string(format) != "glb") {
+          check_read_back<float>(format, polygon, n_frames, rng);
+          check_read_back<double>(format, polygon, n_frames, rng);
+        }
+      }
+    }
+  }
+}
+
+TEST_CASE("anim: the formats follow the extension and --format, and GLB refuses polygons", "[io]") {
+  TempDir dir;
+  std::mt19937 rng(test_seed(102));
+  const Shape mesh = random_shape(rng, 9, 3);
+  const Shape polygon = random_shape(rng, 5, 2);
+  for (const char* ext : {"pc2", "mdd", "glb", "usda"}) {
+    INFO(ext);
+    const morphcl::OutputSpec by_name = morphcl::make_output_spec(dir.file(std::string("a.") + ext), "", "s", mesh, 3);
+    CHECK(morphcl::extension_of(by_name.format) == std::string(ext));
+    CHECK(morphcl::frame_path(by_name, 2) == dir.file(std::string("a.") + ext));
+    const morphcl::OutputSpec in_dir = morphcl::make_output_spec(dir.file("d"), ext, "s", mesh, 3);
+    CHECK(morphcl::frame_path(in_dir, 0) == (fs::path(dir.file("d")) / (std::string("s.") + ext)).string());
+    CHECK(morphcl::parse_frame_format(ext) == by_name.format);
+    require_error([&] { morphcl::make_output_spec(dir.file("f.%04d.") + ext, "", "s", mesh, 3); }, Exit::usage,
+                  {"single file"});
+  }
+  require_error([&] { morphcl::make_output_spec(dir.file("p.glb"), "", "s", polygon, 3); }, Exit::usage,
+                {"random.xy", "polygon", "glb"});
+  require_error([&] { morphcl::make_output_spec(dir.file("p.pc2"), "glb", "s", mesh, 3); }, Exit::usage,
+                {"pc2", "glb"});
+  CHECK(morphcl::make_output_spec(dir.file("p.PC2"), "", "s", polygon, 3).format == FrameFormat::pc2);
+}
+
+TEST_CASE("pc2: the header is Blender's and frame k starts at byte 32 + 12 V k", "[io]") {
+  TempDir dir;
+  std::mt19937 rng(test_seed(103));
+  for (const int n_vertices : {1, 7, 93}) {
+    const Shape mesh = random_shape(rng, n_vertices, 3);
+    constexpr int n_frames = 17;
+    const std::vector<double> values = random_frames<double>(rng, mesh, n_frames);
+    const std::string path = dir.file("p.pc2");
+    write_all(morphcl::make_output_spec(path, "", "s", mesh, n_frames), mesh, values, n_frames, 5);
+    const std::string bytes = read_bytes(path);
+    REQUIRE(bytes.size() == 32 + static_cast<std::size_t>(12) * n_vertices * n_frames);
+    CHECK(bytes.compare(0, 12, std::string("POINTCACHE2\0", 12)) == 0);
+    std::int32_t version = 0, points = 0, samples = 0;
+    float start = 0, rate = 0;
+    std::memcpy(&version, bytes.data() + 12, 4);
+    std::memcpy(&points, bytes.data() + 16, 4);
+    std::memcpy(&start, bytes.data() + 20, 4);
+    std::memcpy(&rate, bytes.data() + 24, 4);
+    std::memcpy(&samples, bytes.data() + 28, 4);
+    CHECK(version == 1);
+    CHECK(points == n_vertices);
+    CHECK(start == 1.0f);
+    CHECK(rate == 1.0f);
+    CHECK(samples == n_frames);
+    for (const int k : {0, 1, 8, 16}) {
+      for (int i = 0; i < n_vertices; ++i)
+        for (int c = 0; c < 3; ++c) {
+          float v = 0;
+          std::memcpy(&v, bytes.data() + 32 + 12 * (static_cast<std::size_t>(n_vertices) * k + i) + 4 * c, 4);
+          REQUIRE(v == static_cast<float>(stored(values, mesh, k, i, c)));
+        }
+    }
+  }
+}
+
+namespace {
+
+std::string python_with_numpy() {
+  std::vector<std::string> candidates;
+  if (const char* env = std::getenv("MORPHCL_PYTHON")) candidates.emplace_back(env);
+  candidates.emplace_back("python3");
+  for (const std::string& python : candidates)
+    if (std::system((python + " -c \"import numpy\" > /dev/null 2>&1").c_str()) == 0) return python;
+  return "";
+}
+
+/// Runs `script` (with the data file and a result file as arguments) and returns the numbers it printed.
+std::vector<double> numpy_numbers(const TempDir& dir, const std::string& python, const std::string& script,
+                                  const std::string& data) {
+  const std::string code = dir.write("read.py", script);
+  const std::string result = dir.file("result.txt");
+  REQUIRE(std::system((python + " " + code + " " + data + " " + result).c_str()) == 0);
+  std::istringstream in(read_bytes(result));
+  std::vector<double> numbers;
+  double x = 0;
+  while (in >> x) numbers.push_back(x);
+  return numbers;
+}
+
+}  // namespace
+
+TEST_CASE("pc2, mdd and npy: numpy reads the layouts independently", "[io]") {
+  const std::string python = python_with_numpy();
+  if (python.empty()) {
+    WARN("python3 with numpy not found (set MORPHCL_PYTHON to one): PC2/MDD/NPY are not checked with numpy");
+    return;
+  }
+  TempDir dir;
+  std::mt19937 rng(test_seed(104));
+  const Shape mesh = random_shape(rng, 93, 3);
+  constexpr int n_frames = 3;
+  const std::vector<float> values = random_frames<float>(rng, mesh, n_frames);
+  std::vector<double> expected;
+  for (const float v : values) expected.push_back(static_cast<double>(v));
+  const std::string pc2 = dir.file("a.pc2"), mdd = dir.file("a.mdd"), npy = dir.file("a.npy");
+  for (const std::string& path : {pc2, mdd, npy})
+    write_all(morphcl::make_output_spec(path, "", "s", mesh, n_frames), mesh, values, n_frames, 2);
+  const std::string print = "    for x in a.ravel(): out.write(repr(float(x)) + '\\n')\n";
+  const std::vector<double> from_pc2 =
+      numpy_numbers(dir, python,
+                    "import sys, numpy\n"
+                    "h = numpy.fromfile(sys.argv[1], dtype='<i4', count=8)\n"
+                    "assert open(sys.argv[1], 'rb').read(12) == b'POINTCACHE2\\0'\n"
+                    "points, samples = int(h[4]), int(h[7])\n"
+                    "a = numpy.fromfile(sys.argv[1], dtype='<f4', offset=32).reshape(samples, points, 3)\n"
+                    "with open(sys.argv[2], 'w') as out:\n" +
+                        print,
+                    pc2);
+  CHECK(from_pc2 == expected);
+  const std::vector<double> from_mdd =
+      numpy_numbers(dir, python,
+                    "import sys, numpy\n"
+                    "frames, points = (int(x) for x in numpy.fromfile(sys.argv[1], dtype='>i4', count=2))\n"
+                    "times = numpy.fromfile(sys.argv[1], dtype='>f4', count=frames, offset=8)\n"
+                    "assert abs(times[-1] - (frames - 1) / 24.0) < 1e-6\n"
+                    "a = numpy.fromfile(sys.argv[1], dtype='>f4', offset=8 + 4 * frames).reshape(frames, points, 3)\n"
+                    "with open(sys.argv[2], 'w') as out:\n" +
+                        print,
+                    mdd);
+  CHECK(from_mdd == expected);
+  const std::vector<double> from_npy =
+      numpy_numbers(dir, python,
+                    "import sys, numpy\na = numpy.load(sys.argv[1])\nassert a.shape == (3, 93, 3)\n"
+                    "with open(sys.argv[2], 'w') as out:\n" +
+                        print,
+                    npy);
+  CHECK(from_npy == expected);
+}
+
+namespace {
+
+/// The float values of accessor `index` of a tinygltf model, as the glTF spec lays them out.
+std::vector<float> accessor_floats(const tinygltf::Model& model, int index) {
+  const tinygltf::Accessor& a = model.accessors.at(static_cast<std::size_t>(index));
+  REQUIRE(a.componentType == TINYGLTF_COMPONENT_TYPE_FLOAT);
+  const tinygltf::BufferView& view = model.bufferViews.at(static_cast<std::size_t>(a.bufferView));
+  const int components = a.type == TINYGLTF_TYPE_VEC3 ? 3 : 1;
+  const std::size_t stride = view.byteStride ? view.byteStride : 4u * components;
+  const auto& data = model.buffers.at(static_cast<std::size_t>(view.buffer)).data;
+  std::vector<float> values;
+  for (std::size_t k = 0; k < a.count; ++k)
+    for (int c = 0; c < components; ++c) {
+      float v;
+      const std::size_t at = view.byteOffset + a.byteOffset + k * stride + 4u * c;
+      REQUIRE(at + 4 <= data.size());
+      std::memcpy(&v, data.data() + at, 4);
+      values.push_back(v);
+    }
+  return values;
+}
+
+/// POSITION accessors need min and max, and they must be the bounds of the data.
+void check_bounds(const tinygltf::Model& model, int index) {
+  INFO("accessor " << index);
+  const tinygltf::Accessor& a = model.accessors.at(static_cast<std::size_t>(index));
+  REQUIRE(a.minValues.size() == 3);
+  REQUIRE(a.maxValues.size() == 3);
+  const std::vector<float> values = accessor_floats(model, index);
+  for (int c = 0; c < 3; ++c) {
+    float lo = values[static_cast<std::size_t>(c)], hi = lo;
+    for (std::size_t k = static_cast<std::size_t>(c); k < values.size(); k += 3) {
+      lo = std::min(lo, values[k]);
+      hi = std::max(hi, values[k]);
+    }
+    CHECK(a.minValues[static_cast<std::size_t>(c)] == static_cast<double>(lo));
+    CHECK(a.maxValues[static_cast<std::size_t>(c)] == static_cast<double>(hi));
+  }
+}
+
+}  // namespace
+
+TEST_CASE("glb: tinygltf reads a mesh, morph targets with min/max, and a one-hot LINEAR weight animation", "[io]") {
+  TempDir dir;
+  const unsigned seed = test_seed(105);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  const Shape mesh = random_shape(rng, 93, 3);
+  constexpr int n_frames = 17;
+  const std::vector<float> values = random_frames<float>(rng, mesh, n_frames);
+  std::vector<float> normals;
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (std::size_t k = 0; k < values.size(); k += 3) {
+    double n[3] = {u(rng), u(rng), u(rng) + 2.0};
+    const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    for (const double c : n) normals.push_back(static_cast<float>(c / len));
+  }
+  const std::string path = dir.file("a.glb");
+  morphcl::OutputSpec spec = morphcl::make_output_spec(path, "", "s", mesh, n_frames);
+  spec.normals = true;
+  spec.fps = 30.0;
+  write_all(spec, mesh, values, n_frames, 4, &normals);
+
+  tinygltf::Model model;
+  tinygltf::TinyGLTF loader;
+  std::string err, warn;
+  REQUIRE(loader.LoadBinaryFromFile(&model, &err, &warn, path));
+  INFO(err << warn);
+  REQUIRE(model.meshes.size() == 1);
+  REQUIRE(model.meshes[0].primitives.size() == 1);
+  const tinygltf::Primitive& p = model.meshes[0].primitives[0];
+  CHECK(p.mode == TINYGLTF_MODE_TRIANGLES);
+  REQUIRE(p.attributes.count("POSITION") == 1);
+  REQUIRE(p.attributes.count("NORMAL") == 1);
+  check_bounds(model, p.attributes.at("POSITION"));
+  REQUIRE(p.targets.size() == static_cast<std::size_t>(n_frames));
+  for (const auto& target : p.targets) {
+    REQUIRE(target.count("POSITION") == 1);
+    REQUIRE(target.count("NORMAL") == 1);
+    check_bounds(model, target.at("POSITION"));
+  }
+  // The indices are the faces.
+  const tinygltf::Accessor& indices = model.accessors.at(static_cast<std::size_t>(p.indices));
+  REQUIRE(indices.count == static_cast<std::size_t>(mesh.n_faces()) * 3);
+  // The animation: keyframe k at k / fps turns target k fully on.
+  REQUIRE(model.animations.size() == 1);
+  const tinygltf::Animation& animation = model.animations[0];
+  REQUIRE(animation.channels.size() == 1);
+  CHECK(animation.channels[0].target_path == "weights");
+  CHECK(animation.channels[0].target_node == 0);
+  const tinygltf::AnimationSampler& sampler =
+      animation.samplers.at(static_cast<std::size_t>(animation.channels[0].sampler));
+  CHECK(sampler.interpolation == "LINEAR");
+  const std::vector<float> times = accessor_floats(model, sampler.input);
+  REQUIRE(times.size() == static_cast<std::size_t>(n_frames));
+  const tinygltf::Accessor& input = model.accessors.at(static_cast<std::size_t>(sampler.input));
+  REQUIRE(input.minValues.size() == 1);
+  CHECK(input.minValues[0] == 0.0);
+  CHECK(input.maxValues[0] == Approx((n_frames - 1) / 30.0));
+  for (int k = 0; k < n_frames; ++k) CHECK(times[static_cast<std::size_t>(k)] == Approx(k / 30.0));
+  const std::vector<float> weights = accessor_floats(model, sampler.output);
+  REQUIRE(weights.size() == static_cast<std::size_t>(n_frames) * n_frames);
+  for (int k = 0; k < n_frames; ++k)
+    for (int j = 0; j < n_frames; ++j)
+      CHECK(weights[static_cast<std::size_t>(k * n_frames + j)] == (j == k ? 1.0f : 0.0f));
+
+  // Our reader gives back the positions and normals.
+  const morphcl::FrameData back = morphcl::read_glb(path);
+  REQUIRE(back.normals.size() == normals.size());
+  double worst = 0;
+  for (std::size_t k = 0; k < normals.size(); ++k)
+    worst = std::max(worst, std::abs(back.normals[k] - static_cast<double>(normals[k])));
+  CHECK(worst <= kGlbTolerance * 2.0);
+}
+
+TEST_CASE("frames: the selection grammar, and errors that name the item", "[io]") {
+  using morphcl::parse_frame_selection;
+  CHECK(parse_frame_selection("", 4) == std::vector<int>{0, 1, 2, 3});
+  CHECK(parse_frame_selection("3", 4) == std::vector<int>{2});
+  CHECK(parse_frame_selection("1-3", 10) == std::vector<int>{0, 1, 2});
+  CHECK(parse_frame_selection("1-10:3", 10) == std::vector<int>{0, 3, 6, 9});
+  CHECK(parse_frame_selection("2-9:4, 1 ,5-6", 10) == std::vector<int>{0, 1, 4, 5});
+  CHECK(parse_frame_selection("7,1-3,2", 10) == std::vector<int>{0, 1, 2, 6});
+  CHECK(parse_frame_selection("1-100,120-200:2", 200).size() == 141);
+  CHECK(parse_frame_selection("5-5:1000", 10) == std::vector<int>{4});
+  const std::vector<std::pair<std::string, std::string>> bad = {{"0", "outside the frames 1-10"},
+                                                                {"11", "outside the frames 1-10"},
+                                                                {"5-3", "ends before it starts"},
+                                                                {"1-11", "outside"},
+                                                                {"x", "whole number"},
+                                                                {"1-", "whole number"},
+                                                                {"-3", "whole number"},
+                                                                {"1-5:0", "step"},
+                                                                {"1-5:", "step"},
+                                                                {"3:2", "a step needs a range"},
+                                                                {"2.5", "whole number"},
+                                                                {"1-2-3", "whole number"}};
+  for (const auto& [item, why] : bad) {
+    INFO(item);
+    require_error([&] { parse_frame_selection("1," + item, 10); }, Exit::usage, {"'" + item + "'", why});
+  }
+  require_error([&] { parse_frame_selection("1,,2", 10); }, Exit::usage, {"empty item"});
+  require_error([&] { parse_frame_selection("1,", 10); }, Exit::usage, {"empty item"});
+}
+
+TEST_CASE("frames: sequence files are named by their global frame, single files record it", "[io]") {
+  TempDir dir;
+  std::mt19937 rng(test_seed(106));
+  const Shape mesh = random_shape(rng, 7, 3);
+  const std::vector<int> selection = {2, 5, 9};
+  const std::vector<double> values = random_frames<double>(rng, mesh, 3);
+  morphcl::OutputSpec spec = morphcl::make_output_spec(dir.file("seq"), "obj", "frame", mesh, 10);
+  spec.frames = selection;
+  const auto paths = write_all(spec, mesh, values, 3, 2);
+  const fs::path seq = dir.file("seq");
+  CHECK(paths == std::vector<std::string>{(seq / "frame.0003.obj").string(), (seq / "frame.0006.obj").string(),
+                                          (seq / "frame.0010.obj").string()});
+  // Frame 2 of the selection is global frame 9: the file holds the third block of values.
+  const Shape third = morphcl::read_shape(paths[2]);
+  CHECK(third.V(0, 0) == values[2 * 7 * 3]);
+
+  // A complete file is never rewritten: frames_not_written skips it.
+  CHECK(morphcl::frames_not_written(spec, {0, 2, 3, 5, 9}) == std::vector<int>{0, 3});
+
+  morphcl::OutputSpec pc2 = morphcl::make_output_spec(dir.file("a.pc2"), "", "s", mesh, 10);
+  pc2.frames = {2, 4, 6};
+  write_all(pc2, mesh, values, 3, 3);
+  const morphcl::FrameData back = morphcl::read_pc2(dir.file("a.pc2"));
+  CHECK(back.times == std::vector<double>{3, 5, 7});  // start = frame number 3, sample rate 2
+  CHECK(morphcl::frames_not_written(pc2, {1, 2}).empty());
+
+  morphcl::OutputSpec mdd = morphcl::make_output_spec(dir.file("a.mdd"), "", "s", mesh, 10);
+  mdd.frames = selection;
+  mdd.fps = 10.0;
+  write_all(mdd, mesh, values, 3, 1);
+  const morphcl::FrameData times = morphcl::read_mdd(dir.file("a.mdd"));
+  REQUIRE(times.times.size() == 3);
+  CHECK(times.times[1] == Approx(0.5));
+  CHECK(times.times[2] == Approx(0.9));
+
+  morphcl::OutputSpec usda = morphcl::make_output_spec(dir.file("a.usda"), "", "s", mesh, 10);
+  usda.frames = selection;
+  write_all(usda, mesh, values, 3, 2);
+  const std::string text = read_bytes(dir.file("a.usda"));
+  CHECK(text.find("startTimeCode = 3\n") != std::string::npos);
+  CHECK(text.find("endTimeCode = 10\n") != std::string::npos);
+  CHECK(morphcl::read_usda(dir.file("a.usda")).times == std::vector<double>{3, 6, 10});
+
+  morphcl::OutputSpec wrong = spec;
+  wrong.frames = {3, 2, 5};
+  require_error([&] { morphcl::FrameWriter(wrong, mesh, 3); }, Exit::software, {"increase"});
+  wrong.frames = {1, 2};
+  require_error([&] { morphcl::FrameWriter(wrong, mesh, 3); }, Exit::software, {"2 frames"});
+}
+
+TEST_CASE("normals: OBJ writes vn and f a//a, PLY nx ny nz, and formats without normals refuse them", "[io]") {
+  TempDir dir;
+  std::mt19937 rng(test_seed(107));
+  const Shape mesh = random_shape(rng, 16, 3);
+  const std::vector<float> values = random_frames<float>(rng, mesh, 2);
+  std::vector<float> normals;
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  for (std::size_t k = 0; k < values.size(); ++k) normals.push_back(u(rng));
+  for (const char* format : {"obj", "ply"}) {
+    INFO(format);
+    morphcl::OutputSpec spec = morphcl::make_output_spec(dir.file(format), format, "f", mesh, 2);
+    spec.normals = true;
+    const auto paths = write_all(spec, mesh, values, 2, 1, &normals);
+    REQUIRE(paths.size() == 2);
+    for (int f = 0; f < 2; ++f) {
+      const Shape back = morphcl::read_shape(paths[static_cast<std::size_t>(f)]);
+      REQUIRE(back.F == mesh.F);
+      for (int i = 0; i < mesh.n_vertices(); ++i)
+        for (int c = 0; c < 3; ++c) REQUIRE(static_cast<float>(back.V(i, c)) == values[(f * 16 + i) * 3 + c]);
+      const std::string bytes = read_bytes(paths[static_cast<std::size_t>(f)]);
+      std::vector<float> written;
+      if (std::string(format) == "obj") {
+        std::istringstream lines(bytes);
+        std::string line;
+        int faces = 0;
+        while (std::getline(lines, line)) {
+          if (line.rfind("vn ", 0) == 0) {
+            std::istringstream in(line.substr(3));
+            float x = 0;
+            while (in >> x) written.push_back(x);
+          }
+          if (line.rfind("f ", 0) == 0) {
+            ++faces;
+            std::istringstream in(line.substr(2));
+            std::string corner;
+            while (in >> corner) {
+              const std::size_t slashes = corner.find("//");
+              REQUIRE(slashes != std::string::npos);
+              CHECK(corner.substr(0, slashes) == corner.substr(slashes + 2));
+            }
+          }
+        }
+        CHECK(faces == mesh.n_faces());
+      } else {
+        REQUIRE(bytes.find("property float nx\nproperty float ny\nproperty float nz\n") != std::string::npos);
+        const std::size_t data = bytes.find("end_header\n") + 11;
+        for (int i = 0; i < mesh.n_vertices(); ++i)
+          for (int c = 0; c < 3; ++c) {
+            float v;
+            std::memcpy(&v, bytes.data() + data + 24 * static_cast<std::size_t>(i) + 12 + 4 * c, 4);
+            written.push_back(v);
+          }
+      }
+      REQUIRE(written.size() == 16 * 3);
+      for (std::size_t k = 0; k < written.size(); ++k) REQUIRE(written[k] == normals[f * 48 + k]);
+    }
+  }
+  for (const char* format : {"off", "npy", "pc2", "mdd", "usda"}) {
+    morphcl::OutputSpec spec = morphcl::make_output_spec(dir.file(std::string("n.") + format), "", "f", mesh, 2);
+    spec.normals = true;
+    require_error([&] { morphcl::FrameWriter(spec, mesh, 2); }, Exit::usage, {format, "no normals"});
+  }
+  morphcl::OutputSpec spec = morphcl::make_output_spec(dir.file("m.obj"), "", "f", mesh, 2);
+  spec.normals = true;
+  morphcl::FrameWriter writer(spec, mesh, 2);
+  require_error([&] { writer.write(block_of(values, mesh, 0, 1)); }, Exit::software, {"normals"});
+}
+
+TEST_CASE("anim readers: truncated and malformed files name the byte or line and what was expected", "[io]") {
+  TempDir dir;
+  std::mt19937 rng(test_seed(108));
+  const Shape mesh = random_shape(rng, 4, 3);
+  const std::vector<float> values = random_frames<float>(rng, mesh, 3);
+  for (const char* format : {"pc2", "mdd", "npy"}) {
+    INFO(format);
+    const std::string path = dir.file(std::string("whole.") + format);
+    write_all(morphcl::make_output_spec(path, "", "s", mesh, 3), mesh, values, 3, 3);
+    const std::string bytes = read_bytes(path);
+    // Every strict prefix is an error that names a byte.
+    for (std::size_t n = 0; n < bytes.size(); ++n) {
+      const std::string cut = dir.write(std::string("cut.") + format, bytes.substr(0, n));
+      INFO("cut to " << n << " bytes");
+      require_error([&] { morphcl::read_frames(cut); }, Exit::data, {cut, "byte", "expected"});
+    }
+    const std::string longer = dir.write(std::string("long.") + format, bytes + "xxxx");
+    require_error([&] { morphcl::read_frames(longer); }, Exit::data, {longer, "byte"});
+  }
+  {
+    std::string bytes = read_bytes(dir.file("whole.pc2"));
+    bytes[12] = 2;
+    require_error([&] { morphcl::read_pc2(dir.write("v.pc2", bytes)); }, Exit::data, {"byte 12", "version 2"});
+    bytes = read_bytes(dir.file("whole.pc2"));
+    bytes[3] = 'X';
+    require_error([&] { morphcl::read_pc2(dir.write("s.pc2", bytes)); }, Exit::data, {"byte 0", "POINTCACHE2"});
+    bytes = read_bytes(dir.file("whole.pc2"));
+    const float nan = std::nanf("");
+    std::memcpy(&bytes[32 + 12 + 4], &nan, 4);
+    require_error([&] { morphcl::read_pc2(dir.write("n.pc2", bytes)); }, Exit::data, {"byte 48", "not a finite"});
+    bytes = read_bytes(dir.file("whole.pc2"));
+    const std::int32_t negative = -1;
+    std::memcpy(&bytes[16], &negative, 4);
+    require_error([&] { morphcl::read_pc2(dir.write("c.pc2", bytes)); }, Exit::data, {"byte 16", "point count"});
+  }
+  const std::string usda = dir.file("whole.usda");
+  write_all(morphcl::make_output_spec(usda, "", "s", mesh, 3), mesh, values, 3, 3);
+  const std::string text = read_bytes(usda);
+  const auto mutate = [&](const std::string& from, const std::string& to) {
+    std::string changed = text;
+    const std::size_t at = changed.find(from);
+    REQUIRE(at != std::string::npos);
+    changed.replace(at, from.size(), to);
+    return dir.write("bad.usda", changed);
+  };
+  const auto line_of = [&](const std::string& what) {
+    return ":" + std::to_string(1 + std::count(text.begin(), text.begin() + static_cast<long>(text.find(what)), '\n')) +
+           ":";
+  };
+  require_error([&] { morphcl::read_usda(mutate("#usda 1.0", "#usda 2.0")); }, Exit::data, {":1:", "#usda 1.0"});
+  require_error([&] { morphcl::read_usda(mutate("timeSamples = {", "timeSamples = [")); }, Exit::data,
+                {line_of("timeSamples = {"), "expected '{'"});
+  require_error([&] { morphcl::read_usda(mutate("), (", "), ")); }, Exit::data, {line_of("), ("), "expected '('"});
+  require_error([&] { morphcl::read_usda(mutate("2: [(", "2: [(1, 2, 3), (")); }, Exit::data,
+                {line_of("2: [("), "5 points, expected 4"});
+  require_error([&] { morphcl::read_usda(mutate("faceVertexCounts = [3", "faceVertexCounts = [4")); }, Exit::data,
+                {"adds up to"});
+  require_error([&] { morphcl::read_usda(mutate("2: [(", "2: [(x")); }, Exit::data, {line_of("2: [("), "'x"});
+  require_error([&] { morphcl::read_usda(dir.write("cut.usda", text.substr(0, text.size() / 2))); }, Exit::data,
+                {"cut.usda:", "expected"});
+  require_error([&] { morphcl::read_usda(dir.file("missing.usda")); }, Exit::no_input, {"missing.usda"});
+
+  const std::string glb = dir.file("whole.glb");
+  write_all(morphcl::make_output_spec(glb, "", "s", mesh, 3), mesh, values, 3, 3);
+  const std::string glb_bytes = read_bytes(glb);
+  for (const std::size_t n :
+       {std::size_t{0}, std::size_t{11}, std::size_t{20}, glb_bytes.size() / 2, glb_bytes.size() - 4}) {
+    INFO("GLB cut to " << n);
+    require_error([&] { morphcl::read_glb(dir.write("cut.glb", glb_bytes.substr(0, n))); }, Exit::data, {"cut.glb"});
+  }
+  require_error([&] { morphcl::read_frames(dir.write("x.stl", "solid")); }, Exit::usage, {"x.stl", ".pc2"});
+}
