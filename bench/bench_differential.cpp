@@ -90,6 +90,13 @@ void set_counters(benchmark::State& state, const Workload& w, double rhs_per_ite
   state.counters["error_over_diagonal"] = Counter(error);
 }
 
+// `count` columns spread evenly over the run's 3 * kFrames (the early frames barely move: easy for any solver).
+std::vector<int> sample_columns(int count) {
+  std::vector<int> columns;
+  for (int k = 0; k < count; ++k) columns.push_back((k * 3 * kFrames) / count + k % 3);
+  return columns;
+}
+
 const char* kWarmNames[] = {"zero", "linear", "neighbours", "bisection"};
 
 void BM_differential_device(benchmark::State& state) {
@@ -161,9 +168,7 @@ void BM_differential_eigen_cg(benchmark::State& state) {
   cg.setTolerance(kTolerance);
   int iterations = 0;
   for (auto _ : state) {
-    for (int j = 0; j < columns; ++j) {
-      // Spread over the run: every 16th column.
-      const int col = (16 * j) % (3 * kFrames);
+    for (const int col : sample_columns(columns)) {
       Eigen::VectorXd x = cg.solveWithGuess(w.B.col(col), w.X0.col(col));
       iterations = std::max(iterations, static_cast<int>(cg.iterations()));
       benchmark::DoNotOptimize(x.data());
@@ -176,15 +181,16 @@ void BM_differential_eigen_cg(benchmark::State& state) {
 
 void BM_differential_viennacl_cg(benchmark::State& state) {
   const Workload& w = workload(static_cast<int>(state.range(0)));
-  const int columns = 6;
+  const int columns = 12;
   morphcl::bench::ViennaclRun run;
   for (auto _ : state) {
-    run = morphcl::bench::viennacl_cg(w.plan.K, w.B, w.X0, columns, kTolerance);
+    run = morphcl::bench::viennacl_cg(w.plan.K, w.B, w.X0, sample_columns(columns), kTolerance);
     state.SetIterationTime(run.seconds_per_rhs * columns);
   }
   state.SetLabel("float, Jacobi, one column at a time, linear warm start, default OpenCL device");
   set_counters(state, w, columns, 0);
   state.counters["pcg_iterations"] = run.iterations;
+  state.counters["true_relative_residual"] = run.worst_true_residual;
 }
 
 // A separable mask (a cap of the sphere): one solve of 3 columns, then every frame by the blend kernel; against

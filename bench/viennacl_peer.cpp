@@ -17,7 +17,7 @@
 namespace morphcl::bench {
 
 ViennaclRun viennacl_cg(const Eigen::SparseMatrix<double, Eigen::RowMajor>& K, const Eigen::MatrixXd& B,
-                        const Eigen::MatrixXd& X0, int columns, double tolerance) {
+                        const Eigen::MatrixXd& X0, const std::vector<int>& columns, double tolerance) {
   const auto n = static_cast<std::size_t>(K.rows());
   std::vector<std::map<unsigned int, float>> rows(n);
   for (Eigen::Index i = 0; i < K.outerSize(); ++i)
@@ -28,7 +28,7 @@ ViennaclRun viennacl_cg(const Eigen::SparseMatrix<double, Eigen::RowMajor>& K, c
   viennacl::linalg::jacobi_precond<viennacl::compressed_matrix<float>> jacobi(A, viennacl::linalg::jacobi_tag());
   ViennaclRun run;
   double seconds = 0;
-  for (int j = 0; j < columns; ++j) {
+  for (const int j : columns) {
     std::vector<float> b(n), x0(n);
     for (std::size_t i = 0; i < n; ++i) {
       b[i] = static_cast<float>(B(static_cast<Eigen::Index>(i), j));
@@ -49,10 +49,15 @@ ViennaclRun viennacl_cg(const Eigen::SparseMatrix<double, Eigen::RowMajor>& K, c
     vx += d;
     viennacl::backend::finish();
     seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    std::vector<float> x(n);
+    viennacl::copy(vx, x);
+    Eigen::VectorXd xd(static_cast<Eigen::Index>(n));
+    for (std::size_t i = 0; i < n; ++i) xd(static_cast<Eigen::Index>(i)) = x[i];
+    run.worst_true_residual = std::max(run.worst_true_residual, (B.col(j) - K * xd).norm() / b_norm);
     run.iterations = std::max(run.iterations, static_cast<int>(tag.iters()));
     run.worst_error = std::max(run.worst_error, tag.error());
   }
-  run.seconds_per_rhs = seconds / std::max(1, columns);
+  run.seconds_per_rhs = seconds / static_cast<double>(std::max<std::size_t>(1, columns.size()));
   return run;
 }
 

@@ -1,5 +1,6 @@
 // Differential frames on a device: every frame's Poisson system in one block for the batched PCG.
 #include <morphcl/batched_pcg.hpp>
+#include <morphcl/reorder.hpp>
 
 #include <algorithm>
 #include <functional>
@@ -53,6 +54,76 @@ int differential_block_frames(const Device& device, Precision precision, const D
   return static_cast<int>(std::clamp<std::size_t>(std::min(by_total, by_buffer), 1, 1 << 20));
 }
 
+namespace {
+
+using HostBlock = OpenclPcgBackend::HostBlock;
+
+// The device's numbering of the free vertices: row r of the solved system is free vertex order[r] (reverse
+// Cuthill–McKee, so that a row's neighbours are nearby rows and the product reads them from cache: 2.4x per
+// product at 163k vertices on PoCL), and the pieces of the Dirichlet right-hand side in that numbering.
+struct Renumbered {
+  std::vector<int> vertex;  // #free: the mesh vertex of row r
+  Eigen::SparseMatrix<double, Eigen::RowMajor> K, K_fa;
+};
+
+Renumbered renumber(const DifferentialPlan& plan) {
+  Renumbered r;
+  const std::vector<int> order = reverse_cuthill_mckee(plan.K);
+  Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> to_new(plan.n_free());
+  for (int k = 0; k < plan.n_free(); ++k) to_new.indices()(order[static_cast<std::size_t>(k)]) = k;
+  r.K = plan.K.twistedBy(to_new);
+  if (plan.solve == Solve::dirichlet) r.K_fa = to_new * plan.K_fa;
+  for (const int k : order) r.vertex.push_back(plan.free[static_cast<std::size_t>(k)]);
+  return r;
+}
+
+// Column k * dim + c of a pass holds coordinate c of frame which[k]. Fills row r of B (the right-hand sides) and
+// of L (the frames' linear blends at the free vertices), in the renumbered rows, straight from the state: the
+// same sums as differential_rhs and linear_warm_start, without a #V by dim temporary per frame.
+void fill_rows(const DifferentialPlan& plan, const Renumbered& rn, const Eigen::MatrixXd& state,
+               const std::vector<int>& which, HostBlock& B, HostBlock& L) {
+  const int dim = plan.dim, n_free = plan.n_free();
+  const auto m = static_cast<Eigen::Index>(which.size()) * dim;
+  B.resize(n_free, m);
+  L.resize(n_free, m);
+  if (plan.solve == Solve::least_squares) {
+    // Every vertex is free and the right-hand side is L^T delta + w^2 P^T a: the plan's own functions.
+    for (std::size_t k = 0; k < which.size(); ++k) {
+      const Eigen::MatrixXd rhs = differential_rhs(plan, state, which[k]);
+      const Eigen::MatrixXd lin = linear_warm_start(plan, state, which[k]);
+      for (int r = 0; r < n_free; ++r)
+        for (int c = 0; c < dim; ++c) {
+          const int k_free = rn.vertex[static_cast<std::size_t>(r)];  // free == every vertex, in order
+          B(r, static_cast<Eigen::Index>(k) * dim + c) = rhs(k_free, c);
+          L(r, static_cast<Eigen::Index>(k) * dim + c) = lin(k_free, c);
+        }
+    }
+    return;
+  }
+  for (int r = 0; r < n_free; ++r) {
+    const int i = rn.vertex[static_cast<std::size_t>(r)];
+    const double d = plan.degree(i);
+    for (std::size_t k = 0; k < which.size(); ++k) {
+      const double t = state(which[k], i);
+      for (int c = 0; c < dim; ++c) {
+        const auto col = static_cast<Eigen::Index>(k) * dim + c;
+        B(r, col) = d * (plan.delta0(i, c) + (plan.delta1(i, c) - plan.delta0(i, c)) * t);
+        L(r, col) = (1 - t) * plan.V0(i, c) + t * plan.V1(i, c);
+      }
+    }
+    for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(rn.K_fa, r); it; ++it) {
+      const int a = plan.anchors[static_cast<std::size_t>(it.col())];
+      for (std::size_t k = 0; k < which.size(); ++k) {
+        const double t = state(which[k], a);
+        for (int c = 0; c < dim; ++c)
+          B(r, static_cast<Eigen::Index>(k) * dim + c) -= it.value() * ((1 - t) * plan.V0(a, c) + t * plan.V1(a, c));
+      }
+    }
+  }
+}
+
+}  // namespace
+
 void differential_frames_device(const Device& device, Precision precision, const DifferentialPlan& plan,
                                 const Eigen::MatrixXd& state, double tolerance, const FrameSink& sink,
                                 DifferentialSolveStats* stats, WarmStart warm_start, int max_block_frames) {
@@ -65,24 +136,35 @@ void differential_frames_device(const Device& device, Precision precision, const
   const int block = max_block_frames > 0 ? max_block_frames : differential_block_frames(device, precision, plan);
   std::optional<OpenclPcgBackend> backend;
   OpenclPcgBackend::Matrix K;
+  Renumbered rn;
   if (n_free > 0) {
+    rn = renumber(plan);
     backend.emplace(device, precision);
-    K = backend->upload_matrix(plan.K);
+    K = backend->upload_matrix(rn.K);
   }
-  using HostBlock = OpenclPcgBackend::HostBlock;
   std::vector<double> out;
   for (int first = 0; first < n_frames; first += block) {
     const int count = std::min(block, n_frames - first);
-    std::vector<HostBlock> solved(static_cast<std::size_t>(count));
-    // Column k * dim + c of a pass holds coordinate c of its k-th frame: one product reads K once for every frame.
-    const auto pass = [&](const std::vector<int>& which, const std::function<Eigen::MatrixXd(int)>& start,
-                          int& iterations) {
+    // Per frame of the block, once solved: the free vertices (renumbered rows, dim columns) and their linear blend.
+    std::vector<HostBlock> solved(static_cast<std::size_t>(count)), linear(static_cast<std::size_t>(count));
+    // Solves frames `which`; a frame starts from zero, its linear blend, or its linear blend plus the weighted
+    // departures of solved frames from theirs (`from`: per frame, the (frame, weight) pairs).
+    using Sources = std::vector<std::pair<int, double>>;
+    const auto pass = [&](const std::vector<int>& which, const std::function<Sources(int)>& from, int& iterations) {
       if (which.empty() || n_free == 0) return;
-      const auto m = static_cast<Eigen::Index>(which.size()) * dim;
-      HostBlock B(n_free, m), X0(n_free, m);
+      HostBlock B, X0;
+      fill_rows(plan, rn, state, which, B, X0);
       for (std::size_t k = 0; k < which.size(); ++k) {
-        B.middleCols(static_cast<Eigen::Index>(k) * dim, dim) = differential_rhs(plan, state, which[k]);
-        X0.middleCols(static_cast<Eigen::Index>(k) * dim, dim) = start(which[k]);
+        const auto cols = static_cast<Eigen::Index>(k) * dim;
+        linear[static_cast<std::size_t>(which[k] - first)] = X0.middleCols(cols, dim);
+        if (warm_start == WarmStart::zero) {
+          X0.middleCols(cols, dim).setZero();
+          continue;
+        }
+        for (const auto& [g, w] : from ? from(which[k]) : Sources{}) {
+          const auto at = static_cast<std::size_t>(g - first);
+          X0.middleCols(cols, dim) += w * (solved[at] - linear[at]);
+        }
       }
       int pass_iterations = 0;
       const HostBlock X = solve_block(*backend, K, plan, which, B, X0, tolerance, st, pass_iterations);
@@ -90,22 +172,16 @@ void differential_frames_device(const Device& device, Precision precision, const
       for (std::size_t k = 0; k < which.size(); ++k)
         solved[static_cast<std::size_t>(which[k] - first)] = X.middleCols(static_cast<Eigen::Index>(k) * dim, dim);
     };
-    const auto linear = [&](int f) -> Eigen::MatrixXd { return linear_warm_start(plan, state, f); };
-    const auto zero = [&](int) -> Eigen::MatrixXd { return Eigen::MatrixXd::Zero(n_free, dim); };
     std::vector<int> all;
     for (int f = first; f < first + count; ++f) all.push_back(f);
     if (warm_start == WarmStart::neighbours && count >= 3) {
       // Every other frame (and the block's last) first; each frame between two solved ones starts from its
       // linear blend plus the mean of its neighbours' departures from theirs.
       std::vector<int> even, odd;
-      for (int f = first; f < first + count; ++f) ((f - first) % 2 == 0 || f == first + count - 1 ? even : odd).push_back(f);
-      pass(even, linear, st.iterations);
-      pass(odd, [&](int f) -> Eigen::MatrixXd {
-        const auto departure = [&](int g) -> Eigen::MatrixXd {
-          return solved[static_cast<std::size_t>(g - first)] - linear(g);
-        };
-        return linear(f) + 0.5 * (departure(f - 1) + departure(f + 1));
-      }, st.second_pass_iterations);
+      for (int f = first; f < first + count; ++f)
+        ((f - first) % 2 == 0 || f == first + count - 1 ? even : odd).push_back(f);
+      pass(even, nullptr, st.iterations);
+      pass(odd, [](int f) { return Sources{{f - 1, 0.5}, {f + 1, 0.5}}; }, st.second_pass_iterations);
     } else if (warm_start == WarmStart::bisection && count >= 3) {
       // Frames every `stride` apart (and the block's last) first, from their linear blends; then, halving the
       // stride, each new frame from its linear blend plus its solved neighbours' departures, weighted by distance.
@@ -115,17 +191,14 @@ void differential_frames_device(const Device& device, Precision precision, const
       std::vector<int> coarse;
       for (int k = 0; k < count; k += stride) coarse.push_back(first + k);
       if (coarse.back() != first + count - 1) coarse.push_back(first + count - 1);
-      pass(coarse, linear, st.iterations);
+      pass(coarse, nullptr, st.iterations);
       for (const int f : coarse) done[static_cast<std::size_t>(f - first)] = 1;
-      const auto from_neighbours = [&](int f) -> Eigen::MatrixXd {
+      const auto from_neighbours = [&](int f) {
         int below = f - first, above = f - first;
         while (!done[static_cast<std::size_t>(below)]) --below;
         while (!done[static_cast<std::size_t>(above)]) ++above;
         const double w = static_cast<double>(f - first - below) / (above - below);
-        const auto departure = [&](int k) -> Eigen::MatrixXd {
-          return solved[static_cast<std::size_t>(k)] - linear(first + k);
-        };
-        return linear(f) + (1 - w) * departure(below) + w * departure(above);
+        return Sources{{first + below, 1 - w}, {first + above, w}};
       };
       for (stride /= 2; stride >= 1; stride /= 2) {
         std::vector<int> level;
@@ -135,14 +208,20 @@ void differential_frames_device(const Device& device, Precision precision, const
         for (const int f : level) done[static_cast<std::size_t>(f - first)] = 1;
       }
     } else {
-      pass(all, warm_start == WarmStart::zero ? std::function<Eigen::MatrixXd(int)>(zero) : linear, st.iterations);
+      pass(all, nullptr, st.iterations);
     }
+    // The frames: anchors on their linear paths (Dirichlet), free vertices from the solve.
     out.assign(per_frame * static_cast<std::size_t>(count), 0.0);
     for (int k = 0; k < count; ++k) {
-      const Eigen::MatrixXd frame = assemble_frame(
-          plan, n_free > 0 ? Eigen::MatrixXd(solved[static_cast<std::size_t>(k)]) : Eigen::MatrixXd(0, dim), state, first + k);
-      for (int i = 0; i < plan.n_vertices; ++i)
-        for (int c = 0; c < dim; ++c) out[per_frame * k + static_cast<std::size_t>(i) * dim + c] = frame(i, c);
+      double* frame = out.data() + per_frame * static_cast<std::size_t>(k);
+      for (const int a : plan.solve == Solve::dirichlet ? plan.anchors : std::vector<int>{}) {
+        const double t = state(first + k, a);
+        for (int c = 0; c < dim; ++c)
+          frame[static_cast<std::size_t>(a) * dim + c] = (1 - t) * plan.V0(a, c) + t * plan.V1(a, c);
+      }
+      const HostBlock& X = solved[static_cast<std::size_t>(k)];
+      for (int r = 0; r < n_free; ++r)
+        for (int c = 0; c < dim; ++c) frame[static_cast<std::size_t>(rn.vertex[static_cast<std::size_t>(r)]) * dim + c] = X(r, c);
     }
     FrameBlock b;
     b.first_frame = first;

@@ -390,6 +390,11 @@ void OpenclPcgBackend::precondition_xpay(const Vector& dinv, const Block& R, con
 }
 
 void OpenclPcgBackend::spmm(const Matrix& A, const Block& X, Block& Y, const Mask& active) {
+  if (layout_ == Layout::rows) {
+    Columns ignored;
+    spmm_dots(A, X, Y, ignored, active);
+    return;
+  }
   check_same_shape(X, Y, "spmm");
   const int n = checked_int(X.rows, "rows"), m = checked_int(X.cols, "columns");
   checked_int(X.rows * X.cols, "entries");

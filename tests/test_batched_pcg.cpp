@@ -1,5 +1,6 @@
 // The batched Jacobi PCG on its Eigen reference backend: manufactured solutions whose residuals the tests recompute,
 // per-column independence, warm starts, breakdowns, the preconditioner's effect, and shape errors.
+#include <Eigen/Cholesky>
 #include <Eigen/SparseCore>
 #include <algorithm>
 #include <cmath>
@@ -11,6 +12,7 @@
 #include "morphcl/batched_pcg.hpp"
 #include "morphcl/eigen_backend.hpp"
 #include "morphcl/ldlt_solve.hpp"
+#include "morphcl/reorder.hpp"
 #include "test_spd.hpp"
 #include "test_util.hpp"
 
@@ -475,4 +477,40 @@ TEST_CASE("batched_pcg: n = 100003, m = 3 from zero and from 1% off", "[solver][
   CHECK(warm.iterations < cold.iterations);
   CHECK(worst_of(true_residuals(A, B, X)).value <= 10 * options.tolerance);
   CHECK(worst_of(true_residuals(A, B, X_warm)).value <= 10 * options.tolerance);
+}
+
+TEST_CASE("reorder: reverse Cuthill-McKee is a permutation that narrows a shuffled grid and keeps the solution",
+          "[solver][reorder]") {
+  const unsigned seed = test_seed(71);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  for (int n : {1, 7, 93, 10000}) {
+    const auto A = grid_laplacian(rng, n);
+    // Shuffle the unknowns: a random numbering has a bandwidth of about n.
+    std::vector<int> shuffle(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) shuffle[static_cast<std::size_t>(i)] = i;
+    std::shuffle(shuffle.begin(), shuffle.end(), rng);
+    Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> scramble(n);
+    for (int i = 0; i < n; ++i) scramble.indices()(i) = shuffle[static_cast<std::size_t>(i)];
+    Eigen::SparseMatrix<double, Eigen::RowMajor> S;
+    S = A.twistedBy(scramble);
+    const std::vector<int> order = reverse_cuthill_mckee(S);
+    std::vector<int> sorted = order;
+    std::sort(sorted.begin(), sorted.end());
+    for (int i = 0; i < n; ++i) REQUIRE(sorted[static_cast<std::size_t>(i)] == i);
+    Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> to_new(n);
+    for (int k = 0; k < n; ++k) to_new.indices()(order[static_cast<std::size_t>(k)]) = k;
+    Eigen::SparseMatrix<double, Eigen::RowMajor> R;
+    R = S.twistedBy(to_new);
+    INFO("n " << n << ": bandwidth " << bandwidth(S) << " shuffled, " << bandwidth(R) << " renumbered");
+    // A grid (with a few random long edges, see test_spd.hpp) renumbered is far narrower than shuffled.
+    if (n >= 10000) CHECK(4 * bandwidth(R) <= bandwidth(S));
+    // The renumbered system has the renumbered solution (dense solves: small sizes only).
+    if (n <= 93) {
+      const Eigen::VectorXd b = random_matrix(rng, n, 1, -1, 1);
+      const Eigen::VectorXd x = Eigen::MatrixXd(S).ldlt().solve(b);
+      const Eigen::VectorXd y = Eigen::MatrixXd(R).ldlt().solve(to_new * b);
+      CHECK((y - to_new * x).norm() <= 1e-10 * std::max(1.0, x.norm()));
+    }
+  }
 }

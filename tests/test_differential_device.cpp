@@ -151,3 +151,23 @@ TEST_CASE("differential: streamed blocks of any size give the same frames as one
     CHECK(max_relative_difference(frames, reference) <= 1e-3);
   }
 }
+
+TEST_CASE("differential: the least-squares form on the device matches its reference", "[kernel][differential]") {
+  const Shape a = icosphere(2), b = bumpy_copy(a, 0.5);
+  Eigen::VectorXd onset(a.n_vertices());
+  for (int i = 0; i < a.n_vertices(); ++i) onset(i) = 0.5 * (a.V(i, 0) + 1) * 0.7;
+  for (int n_frames : {1, 3, 17}) {
+    const Eigen::MatrixXd state = onset_state(onset, 0.3, n_frames);
+    DifferentialOptions options;
+    options.solve = Solve::least_squares;
+    const DifferentialPlan plan = make_differential_plan(a, b, state, options);
+    const Precision precision = test_device().info().fp64 ? Precision::f64 : Precision::f32;
+    DifferentialSolveStats stats;
+    const auto frames = differential_frames_device(test_device(), precision, plan, state,
+                                                   precision == Precision::f64 ? 1e-10 : 1e-5, &stats);
+    const double difference = max_relative_difference(frames, differential_frames_reference(plan, state));
+    INFO("F " << n_frames << ", iterations " << stats.iterations << ", difference " << difference);
+    // L^T L squares the condition number: float positions carry more of the residual than the Dirichlet form's.
+    CHECK(difference <= (precision == Precision::f64 ? 1e-5 : 1e-2));
+  }
+}
