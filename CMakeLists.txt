@@ -79,6 +79,7 @@ add_library(morphcl STATIC
   host/intrinsic_plan.cpp
   host/io_anim.cpp
   host/io_gltf.cpp
+  host/io_async.cpp
   host/io_read.cpp
   host/io_write.cpp
   host/normals.cpp

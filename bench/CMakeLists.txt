@@ -38,6 +38,12 @@ add_executable(morphcl_bench_write bench_write.cpp)
 target_compile_options(morphcl_bench_write PRIVATE ${MORPHCL_WARNINGS})
 target_link_libraries(morphcl_bench_write PRIVATE morphcl benchmark::benchmark)
 
+# Frames to disk end to end (blend, affine -> PC2, NPY, PLY), serial and with the writer on its own thread, against
+# the kernel alone and a plain fwrite of the same bytes.
+add_executable(morphcl_bench_stream bench_stream.cpp)
+target_compile_options(morphcl_bench_stream PRIVATE ${MORPHCL_WARNINGS})
+target_link_libraries(morphcl_bench_stream PRIVATE morphcl benchmark::benchmark Threads::Threads)
+
 # As-rigid-as-possible frames: the device (right-hand-side kernel + batched PCG) against the factor-once LDLT
 # reference and per-frame refactoring.
 add_executable(morphcl_bench_arap bench_arap.cpp)

@@ -121,8 +121,7 @@ void BM_arap_device(benchmark::State& state) {
   }
   const double diagonal = (w.a.V.colwise().maxCoeff() - w.a.V.colwise().minCoeff()).norm();
   state.counters["error_over_diagonal"] = worst / diagonal;
-  state.counters["stagnated_columns"] = stats.stagnated_columns;
-  state.counters["backward_error"] = stats.worst_backward_error;
+  state.counters["refinements"] = stats.refinements;
   state.counters["worst_residual"] = stats.worst_residual;
   state.SetLabel(precision == morphcl::Precision::f64 ? "double, residual 1e-10" : "float, residual 1e-5");
   set_counters(state, w);

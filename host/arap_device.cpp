@@ -1,10 +1,11 @@
 // As-rigid-as-possible frames on a device: kernels/arap_rhs.cl assembles every frame's right-hand side and warm
 // start, the batched PCG solves all frames' columns at once; or the factor-once reference.
-#include <morphcl/batched_pcg.hpp>
-
+#include <Eigen/SparseCholesky>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <morphcl/batched_pcg.hpp>
+#include <morphcl/reorder.hpp>
 #include <string>
 #include <vector>
 
@@ -16,27 +17,12 @@ namespace morphcl {
 namespace {
 
 // In float, K applied to positions of size |x| rounds each row by about eps |K| |x|, while b's rows at interior
-// vertices are only O(h^2): on fine meshes the relative residual |b - K x| / |b| stalls above 1e-5 (a 224 by 224
-// grid at 4.5e-4), even with x as accurate as float can hold it. A float column that stagnates is therefore judged
-// by its normwise backward error |b - K x| / (|K|_inf |x| + |b|), recomputed in double on the host.
-double backward_errors(const ArapPlan& plan, const OpenclPcgBackend::HostBlock& B, const OpenclPcgBackend::HostBlock& X,
-                       std::vector<double>& out) {
-  double k_norm = 0;
-  for (int r = 0; r < plan.K.outerSize(); ++r) {
-    double row = 0;
-    for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(plan.K, r); it; ++it) row += std::abs(it.value());
-    k_norm = std::max(k_norm, row);
-  }
-  const OpenclPcgBackend::HostBlock R = B - plan.K * X;
-  out.resize(static_cast<std::size_t>(B.cols()));
-  double worst = 0;
-  for (Eigen::Index j = 0; j < B.cols(); ++j) {
-    const double denominator = k_norm * X.col(j).norm() + B.col(j).norm();
-    out[static_cast<std::size_t>(j)] = denominator > 0 ? R.col(j).norm() / denominator : 0.0;
-    worst = std::max(worst, out[static_cast<std::size_t>(j)]);
-  }
-  return worst;
-}
+// vertices are only O(h^2): on fine meshes float CG stalls above a relative residual of 1e-5 (a 224 by 224 grid near
+// 4.5e-4), and its iterate may drift off again. So a float solve is refined in double on the host: the true residual
+// R = B - K X is formed in double, K D = R is solved on the device in float to kInnerTolerance, X += D; each pass
+// gains about three digits because D is small, until every column's true relative residual is within tolerance.
+constexpr int kRefinements = 4;
+constexpr double kInnerTolerance = 1e-3;
 
 double seconds_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -68,7 +54,8 @@ class RealUploader {
   }
   cl::Buffer ints(const std::vector<int>& values) const {
     return with_cl_errors("uploading the ARAP inputs to " + device_.info().name, [&] {
-      cl::Buffer buffer(device_.impl().context, CL_MEM_READ_ONLY, std::max<std::size_t>(1, values.size()) * sizeof(int));
+      cl::Buffer buffer(device_.impl().context, CL_MEM_READ_ONLY,
+                        std::max<std::size_t>(1, values.size()) * sizeof(int));
       if (!values.empty())
         device_.impl().queue.enqueueWriteBuffer(buffer, CL_TRUE, 0, values.size() * sizeof(int), values.data());
       return buffer;
@@ -101,14 +88,44 @@ class RealUploader {
   Precision precision_;
 };
 
-RhsInputs upload_inputs(const RealUploader& up, const ArapPlan& plan) {
+using HostBlock = OpenclPcgBackend::HostBlock;
+
+// The device's numbering of the free vertices: row r of the solved system is free vertex free[order[r]] (reverse
+// Cuthill–McKee, so that a row's neighbours are nearby rows and the product reads them from cache), and K in it.
+struct Renumbered {
+  std::vector<int> order;  // #free: the plan's free index (row of plan.K) of device row r
+  Eigen::SparseMatrix<double, Eigen::RowMajor> K;
+};
+
+Renumbered renumber(const ArapPlan& plan) {
+  Renumbered r;
+  r.order = reverse_cuthill_mckee(plan.K);
+  Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> to_new(plan.n_free());
+  for (int k = 0; k < plan.n_free(); ++k) to_new.indices()(r.order[static_cast<std::size_t>(k)]) = k;
+  r.K = plan.K.twistedBy(to_new);
+  return r;
+}
+
+// The kernel's inputs with its rows in the device numbering: the corner CSR and the linear blend's end points are
+// laid out by device row, so the kernel writes renumbered rows as it is.
+RhsInputs upload_inputs(const RealUploader& up, const ArapPlan& plan, const Renumbered& rn) {
   const int dim = plan.dim;
   RhsInputs in;
-  in.corner_ptr = up.ints(plan.corner_ptr);
-  in.corner_face = up.ints(plan.corner_face);
-  std::vector<double> g(plan.corner_face.size() * static_cast<std::size_t>(dim));
-  for (std::size_t k = 0; k < plan.corner_face.size(); ++k)
-    for (int d = 0; d < dim; ++d) g[k * dim + d] = plan.G(plan.corner_face[k], plan.corner_local[k] * dim + d);
+  std::vector<int> corner_ptr{0}, corner_face;
+  std::vector<double> g;
+  corner_face.reserve(plan.corner_face.size());
+  g.reserve(plan.corner_face.size() * static_cast<std::size_t>(dim));
+  for (const int o : rn.order) {
+    for (int k = plan.corner_ptr[static_cast<std::size_t>(o)]; k < plan.corner_ptr[static_cast<std::size_t>(o) + 1];
+         ++k) {
+      const int face = plan.corner_face[static_cast<std::size_t>(k)];
+      corner_face.push_back(face);
+      for (int d = 0; d < dim; ++d) g.push_back(plan.G(face, plan.corner_local[static_cast<std::size_t>(k)] * dim + d));
+    }
+    corner_ptr.push_back(static_cast<int>(corner_face.size()));
+  }
+  in.corner_ptr = up.ints(corner_ptr);
+  in.corner_face = up.ints(corner_face);
   in.corner_g = up.reals(g);
   const int stride = dim == 2 ? 4 : 10;
   std::vector<double> faces(static_cast<std::size_t>(plan.n_faces()) * stride);
@@ -124,7 +141,8 @@ RhsInputs upload_inputs(const RealUploader& up, const ArapPlan& plan) {
   // The linear blend relative to the component's pin, which the solve holds at 0.
   std::vector<double> s0(static_cast<std::size_t>(plan.n_free()) * dim), s1(s0.size());
   for (int r = 0; r < plan.n_free(); ++r) {
-    const int i = plan.free[static_cast<std::size_t>(r)], p = plan.pins[static_cast<std::size_t>(plan.component(i))];
+    const int i = plan.free[static_cast<std::size_t>(rn.order[static_cast<std::size_t>(r)])];
+    const int p = plan.pins[static_cast<std::size_t>(plan.component(i))];
     for (int d = 0; d < dim; ++d) {
       s0[static_cast<std::size_t>(r) * dim + d] = plan.V0(i, d) - plan.V0(p, d);
       s1[static_cast<std::size_t>(r) * dim + d] = plan.V1(i, d) - plan.V1(p, d);
@@ -135,14 +153,17 @@ RhsInputs upload_inputs(const RealUploader& up, const ArapPlan& plan) {
   return in;
 }
 
-// Frames [first, first + count) placed from the block's solution (#free by count * dim) and handed to sink.
-void deliver(const ArapPlan& plan, const OpenclPcgBackend::HostBlock& X, const std::vector<double>& ts, int first,
+// Frames [first, first + count) placed from the block's solution (#free by count * dim, device rows) and handed
+// to sink.
+void deliver(const ArapPlan& plan, const Renumbered& rn, const HostBlock& X, const std::vector<double>& ts, int first,
              int count, const FrameSink& sink) {
   const std::size_t per_frame = static_cast<std::size_t>(plan.n_vertices) * static_cast<std::size_t>(plan.output_dim);
   std::vector<double> values(per_frame * static_cast<std::size_t>(count));
   Eigen::MatrixXd free_positions(plan.n_free(), plan.dim);
   for (int f = 0; f < count; ++f) {
-    if (plan.n_free() > 0) free_positions = X.middleCols(static_cast<Eigen::Index>(f) * plan.dim, plan.dim);
+    for (int r = 0; r < plan.n_free(); ++r)
+      for (int d = 0; d < plan.dim; ++d)
+        free_positions(rn.order[static_cast<std::size_t>(r)], d) = X(r, static_cast<Eigen::Index>(f) * plan.dim + d);
     const Eigen::MatrixXd frame = arap_place(plan, free_positions, ts[static_cast<std::size_t>(first + f)]);
     double* out = values.data() + per_frame * static_cast<std::size_t>(f);
     for (int i = 0; i < plan.n_vertices; ++i)
@@ -160,7 +181,7 @@ void deliver(const ArapPlan& plan, const OpenclPcgBackend::HostBlock& X, const s
 }  // namespace
 
 void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double>& ts, const FrameSink& sink,
-          ArapSolveStats* stats, double tolerance) {
+          ArapSolveStats* stats, double tolerance, ArapWarmStart warm_start) {
   if (ts.empty()) throw Error(Exit::usage, "no frames to compute");
   for (double t : ts)
     if (!std::isfinite(t)) throw Error(Exit::data, "a transition parameter is not finite");
@@ -169,10 +190,29 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
   ArapSolveStats& st = stats ? *stats : local;
   st = ArapSolveStats{};
   if (backend.is_reference()) {
+    // As arap_frames_reference, with K factored once for the whole run rather than once per block.
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt;
+    if (plan.n_free() > 0) {
+      ldlt.compute(Eigen::SparseMatrix<double>(plan.K));
+      if (ldlt.info() != Eigen::Success)
+        throw Error(Exit::software,
+                    "the factorisation of the ARAP system (" + std::to_string(plan.n_free()) + " unknowns) failed");
+    }
+    const std::size_t per_frame = static_cast<std::size_t>(plan.n_vertices) * plan.output_dim;
     reference_blocks(
         n_frames, plan.n_vertices, plan.output_dim,
         [&](int first, int count) {
-          return arap_frames_reference(plan, std::vector<double>(ts.begin() + first, ts.begin() + first + count));
+          std::vector<double> values(per_frame * static_cast<std::size_t>(count));
+          Eigen::MatrixXd x(plan.n_free(), plan.dim);
+          for (int f = 0; f < count; ++f) {
+            const double t = ts[static_cast<std::size_t>(first + f)];
+            if (plan.n_free() > 0) x = ldlt.solve(arap_rhs(plan, t));
+            const Eigen::MatrixXd frame = arap_place(plan, x, t);
+            for (int i = 0; i < plan.n_vertices; ++i)
+              for (int c = 0; c < plan.output_dim; ++c)
+                values[per_frame * f + static_cast<std::size_t>(i) * plan.output_dim + c] = frame(i, c);
+          }
+          return values;
         },
         sink);
     return;
@@ -181,34 +221,107 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
   device.require(backend.precision);
   const int dim = plan.dim, n_free = plan.n_free();
   if (n_free == 0) {
-    for (int first = 0; first < n_frames; ++first) deliver(plan, OpenclPcgBackend::HostBlock(0, dim), ts, first, 1, sink);
+    for (int first = 0; first < n_frames; ++first) deliver(plan, Renumbered{}, HostBlock(0, dim), ts, first, 1, sink);
     return;
   }
   const double tol = tolerance > 0 ? tolerance : (backend.precision == Precision::f64 ? 1e-10 : 1e-5);
-  const bool accepts_stagnation = backend.precision == Precision::f32 && tolerance <= 0;
+  const bool refine = backend.precision == Precision::f32 && tolerance <= 0;
   const RealUploader up(device, backend.precision);
   // Frames per solve: a block of #free by frames * dim stays within kMaxBlockBytes (the solver keeps six).
   const std::size_t frame_bytes = static_cast<std::size_t>(n_free) * dim * up.real_size();
-  const int block_frames =
-      std::min(n_frames, static_cast<int>(std::max<std::size_t>(1, kMaxBlockBytes / std::max<std::size_t>(1, frame_bytes))));
+  const int block_frames = std::min(
+      n_frames, static_cast<int>(std::max<std::size_t>(1, kMaxBlockBytes / std::max<std::size_t>(1, frame_bytes))));
 
-  const RhsInputs in = upload_inputs(up, plan);
+  const Renumbered rn = renumber(plan);
+  const RhsInputs in = upload_inputs(up, plan, rn);
   cl::Kernel kernel = with_cl_errors("preparing the ARAP right-hand sides on " + device.info().name, [&] {
-    return cl::Kernel(device.impl().program("arap_rhs.cl", backend.precision), dim == 2 ? "arap_rhs_2d" : "arap_rhs_3d");
+    return cl::Kernel(device.impl().program("arap_rhs.cl", backend.precision),
+                      dim == 2 ? "arap_rhs_2d" : "arap_rhs_3d");
   });
   const std::size_t block_values = static_cast<std::size_t>(n_free) * block_frames * dim;
   cl::Buffer rhs = up.scratch(block_values), guess = up.scratch(block_values);
 
   OpenclPcgBackend solver(device, backend.precision);
-  const auto K = solver.upload_matrix(plan.K);
+  const auto K = solver.upload_matrix(rn.K);
   PcgOptions options;
   options.tolerance = tol;
-  options.max_iterations = std::max(1000, 4 * n_free);
+  // Jacobi CG on this Laplacian takes about 6 sqrt(#free) iterations (1 406 at 50 625 vertices); the cap leaves room
+  // for meshes worse than that without letting a column that cannot converge run on for 4 #free iterations.
+  options.max_iterations = std::max(2000, static_cast<int>(30 * std::sqrt(static_cast<double>(n_free))));
   // One pinned vertex per component leaves K with cond ~ #V log #V, and CG's residual norm then plateaus for
   // hundreds of iterations while the error still falls (a 224 by 224 grid: no 1% gain in 100 iterations at 4.5e-4,
   // in double as in float): a stagnation test would stop it there. Double runs to the tolerance; float, whose
-  // residual has a floor (see backward_errors), stops at a long window and is judged by its backward error.
-  options.stagnation_window = backend.precision == Precision::f64 ? 0 : 400;
+  // residual has a floor (see kRefinements), stops after a window without gain and is refined.
+  options.stagnation_window = refine ? 600 : 0;
+  PcgOptions inner_options = options;
+  inner_options.tolerance = kInnerTolerance;
+
+  const auto status_text = [](const PcgColumnResult& c) {
+    return std::string(to_string(c.status)) + (c.reason.empty() ? "" : " (" + c.reason + ")") + " after " +
+           std::to_string(c.iterations) + " iterations at a relative residual of " +
+           pcg_ops::number(c.relative_residual);
+  };
+  // Solves the frames `which` (run indices; column k * dim + c of B and X0 is coordinate c of frame which[k]) from
+  // X0, refined in float; returns the solution in the same layout and adds the passes' iterations to `iterations`.
+  const auto solve = [&](const std::vector<int>& which, const HostBlock& B, const HostBlock& X0, int& iterations) {
+    const Eigen::Index m = B.cols();
+    const auto fail = [&](Eigen::Index j, const std::string& what) {
+      const int frame = which[static_cast<std::size_t>(j / dim)];
+      throw Error(Exit::software, "the ARAP solve of frame " + std::to_string(frame + 1) + " (t = " +
+                                      pcg_ops::number(ts[static_cast<std::size_t>(frame)]) + "), coordinate " +
+                                      std::string(1, "xyz"[j % dim]) + " stopped: " + what);
+    };
+    const auto b = solver.upload_block(B);
+    auto x = solver.upload_block(X0);
+    const PcgResult result = batched_pcg(solver, K, b, x, options);
+    HostBlock X = solver.download_block(x);
+    iterations += result.iterations;
+    st.products += result.spmm_count;
+    if (!refine) {
+      for (std::size_t j = 0; j < result.columns.size(); ++j) {
+        const auto& c = result.columns[j];
+        if (c.status != PcgStatus::converged && c.status != PcgStatus::zero_rhs)
+          fail(static_cast<Eigen::Index>(j), status_text(c));
+        st.worst_residual = std::max(st.worst_residual, c.relative_residual);
+      }
+      return X;
+    }
+    const Eigen::VectorXd b_norm = B.colwise().norm().transpose();
+    std::vector<double> relative(static_cast<std::size_t>(m), 0.0);
+    for (int pass = 0;; ++pass) {
+      HostBlock R = B - rn.K * X;
+      bool done = true;
+      for (Eigen::Index j = 0; j < m; ++j) {
+        relative[static_cast<std::size_t>(j)] = b_norm(j) > 0 ? R.col(j).norm() / b_norm(j) : 0.0;
+        if (relative[static_cast<std::size_t>(j)] <= tol)
+          R.col(j).setZero();  // converged: the inner solve skips it as a zero right-hand side
+        else
+          done = false;
+      }
+      if (done || pass == kRefinements) break;
+      const auto d = solver.upload_block(R);
+      auto dx = solver.upload_block(HostBlock::Zero(n_free, m));
+      const PcgResult inner = batched_pcg(solver, K, d, dx, inner_options);
+      for (std::size_t j = 0; j < inner.columns.size(); ++j)
+        if (inner.columns[j].status == PcgStatus::breakdown)
+          fail(static_cast<Eigen::Index>(j),
+               "breakdown in refinement pass " + std::to_string(pass + 1) + ": " + status_text(inner.columns[j]));
+      X += solver.download_block(dx);
+      iterations += inner.iterations;
+      st.products += inner.spmm_count;
+      ++st.refinements;
+    }
+    for (std::size_t j = 0; j < relative.size(); ++j) {
+      if (relative[j] > tol)
+        fail(static_cast<Eigen::Index>(j), "the true relative residual is " + pcg_ops::number(relative[j]) +
+                                               " after " + std::to_string(kRefinements) +
+                                               " refinement passes in float; try --precision double or "
+                                               "--device reference");
+      st.worst_residual = std::max(st.worst_residual, relative[j]);
+    }
+    return X;
+  };
+
   for (int first = 0; first < n_frames; first += block_frames) {
     const int count = std::min(block_frames, n_frames - first);
     const Eigen::Index m = static_cast<Eigen::Index>(count) * dim;
@@ -217,58 +330,61 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
     cl::Event event;
     with_cl_errors("assembling the ARAP right-hand sides on " + device.info().name, [&] {
       int arg = 0;
-      for (const cl::Buffer* b : std::initializer_list<const cl::Buffer*>{&in.corner_ptr, &in.corner_face, &in.corner_g, &in.faces, &t_values, &in.start0,
-                                  &in.start1, &rhs, &guess})
-        kernel.setArg(arg++, *b);
+      const std::initializer_list<const cl::Buffer*> buffers{
+          &in.corner_ptr, &in.corner_face, &in.corner_g, &in.faces, &t_values, &in.start0, &in.start1, &rhs, &guess};
+      for (const cl::Buffer* b : buffers) kernel.setArg(arg++, *b);
       kernel.setArg(arg++, n_free);
       kernel.setArg(arg++, count);
-      device.impl().queue.enqueueNDRangeKernel(kernel, cl::NullRange,
-                                               cl::NDRange(static_cast<std::size_t>(count), static_cast<std::size_t>(n_free)),
-                                               cl::NullRange, nullptr, &event);
+      device.impl().queue.enqueueNDRangeKernel(
+          kernel, cl::NullRange, cl::NDRange(static_cast<std::size_t>(count), static_cast<std::size_t>(n_free)),
+          cl::NullRange, nullptr, &event);
       event.wait();
     });
     st.rhs_seconds += event_seconds(event);
 
     // The blocks go to the solver through the host: OpenclPcgBackend takes host blocks only.
     const auto solve_start = std::chrono::steady_clock::now();
-    const OpenclPcgBackend::HostBlock B = up.read_block(rhs, n_free, m);
-    const auto b = solver.upload_block(B);
-    auto x = solver.upload_block(up.read_block(guess, n_free, m));
-    const PcgResult result = batched_pcg(solver, K, b, x, options);
-    const OpenclPcgBackend::HostBlock X = solver.download_block(x);
-    std::vector<double> backward;
-    bool judged = false;
-    for (std::size_t j = 0; j < result.columns.size(); ++j) {
-      const auto& c = result.columns[j];
-      if (c.status == PcgStatus::stagnated && accepts_stagnation) {
-        if (!judged) st.worst_backward_error = std::max(st.worst_backward_error, backward_errors(plan, B, X, backward));
-        judged = true;
-        if (backward[j] <= tol) {
-          ++st.stagnated_columns;
-          continue;
-        }
+    const HostBlock B = up.read_block(rhs, n_free, m);
+    const HostBlock L = up.read_block(guess, n_free, m);  // the linear blends
+    HostBlock X(n_free, m);
+    // Solves the block's frames `which` (run indices) from their linear blends plus, for a frame f of `between`,
+    // the mean of frames f - 1's and f + 1's departures from theirs (both solved already).
+    const auto pass = [&](const std::vector<int>& which, bool between, int& iterations) {
+      if (which.empty()) return;
+      HostBlock Bp(n_free, static_cast<Eigen::Index>(which.size()) * dim), X0(Bp.rows(), Bp.cols());
+      for (std::size_t k = 0; k < which.size(); ++k) {
+        const Eigen::Index to = static_cast<Eigen::Index>(k) * dim, at = static_cast<Eigen::Index>(which[k] - first) * dim;
+        Bp.middleCols(to, dim) = B.middleCols(at, dim);
+        X0.middleCols(to, dim) = L.middleCols(at, dim);
+        if (between)
+          X0.middleCols(to, dim) += 0.5 * (X.middleCols(at - dim, dim) - L.middleCols(at - dim, dim) +
+                                           X.middleCols(at + dim, dim) - L.middleCols(at + dim, dim));
       }
-      if (c.status != PcgStatus::converged && c.status != PcgStatus::zero_rhs)
-        throw Error(Exit::software, "the ARAP solve of frame " + std::to_string(first + static_cast<int>(j) / dim + 1) +
-                                        " (t = " + pcg_ops::number(t[j / dim]) + "), coordinate " +
-                                        std::string(1, "xyz"[j % dim]) + " stopped: " + to_string(c.status) +
-                                        (c.reason.empty() ? "" : " (" + c.reason + ")") + " after " +
-                                        std::to_string(c.iterations) + " iterations at a relative residual of " +
-                                        pcg_ops::number(c.relative_residual) +
-                                        (judged ? ", backward error " + pcg_ops::number(backward[j]) : std::string()) +
-                                        (backend.precision == Precision::f32
-                                             ? "; float runs out of digits on fine meshes: try --precision double or "
-                                               "--device reference"
-                                             : ""));
+      const HostBlock Xp = solve(which, Bp, X0, iterations);
+      for (std::size_t k = 0; k < which.size(); ++k)
+        X.middleCols(static_cast<Eigen::Index>(which[k] - first) * dim, dim) =
+            Xp.middleCols(static_cast<Eigen::Index>(k) * dim, dim);
+    };
+    if (warm_start == ArapWarmStart::neighbours && count >= 3) {
+      // Every other frame (and the block's last) first; then each frame between two solved ones.
+      std::vector<int> even, odd;
+      for (int f = first; f < first + count; ++f)
+        ((f - first) % 2 == 0 || f == first + count - 1 ? even : odd).push_back(f);
+      pass(even, false, st.iterations);
+      int second = 0;
+      pass(odd, true, second);
+      st.second_pass_iterations += second;
+      st.iterations += second;
+    } else {
+      std::vector<int> all;
+      for (int f = first; f < first + count; ++f) all.push_back(f);
+      pass(all, false, st.iterations);
     }
     st.solve_seconds += seconds_since(solve_start);
     st.columns += static_cast<int>(m);
-    st.iterations = std::max(st.iterations, result.iterations);
-    st.products += result.spmm_count;
-    for (const auto& c : result.columns) st.worst_residual = std::max(st.worst_residual, c.relative_residual);
 
     const auto place_start = std::chrono::steady_clock::now();
-    deliver(plan, X, ts, first, count, sink);
+    deliver(plan, rn, X, ts, first, count, sink);
     st.place_seconds += seconds_since(place_start);
   }
 }

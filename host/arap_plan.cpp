@@ -45,18 +45,19 @@ bool planar(const Shape& A, const Shape& B) {
 
 void check_inputs(const Shape& A, const Shape& B, const ArapOptions& options) {
   if (A.V.rows() != B.V.rows() || A.V.cols() != B.V.cols())
-    throw Error(Exit::data, "the shapes do not correspond: " + A.source + " is " + std::to_string(A.V.rows()) +
-                                " by " + std::to_string(A.V.cols()) + ", " + B.source + " is " +
-                                std::to_string(B.V.rows()) + " by " + std::to_string(B.V.cols()) + " (#V by dim)");
+    throw Error(Exit::data, "the shapes do not correspond: " + A.source + " is " + std::to_string(A.V.rows()) + " by " +
+                                std::to_string(A.V.cols()) + ", " + B.source + " is " + std::to_string(B.V.rows()) +
+                                " by " + std::to_string(B.V.cols()) + " (#V by dim)");
   if (A.dim() != 2 && A.dim() != 3)
-    throw Error(Exit::data, "as-rigid-as-possible interpolation needs 2-D or 3-D vertices, not " +
-                                std::to_string(A.dim()) + "-D");
+    throw Error(Exit::data,
+                "as-rigid-as-possible interpolation needs 2-D or 3-D vertices, not " + std::to_string(A.dim()) + "-D");
   if (A.n_faces() == 0)
-    throw Error(Exit::data, A.source + " has no triangles: as-rigid-as-possible interpolation needs a "
-                                       "triangulation (a mesh), not a polygon or a point set");
+    throw Error(Exit::data, A.source +
+                                " has no triangles: as-rigid-as-possible interpolation needs a "
+                                "triangulation (a mesh), not a polygon or a point set");
   if (A.F.cols() != 3)
-    throw Error(Exit::data, A.source + ": faces must be #F by 3 triangles, not " + std::to_string(A.F.rows()) +
-                                " by " + std::to_string(A.F.cols()));
+    throw Error(Exit::data, A.source + ": faces must be #F by 3 triangles, not " + std::to_string(A.F.rows()) + " by " +
+                                std::to_string(A.F.cols()));
   if (A.F.rows() != B.F.rows() || A.F.cols() != B.F.cols() || A.F != B.F)
     throw Error(Exit::data, "the shapes do not correspond: " + A.source + " and " + B.source +
                                 " have different faces (the same triangles, in the same order, are needed)");
@@ -176,7 +177,8 @@ void propagate_angles(ArapPlan& plan, const std::vector<Eigen::MatrixXd>& R, int
     }
     done[static_cast<std::size_t>(f)] = 1;
     for (int c = 0; c < 3; ++c)
-      if (vertex_face[static_cast<std::size_t>(plan.F(f, c))] < 0) vertex_face[static_cast<std::size_t>(plan.F(f, c))] = f;
+      if (vertex_face[static_cast<std::size_t>(plan.F(f, c))] < 0)
+        vertex_face[static_cast<std::size_t>(plan.F(f, c))] = f;
     queue.push_back(f);
   };
   const auto run = [&](std::size_t head) {
@@ -283,9 +285,10 @@ ArapPlan make_arap_plan(const Shape& A, const Shape& B, const ArapOptions& optio
                                 "undefined: face " +
                                 list_faces(degenerate_b));
   if (!mirrored.empty())
-    throw Error(Exit::data, B.source + ": " + std::to_string(mirrored.size()) + " triangle(s) are mirrored (det A_T < 0: " +
-                                "turned over in the plane relative to " + A.source +
-                                "), and no rotation takes a triangle to its mirror image: face " + list_faces(mirrored));
+    throw Error(Exit::data, B.source + ": " + std::to_string(mirrored.size()) +
+                                " triangle(s) are mirrored (det A_T < 0: " + "turned over in the plane relative to " +
+                                A.source + "), and no rotation takes a triangle to its mirror image: face " +
+                                list_faces(mirrored));
 
   propagate_angles(plan, R, options.seed_face, options.turns);
 
@@ -399,7 +402,8 @@ Eigen::MatrixXd rhs_of(const ArapPlan& plan, double t) {
 
 Eigen::MatrixXd arap_element_map(const ArapPlan& plan, int face, double t) {
   if (face < 0 || face >= plan.n_faces())
-    throw Error(Exit::usage, "face " + std::to_string(face) + " is outside [0, " + std::to_string(plan.n_faces()) + ")");
+    throw Error(Exit::usage,
+                "face " + std::to_string(face) + " is outside [0, " + std::to_string(plan.n_faces()) + ")");
   if (plan.dim == 2) return element_map<2>(plan, face, t);
   return element_map<3>(plan, face, t);
 }
@@ -445,15 +449,16 @@ std::vector<double> arap_frames_reference(const ArapPlan& plan, const std::vecto
   if (plan.n_free() > 0) {
     ldlt.compute(Eigen::SparseMatrix<double>(plan.K));
     if (ldlt.info() != Eigen::Success)
-      throw Error(Exit::software, "the factorisation of the ARAP system (" + std::to_string(plan.n_free()) +
-                                      " unknowns) failed");
+      throw Error(Exit::software,
+                  "the factorisation of the ARAP system (" + std::to_string(plan.n_free()) + " unknowns) failed");
   }
   for (std::size_t f = 0; f < ts.size(); ++f) {
     Eigen::MatrixXd x(plan.n_free(), plan.dim);
     if (plan.n_free() > 0) x = ldlt.solve(arap_rhs(plan, ts[f]));
     const Eigen::MatrixXd frame = arap_place(plan, x, ts[f]);
     for (int i = 0; i < plan.n_vertices; ++i)
-      for (int c = 0; c < plan.output_dim; ++c) frames[per_frame * f + static_cast<std::size_t>(i) * plan.output_dim + c] = frame(i, c);
+      for (int c = 0; c < plan.output_dim; ++c)
+        frames[per_frame * f + static_cast<std::size_t>(i) * plan.output_dim + c] = frame(i, c);
   }
   return frames;
 }

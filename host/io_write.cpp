@@ -218,10 +218,11 @@ class OutFile {
   }
   bool is_open() const { return file_ != nullptr; }
 
-  void write(const std::string& bytes) {
-    if (bytes.empty()) return;
+  void write(const std::string& bytes) { write(bytes.data(), bytes.size()); }
+  void write(const void* bytes, std::size_t n) {
+    if (n == 0) return;
     errno = 0;
-    if (std::fwrite(bytes.data(), 1, bytes.size(), file_) != bytes.size()) fail_write();
+    if (std::fwrite(bytes, 1, n, file_) != n) fail_write();
   }
 
   void close() {
@@ -478,6 +479,7 @@ struct FrameWriter::State {
   bool single_started = false;   ///< its header is written (NPY's waits for the first block's precision)
   Precision single_precision = Precision::f32;
   std::unique_ptr<detail::GlbBuilder> glb;
+  std::string ply_faces;         ///< the face element of every PLY frame, made by the first one
 
   ~State() {
     for (const Pending& p : pending) std::remove(p.part.c_str());
@@ -608,17 +610,30 @@ struct FrameWriter::State {
             }
             flush(false);
           }
+        } else if (host_is_little_endian()) {
+          // The block's values are the file's bytes already: written straight from it.
+          flush(true);
+          if (precision == Precision::f32) {
+            out.write(block.f32 + offset, block.values_per_frame() * sizeof(float));
+          } else {
+            out.write(block.f64 + offset, block.values_per_frame() * sizeof(double));
+          }
         } else if (precision == Precision::f32) {
           append_little_endian(buffer, block.f32 + offset, block.values_per_frame());
         } else {
           append_little_endian(buffer, block.f64 + offset, block.values_per_frame());
         }
-        for (int t = 0; t < n_faces; ++t) {
-          buffer += '\x03';
-          const std::int32_t corners[3] = {faces(t, 0), faces(t, 1), faces(t, 2)};
-          append_little_endian(buffer, corners, 3);
-          flush(false);
+        // Every frame has the same faces: their bytes are made once.
+        if (ply_faces.empty() && n_faces > 0) {
+          ply_faces.reserve(static_cast<std::size_t>(n_faces) * 13);
+          for (int t = 0; t < n_faces; ++t) {
+            ply_faces += '\x03';
+            const std::int32_t corners[3] = {faces(t, 0), faces(t, 1), faces(t, 2)};
+            append_little_endian(ply_faces, corners, 3);
+          }
         }
+        flush(true);
+        out.write(ply_faces);
         break;
       }
       case FrameFormat::npy:
@@ -678,8 +693,17 @@ struct FrameWriter::State {
       } else if (block.precision() != single_precision) {
         misuse("blocks of one NPY file must all have the same precision");
       }
-      constexpr std::size_t chunk = 1 << 18;  // values per write
       const std::size_t total = static_cast<std::size_t>(block.n_frames) * block.values_per_frame();
+      if (host_is_little_endian()) {
+        // The block is the file's bytes already: written straight from it.
+        if (block.f32) {
+          single.write(block.f32, total * sizeof(float));
+        } else {
+          single.write(block.f64, total * sizeof(double));
+        }
+        return;
+      }
+      constexpr std::size_t chunk = 1 << 18;  // values per write
       std::string bytes;
       for (std::size_t start = 0; start < total; start += chunk) {
         const std::size_t n = std::min(chunk, total - start);
@@ -691,6 +715,11 @@ struct FrameWriter::State {
         }
         single.write(bytes);
       }
+      return;
+    }
+    if (spec.format == FrameFormat::pc2 && block.f32 && block.dim == 3 && host_is_little_endian()) {
+      // Float 3-D frames in the host's (little-endian) order are PC2's bytes: the whole block in one write.
+      single.write(block.f32, static_cast<std::size_t>(block.n_frames) * block.values_per_frame() * sizeof(float));
       return;
     }
     std::string bytes;

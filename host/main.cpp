@@ -8,6 +8,7 @@
 #include <iostream>
 #include <optional>
 
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include "morphcl/affine_frames.hpp"
@@ -132,6 +133,13 @@ std::vector<double> pick(const std::vector<double>& v, const std::vector<int>& s
   return out;
 }
 
+/// This process's peak resident memory so far, in MiB (Linux reports ru_maxrss in KiB).
+double peak_rss_mib() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return static_cast<double>(usage.ru_maxrss) / 1024.0;
+}
+
 // Writes the frames `produce` hands to its sink; with --check compares every block with `reference`.
 int write_frames(const Backend& backend, const Shape& topology, int n_frames, const OutputArgs& args,
                  const Common& common, const std::function<void(const FrameSink&)>& produce, const Reference& reference,
@@ -144,7 +152,8 @@ int write_frames(const Backend& backend, const Shape& topology, int n_frames, co
   spec.normals = args.normals;
   spec.fps = args.fps;
   if (args.selected) n_frames = static_cast<int>(args.selected->size());
-  FrameWriter writer(spec, topology, n_frames);
+  // Written on a thread while the next blocks are computed; the queue holds at most 2 x 64 MiB of frames.
+  AsyncFrameWriter writer(spec, topology, n_frames);
   std::optional<FrameNormals> normals;
   if (args.normals) normals.emplace(backend, topology.F, topology.n_vertices());
   Discrepancy discrepancy;
@@ -174,8 +183,8 @@ int write_frames(const Backend& backend, const Shape& topology, int n_frames, co
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   for (const auto& p : paths) std::printf("%s\n", p.c_str());
   if (!common.quiet)
-    std::fprintf(stderr, "morphcl: %d frames of %d vertices on %s in %.3f s\n", n_frames, topology.n_vertices(),
-                 backend.describe().c_str(), seconds);
+    std::fprintf(stderr, "morphcl: %d frames of %d vertices on %s in %.3f s, peak RSS %.0f MiB\n", n_frames,
+                 topology.n_vertices(), backend.describe().c_str(), seconds, peak_rss_mib());
   if (args.check) {
     const double tol = check_tolerance > 0        ? check_tolerance
                        : backend.is_reference() ? kDoubleTolerance

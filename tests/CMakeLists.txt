@@ -11,6 +11,7 @@ add_executable(morphcl_tests_host
   test_arap_reference.cpp
   test_io.cpp
   test_io_anim.cpp
+  test_io_async.cpp
   test_blend_reference.cpp
   test_differential_reference.cpp
   test_intrinsic_reference.cpp
@@ -43,7 +44,7 @@ if(MORPHCL_OPENCL_TESTS)
   catch_discover_tests(morphcl_tests_cl PROPERTIES LABELS opencl)
 
   # The command line end to end: exit codes, messages, files.
-  add_executable(morphcl_tests_cli test_cli.cpp)
+  add_executable(morphcl_tests_cli test_cli.cpp test_cli_stream.cpp)
   target_compile_options(morphcl_tests_cli PRIVATE ${MORPHCL_WARNINGS})
   target_compile_definitions(morphcl_tests_cli PRIVATE MORPHCL_EXE="$<TARGET_FILE:morphcl_cli>"
                                                        MORPHCL_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")

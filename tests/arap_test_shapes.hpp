@@ -106,7 +106,8 @@ inline double signed_area(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, in
 
 /// (v1 - v0) x (v2 - v0) of triangle k: twice its area, along its normal.
 inline Eigen::Vector3d normal_of(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, int k) {
-  const Eigen::Vector3d p0 = V.row(F(k, 0)).transpose(), p1 = V.row(F(k, 1)).transpose(), p2 = V.row(F(k, 2)).transpose();
+  const Eigen::Vector3d p0 = V.row(F(k, 0)).transpose(), p1 = V.row(F(k, 1)).transpose(),
+                        p2 = V.row(F(k, 2)).transpose();
   return (p1 - p0).cross(p2 - p0);
 }
 

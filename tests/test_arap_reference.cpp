@@ -53,7 +53,8 @@ TEST_CASE("arap: the endpoints reproduce the source and the target", "[arap]") {
       const Eigen::MatrixXd m0 = arap_element_map(plan, f, 0.0), m1 = arap_element_map(plan, f, 1.0);
       map_error = std::max(map_error, (m0 - Eigen::MatrixXd::Identity(plan.dim, plan.dim)).cwiseAbs().maxCoeff());
       for (int i = 0; i < plan.dim; ++i)
-        for (int j = 0; j < plan.dim; ++j) map_error = std::max(map_error, std::abs(m1(i, j) - plan.A(f, i * plan.dim + j)));
+        for (int j = 0; j < plan.dim; ++j)
+          map_error = std::max(map_error, std::abs(m1(i, j) - plan.A(f, i * plan.dim + j)));
     }
     CHECK(map_error <= 1e-10);
   }
@@ -88,7 +89,8 @@ TEST_CASE("arap: a rigidly rotated shape turns rigidly, the short way or with ex
   // A 3-D surface turned rigidly by 170 degrees about a tilted axis.
   const Shape sphere = icosphere(2);
   Shape turned = sphere;
-  const Eigen::Matrix3d R = Eigen::AngleAxisd(170 * kPi / 180, Eigen::Vector3d(1, 2, -0.5).normalized()).toRotationMatrix();
+  const Eigen::Matrix3d R =
+      Eigen::AngleAxisd(170 * kPi / 180, Eigen::Vector3d(1, 2, -0.5).normalized()).toRotationMatrix();
   turned.V = (sphere.V * R.transpose()).rowwise() + Eigen::RowVector3d(1, 0, 2);
   const ArapPlan plan = make_arap_plan(sphere, turned);
   REQUIRE(plan.dim == 3);
@@ -140,7 +142,8 @@ TEST_CASE("arap: angles propagate past 2 pi on a spiral without flipping a trian
     double lowest = 1e300;
     for (std::size_t f = 0; f < ts.size(); ++f) {
       const Eigen::MatrixXd V = frame_matrix(frames, f, a.n_vertices(), 3);
-      for (int k = 0; k < a.n_faces(); ++k) lowest = std::min(lowest, signed_area(V, a.F, k) / signed_area(a.V, a.F, k));
+      for (int k = 0; k < a.n_faces(); ++k)
+        lowest = std::min(lowest, signed_area(V, a.F, k) / signed_area(a.V, a.F, k));
     }
     INFO("smallest area ratio " << lowest);
     CHECK(lowest >= 0.5);
@@ -167,7 +170,8 @@ TEST_CASE("arap: a bent tube in 3-D turns its triangles without turning any over
       highest = std::max(highest, n.norm() / hi);
       linear_lowest = std::min(linear_lowest, normal_of(L, a.F, k).norm() / lo);
       // Against the blend of the ends' unit normals: a triangle turned over would point the other way.
-      worst_turn = std::min(worst_turn, n.normalized().dot(((1 - t) * n0.normalized() + t * n1.normalized()).normalized()));
+      worst_turn =
+          std::min(worst_turn, n.normalized().dot(((1 - t) * n0.normalized() + t * n1.normalized()).normalized()));
     }
   }
   INFO("ARAP area / min end " << lowest << ", / max end " << highest << "; linear down to " << linear_lowest
@@ -288,4 +292,23 @@ TEST_CASE("arap: refuses mirrored and degenerate triangles, polygons and mismatc
   options.anchor_vertex = a.n_vertices();
   require_error([&] { make_arap_plan(a, a, options); }, Exit::usage, {"anchor vertex"});
   require_error([&] { arap_frames_reference(make_arap_plan(a, a), {std::nan("")}); }, Exit::data, {"not finite"});
+}
+
+TEST_CASE("arap: the reference backend hands out the reference's frames in order", "[arap]") {
+  const Shape a = bending_strip(0, 12, 2), b = bending_strip(2.0, 12, 2);
+  const ArapPlan plan = make_arap_plan(a, b);
+  const auto ts = ts_of(17);
+  const auto expected = arap_frames_reference(plan, ts);
+  std::vector<double> got;
+  int next = 0;
+  arap(Backend{}, plan, ts, [&](const FrameBlock& block) {
+    CHECK(block.first_frame == next);
+    next += block.n_frames;
+    CHECK(block.dim == 3);
+    got.insert(got.end(), block.f64, block.f64 + block.values_per_frame() * block.n_frames);
+  });
+  CHECK(next == 17);
+  CHECK(got == expected);
+  require_error([&] { arap(Backend{}, plan, {}, [](const FrameBlock&) {}); }, Exit::usage, {"no frames"});
+  require_error([&] { arap(Backend{}, plan, {std::nan("")}, [](const FrameBlock&) {}); }, Exit::data, {"not finite"});
 }

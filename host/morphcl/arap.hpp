@@ -45,9 +45,9 @@ struct ArapOptions {
 
 /// Everything a frame needs, computed once in double.
 struct ArapPlan {
-  int n_vertices = 0;   ///< #V
-  int dim = 0;          ///< 2 (in the plane) or 3: the dimension of the triangle maps and the solve
-  int output_dim = 0;   ///< the inputs' columns (3 for a planar OBJ: frames keep z = 0)
+  int n_vertices = 0;      ///< #V
+  int dim = 0;             ///< 2 (in the plane) or 3: the dimension of the triangle maps and the solve
+  int output_dim = 0;      ///< the inputs' columns (3 for a planar OBJ: frames keep z = 0)
   Eigen::MatrixXd V0, V1;  ///< #V by dim source and target
   Eigen::MatrixXi F;       ///< #F by 3 triangles
   Eigen::VectorXd area;    ///< #F source triangle areas (> 0)
@@ -58,10 +58,10 @@ struct ArapPlan {
   /// #F rotation angles of R_T with their 2 pi branch made consistent across neighbours (may exceed pi):
   /// 2-D, about +z; 3-D, about axis.row(T)
   Eigen::VectorXd angle;
-  Eigen::MatrixXd axis;    ///< #F by 3 unit rotation axes (3-D); 0 rows in 2-D
+  Eigen::MatrixXd axis;  ///< #F by 3 unit rotation axes (3-D); 0 rows in 2-D
   /// #F by 3*dim: g_Tj = area_T * (gradient of T's hat function j), entry (T, j*dim + d)
   Eigen::MatrixXd G;
-  std::vector<int> seeds;  ///< the seed triangle of each separately seeded part, the first one options.seed_face
+  std::vector<int> seeds;     ///< the seed triangle of each separately seeded part, the first one options.seed_face
   Eigen::VectorXi component;  ///< #V connected component ids (of the faces' edge graph; see connected_components)
   std::vector<int> pins;      ///< #components: the vertex pinned at 0 in each component's solve
   Eigen::MatrixXd c0, c1;     ///< #components by dim vertex centroids of each component in V0 and V1
@@ -102,30 +102,41 @@ Eigen::MatrixXd arap_place(const ArapPlan& plan, const Eigen::MatrixXd& free_pos
 /// Throws Error(software) if the factorisation fails, Error(data) for a t that is not finite.
 std::vector<double> arap_frames_reference(const ArapPlan& plan, const std::vector<double>& ts);
 
+/// Where a device solve starts.
+enum class ArapWarmStart {
+  linear,      ///< every frame from the linear blend of its free vertices (relative to the pins)
+  neighbours,  ///< every other frame (and each block's last) from its linear blend first, then each frame between
+               ///< two solved ones from its linear blend plus the mean of its neighbours' departures from theirs
+               ///< (two passes; the default)
+};
+
 /// What a device run did and where its time went.
 struct ArapSolveStats {
-  int columns = 0;             ///< #frames * dim right-hand sides
-  int iterations = 0;          ///< the most any column took (over every block of frames)
-  long products = 0;           ///< block matrix products
-  double worst_residual = 0;   ///< largest relative residual |b - K x| / |b| the solver reached
-  /// float columns that stagnated above the tolerance but were accepted by their backward error (see arap)
-  int stagnated_columns = 0;
-  double worst_backward_error = 0;  ///< largest |b - K x| / (|K|_inf |x| + |b|) of the columns judged so
-  double rhs_seconds = 0;      ///< the right-hand-side kernel (device event time)
-  double solve_seconds = 0;    ///< the batched PCG (wall clock, uploads of the blocks included)
-  double place_seconds = 0;    ///< placing the frames on the host and handing them to the sink
+  int columns = 0;     ///< #frames * dim right-hand sides
+  int iterations = 0;  ///< PCG iterations run one after another (the slowest column's, summed over passes)
+  /// of those, the second pass's (ArapWarmStart::neighbours: the frames between solved ones, refinement included)
+  int second_pass_iterations = 0;
+  long products = 0;   ///< block matrix products
+  /// largest relative residual |b - K x| / |b|: the solver's in double, recomputed in double on the host in float
+  double worst_residual = 0;
+  int refinements = 0;       ///< float refinement passes (see arap), over every block of frames
+  double rhs_seconds = 0;    ///< the right-hand-side kernel (device event time)
+  double solve_seconds = 0;  ///< the batched PCG (wall clock, uploads of the blocks included)
+  double place_seconds = 0;  ///< placing the frames on the host and handing them to the sink
 };
 
 /// Every frame (one per t in ts) on `backend`, in order. On a device, kernels/arap_rhs.cl assembles every frame's
-/// right-hand side and its warm start (the linear blend) by a gather over the corners, and the batched Jacobi PCG
-/// (solvers/) solves all frames' columns at once to a relative residual of `tolerance` (0: 1e-5 in float, 1e-10
-/// in double); throws Error(software) naming the frame and coordinate of a column that does not converge. With the
-/// default float tolerance, a column that stagnates is accepted when its normwise backward error
-/// |b - K x| / (|K|_inf |x| + |b|), recomputed in double on the host, is at most 1e-5: in float, K applied to
-/// positions rounds each row by about eps |K| |x| while b's interior rows are O(h^2), so on fine meshes the relative
-/// residual stalls above 1e-5 however accurate x is (stats->stagnated_columns counts them). The
+/// right-hand side and its linear blend by a gather over the corners, with the free vertices renumbered by reverse
+/// Cuthill–McKee (solvers/morphcl/reorder.hpp, so that the sparse product reads neighbours from cache), and the
+/// batched Jacobi PCG (solvers/) solves the frames' columns from `warm_start` to a relative residual of
+/// `tolerance` (0: 1e-5 in float, 1e-10 in double); throws Error(software) naming the frame and coordinate of a column that does not converge. With the
+/// default float tolerance the solve is refined in double on the host: in float, K applied to positions rounds each
+/// row by about eps |K| |x| while b's interior rows are O(h^2), so on fine meshes float CG stalls above 1e-5; the
+/// true residual R = B - K X is formed in double, K D = R solved on the device in float to 1e-3, X += D, up to four
+/// times, until every column's true relative residual is within 1e-5. The
 /// reference backend runs arap_frames_reference. Error(usage) for no frames, Error(data) for a t not finite.
 void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double>& ts, const FrameSink& sink,
-          ArapSolveStats* stats = nullptr, double tolerance = 0);
+          ArapSolveStats* stats = nullptr, double tolerance = 0,
+          ArapWarmStart warm_start = ArapWarmStart::neighbours);
 
 }  // namespace morphcl

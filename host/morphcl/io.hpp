@@ -121,6 +121,37 @@ class FrameWriter {
   std::unique_ptr<State> state_;
 };
 
+/// A FrameWriter on a background thread, so that frames are computed while earlier ones are written. write()
+/// copies the block into free slots of a queue of queue_blocks slots (waiting while every slot is full) and
+/// returns; the thread writes the slots in order. A block of more than slot_bytes is queued in pieces of whole
+/// frames of at most slot_bytes (one frame at least), so frame memory beyond the producer's own block is at most
+/// queue_blocks x min(block, max(slot_bytes, one frame)), whatever the frame count (GLB excepted: FrameWriter keeps
+/// its frames until finish()). The first error of the thread (FrameWriter's, as it would have thrown it) is
+/// rethrown by the next write() or by finish(), and by every call after it. finish() waits for the queue to drain,
+/// then renames as FrameWriter does. Destroyed without finish() (e.g. while an exception from the producer
+/// unwinds), it drops what is queued, stops and joins the thread and renames nothing: the .part files are
+/// removed. Not thread-safe itself: one producer.
+class AsyncFrameWriter {
+ public:
+  static constexpr int kDefaultQueueBlocks = 2;
+  static constexpr std::size_t kDefaultSlotBytes = std::size_t(64) << 20;
+  /// Opens the FrameWriter here (so its errors are thrown here) and starts the thread; queue_blocks >= 1.
+  AsyncFrameWriter(OutputSpec spec, const Shape& topology, int n_frames, int queue_blocks = kDefaultQueueBlocks,
+                   std::size_t slot_bytes = kDefaultSlotBytes);
+  ~AsyncFrameWriter();
+  AsyncFrameWriter(const AsyncFrameWriter&) = delete;
+  AsyncFrameWriter& operator=(const AsyncFrameWriter&) = delete;
+
+  void write(const FrameBlock& block);
+  std::vector<std::string> finish();
+  /// The bytes the queue's slots hold now (they grow to the largest piece seen and are reused); the producer's call.
+  std::size_t queue_bytes() const;
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+};
+
 /// Frames read back from a PC2, MDD, USDA, GLB (read with tinygltf) or NPY file, chosen by the extension.
 /// Malformed or truncated files throw Error(data) naming the file and the byte offset (or line) and what was
 /// expected; a missing one Error(no_input).

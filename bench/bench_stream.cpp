@@ -1,0 +1,241 @@
+// Frames to disk end to end: blend() and affine() (the library calls the command line makes, blocks of at most
+// 256 MiB) feeding a FrameWriter (serial: the device waits while a block is written) or an AsyncFrameWriter
+// (overlapped: the next block is computed while the last is written), against the kernel alone (a sink that does
+// nothing) and against a plain fwrite of the same bytes in the same place. Float frames, V = 100 000 (a 400 by 250
+// grid, 198 702 triangles); F = 1024 for PC2 and NPY (1.23 GB, five blocks), F = 256 for PLY (a file per frame,
+// faces included: 1.01 GB). "tmpfs" is /dev/shm; "disk" is $MORPHCL_BENCH_DIR, else the working directory (run it
+// from the build directory). No fsync: disk rates include the page cache, as a user sees them.
+//
+// Counters: frames_per_second and bytes_per_second of the run, and of_bound: the run's frames/s over
+// min(kernel-only frames/s, the place's fwrite rate / bytes per frame) -- 1 is the best any pipeline can do.
+#include <benchmark/benchmark.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "bench_util.hpp"
+#include "morphcl/affine_frames.hpp"
+#include "morphcl/affine_math.hpp"
+#include "morphcl/blend.hpp"
+#include "morphcl/io.hpp"
+
+namespace fs = std::filesystem;
+using namespace morphcl;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
+
+struct Workload {
+  Shape a, b;
+  static const Workload& instance() {
+    static const Workload w = [] {
+      Workload out;
+      constexpr int nx = 400, ny = 250;
+      out.a.V.resize(nx * ny, 3);
+      for (int i = 0; i < nx * ny; ++i) out.a.V.row(i) << i % nx, i / nx, 0.0;
+      out.a.F.resize(2 * (nx - 1) * (ny - 1), 3);
+      int t = 0;
+      for (int r = 0; r + 1 < ny; ++r)
+        for (int c = 0; c + 1 < nx; ++c) {
+          const int i = r * nx + c;
+          out.a.F.row(t++) << i, i + 1, i + nx + 1;
+          out.a.F.row(t++) << i, i + nx + 1, i + nx;
+        }
+      // b: the grid turned, sheared and lifted, plus a little noise, so the affine plan has something to do.
+      std::mt19937 rng(11);
+      std::uniform_real_distribution<double> u(-0.1, 0.1);
+      out.b = out.a;
+      for (int i = 0; i < nx * ny; ++i) {
+        const double x = out.a.V(i, 0), y = out.a.V(i, 1);
+        out.b.V.row(i) << 0.8 * x - 0.6 * y + 0.2 * y, 0.6 * x + 0.8 * y, 0.3 * x + 5.0 + u(rng);
+      }
+      return out;
+    }();
+    return w;
+  }
+};
+
+enum class Method { blend, affine };
+enum class Mode { kernel, serial, overlapped };
+
+const Backend& backend() {
+  static const Backend b = Backend::open(device_spec(""), Precision::f32);
+  return b;
+}
+
+/// Runs the method's whole frame run into sink.
+void produce(Method method, int n_frames, const FrameSink& sink) {
+  const Workload& w = Workload::instance();
+  if (method == Method::blend) {
+    BlendProblem p;
+    p.shapes = {w.a.V, w.b.V};
+    p.weights = two_shape_weights(n_frames);
+    blend(backend(), p, sink);
+  } else {
+    static const AffinePlan plan = make_affine_plan(w.a.V, w.b.V);
+    affine(backend(), plan, w.a.V, uniform_ts(n_frames), sink);
+  }
+}
+
+std::string place_dir(const std::string& place) {
+  if (place == "tmpfs") return "/dev/shm";
+  const char* env = std::getenv("MORPHCL_BENCH_DIR");
+  return env && *env ? env : ".";
+}
+
+/// A scratch directory in the place, removed at the end.
+struct Scratch {
+  fs::path path;
+  explicit Scratch(const std::string& place) {
+    path = fs::path(place_dir(place)) / ("morphcl-bench-stream-" + std::to_string(::getpid()));
+    fs::create_directories(path);
+  }
+  ~Scratch() {
+    std::error_code ec;
+    fs::remove_all(path, ec);
+  }
+  void clear() const {
+    for (const auto& entry : fs::directory_iterator(path)) fs::remove_all(entry.path());
+  }
+};
+
+std::uintmax_t bytes_under(const fs::path& dir) {
+  std::uintmax_t total = 0;
+  for (const auto& entry : fs::recursive_directory_iterator(dir))
+    if (entry.is_regular_file()) total += entry.file_size();
+  return total;
+}
+
+int frames_for(const std::string& format) { return format == "ply" ? 256 : 1024; }
+
+/// Kernel-only frames/s of a method at n_frames: the best of three runs into a sink that does nothing.
+double kernel_fps(Method method, int n_frames) {
+  static std::map<std::pair<int, int>, double> cache;
+  const auto key = std::make_pair(static_cast<int>(method), n_frames);
+  if (auto it = cache.find(key); it != cache.end()) return it->second;
+  double best = 0;
+  for (int r = 0; r < 3; ++r) {
+    const auto start = Clock::now();
+    produce(method, n_frames, [](const FrameBlock& b) { benchmark::DoNotOptimize(b.f32); });
+    best = std::max(best, n_frames / since(start));
+  }
+  return cache[key] = best;
+}
+
+/// The place's own write rate: one file of `bytes` in 1 MiB fwrites, the median of three, bytes/s.
+double fwrite_rate(const std::string& place, std::uintmax_t bytes) {
+  static std::map<std::pair<std::string, std::uintmax_t>, double> cache;
+  const auto key = std::make_pair(place, bytes);
+  if (auto it = cache.find(key); it != cache.end()) return it->second;
+  Scratch scratch(place);
+  std::vector<char> chunk(1 << 20, 'x');
+  std::vector<double> rates;
+  for (int r = 0; r < 3; ++r) {
+    const fs::path file = scratch.path / "plain.bin";
+    const auto start = Clock::now();
+    FILE* out = std::fopen(file.c_str(), "wb");
+    if (!out) return 0;
+    for (std::uintmax_t done = 0; done < bytes;) {
+      const std::size_t n = static_cast<std::size_t>(std::min<std::uintmax_t>(chunk.size(), bytes - done));
+      if (std::fwrite(chunk.data(), 1, n, out) != n) break;
+      done += n;
+    }
+    std::fclose(out);
+    rates.push_back(static_cast<double>(bytes) / since(start));
+    fs::remove(file);
+  }
+  std::sort(rates.begin(), rates.end());
+  return cache[key] = rates[1];
+}
+
+void run(benchmark::State& state, Method method, Mode mode, const std::string& format, const std::string& place) {
+  if (!bench::bench_device()) {
+    state.SkipWithError("no OpenCL device");
+    return;
+  }
+  const Workload& w = Workload::instance();
+  const int n_frames = frames_for(format);
+  const double kernel = kernel_fps(method, n_frames);
+  Scratch scratch(place);
+  std::uintmax_t bytes = 0;
+  for (auto _ : state) {
+    const bool single = is_single_file(parse_frame_format(format));
+    const fs::path out = scratch.path / (single ? "out." + format : "out");
+    const OutputSpec spec = make_output_spec(out.string(), format, "frame", w.a, n_frames);
+    const auto start = Clock::now();
+    if (mode == Mode::kernel) {
+      produce(method, n_frames, [](const FrameBlock& b) { benchmark::DoNotOptimize(b.f32); });
+    } else if (mode == Mode::serial) {
+      FrameWriter writer(spec, w.a, n_frames);
+      produce(method, n_frames, [&](const FrameBlock& b) { writer.write(b); });
+      writer.finish();
+    } else {
+      AsyncFrameWriter writer(spec, w.a, n_frames);
+      produce(method, n_frames, [&](const FrameBlock& b) { writer.write(b); });
+      writer.finish();
+    }
+    state.SetIterationTime(since(start));
+    state.PauseTiming();
+    if (mode != Mode::kernel) bytes = bytes_under(scratch.path);
+    scratch.clear();
+    state.ResumeTiming();
+  }
+  using benchmark::Counter;
+  state.counters["frames_per_second"] = Counter(n_frames, Counter::kIsIterationInvariantRate);
+  state.counters["kernel_frames_per_second"] = Counter(kernel);
+  if (mode == Mode::kernel) return;
+  const double disk = fwrite_rate(place, bytes);
+  state.counters["bytes_per_second"] = Counter(static_cast<double>(bytes), Counter::kIsIterationInvariantRate);
+  state.counters["output_bytes"] = Counter(static_cast<double>(bytes));
+  state.counters["fwrite_bytes_per_second"] = Counter(disk);
+  const double bound_fps = std::min(kernel, disk / (static_cast<double>(bytes) / n_frames));
+  state.counters["bound_frames_per_second"] = Counter(bound_fps);
+  // A rate counter divides by the timed seconds: (F / bound) / (seconds per run) = run frames/s / bound frames/s.
+  state.counters["of_bound"] = Counter(n_frames / bound_fps, Counter::kIsIterationInvariantRate);
+}
+
+void register_all() {
+  for (const auto& [method, method_name] : {std::pair{Method::blend, "blend"}, std::pair{Method::affine, "affine"}}) {
+    // The kernel alone at the frame counts of the formats (pc2 and npy: 1024, ply: 256).
+    for (const char* format : {"pc2", "ply"})
+      benchmark::RegisterBenchmark(
+          ("stream/" + std::string(method_name) + "/kernel_only/F:" + std::to_string(frames_for(format))).c_str(),
+          [method = method, format](benchmark::State& s) { run(s, method, Mode::kernel, format, "tmpfs"); })
+          ->UseManualTime()
+          ->Iterations(3)
+          ->Unit(benchmark::kMillisecond);
+    for (const char* format : {"pc2", "npy", "ply"}) {
+      for (const char* place : {"tmpfs", "disk"})
+        for (const auto& [mode, mode_name] :
+             {std::pair{Mode::serial, "serial"}, std::pair{Mode::overlapped, "overlapped"}})
+          benchmark::RegisterBenchmark(("stream/" + std::string(method_name) + "/" + mode_name + "/" + format + "/" +
+                                        place)
+                                           .c_str(),
+                                       [method = method, mode = mode, format, place](benchmark::State& s) {
+                                         run(s, method, mode, format, place);
+                                       })
+              ->UseManualTime()
+              ->Iterations(3)
+              ->Unit(benchmark::kMillisecond);
+    }
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  register_all();
+  return bench::bench_main(argc, argv);
+}
