@@ -147,23 +147,6 @@ std::string usda_footer() { return "    }\n}\n"; }
 
 namespace {
 
-std::string read_whole(const std::string& path) {
-  std::FILE* file = std::fopen(path.c_str(), "rb");
-  if (!file) throw Error(Exit::no_input, "cannot open " + path + ": " + std::strerror(errno));
-  std::string data;
-  char buffer[1 << 16];
-  for (;;) {
-    const std::size_t n = std::fread(buffer, 1, sizeof buffer, file);
-    data.append(buffer, n);
-    if (n < sizeof buffer) break;
-  }
-  const bool failed = std::ferror(file) != 0;
-  const int saved_errno = errno;
-  std::fclose(file);
-  if (failed) throw Error(Exit::no_input, "cannot read " + path + ": " + std::strerror(saved_errno));
-  return data;
-}
-
 [[noreturn]] void fail_at_byte(const std::string& path, std::size_t byte, const std::string& what) {
   throw Error(Exit::data, path + ": byte " + std::to_string(byte) + ": " + what);
 }
@@ -239,7 +222,7 @@ int count_word(WordReader& words, const std::string& path, const std::string& wh
 }  // namespace
 
 FrameData read_pc2(const std::string& path) {
-  const std::string data = read_whole(path);
+  const std::string data = detail::read_file(path);
   if (data.size() < 12 || std::memcmp(data.data(), "POINTCACHE2\0", 12) != 0)
     fail_at_byte(path, 0, "expected the PC2 signature \"POINTCACHE2\" and a NUL byte");
   WordReader words(path, data, false);
@@ -260,7 +243,7 @@ FrameData read_pc2(const std::string& path) {
 }
 
 FrameData read_mdd(const std::string& path) {
-  const std::string data = read_whole(path);
+  const std::string data = detail::read_file(path);
   WordReader words(path, data, true);
   FrameData out;
   out.n_frames = count_word(words, path, "the frame count (big-endian int32)", 0);
@@ -359,7 +342,7 @@ class UsdaCursor {
 }  // namespace
 
 FrameData read_usda(const std::string& path) {
-  const std::string text = read_whole(path);
+  const std::string text = detail::read_file(path);
   UsdaCursor in(path, text);
   if (text.rfind("#usda 1.0", 0) != 0) in.fail("expected the first line '#usda 1.0'");
   FrameData out;
@@ -433,7 +416,7 @@ FrameData read_usda(const std::string& path) {
 }
 
 FrameData read_npy(const std::string& path) {
-  const std::string data = read_whole(path);
+  const std::string data = detail::read_file(path);
   if (data.size() < 10 || data.compare(0, 6, "\x93NUMPY") != 0 || data[6] != '\x01' || data[7] != '\x00')
     fail_at_byte(path, 0, "expected the NPY version 1.0 signature \\x93NUMPY\\x01\\x00");
   const std::size_t length =

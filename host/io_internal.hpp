@@ -1,5 +1,5 @@
 #pragma once
-// Helpers that io_read.cpp and io_write.cpp share; not part of the installed interface.
+// Helpers that the readers and writers (io_read.cpp, io_write.cpp, io_anim.cpp) share; not part of the installed interface.
 #include <algorithm>
 #include <cctype>
 #include <filesystem>
@@ -15,5 +15,8 @@ inline std::string lower_extension(const std::string& path) {
                  [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   return ext;
 }
+
+/// The whole file as bytes; Error(no_input) naming the path when it cannot be opened or read.
+std::string read_file(const std::string& path);
 
 }  // namespace morphcl::detail

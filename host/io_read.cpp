@@ -19,8 +19,7 @@
 #include "io_internal.hpp"
 #include "morphcl/io.hpp"
 
-namespace morphcl {
-namespace {
+namespace morphcl::detail {
 
 std::string read_file(const std::string& path) {
   std::FILE* file = std::fopen(path.c_str(), "rb");
@@ -38,6 +37,14 @@ std::string read_file(const std::string& path) {
   if (failed) throw Error(Exit::no_input, "cannot read " + path + ": " + std::strerror(saved_errno));
   return data;
 }
+
+}  // namespace morphcl::detail
+
+namespace morphcl {
+namespace {
+
+using detail::read_file;
+
 
 [[noreturn]] void fail_at(const std::string& path, long line, const std::string& what) {
   throw Error(Exit::data, at_line(path, line, what));
