@@ -122,40 +122,35 @@ void BM_differential_device(benchmark::State& state) {
   state.counters["column_iterations"] = static_cast<double>(stats.column_iterations);
 }
 
-void BM_differential_cholmod(benchmark::State& state) {
+// A direct solver of Eigen's interface: factor K once (timed apart), then all 192 right-hand sides per iteration.
+template <class Factorization>
+void bench_factor_once(benchmark::State& state, const char* label) {
   const Workload& w = workload(static_cast<int>(state.range(0)));
   const Eigen::SparseMatrix<double> K = w.plan.K;
   const auto start = Clock::now();
-  Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>> cholmod(K);
+  Factorization factorization(K);
   const double factor_seconds = seconds_since(start);
-  if (cholmod.info() != Eigen::Success) {
-    state.SkipWithError("CHOLMOD could not factor K");
+  if (factorization.info() != Eigen::Success) {
+    state.SkipWithError("the factorisation of K failed");
     return;
   }
   Eigen::MatrixXd X;
   for (auto _ : state) {
-    X = cholmod.solve(w.B);
+    X = factorization.solve(w.B);
     benchmark::DoNotOptimize(X.data());
   }
-  state.SetLabel("supernodal, factor once, 192 right-hand sides in one solve");
+  state.SetLabel(label);
   set_counters(state, w, 3.0 * kFrames, error_of_free(w, X));
   state.counters["factor_seconds"] = factor_seconds;
 }
 
+void BM_differential_cholmod(benchmark::State& state) {
+  bench_factor_once<Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>>>(
+      state, "supernodal, factor once, 192 right-hand sides in one solve");
+}
+
 void BM_differential_eigen_ldlt(benchmark::State& state) {
-  const Workload& w = workload(static_cast<int>(state.range(0)));
-  const Eigen::SparseMatrix<double> K = w.plan.K;
-  const auto start = Clock::now();
-  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(K);
-  const double factor_seconds = seconds_since(start);
-  Eigen::MatrixXd X;
-  for (auto _ : state) {
-    X = ldlt.solve(w.B);
-    benchmark::DoNotOptimize(X.data());
-  }
-  state.SetLabel("factor once, 192 right-hand sides");
-  set_counters(state, w, 3.0 * kFrames, error_of_free(w, X));
-  state.counters["factor_seconds"] = factor_seconds;
+  bench_factor_once<Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>>>(state, "factor once, 192 right-hand sides");
 }
 
 // Eigen's CG with the diagonal preconditioner, one column at a time from the linear warm start; a sample of
