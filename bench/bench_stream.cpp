@@ -2,9 +2,9 @@
 // 256 MiB) feeding a FrameWriter (serial: the device waits while a block is written) or an AsyncFrameWriter
 // (overlapped: the next block is computed while the last is written), against the kernel alone (a sink that does
 // nothing) and against a plain fwrite of the same bytes in the same place. Float frames, V = 100 000 (a 400 by 250
-// grid, 198 702 triangles); F = 1024 for PC2 and NPY (1.23 GB, five blocks), F = 256 for PLY (a file per frame,
-// faces included: 1.01 GB). "tmpfs" is /dev/shm; "disk" is $MORPHCL_BENCH_DIR, else the working directory (run it
-// from the build directory). No fsync: disk rates include the page cache, as a user sees them.
+// grid, 198 702 triangles); F = 512 for PC2 and NPY (614 MB, blocks of 223 frames), F = 128 for PLY (a file per
+// frame, faces included: 484 MB). "tmpfs" is /dev/shm; "disk" is $MORPHCL_BENCH_DIR, else the working directory
+// (run it from the build directory). No fsync: disk rates include the page cache, as a user sees them.
 //
 // Counters: frames_per_second and bytes_per_second of the run, and of_bound: the run's frames/s over
 // min(kernel-only frames/s, the place's fwrite rate / bytes per frame) -- 1 is the best any pipeline can do.
@@ -17,7 +17,6 @@
 #include <cstdlib>
 #include <filesystem>
 #include <functional>
-#include <map>
 #include <random>
 #include <string>
 #include <vector>
@@ -118,31 +117,27 @@ std::uintmax_t bytes_under(const fs::path& dir) {
   return total;
 }
 
-int frames_for(const std::string& format) { return format == "ply" ? 256 : 1024; }
+int frames_for(const std::string& format) { return format == "ply" ? 128 : 512; }
 
-/// Kernel-only frames/s of a method at n_frames: the best of three runs into a sink that does nothing.
+/// Kernel-only frames/s of a method at n_frames: the best of two runs into a sink that does nothing. Measured again
+/// by every benchmark, next to its own runs, since the machine's load drifts.
 double kernel_fps(Method method, int n_frames) {
-  static std::map<std::pair<int, int>, double> cache;
-  const auto key = std::make_pair(static_cast<int>(method), n_frames);
-  if (auto it = cache.find(key); it != cache.end()) return it->second;
   double best = 0;
-  for (int r = 0; r < 3; ++r) {
+  for (int r = 0; r < 2; ++r) {
     const auto start = Clock::now();
     produce(method, n_frames, [](const FrameBlock& b) { benchmark::DoNotOptimize(b.f32); });
     best = std::max(best, n_frames / since(start));
   }
-  return cache[key] = best;
+  return best;
 }
 
-/// The place's own write rate: one file of `bytes` in 1 MiB fwrites, the median of three, bytes/s.
+/// The place's own write rate: one file of `bytes` in 1 MiB fwrites, the better of two, bytes/s. Measured by every
+/// benchmark right after its runs: a disk's rate falls as the page cache fills with what is yet to be written.
 double fwrite_rate(const std::string& place, std::uintmax_t bytes) {
-  static std::map<std::pair<std::string, std::uintmax_t>, double> cache;
-  const auto key = std::make_pair(place, bytes);
-  if (auto it = cache.find(key); it != cache.end()) return it->second;
   Scratch scratch(place);
   std::vector<char> chunk(1 << 20, 'x');
   std::vector<double> rates;
-  for (int r = 0; r < 3; ++r) {
+  for (int r = 0; r < 2; ++r) {
     const fs::path file = scratch.path / "plain.bin";
     const auto start = Clock::now();
     FILE* out = std::fopen(file.c_str(), "wb");
@@ -156,8 +151,7 @@ double fwrite_rate(const std::string& place, std::uintmax_t bytes) {
     rates.push_back(static_cast<double>(bytes) / since(start));
     fs::remove(file);
   }
-  std::sort(rates.begin(), rates.end());
-  return cache[key] = rates[1];
+  return *std::max_element(rates.begin(), rates.end());
 }
 
 void run(benchmark::State& state, Method method, Mode mode, const std::string& format, const std::string& place) {
@@ -208,13 +202,13 @@ void run(benchmark::State& state, Method method, Mode mode, const std::string& f
 
 void register_all() {
   for (const auto& [method, method_name] : {std::pair{Method::blend, "blend"}, std::pair{Method::affine, "affine"}}) {
-    // The kernel alone at the frame counts of the formats (pc2 and npy: 1024, ply: 256).
+    // The kernel alone at the frame counts of the formats (pc2 and npy: 512, ply: 128).
     for (const char* format : {"pc2", "ply"})
       benchmark::RegisterBenchmark(
           ("stream/" + std::string(method_name) + "/kernel_only/F:" + std::to_string(frames_for(format))).c_str(),
           [method = method, format](benchmark::State& s) { run(s, method, Mode::kernel, format, "tmpfs"); })
           ->UseManualTime()
-          ->Iterations(3)
+          ->Iterations(2)
           ->Unit(benchmark::kMillisecond);
     for (const char* format : {"pc2", "npy", "ply"}) {
       for (const char* place : {"tmpfs", "disk"})
@@ -227,7 +221,7 @@ void register_all() {
                                          run(s, method, mode, format, place);
                                        })
               ->UseManualTime()
-              ->Iterations(3)
+              ->Iterations(2)
               ->Unit(benchmark::kMillisecond);
     }
   }

@@ -153,9 +153,9 @@ void AsyncFrameWriter::write(const FrameBlock& block) {
   const std::size_t real = block.f32 ? sizeof(float) : sizeof(double);
   const std::size_t frame_bytes =
       (block.values_per_frame() + (block.has_normals() ? static_cast<std::size_t>(block.n_vertices) * 3 : 0)) * real;
-  const int piece = frame_bytes == 0 ? std::max(1, block.n_frames)
-                                     : static_cast<int>(std::clamp<std::size_t>(
-                                           s.slot_bytes / frame_bytes, 1, static_cast<std::size_t>(std::max(1, block.n_frames))));
+  const std::size_t most = static_cast<std::size_t>(std::max(1, block.n_frames));
+  const int piece =
+      static_cast<int>(frame_bytes == 0 ? most : std::clamp<std::size_t>(s.slot_bytes / frame_bytes, 1, most));
   int first = 0;
   do {
     const int count = std::min(piece, block.n_frames - first);

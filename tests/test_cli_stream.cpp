@@ -59,7 +59,8 @@ Child run_measured(const std::vector<std::string>& arguments, const fs::path& lo
 void write_obj(const fs::path& path, const Shape& shape) {
   std::ofstream out(path);
   out.precision(9);
-  for (int i = 0; i < shape.n_vertices(); ++i) out << "v " << shape.V(i, 0) << ' ' << shape.V(i, 1) << ' ' << shape.V(i, 2) << '\n';
+  for (int i = 0; i < shape.n_vertices(); ++i)
+    out << "v " << shape.V(i, 0) << ' ' << shape.V(i, 1) << ' ' << shape.V(i, 2) << '\n';
   for (int f = 0; f < shape.n_faces(); ++f)
     out << "f " << shape.F(f, 0) + 1 << ' ' << shape.F(f, 1) + 1 << ' ' << shape.F(f, 2) + 1 << '\n';
 }

@@ -152,7 +152,8 @@ TEST_CASE("async writer: the same bytes as FrameWriter for every format, size an
         for (const bool f32 : {true, false}) {
           const bool normals = std::string(format) == "ply" || (std::string(format) == "obj" && !f32);
           // Slots of one byte: every block goes in pieces of one frame.
-          for (const auto& [queue, slot_bytes] : {std::pair<int, std::size_t>{1, 1}, {2, 1}, {2, 1 << 20}, {3, 1 << 20}}) {
+          for (const auto& [queue, slot_bytes] :
+               {std::pair<int, std::size_t>{1, 1}, {2, 1}, {2, 1 << 20}, {3, 1 << 20}}) {
             INFO(format << ", " << n_vertices << " vertices, " << n_frames << " frames, f32 " << f32 << ", queue "
                         << queue << ", slot " << slot_bytes << " bytes");
             const bool single = morphcl::is_single_file(morphcl::parse_frame_format(format));
@@ -308,31 +309,31 @@ TEST_CASE("async writer: the queue holds at most queue_blocks pieces, however ma
   const std::size_t frame_bytes = block_bytes / block_frames;
   // Slots that take a whole block, and slots of two frames (each block then goes in pieces of 2, 2, 2 and 1).
   for (const std::size_t slot_bytes : {std::size_t(64) << 20, 2 * frame_bytes + 5}) {
-  for (const int queue : {1, 2, 3}) {
-    for (const int n_blocks : {3, 60}) {
-      INFO("queue " << queue << ", " << n_blocks << " blocks, slot " << slot_bytes << " bytes");
-      const int n_frames = n_blocks * block_frames;
-      const std::size_t piece_bytes = std::min(block_bytes, slot_bytes / frame_bytes * frame_bytes);
-      AsyncFrameWriter writer(morphcl::make_output_spec(dir.file("big.pc2"), "", "frame", mesh, n_frames), mesh,
-                              n_frames, queue, slot_bytes);
-      std::size_t most = 0;
-      for (int b = 0; b < n_blocks; ++b) {
-        FrameBlock block = frames.block(0, block_frames, true, false);
-        block.first_frame = b * block_frames;
-        writer.write(block);
-        most = std::max(most, writer.queue_bytes());
+    for (const int queue : {1, 2, 3}) {
+      for (const int n_blocks : {3, 60}) {
+        INFO("queue " << queue << ", " << n_blocks << " blocks, slot " << slot_bytes << " bytes");
+        const int n_frames = n_blocks * block_frames;
+        const std::size_t piece_bytes = std::min(block_bytes, slot_bytes / frame_bytes * frame_bytes);
+        AsyncFrameWriter writer(morphcl::make_output_spec(dir.file("big.pc2"), "", "frame", mesh, n_frames), mesh,
+                                n_frames, queue, slot_bytes);
+        std::size_t most = 0;
+        for (int b = 0; b < n_blocks; ++b) {
+          FrameBlock block = frames.block(0, block_frames, true, false);
+          block.first_frame = b * block_frames;
+          writer.write(block);
+          most = std::max(most, writer.queue_bytes());
+        }
+        writer.finish();
+        CHECK(most >= piece_bytes);
+        CHECK(most <= static_cast<std::size_t>(queue) * piece_bytes);
+        // The file holds every block, in order.
+        const auto data = morphcl::read_pc2(dir.file("big.pc2"));
+        REQUIRE(data.n_frames == n_frames);
+        for (int f = 0; f < n_frames; f += 37)
+          CHECK(static_cast<float>(data.positions[(static_cast<std::size_t>(f) * n_vertices + 5) * 3 + 1]) ==
+                frames.f32[(static_cast<std::size_t>(f % block_frames) * n_vertices + 5) * 3 + 1]);
+        fs::remove(dir.file("big.pc2"));
       }
-      writer.finish();
-      CHECK(most >= piece_bytes);
-      CHECK(most <= static_cast<std::size_t>(queue) * piece_bytes);
-      // The file holds every block, in order.
-      const auto data = morphcl::read_pc2(dir.file("big.pc2"));
-      REQUIRE(data.n_frames == n_frames);
-      for (int f = 0; f < n_frames; f += 37)
-        CHECK(static_cast<float>(data.positions[(static_cast<std::size_t>(f) * n_vertices + 5) * 3 + 1]) ==
-              frames.f32[(static_cast<std::size_t>(f % block_frames) * n_vertices + 5) * 3 + 1]);
-      fs::remove(dir.file("big.pc2"));
     }
-  }
   }
 }
