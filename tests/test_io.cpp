@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "morphcl/io.hpp"
+#include "test_tempdir.hpp"
 
 namespace fs = std::filesystem;
 using morphcl::Error;
@@ -33,47 +34,9 @@ using morphcl::Shape;
 namespace {
 
 /// A fresh directory under the system's temporary folder, removed with everything in it.
-class TempDir {
- public:
-  TempDir() {
-    std::random_device random;
-    for (int attempt = 0; attempt < 100; ++attempt) {
-      const fs::path candidate = fs::temp_directory_path() / ("morphcl-test-io-" + std::to_string(random()));
-      if (fs::create_directory(candidate)) {
-        path_ = candidate;
-        return;
-      }
-    }
-    FAIL("cannot create a temporary directory");
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-
-  std::string file(const std::string& name) const { return (path_ / name).string(); }
-  std::string write(const std::string& name, const std::string& bytes) const {
-    const std::string path = file(name);
-    std::ofstream out(path, std::ios::binary | std::ios::trunc);
-    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    REQUIRE(out.good());
-    return path;
-  }
-  /// Names of the files in the directory tree, relative to it, sorted.
-  std::vector<std::string> list() const {
-    std::vector<std::string> names;
-    for (const auto& entry : fs::recursive_directory_iterator(path_)) {
-      if (entry.is_regular_file()) names.push_back(fs::relative(entry.path(), path_).string());
-    }
-    std::sort(names.begin(), names.end());
-    return names;
-  }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
+// A directory of its own per test, named after this file.
+struct TempDir : morphcl_test::TempDir {
+  TempDir() : morphcl_test::TempDir("io") {}
 };
 
 std::string read_bytes(const std::string& path) {

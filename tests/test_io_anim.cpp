@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "morphcl/io.hpp"
+#include "test_tempdir.hpp"
 #include "test_util.hpp"
 
 namespace fs = std::filesystem;
@@ -38,40 +39,9 @@ namespace {
 /// frame comes back within one float32 rounding of |P_k - P_0| (relative to the frames' largest coordinate, 1.2e-7).
 constexpr double kGlbTolerance = 2.5e-7;
 
-class TempDir {
- public:
-  TempDir() {
-    std::random_device random;
-    for (int attempt = 0; attempt < 100; ++attempt) {
-      const fs::path candidate = fs::temp_directory_path() / ("morphcl-test-anim-" + std::to_string(random()));
-      if (fs::create_directory(candidate)) {
-        path_ = candidate;
-        return;
-      }
-    }
-    FAIL("cannot create a temporary directory");
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  std::string file(const std::string& name) const { return (path_ / name).string(); }
-  std::string write(const std::string& name, const std::string& bytes) const {
-    std::ofstream out(file(name), std::ios::binary | std::ios::trunc);
-    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    return file(name);
-  }
-  std::vector<std::string> list() const {
-    std::vector<std::string> names;
-    for (const auto& entry : fs::directory_iterator(path_)) names.push_back(entry.path().filename().string());
-    std::sort(names.begin(), names.end());
-    return names;
-  }
-
- private:
-  fs::path path_;
+// A directory of its own per test, named after this file.
+struct TempDir : morphcl_test::TempDir {
+  TempDir() : morphcl_test::TempDir("anim") {}
 };
 
 std::string read_bytes(const std::string& path) {

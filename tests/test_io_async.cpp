@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "morphcl/io.hpp"
+#include "test_tempdir.hpp"
 #include "test_util.hpp"
 
 namespace fs = std::filesystem;
@@ -26,37 +27,9 @@ using morphcl_test::test_seed;
 
 namespace {
 
-class TempDir {
- public:
-  TempDir() {
-    std::random_device random;
-    for (int attempt = 0; attempt < 100; ++attempt) {
-      const fs::path candidate = fs::temp_directory_path() / ("morphcl-test-async-" + std::to_string(random()));
-      if (fs::create_directory(candidate)) {
-        path_ = candidate;
-        return;
-      }
-    }
-    FAIL("cannot create a temporary directory");
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  std::string file(const std::string& name) const { return (path_ / name).string(); }
-  /// Every file under the directory, relative, sorted.
-  std::vector<std::string> list() const {
-    std::vector<std::string> names;
-    for (const auto& entry : fs::recursive_directory_iterator(path_))
-      if (entry.is_regular_file()) names.push_back(fs::relative(entry.path(), path_).string());
-    std::sort(names.begin(), names.end());
-    return names;
-  }
-
- private:
-  fs::path path_;
+// A directory of its own per test, named after this file.
+struct TempDir : morphcl_test::TempDir {
+  TempDir() : morphcl_test::TempDir("async") {}
 };
 
 std::string read_bytes(const std::string& path) {
