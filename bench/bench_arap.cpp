@@ -1,7 +1,8 @@
-// As-rigid-as-possible frames, F = 64: the device (right-hand sides by kernels/arap_rhs.cl, all frames' columns
-// by the batched PCG, float, relative residual 1e-5) against the Eigen reference that factors K once and
-// back-substitutes every frame, and against refactoring K every frame (as published implementations that rebuild
-// the system per frame do). Workloads: a 2-D grid of 100 352 triangles turned and twisted, and a 3-D icosphere of
+// As-rigid-as-possible frames, F = 64: the device (right-hand sides by kernels/arap_rhs.cl, the frames' columns
+// by the batched PCG over the reverse Cuthill–McKee renumbering, float relative residual 1e-5 refined or double
+// 1e-10, warm-started from the linear blend or by the two-pass neighbours scheme) against the Eigen reference that
+// factors K once and back-substitutes every frame, and against refactoring K every frame (as published
+// implementations that rebuild the system per frame do). Workloads: a 2-D grid of 100 352 triangles turned and twisted, and a 3-D icosphere of
 // level 6 (81 920 faces) into its bumpy, turned copy.
 #include <benchmark/benchmark.h>
 
@@ -11,6 +12,7 @@
 #include <cmath>
 #include <map>
 #include <memory>
+#include <string>
 
 #include "bench_util.hpp"
 #include "morphcl/affine_frames.hpp"
@@ -100,6 +102,7 @@ void BM_arap_device(benchmark::State& state) {
     return;
   }
   const morphcl::Backend backend{*device, precision};
+  const auto warm = state.range(2) ? morphcl::ArapWarmStart::neighbours : morphcl::ArapWarmStart::linear;
   morphcl::ArapSolveStats stats;
   const std::vector<double> reference = morphcl::arap_frames_reference(w.plan, w.ts);
   double worst = 0;
@@ -113,7 +116,7 @@ void BM_arap_device(benchmark::State& state) {
             for (std::size_t k = 0; k < b.values_per_frame() * static_cast<std::size_t>(b.n_frames); ++k)
               worst = std::max(worst, std::abs(b.f64[k] - reference[base + k]));
           },
-          &stats);
+          &stats, 0, warm);
     } catch (const morphcl::Error& e) {
       state.SkipWithError(e.what());
       return;
@@ -123,9 +126,12 @@ void BM_arap_device(benchmark::State& state) {
   state.counters["error_over_diagonal"] = worst / diagonal;
   state.counters["refinements"] = stats.refinements;
   state.counters["worst_residual"] = stats.worst_residual;
-  state.SetLabel(precision == morphcl::Precision::f64 ? "double, residual 1e-10" : "float, residual 1e-5");
+  state.SetLabel(std::string(precision == morphcl::Precision::f64 ? "double, residual 1e-10" : "float, residual 1e-5") +
+                 (warm == morphcl::ArapWarmStart::neighbours ? ", neighbours warm start" : ", linear warm start"));
   set_counters(state, w);
   state.counters["pcg_iterations"] = stats.iterations;
+  state.counters["second_pass_iterations"] = stats.second_pass_iterations;
+  state.counters["column_products"] = static_cast<double>(stats.column_products);
   state.counters["rhs_seconds"] = stats.rhs_seconds;
   state.counters["solve_seconds"] = stats.solve_seconds;
   state.counters["place_seconds"] = stats.place_seconds;
@@ -169,7 +175,12 @@ void BM_arap_reference_refactor(benchmark::State& state) {
 
 }  // namespace
 
-BENCHMARK(BM_arap_device)->ArgsProduct({{2, 3}, {1, 0}})->UseRealTime()->Unit(benchmark::kMillisecond)->Iterations(1);
+// Arguments: workload (2, 3), double (1) or float (0), neighbours (1) or linear (0) warm start.
+BENCHMARK(BM_arap_device)
+    ->ArgsProduct({{2, 3}, {1, 0}, {0, 1}})
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
 BENCHMARK(BM_arap_reference_factor_once)->Arg(2)->Arg(3)->UseRealTime()->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(BM_arap_reference_refactor)->Arg(2)->Arg(3)->UseRealTime()->Unit(benchmark::kMillisecond)->Iterations(1);
 

@@ -18,11 +18,14 @@ namespace {
 
 // In float, K applied to positions of size |x| rounds each row by about eps |K| |x|, while b's rows at interior
 // vertices are only O(h^2): on fine meshes float CG stalls above a relative residual of 1e-5 (a 224 by 224 grid near
-// 4.5e-4), and its iterate may drift off again. So a float solve is refined in double on the host: the true residual
-// R = B - K X is formed in double, K D = R is solved on the device in float to kInnerTolerance, X += D; each pass
-// gains about three digits because D is small, until every column's true relative residual is within tolerance.
-constexpr int kRefinements = 4;
+// 4.5e-4), and its iterate may drift off again. So a float solve is a sequence of corrections refined in double on
+// the host, starting from the warm start: the true residual R = B - K X is formed in double, K D = R is solved on
+// the device in float, X += D; each pass gains up to three digits (kInnerTolerance) because D is small, and no more
+// than the column furthest from the goal needs (so a good warm start saves iterations), until every column's true
+// relative residual is within tolerance, in at most kPasses passes.
+constexpr int kPasses = 5;
 constexpr double kInnerTolerance = 1e-3;
+constexpr double kMargin = 0.3, kCoarsest = 0.1;
 
 double seconds_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -251,10 +254,8 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
   // One pinned vertex per component leaves K with cond ~ #V log #V, and CG's residual norm then plateaus for
   // hundreds of iterations while the error still falls (a 224 by 224 grid: no 1% gain in 100 iterations at 4.5e-4,
   // in double as in float): a stagnation test would stop it there. Double runs to the tolerance; float, whose
-  // residual has a floor (see kRefinements), stops after a window without gain and is refined.
+  // residual has a floor (see kPasses), stops after a window without gain and is refined.
   options.stagnation_window = refine ? 600 : 0;
-  PcgOptions inner_options = options;
-  inner_options.tolerance = kInnerTolerance;
 
   const auto status_text = [](const PcgColumnResult& c) {
     return std::string(to_string(c.status)) + (c.reason.empty() ? "" : " (" + c.reason + ")") + " after " +
@@ -271,13 +272,14 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
                                       pcg_ops::number(ts[static_cast<std::size_t>(frame)]) + "), coordinate " +
                                       std::string(1, "xyz"[j % dim]) + " stopped: " + what);
     };
-    const auto b = solver.upload_block(B);
-    auto x = solver.upload_block(X0);
-    const PcgResult result = batched_pcg(solver, K, b, x, options);
-    HostBlock X = solver.download_block(x);
-    iterations += result.iterations;
-    st.products += result.spmm_count;
     if (!refine) {
+      const auto b = solver.upload_block(B);
+      auto x = solver.upload_block(X0);
+      const PcgResult result = batched_pcg(solver, K, b, x, options);
+      HostBlock X = solver.download_block(x);
+      iterations += result.iterations;
+      st.products += result.spmm_count;
+      st.column_products += result.spmm_columns;
       for (std::size_t j = 0; j < result.columns.size(); ++j) {
         const auto& c = result.columns[j];
         if (c.status != PcgStatus::converged && c.status != PcgStatus::zero_rhs)
@@ -286,21 +288,32 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
       }
       return X;
     }
+    // Float: every pass, the first included, solves for a correction of the current X (the warm start first), so
+    // that float's rounding floor scales with the correction rather than with the positions.
+    HostBlock X = X0;
     const Eigen::VectorXd b_norm = B.colwise().norm().transpose();
     std::vector<double> relative(static_cast<std::size_t>(m), 0.0);
     for (int pass = 0;; ++pass) {
       HostBlock R = B - rn.K * X;
       bool done = true;
+      // The correction's tolerance: what the column furthest from the goal needs (with a margin of kMargin), but
+      // no finer than float reaches (kInnerTolerance) and no coarser than kCoarsest.
+      double needed = kCoarsest;
       for (Eigen::Index j = 0; j < m; ++j) {
-        relative[static_cast<std::size_t>(j)] = b_norm(j) > 0 ? R.col(j).norm() / b_norm(j) : 0.0;
-        if (relative[static_cast<std::size_t>(j)] <= tol)
+        const double r = b_norm(j) > 0 ? R.col(j).norm() / b_norm(j) : 0.0;
+        relative[static_cast<std::size_t>(j)] = r;
+        if (r <= tol) {
           R.col(j).setZero();  // converged: the inner solve skips it as a zero right-hand side
-        else
+        } else {
           done = false;
+          needed = std::min(needed, kMargin * tol / r);
+        }
       }
-      if (done || pass == kRefinements) break;
+      if (done || pass == kPasses) break;
       const auto d = solver.upload_block(R);
       auto dx = solver.upload_block(HostBlock::Zero(n_free, m));
+      PcgOptions inner_options = options;
+      inner_options.tolerance = std::max(kInnerTolerance, needed);
       const PcgResult inner = batched_pcg(solver, K, d, dx, inner_options);
       for (std::size_t j = 0; j < inner.columns.size(); ++j)
         if (inner.columns[j].status == PcgStatus::breakdown)
@@ -309,13 +322,14 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
       X += solver.download_block(dx);
       iterations += inner.iterations;
       st.products += inner.spmm_count;
+      st.column_products += inner.spmm_columns;
       ++st.refinements;
     }
     for (std::size_t j = 0; j < relative.size(); ++j) {
       if (relative[j] > tol)
         fail(static_cast<Eigen::Index>(j), "the true relative residual is " + pcg_ops::number(relative[j]) +
-                                               " after " + std::to_string(kRefinements) +
-                                               " refinement passes in float; try --precision double or "
+                                               " after " + std::to_string(kPasses) +
+                                               " passes in float; try --precision double or "
                                                "--device reference");
       st.worst_residual = std::max(st.worst_residual, relative[j]);
     }
@@ -353,7 +367,8 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
       if (which.empty()) return;
       HostBlock Bp(n_free, static_cast<Eigen::Index>(which.size()) * dim), X0(Bp.rows(), Bp.cols());
       for (std::size_t k = 0; k < which.size(); ++k) {
-        const Eigen::Index to = static_cast<Eigen::Index>(k) * dim, at = static_cast<Eigen::Index>(which[k] - first) * dim;
+        const Eigen::Index to = static_cast<Eigen::Index>(k) * dim;
+        const Eigen::Index at = static_cast<Eigen::Index>(which[k] - first) * dim;
         Bp.middleCols(to, dim) = B.middleCols(at, dim);
         X0.middleCols(to, dim) = L.middleCols(at, dim);
         if (between)

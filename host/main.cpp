@@ -427,7 +427,7 @@ int run_differential(const DifferentialArgs& args, const Common& common) {
 struct ArapArgs {
   std::vector<std::string> inputs;
   int n_frames = 0, seed_face = -1, turns = 0;
-  std::string anchor = "centroid";
+  std::string anchor = "centroid", warm_start = "neighbours";
   OutputArgs out;
 };
 
@@ -453,12 +453,15 @@ int run_arap(const ArapArgs& args, const Common& common) {
       backend, shapes[0], args.n_frames, args.out, common,
       [&](const FrameSink& sink) {
         ArapSolveStats stats;
-        arap(backend, plan, ts, sink, &stats);
+        arap(backend, plan, ts, sink, &stats, 0,
+             args.warm_start == "linear" ? ArapWarmStart::linear : ArapWarmStart::neighbours);
         if (!common.quiet && !backend.is_reference())
           std::fprintf(stderr,
-                       "morphcl: batched PCG on %s: %d right-hand sides, %d iterations, %ld block products, worst "
-                       "relative residual %.2e; right-hand sides %.3f s, solve %.3f s, placing %.3f s\n",
-                       backend.describe().c_str(), stats.columns, stats.iterations, stats.products,
+                       "morphcl: batched PCG on %s: %d right-hand sides, warm start %s, %d iterations (%d in the "
+                       "second pass), %ld block products, worst relative residual %.2e; right-hand sides %.3f s, "
+                       "solve %.3f s, placing %.3f s\n",
+                       backend.describe().c_str(), stats.columns, args.warm_start.c_str(), stats.iterations,
+                       stats.second_pass_iterations, stats.products,
                        stats.worst_residual, stats.rhs_seconds, stats.solve_seconds, stats.place_seconds);
       },
       [&](int first, int count) {
@@ -593,6 +596,10 @@ int main(int argc, char** argv) {
   arap_cmd->add_option("--turns", arap_args.turns, "extra full turns of the seed's rotation (0: the short way round)")
       ->check(CLI::Range(-1000, 1000));
   arap_cmd->add_option("--anchor", arap_args.anchor, "centroid (default: the vertex centroid moves linearly) or vertex:K");
+  arap_cmd->add_option("--warm-start", arap_args.warm_start,
+                       "where the device PCG starts: neighbours (default: every other frame first, the rest from "
+                       "their neighbours) or linear (the linear blend)")
+      ->check(CLI::IsMember({"neighbours", "linear"}));
   add_output(*arap_cmd, arap_args.out);
   add_common(*arap_cmd, common);
 

@@ -18,7 +18,7 @@ constexpr double kPi = 3.14159265358979323846;
 double solve_tolerance(Precision precision) { return precision == Precision::f64 ? 1e-9 : 5e-4; }
 
 std::vector<double> collect(const Backend& backend, const ArapPlan& plan, const std::vector<double>& ts,
-                            ArapSolveStats* stats = nullptr) {
+                            ArapSolveStats* stats = nullptr, ArapWarmStart warm_start = ArapWarmStart::neighbours) {
   std::vector<double> out;
   int next = 0;
   arap(
@@ -30,7 +30,7 @@ std::vector<double> collect(const Backend& backend, const ArapPlan& plan, const 
           for (int i = 0; i < b.n_vertices; ++i)
             for (int c = 0; c < b.dim; ++c) out.push_back(b.at(f, i, c));
       },
-      stats);
+      stats, 0, warm_start);
   CHECK(next == static_cast<int>(ts.size()));
   return out;
 }
@@ -97,6 +97,55 @@ TEST_CASE("arap: device frames match the reference on random triangulations, 2-D
         CHECK(difference <= solve_tolerance(precision));
         CHECK(stats.worst_residual <= (precision == Precision::f64 ? 1e-10 : 1e-5) * 1.0001);
         CHECK(stats.columns == n_frames * plan.dim);
+      }
+    }
+  }
+}
+
+TEST_CASE("arap: every warm start gives the reference's frames, in float and double", "[kernel][arap]") {
+  const unsigned seed = test_seed(203);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  std::vector<std::pair<Shape, Shape>> cases;
+  {
+    // Vertices numbered at random, so that the renumbering has work to do.
+    Shape g = jittered_grid(rng, 31, 17);
+    std::vector<int> to(static_cast<std::size_t>(g.n_vertices()));
+    for (int i = 0; i < g.n_vertices(); ++i) to[static_cast<std::size_t>(i)] = i;
+    std::shuffle(to.begin(), to.end(), rng);
+    Shape s = g;
+    for (int i = 0; i < g.n_vertices(); ++i) s.V.row(to[static_cast<std::size_t>(i)]) = g.V.row(i);
+    for (int f = 0; f < g.F.rows(); ++f)
+      for (int c = 0; c < 3; ++c) s.F(f, c) = to[static_cast<std::size_t>(g.F(f, c))];
+    cases.push_back({s, smoothly_deformed(rng, s)});
+  }
+  const Shape sphere = icosphere(2);
+  cases.push_back({sphere, bumpy_copy(sphere, 2.8)});
+  const Device& device = test_device();
+  for (const Precision precision : {Precision::f32, Precision::f64}) {
+    if (precision == Precision::f64 && !device.info().fp64) continue;
+    const Backend backend{device, precision};
+    for (const auto& [a, b] : cases) {
+      const ArapPlan plan = make_arap_plan(a, b);
+      for (int n_frames : {1, 3, 17}) {
+        const auto ts = ts_of(n_frames);
+        const auto reference = arap_frames_reference(plan, ts);
+        for (const ArapWarmStart warm : {ArapWarmStart::linear, ArapWarmStart::neighbours}) {
+          ArapSolveStats stats;
+          const auto frames = collect(backend, plan, ts, &stats, warm);
+          const double difference = relative_difference(frames, reference);
+          INFO(a.source << " (" << a.n_vertices() << " vertices, dim " << plan.dim << "), " << n_frames
+                        << " frames, " << (precision == Precision::f64 ? "double" : "float") << ", "
+                        << (warm == ArapWarmStart::linear ? "linear" : "neighbours") << ": " << stats.iterations
+                        << " iterations (" << stats.second_pass_iterations << " in the second pass), difference "
+                        << difference);
+          CHECK(difference <= solve_tolerance(precision));
+          CHECK(stats.worst_residual <= (precision == Precision::f64 ? 1e-10 : 1e-5) * 1.0001);
+          CHECK(stats.columns == n_frames * plan.dim);
+          // Only the neighbours scheme has a second pass, and only with a frame between two others.
+          CHECK((stats.second_pass_iterations > 0) == (warm == ArapWarmStart::neighbours && n_frames >= 3));
+          CHECK(stats.second_pass_iterations <= stats.iterations);
+        }
       }
     }
   }

@@ -711,7 +711,7 @@ TEST_CASE("cli: arap bends a planar strip, passes --check, and refuses what it c
   write_obj(dir / "a.obj", straight);
   write_obj(dir / "b.obj", bent);
   const std::string inputs = q(dir / "a.obj") + " " + q(dir / "b.obj");
-  for (const std::string device : {"", " --device reference"}) {
+  for (const std::string device : {"", " --warm-start linear", " --device reference"}) {
     const Run r = run("arap " + inputs + " -n 5 --check --anchor vertex:0 -o " + q(dir / "frames") + device);
     INFO(r.output);
     REQUIRE(r.code == 0);
@@ -745,6 +745,12 @@ TEST_CASE("cli: arap bends a planar strip, passes --check, and refuses what it c
     INFO(r.output);
     CHECK(r.code == 64);
     CHECK(r.output.find("seed face 100000") != std::string::npos);
+  }
+  {
+    const Run r = run("arap " + inputs + " -n 3 --warm-start previous -o " + q(dir / "w"));
+    INFO(r.output);
+    CHECK(r.code == 64);
+    CHECK(r.output.find("--warm-start") != std::string::npos);
   }
   fs::remove_all(dir);
 }

@@ -114,12 +114,13 @@ enum class ArapWarmStart {
 struct ArapSolveStats {
   int columns = 0;     ///< #frames * dim right-hand sides
   int iterations = 0;  ///< PCG iterations run one after another (the slowest column's, summed over passes)
-  /// of those, the second pass's (ArapWarmStart::neighbours: the frames between solved ones, refinement included)
+  /// of those, the second pass's (ArapWarmStart::neighbours: the frames between solved ones, corrections included)
   int second_pass_iterations = 0;
   long products = 0;   ///< block matrix products
+  long column_products = 0;  ///< the columns those products multiplied (converged ones skipped): the work done
   /// largest relative residual |b - K x| / |b|: the solver's in double, recomputed in double on the host in float
   double worst_residual = 0;
-  int refinements = 0;       ///< float refinement passes (see arap), over every block of frames
+  int refinements = 0;       ///< float correction passes (see arap), over every pass and block of frames
   double rhs_seconds = 0;    ///< the right-hand-side kernel (device event time)
   double solve_seconds = 0;  ///< the batched PCG (wall clock, uploads of the blocks included)
   double place_seconds = 0;  ///< placing the frames on the host and handing them to the sink
@@ -129,11 +130,12 @@ struct ArapSolveStats {
 /// right-hand side and its linear blend by a gather over the corners, with the free vertices renumbered by reverse
 /// Cuthill–McKee (solvers/morphcl/reorder.hpp, so that the sparse product reads neighbours from cache), and the
 /// batched Jacobi PCG (solvers/) solves the frames' columns from `warm_start` to a relative residual of
-/// `tolerance` (0: 1e-5 in float, 1e-10 in double); throws Error(software) naming the frame and coordinate of a column that does not converge. With the
-/// default float tolerance the solve is refined in double on the host: in float, K applied to positions rounds each
-/// row by about eps |K| |x| while b's interior rows are O(h^2), so on fine meshes float CG stalls above 1e-5; the
-/// true residual R = B - K X is formed in double, K D = R solved on the device in float to 1e-3, X += D, up to four
-/// times, until every column's true relative residual is within 1e-5. The
+/// `tolerance` (0: 1e-5 in float, 1e-10 in double); throws Error(software) naming the frame and coordinate of a
+/// column that does not converge. With the default float tolerance the solve is a sequence of corrections refined
+/// in double on the host: in float, K applied to positions rounds each row by about eps |K| |x| while b's interior
+/// rows are O(h^2), so on fine meshes float CG stalls above 1e-5; starting from the warm start, the true residual
+/// R = B - K X formed in double, K D = R solved on the device in float (a gain of 1e-3, or only what the column
+/// furthest from 1e-5 needs), X += D, up to five times, until every column's true relative residual is within 1e-5. The
 /// reference backend runs arap_frames_reference. Error(usage) for no frames, Error(data) for a t not finite.
 void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double>& ts, const FrameSink& sink,
           ArapSolveStats* stats = nullptr, double tolerance = 0,
