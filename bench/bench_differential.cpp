@@ -208,6 +208,9 @@ void BM_differential_separable(benchmark::State& state) {
   const double solve_seconds = seconds_since(start);
   const morphcl::BlendProblem problem = morphcl::separable_blend_problem(plan, separable, basis);
   morphcl::DeviceBlend blend(*device, morphcl::Precision::f32, problem);
+  // One untimed pass: the output buffer's pages are touched the first time a kernel writes them.
+  for (int first = 0; first < kFrames; first += blend.block_frames())
+    blend.compute(first, std::min(blend.block_frames(), kFrames - first));
   for (auto _ : state) {
     double seconds = 0;
     for (int first = 0; first < kFrames; first += blend.block_frames())
@@ -231,6 +234,9 @@ void BM_blend_same_size(benchmark::State& state) {
   problem.shapes = {w.a.V, w.b.V};
   problem.weights = morphcl::two_shape_weights(kFrames);
   morphcl::DeviceBlend blend(*device, morphcl::Precision::f32, problem);
+  // One untimed pass: the output buffer's pages are touched the first time a kernel writes them.
+  for (int first = 0; first < kFrames; first += blend.block_frames())
+    blend.compute(first, std::min(blend.block_frames(), kFrames - first));
   for (auto _ : state) {
     double seconds = 0;
     for (int first = 0; first < kFrames; first += blend.block_frames())

@@ -3,6 +3,7 @@
 #include <morphcl/reorder.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <functional>
 #include <optional>
 
@@ -24,6 +25,9 @@ OpenclPcgBackend::HostBlock solve_block(OpenclPcgBackend& backend, const OpenclP
   PcgOptions options;
   options.tolerance = tolerance;
   options.max_iterations = std::max(1000, 4 * plan.n_free());
+  // CG's residual norm is not monotone: on large meshes it plateaus for hundreds of iterations on its way down
+  // (seen at 163k vertices in double), so only a window of several times the expected count calls it stagnant.
+  options.stagnation_window = std::max(200, static_cast<int>(8 * std::sqrt(static_cast<double>(plan.n_free()))));
   const PcgResult result = batched_pcg(backend, K, backend.upload_block(B), x, options);
   for (std::size_t j = 0; j < result.columns.size(); ++j) {
     const auto& c = result.columns[j];
