@@ -123,24 +123,43 @@ void run_demo(const Backend& backend, const std::string& dir, std::ostream& repo
   }
 
   {
-    // The local morph again in differential coordinates: the cap's shape changes, and it stays attached.
+    // The local morph again in differential coordinates: the cap's shape changes, and it stays attached. A mask is
+    // separable: one solve, then the frames by the blend kernel.
     const Eigen::VectorXd mask = jobs[1].problem.mask;
-    Job j{"differential", "the same local morph in differential coordinates (section 4.3), batched PCG",
+    Job j{"differential", "the same local morph in differential coordinates (section 4.3): one solve, then the blend",
           dir + "/differential", {}, {}, {}, {}};
     j.problem.weights = two_shape_weights(kFrames);
     const Eigen::MatrixXd state = mask_state(mask, kFrames);
     auto plan = std::make_shared<DifferentialPlan>(make_differential_plan(sphere, bumpy, state));
     j.produce = [plan, state, &backend](const FrameSink& sink) {
-      const auto values = backend.is_reference()
-                              ? differential_frames_reference(*plan, state)
-                              : differential_frames_device(backend.device, backend.precision, *plan, state,
-                                                           backend.precision == Precision::f64 ? 1e-10 : 1e-5);
-      FrameBlock b;
-      b.n_frames = static_cast<int>(state.rows());
-      b.n_vertices = plan->n_vertices;
-      b.dim = plan->dim;
-      b.f64 = values.data();
-      sink(b);
+      const SeparableState separable = *separable_form(state);
+      const auto basis = separable_basis(backend, *plan, separable, backend.precision == Precision::f64 ? 1e-10 : 1e-5);
+      blend(backend, separable_blend_problem(*plan, separable, basis), sink);
+    };
+    jobs.push_back(std::move(j));
+  }
+  {
+    // A wave across the sphere (each vertex starts at its own time): every frame solved by the batched PCG.
+    Eigen::VectorXd onset(sphere.n_vertices());
+    for (int i = 0; i < sphere.n_vertices(); ++i) onset(i) = 0.35 * (sphere.V(i, 0) + 1);
+    Job j{"differential-wave", "a wave of the same morph across the sphere, every frame by the batched PCG",
+          dir + "/differential-wave", {}, {}, {}, {}};
+    j.problem.weights = two_shape_weights(kFrames);
+    const Eigen::MatrixXd state = onset_state(onset, 0.3, kFrames);
+    auto plan = std::make_shared<DifferentialPlan>(make_differential_plan(sphere, bumpy, state));
+    j.produce = [plan, state, &backend](const FrameSink& sink) {
+      if (backend.is_reference()) {
+        const auto values = differential_frames_reference(*plan, state);
+        FrameBlock b;
+        b.n_frames = static_cast<int>(state.rows());
+        b.n_vertices = plan->n_vertices;
+        b.dim = plan->dim;
+        b.f64 = values.data();
+        sink(b);
+        return;
+      }
+      differential_frames_device(backend.device, backend.precision, *plan, state,
+                                 backend.precision == Precision::f64 ? 1e-10 : 1e-5, sink);
     };
     jobs.push_back(std::move(j));
   }

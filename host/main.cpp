@@ -328,7 +328,7 @@ int run_intrinsic(const IntrinsicArgs& args, const Common& common) {
 struct DifferentialArgs {
   std::vector<std::string> inputs;
   int n_frames = 0;
-  std::string mask, onset, anchors, solve = "dirichlet", laplacian = "uniform", warm_start = "neighbours";
+  std::string mask, onset, anchors, solve = "dirichlet", laplacian = "uniform", warm_start = "bisection";
   double duration = 0.25;
   bool per_frame = false;
   OutputArgs out;
@@ -573,8 +573,9 @@ int main(int argc, char** argv) {
                              "solve every frame even when the state is separable (a --mask: by default one solve, "
                              "then the frames by the blend kernel)");
   differential_cmd->add_option("--warm-start", differential_args.warm_start,
-                               "where the device PCG starts: neighbours (default: every other frame first, the rest "
-                               "from their neighbours), bisection (coarse to fine), linear (the linear blend) or zero")
+                               "where the device PCG starts: bisection (default: every 2^k-th frame first, then the "
+                               "frames between from their solved neighbours), neighbours (every other frame first), "
+                               "linear (the linear blend) or zero")
       ->check(CLI::IsMember({"neighbours", "bisection", "linear", "zero"}));
   differential_cmd->add_option("--laplacian", differential_args.laplacian, "uniform (default) or cotangent")
       ->check(CLI::IsMember({"uniform", "cotangent"}));

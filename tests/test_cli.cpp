@@ -75,7 +75,7 @@ TEST_CASE("cli: demo writes frames and says where, on what, how long", "[cli]") 
   CHECK(fs::exists(dir / "local" / "frame.0024.obj"));
   CHECK(fs::exists(dir / "local" / "mask.txt"));
   CHECK(fs::exists(dir / "three-way.npy"));
-  for (const char* job : {"linear", "local", "three-way", "affine", "differential", "intrinsic"})
+  for (const char* job : {"linear", "local", "three-way", "affine", "differential", "differential-wave", "intrinsic"})
     CHECK(fs::exists(dir / (std::string("preview-") + job + ".png")));
   for (const auto& entry : fs::recursive_directory_iterator(dir)) CHECK(entry.path().extension() != ".part");
   fs::remove_all(dir);

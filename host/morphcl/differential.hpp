@@ -130,7 +130,7 @@ std::vector<double> differential_frames_reference(const DifferentialPlan& plan, 
 /// Solver statistics of a device solve.
 struct DifferentialSolveStats {
   int columns = 0;                 ///< #frames * dim right-hand sides
-  int iterations = 0;              ///< the most any column took (in the first pass with WarmStart::neighbours)
+  int iterations = 0;              ///< the most any column took (in the first pass with neighbours or bisection)
   int second_pass_iterations = 0;  ///< neighbours / bisection: the most any column of a later pass took
   long products = 0;               ///< block matrix products
   long column_iterations = 0;      ///< the sum over products of the columns still iterating: the work done
@@ -142,27 +142,28 @@ enum class WarmStart {
   zero,        ///< x = 0
   linear,      ///< the linear blend with the same transition state (exact for a uniform state)
   neighbours,  ///< every other frame from its linear blend first, then each frame between two solved ones from its
-               ///< linear blend plus the mean of its neighbours' departures from theirs (two passes; the default)
+               ///< linear blend plus the mean of its neighbours' departures from theirs (two passes)
   bisection,   ///< frames every s apart first (s the largest power of two with 16 s <= #frames), then the frames
-               ///< halfway between solved ones from their neighbours' departures, halving s down to 1
+               ///< halfway between solved ones from their neighbours' departures, halving s down to 1 (the default:
+               ///< the least work, and the fastest on the wave benchmark, see README)
 };
 
 /// Every frame on an OpenCL device: the frames' right-hand sides (#free by #frames * dim) as blocks solved by the
 /// batched Jacobi PCG (solvers/) on the device, to a relative residual of `tolerance` per column, from
-/// `warm_start` (neighbours by default: measured fastest on the wave benchmark, see README). Returns #frames by #V
+/// `warm_start` (bisection by default: measured fastest on the wave benchmark, see README). Returns #frames by #V
 /// by dim values, row-major; throws Error(software) naming the frame, the coordinate and the reason when a column
 /// does not converge.
 std::vector<double> differential_frames_device(const Device& device, Precision precision, const DifferentialPlan& plan,
                                                const Eigen::MatrixXd& state, double tolerance,
                                                DifferentialSolveStats* stats = nullptr,
-                                               WarmStart warm_start = WarmStart::neighbours);
+                                               WarmStart warm_start = WarmStart::bisection);
 
 /// The same, streamed: frames go to `sink` in blocks of consecutive frames (f64), each block solved on its own
-/// (its own two passes with WarmStart::neighbours) so that memory is bounded by the block, not the run.
+/// (its own passes with WarmStart::neighbours or bisection) so that memory is bounded by the block, not the run.
 /// max_block_frames = 0 sizes blocks by differential_block_frames.
 void differential_frames_device(const Device& device, Precision precision, const DifferentialPlan& plan,
                                 const Eigen::MatrixXd& state, double tolerance, const FrameSink& sink,
-                                DifferentialSolveStats* stats = nullptr, WarmStart warm_start = WarmStart::neighbours,
+                                DifferentialSolveStats* stats = nullptr, WarmStart warm_start = WarmStart::bisection,
                                 int max_block_frames = 0);
 
 /// How many frames the solver's five #free by 3 * frames blocks may hold at once on `device`: a quarter of its
