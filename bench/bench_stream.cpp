@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_shapes.hpp"
 #include "bench_util.hpp"
 #include "morphcl/affine_frames.hpp"
 #include "morphcl/affine_math.hpp"
@@ -42,16 +43,7 @@ struct Workload {
     static const Workload w = [] {
       Workload out;
       constexpr int nx = 400, ny = 250;
-      out.a.V.resize(nx * ny, 3);
-      for (int i = 0; i < nx * ny; ++i) out.a.V.row(i) << i % nx, i / nx, 0.0;
-      out.a.F.resize(2 * (nx - 1) * (ny - 1), 3);
-      int t = 0;
-      for (int r = 0; r + 1 < ny; ++r)
-        for (int c = 0; c + 1 < nx; ++c) {
-          const int i = r * nx + c;
-          out.a.F.row(t++) << i, i + 1, i + nx + 1;
-          out.a.F.row(t++) << i, i + nx + 1, i + nx;
-        }
+      out.a = morphcl::bench::grid_mesh(nx, ny);
       // b: the grid turned, sheared and lifted, plus a little noise, so the affine plan has something to do.
       std::mt19937 rng(11);
       std::uniform_real_distribution<double> u(-0.1, 0.1);

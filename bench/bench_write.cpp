@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "bench_shapes.hpp"
 #include "morphcl/io.hpp"
 
 namespace fs = std::filesystem;
@@ -34,16 +35,7 @@ struct Workload {
     static const Workload w = [] {
       Workload out;
       constexpr int nx = 400, ny = 250;
-      out.mesh.V.resize(nx * ny, 3);
-      for (int i = 0; i < nx * ny; ++i) out.mesh.V.row(i) << i % nx, i / nx, 0.0;
-      out.mesh.F.resize(2 * (nx - 1) * (ny - 1), 3);
-      int t = 0;
-      for (int r = 0; r + 1 < ny; ++r)
-        for (int c = 0; c + 1 < nx; ++c) {
-          const int a = r * nx + c;
-          out.mesh.F.row(t++) << a, a + 1, a + nx + 1;
-          out.mesh.F.row(t++) << a, a + nx + 1, a + nx;
-        }
+      out.mesh = morphcl::bench::grid_mesh(nx, ny);
       std::mt19937 rng(7);
       std::uniform_real_distribution<float> u(-1.0f, 1.0f);
       out.frames.resize(static_cast<std::size_t>(kFrames) * nx * ny * 3);

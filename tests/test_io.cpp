@@ -33,19 +33,12 @@ using morphcl::Shape;
 
 namespace {
 
-/// A fresh directory under the system's temporary folder, removed with everything in it.
 // A directory of its own per test, named after this file.
 struct TempDir : morphcl_test::TempDir {
   TempDir() : morphcl_test::TempDir("io") {}
 };
 
-std::string read_bytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  REQUIRE(in.good());
-  std::ostringstream out;
-  out << in.rdbuf();
-  return out.str();
-}
+using morphcl_test::read_bytes;
 
 /// Matches a morphcl::Error with the given code whose message contains every one of `parts`.
 class ErrorMatcher : public Catch::MatcherBase<Error> {

@@ -44,13 +44,7 @@ struct TempDir : morphcl_test::TempDir {
   TempDir() : morphcl_test::TempDir("anim") {}
 };
 
-std::string read_bytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  REQUIRE(in.good());
-  std::ostringstream out;
-  out << in.rdbuf();
-  return out.str();
-}
+using morphcl_test::read_bytes;
 
 /// A random mesh: a jittered grid of about n vertices (the rest isolated), random heights; or a random polygon.
 Shape random_shape(std::mt19937& rng, int n_vertices, int dim) {

@@ -32,13 +32,7 @@ struct TempDir : morphcl_test::TempDir {
   TempDir() : morphcl_test::TempDir("async") {}
 };
 
-std::string read_bytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  REQUIRE(in.good());
-  std::ostringstream out;
-  out << in.rdbuf();
-  return out.str();
-}
+using morphcl_test::read_bytes;
 
 /// A strip of n vertices (n >= 3 gives n - 2 triangles), random positions.
 Shape random_strip(std::mt19937& rng, int n_vertices) {
