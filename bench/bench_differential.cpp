@@ -188,6 +188,20 @@ void BM_differential_viennacl_cg(benchmark::State& state) {
   state.counters["true_relative_residual"] = run.worst_true_residual;
 }
 
+// Times the blend kernel on `problem` (device event time, all kFrames per iteration) after one untimed pass: the
+// output buffer's pages are touched the first time a kernel writes them.
+void time_blend(benchmark::State& state, const morphcl::Device& device, const morphcl::BlendProblem& problem) {
+  morphcl::DeviceBlend blend(device, morphcl::Precision::f32, problem);
+  const auto all_frames = [&] {
+    double seconds = 0;
+    for (int first = 0; first < kFrames; first += blend.block_frames())
+      seconds += blend.compute(first, std::min(blend.block_frames(), kFrames - first));
+    return seconds;
+  };
+  all_frames();
+  for (auto _ : state) state.SetIterationTime(all_frames());
+}
+
 // A separable mask (a cap of the sphere): one solve of 3 columns, then every frame by the blend kernel; against
 // the two-shape blend of the same size.
 void BM_differential_separable(benchmark::State& state) {
@@ -207,16 +221,7 @@ void BM_differential_separable(benchmark::State& state) {
   const auto basis = morphcl::separable_basis(backend, plan, separable, kTolerance);
   const double solve_seconds = seconds_since(start);
   const morphcl::BlendProblem problem = morphcl::separable_blend_problem(plan, separable, basis);
-  morphcl::DeviceBlend blend(*device, morphcl::Precision::f32, problem);
-  // One untimed pass: the output buffer's pages are touched the first time a kernel writes them.
-  for (int first = 0; first < kFrames; first += blend.block_frames())
-    blend.compute(first, std::min(blend.block_frames(), kFrames - first));
-  for (auto _ : state) {
-    double seconds = 0;
-    for (int first = 0; first < kFrames; first += blend.block_frames())
-      seconds += blend.compute(first, std::min(blend.block_frames(), kFrames - first));
-    state.SetIterationTime(seconds);
-  }
+  time_blend(state, *device, problem);
   state.SetLabel("one solve, then the blend kernel (device time)");
   state.counters["frames_per_second"] = benchmark::Counter(kFrames, benchmark::Counter::kIsIterationInvariantRate);
   state.counters["solve_seconds"] = solve_seconds;
@@ -233,16 +238,7 @@ void BM_blend_same_size(benchmark::State& state) {
   morphcl::BlendProblem problem;
   problem.shapes = {w.a.V, w.b.V};
   problem.weights = morphcl::two_shape_weights(kFrames);
-  morphcl::DeviceBlend blend(*device, morphcl::Precision::f32, problem);
-  // One untimed pass: the output buffer's pages are touched the first time a kernel writes them.
-  for (int first = 0; first < kFrames; first += blend.block_frames())
-    blend.compute(first, std::min(blend.block_frames(), kFrames - first));
-  for (auto _ : state) {
-    double seconds = 0;
-    for (int first = 0; first < kFrames; first += blend.block_frames())
-      seconds += blend.compute(first, std::min(blend.block_frames(), kFrames - first));
-    state.SetIterationTime(seconds);
-  }
+  time_blend(state, *device, problem);
   state.SetLabel("two-shape blend (device time)");
   state.counters["frames_per_second"] = benchmark::Counter(kFrames, benchmark::Counter::kIsIterationInvariantRate);
   state.counters["vertices"] = w.plan.n_vertices;
