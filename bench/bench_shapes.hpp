@@ -1,5 +1,12 @@
 #pragma once
-// Workload meshes shared by the benchmarks.
+// Workload meshes and scratch folders shared by the benchmarks.
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+#include <system_error>
+
 #include "morphcl/shape.hpp"
 
 namespace morphcl::bench {
@@ -20,5 +27,31 @@ inline Shape grid_mesh(int nx, int ny) {
     }
   return s;
 }
+
+/// Where a benchmark writes: "tmpfs" is /dev/shm; anything else is $MORPHCL_BENCH_DIR, else the working directory.
+inline std::string place_dir(const std::string& place) {
+  if (place == "tmpfs") return "/dev/shm";
+  const char* env = std::getenv("MORPHCL_BENCH_DIR");
+  return env && *env ? env : ".";
+}
+
+/// A scratch folder morphcl-bench-<name>-<pid> in the place, removed with its contents at the end.
+struct Scratch {
+  std::filesystem::path path;
+  Scratch(const std::string& name, const std::string& place) {
+    path = std::filesystem::path(place_dir(place)) / ("morphcl-bench-" + name + "-" + std::to_string(::getpid()));
+    std::filesystem::create_directories(path);
+  }
+  ~Scratch() {
+    std::error_code ec;
+    std::filesystem::remove_all(path, ec);
+  }
+  Scratch(const Scratch&) = delete;
+  Scratch& operator=(const Scratch&) = delete;
+  /// Removes what the folder holds, keeping the folder.
+  void clear() const {
+    for (const auto& entry : std::filesystem::directory_iterator(path)) std::filesystem::remove_all(entry.path());
+  }
+};
 
 }  // namespace morphcl::bench

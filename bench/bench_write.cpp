@@ -48,23 +48,11 @@ struct Workload {
   }
 };
 
-std::string place_dir(const std::string& place) {
-  if (place == "tmpfs") return "/dev/shm";
-  const char* env = std::getenv("MORPHCL_BENCH_DIR");
-  return env && *env ? env : ".";
-}
+using morphcl::bench::place_dir;
 
-/// A scratch directory in the place, removed at the end.
-struct Scratch {
-  fs::path path;
-  explicit Scratch(const std::string& place) {
-    path = fs::path(place_dir(place)) / ("morphcl-bench-write-" + std::to_string(::getpid()));
-    fs::create_directories(path);
-  }
-  ~Scratch() {
-    std::error_code ec;
-    fs::remove_all(path, ec);
-  }
+// A scratch folder of this benchmark's in the place.
+struct Scratch : morphcl::bench::Scratch {
+  explicit Scratch(const std::string& place) : morphcl::bench::Scratch("write", place) {}
 };
 
 std::uintmax_t bytes_under(const fs::path& dir) {
