@@ -19,22 +19,32 @@ namespace {
 OpenclPcgBackend::HostBlock solve_block(OpenclPcgBackend& backend, const OpenclPcgBackend::Matrix& K,
                                         const DifferentialPlan& plan, const std::vector<int>& which,
                                         const OpenclPcgBackend::HostBlock& B, const OpenclPcgBackend::HostBlock& X0,
-                                        double tolerance, DifferentialSolveStats& stats, int& iterations) {
+                                        const DifferentialSolveOptions& solve, DifferentialSolveStats& stats,
+                                        int& iterations) {
   const int dim = plan.dim;
+  const bool allow_unconverged = solve.allow_unconverged;
   auto x = backend.upload_block(X0);
   PcgOptions options;
-  options.tolerance = tolerance;
-  options.max_iterations = std::max(1000, 4 * plan.n_free());
+  options.tolerance = solve.tolerance;
+  options.max_iterations = solve.max_iterations > 0 ? solve.max_iterations : std::max(1000, 4 * plan.n_free());
   // CG's residual norm is not monotone: on large meshes it plateaus for hundreds of iterations on its way down
   // (seen at 163k vertices in double), so only a window of several times the expected count calls it stagnant.
   options.stagnation_window = std::max(200, static_cast<int>(8 * std::sqrt(static_cast<double>(plan.n_free()))));
   const PcgResult result = batched_pcg(backend, K, backend.upload_block(B), x, options);
   for (std::size_t j = 0; j < result.columns.size(); ++j) {
     const auto& c = result.columns[j];
-    if (c.status != PcgStatus::converged && c.status != PcgStatus::zero_rhs)
+    const bool short_of_tolerance = c.status == PcgStatus::stagnated || c.status == PcgStatus::max_iterations;
+    if (short_of_tolerance && allow_unconverged) {
+      // Finite, just not as close as asked: kept, and the frame named in the statistics.
+      const int frame = which[j / dim];
+      if (std::find(stats.unconverged.begin(), stats.unconverged.end(), frame) == stats.unconverged.end())
+        stats.unconverged.push_back(frame);
+    } else if (c.status != PcgStatus::converged && c.status != PcgStatus::zero_rhs) {
       throw Error(Exit::software, "the differential solve of frame " + std::to_string(which[j / dim] + 1) +
                                       ", coordinate " + std::string(1, "xyz"[j % dim]) + " stopped: " +
-                                      to_string(c.status) + (c.reason.empty() ? "" : " (" + c.reason + ")"));
+                                      to_string(c.status) + (c.reason.empty() ? "" : " (" + c.reason + ")") +
+                                      (short_of_tolerance ? "; --allow-unconverged keeps such frames" : ""));
+    }
     stats.worst_residual = std::max(stats.worst_residual, c.relative_residual);
   }
   stats.columns += static_cast<int>(result.columns.size());
@@ -131,6 +141,18 @@ void fill_rows(const DifferentialPlan& plan, const Renumbered& rn, const Eigen::
 void differential_frames_device(const Device& device, Precision precision, const DifferentialPlan& plan,
                                 const Eigen::MatrixXd& state, double tolerance, const FrameSink& sink,
                                 DifferentialSolveStats* stats, WarmStart warm_start, int max_block_frames) {
+  DifferentialSolveOptions options;
+  options.tolerance = tolerance;
+  options.warm_start = warm_start;
+  options.max_block_frames = max_block_frames;
+  differential_frames_device(device, precision, plan, state, options, sink, stats);
+}
+
+void differential_frames_device(const Device& device, Precision precision, const DifferentialPlan& plan,
+                                const Eigen::MatrixXd& state, const DifferentialSolveOptions& solve,
+                                const FrameSink& sink, DifferentialSolveStats* stats) {
+  const WarmStart warm_start = solve.warm_start;
+  const int max_block_frames = solve.max_block_frames;
   const int n_frames = static_cast<int>(state.rows());
   const int dim = plan.dim, n_free = plan.n_free();
   const std::size_t per_frame = static_cast<std::size_t>(plan.n_vertices) * static_cast<std::size_t>(dim);
@@ -171,7 +193,7 @@ void differential_frames_device(const Device& device, Precision precision, const
         }
       }
       int pass_iterations = 0;
-      const HostBlock X = solve_block(*backend, K, plan, which, B, X0, tolerance, st, pass_iterations);
+      const HostBlock X = solve_block(*backend, K, plan, which, B, X0, solve, st, pass_iterations);
       iterations = std::max(iterations, pass_iterations);
       for (std::size_t k = 0; k < which.size(); ++k)
         solved[static_cast<std::size_t>(which[k] - first)] = X.middleCols(static_cast<Eigen::Index>(k) * dim, dim);

@@ -330,7 +330,9 @@ struct DifferentialArgs {
   int n_frames = 0;
   std::string mask, onset, anchors, solve = "dirichlet", laplacian = "uniform", warm_start = "bisection";
   double duration = 0.25;
-  bool per_frame = false;
+  bool per_frame = false, allow_unconverged = false;
+  double tolerance = 0;
+  int max_iterations = 0;
   OutputArgs out;
 };
 
@@ -357,7 +359,7 @@ int run_differential(const DifferentialArgs& args, const Common& common) {
   if (!common.quiet)
     std::fprintf(stderr, "morphcl: %d free vertices, %d anchors\n", plan.n_free(), plan.n_anchors());
   // On a device, every frame's system is one block for the batched PCG; the reference factors once (LDLT).
-  const double tolerance = backend.precision == Precision::f64 ? 1e-10 : 1e-5;
+  const double tolerance = args.tolerance > 0 ? args.tolerance : backend.precision == Precision::f64 ? 1e-10 : 1e-5;
   const std::size_t per_frame = static_cast<std::size_t>(n) * static_cast<std::size_t>(shapes[0].dim());
   // A mask is separable: one solve, then every frame is a blend of the source and that solution.
   if (!args.mask.empty() && !args.per_frame) {
@@ -405,7 +407,21 @@ int run_differential(const DifferentialArgs& args, const Common& common) {
         }
         // On a device, blocks of frames are solved by the batched PCG and written as they come.
         DifferentialSolveStats stats;
-        differential_frames_device(backend.device, backend.precision, plan, state, tolerance, sink, &stats, warm);
+        DifferentialSolveOptions solve;
+        solve.tolerance = tolerance;
+        solve.warm_start = warm;
+        solve.max_iterations = args.max_iterations;
+        solve.allow_unconverged = args.allow_unconverged;
+        differential_frames_device(backend.device, backend.precision, plan, state, solve, sink, &stats);
+        if (!stats.unconverged.empty() && !common.quiet) {
+          std::string frames;
+          for (std::size_t k = 0; k < stats.unconverged.size() && k < 20; ++k)
+            frames += (k ? ", " : "") + std::to_string(selection[static_cast<std::size_t>(stats.unconverged[k])] + 1);
+          if (stats.unconverged.size() > 20) frames += ", ...";
+          std::fprintf(stderr,
+                       "morphcl: warning: %zu frame%s kept short of the tolerance %.0e (--allow-unconverged): %s\n",
+                       stats.unconverged.size(), stats.unconverged.size() == 1 ? "" : "s", tolerance, frames.c_str());
+        }
         if (!common.quiet)
           std::fprintf(stderr,
                        "morphcl: batched PCG on %s: %d right-hand sides, warm start %s, %d iterations%s, %ld block "
@@ -577,6 +593,16 @@ int main(int argc, char** argv) {
                                "frames between from their solved neighbours), neighbours (every other frame first), "
                                "linear (the linear blend) or zero")
       ->check(CLI::IsMember({"neighbours", "bisection", "linear", "zero"}));
+  differential_cmd->add_option("--tolerance", differential_args.tolerance,
+                               "relative residual every frame's solve must reach (default 1e-5 in float, 1e-10 in "
+                               "double)")
+      ->check(CLI::PositiveNumber);
+  differential_cmd->add_option("--max-iterations", differential_args.max_iterations,
+                               "PCG iterations per pass at most (default: max(1000, 4 x free vertices))")
+      ->check(CLI::PositiveNumber);
+  differential_cmd->add_flag("--allow-unconverged", differential_args.allow_unconverged,
+                             "keep frames whose solve stagnates short of the tolerance, naming them on stderr "
+                             "(default: exit 70)");
   differential_cmd->add_option("--laplacian", differential_args.laplacian, "uniform (default) or cotangent")
       ->check(CLI::IsMember({"uniform", "cotangent"}));
   add_output(*differential_cmd, differential_args.out);

@@ -334,6 +334,19 @@ TEST_CASE("cli: differential keeps unmasked vertices put and reports bad transit
     CHECK(wave.output.find(std::string("warm start ") + warm) != std::string::npos);
     CHECK(wave.output.find(": ok") != std::string::npos);
   }
+  // A solve cut short: exit 70 naming the frame and no file; kept with --allow-unconverged, the frames named.
+  const std::string short_run = "differential " + q(dir / "a.obj") + " " + q(dir / "b.obj") + " -n 5 --onset " +
+                                q(dir / "mask.txt") + " --duration 0.5 --max-iterations 2 -o ";
+  const Run cut = run(short_run + q(dir / "cut.npy"));
+  INFO(cut.output);
+  CHECK(cut.code == 70);
+  CHECK(cut.output.find("the differential solve of frame") != std::string::npos);
+  CHECK_FALSE(fs::exists(dir / "cut.npy"));
+  const Run kept = run(short_run + q(dir / "kept.npy") + " --allow-unconverged");
+  INFO(kept.output);
+  CHECK(kept.code == 0);
+  CHECK(kept.output.find("kept short of the tolerance") != std::string::npos);
+  CHECK(fs::exists(dir / "kept.npy"));
   std::ofstream(dir / "anchors.txt") << "0\n7.5\n";
   const Run bad = run("differential " + q(dir / "a.obj") + " " + q(dir / "b.obj") + " -n 3 --mask " + q(dir / "mask.txt") +
                       " --anchors " + q(dir / "anchors.txt") + " -o " + q(dir / "x"));

@@ -135,6 +135,7 @@ struct DifferentialSolveStats {
   long products = 0;               ///< block matrix products
   long column_iterations = 0;      ///< the sum over products of the columns still iterating: the work done
   double worst_residual = 0;       ///< largest relative residual ||b - K x|| / ||b|| the solver reached
+  std::vector<int> unconverged;    ///< with allow_unconverged: the frames (0-based) kept short of the tolerance
 };
 
 /// Where the iterative solve starts.
@@ -157,6 +158,22 @@ std::vector<double> differential_frames_device(const Device& device, Precision p
                                                const Eigen::MatrixXd& state, double tolerance,
                                                DifferentialSolveStats* stats = nullptr,
                                                WarmStart warm_start = WarmStart::bisection);
+
+/// How the device solve runs (see differential_frames_device).
+struct DifferentialSolveOptions {
+  double tolerance = 1e-5;                     ///< relative residual per column
+  WarmStart warm_start = WarmStart::bisection;
+  int max_block_frames = 0;                    ///< 0: differential_block_frames
+  int max_iterations = 0;                      ///< per pass; 0: max(1000, 4 #free)
+  /// Keep a column that stagnates or runs out of iterations short of the tolerance, its frame listed in
+  /// stats->unconverged, instead of throwing (a breakdown, NaN or Inf, still throws).
+  bool allow_unconverged = false;
+};
+
+/// The streamed solve with every option: frames go to `sink` in blocks of consecutive frames (f64).
+void differential_frames_device(const Device& device, Precision precision, const DifferentialPlan& plan,
+                                const Eigen::MatrixXd& state, const DifferentialSolveOptions& options,
+                                const FrameSink& sink, DifferentialSolveStats* stats = nullptr);
 
 /// The same, streamed: frames go to `sink` in blocks of consecutive frames (f64), each block solved on its own
 /// (its own passes with WarmStart::neighbours or bisection) so that memory is bounded by the block, not the run.
