@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 #include "cl_runtime.hpp"
 
@@ -38,6 +39,14 @@ void check_same_shape(const OpenclPcgBackend::Block& X, const OpenclPcgBackend::
     throw Error(Exit::software, std::string("OpenclPcgBackend::") + op + ": blocks are " + std::to_string(X.rows) +
                                     " by " + std::to_string(X.cols) + " and " + std::to_string(Y.rows) + " by " +
                                     std::to_string(Y.cols));
+}
+
+// Checks that X and Y have the same shape and that its sizes fit the kernels' int indices; returns (rows, cols).
+std::pair<int, int> block_dims(const OpenclPcgBackend::Block& X, const OpenclPcgBackend::Block& Y, const char* op) {
+  check_same_shape(X, Y, op);
+  const int n = checked_int(X.rows, "rows"), m = checked_int(X.cols, "columns");
+  checked_int(X.rows * X.cols, "entries");
+  return {n, m};
 }
 
 }  // namespace
@@ -324,9 +333,7 @@ void OpenclPcgBackend::spmm_dots(const Matrix& A, const Block& P, Block& Q, Colu
     dots(P, Q, pq, active);
     return;
   }
-  check_same_shape(P, Q, "spmm_dots");
-  const int n = checked_int(P.rows, "rows"), m = checked_int(P.cols, "columns");
-  checked_int(P.rows * P.cols, "entries");
+  const auto [n, m] = block_dims(P, Q, "spmm_dots");
   upload_mask(active);
   const Slabs plan = slabs(device_, P.rows);
   auto& partial = partial_buffer(plan.items * static_cast<std::size_t>(m) * real_size());
@@ -340,9 +347,7 @@ void OpenclPcgBackend::update_precondition(const Columns& alpha, const Block& P,
                                            const Vector& dinv, Columns& rr, Columns& rz, const Mask& active) {
   check_same_shape(P, Q, "update_precondition");
   check_same_shape(P, X, "update_precondition");
-  check_same_shape(P, R, "update_precondition");
-  const int n = checked_int(P.rows, "rows"), m = checked_int(P.cols, "columns");
-  checked_int(P.rows * P.cols, "entries");
+  const auto [n, m] = block_dims(P, R, "update_precondition");
   upload_mask(active);
   upload_scalars(alpha);
   if (layout_ == Layout::entries) {
@@ -370,9 +375,7 @@ void OpenclPcgBackend::update_precondition(const Columns& alpha, const Block& P,
 
 void OpenclPcgBackend::precondition_xpay(const Vector& dinv, const Block& R, const Columns& beta, Block& P,
                                          const Mask& active) {
-  check_same_shape(R, P, "precondition_xpay");
-  const int n = checked_int(R.rows, "rows"), m = checked_int(R.cols, "columns");
-  checked_int(R.rows * R.cols, "entries");
+  const auto [n, m] = block_dims(R, P, "precondition_xpay");
   upload_mask(active);
   upload_scalars(beta);
   if (layout_ == Layout::entries) {
@@ -395,9 +398,7 @@ void OpenclPcgBackend::spmm(const Matrix& A, const Block& X, Block& Y, const Mas
     spmm_dots(A, X, Y, ignored, active);
     return;
   }
-  check_same_shape(X, Y, "spmm");
-  const int n = checked_int(X.rows, "rows"), m = checked_int(X.cols, "columns");
-  checked_int(X.rows * X.cols, "entries");
+  const auto [n, m] = block_dims(X, Y, "spmm");
   upload_mask(active);
   auto& k = kernels_->spmm;
   set_args(k, "cg_spmm_columns",
@@ -413,9 +414,7 @@ void OpenclPcgBackend::residual(const Matrix& A, const Block& B, const Block& X,
 }
 
 void OpenclPcgBackend::dots(const Block& X, const Block& Y, Columns& out, const Mask& active) {
-  check_same_shape(X, Y, "dots");
-  const int n = checked_int(X.rows, "rows"), m = checked_int(X.cols, "columns");
-  checked_int(X.rows * X.cols, "entries");
+  const auto [n, m] = block_dims(X, Y, "dots");
   upload_mask(active);
   auto& k = kernels_->dot;
   set_args(k, "cg_dot_columns", n, m, X.data->buffer, Y.data->buffer, mask_->buffer);
@@ -427,9 +426,7 @@ void OpenclPcgBackend::update_solution(const Columns& alpha, const Block& P, con
                                        Columns& rr, const Mask& active) {
   check_same_shape(P, Q, "update_solution");
   check_same_shape(P, X, "update_solution");
-  check_same_shape(P, R, "update_solution");
-  const int n = checked_int(P.rows, "rows"), m = checked_int(P.cols, "columns");
-  checked_int(P.rows * P.cols, "entries");
+  const auto [n, m] = block_dims(P, R, "update_solution");
   upload_mask(active);
   upload_scalars(alpha);
   auto& k = kernels_->update;
@@ -441,9 +438,7 @@ void OpenclPcgBackend::update_solution(const Columns& alpha, const Block& P, con
 
 void OpenclPcgBackend::precondition_dots(const Vector& dinv, const Block& R, Block& Z, Columns& rz,
                                          const Mask& active) {
-  check_same_shape(R, Z, "precondition_dots");
-  const int n = checked_int(R.rows, "rows"), m = checked_int(R.cols, "columns");
-  checked_int(R.rows * R.cols, "entries");
+  const auto [n, m] = block_dims(R, Z, "precondition_dots");
   upload_mask(active);
   auto& k = kernels_->precondition;
   set_args(k, "cg_precondition_columns", n, m, dinv.data->buffer, R.data->buffer, Z.data->buffer, mask_->buffer);
@@ -460,9 +455,7 @@ OpenclPcgBackend::Buffer& OpenclPcgBackend::partial_buffer(std::size_t bytes) {
 }
 
 void OpenclPcgBackend::axpy_columns(const Columns& alpha, const Block& X, Block& Y, const Mask& active) {
-  check_same_shape(X, Y, "axpy_columns");
-  const int n = checked_int(X.rows, "rows"), m = checked_int(X.cols, "columns");
-  checked_int(X.rows * X.cols, "entries");
+  const auto [n, m] = block_dims(X, Y, "axpy_columns");
   upload_mask(active);
   upload_scalars(alpha);
   auto& k = kernels_->axpy;
@@ -471,9 +464,7 @@ void OpenclPcgBackend::axpy_columns(const Columns& alpha, const Block& X, Block&
 }
 
 void OpenclPcgBackend::xpay_columns(const Block& X, const Columns& beta, Block& Y, const Mask& active) {
-  check_same_shape(X, Y, "xpay_columns");
-  const int n = checked_int(X.rows, "rows"), m = checked_int(X.cols, "columns");
-  checked_int(X.rows * X.cols, "entries");
+  const auto [n, m] = block_dims(X, Y, "xpay_columns");
   upload_mask(active);
   upload_scalars(beta);
   auto& k = kernels_->xpay;
@@ -482,9 +473,7 @@ void OpenclPcgBackend::xpay_columns(const Block& X, const Columns& beta, Block& 
 }
 
 void OpenclPcgBackend::apply_jacobi(const Vector& dinv, const Block& R, Block& Z, const Mask& active) {
-  check_same_shape(R, Z, "apply_jacobi");
-  const int n = checked_int(R.rows, "rows"), m = checked_int(R.cols, "columns");
-  checked_int(R.rows * R.cols, "entries");
+  const auto [n, m] = block_dims(R, Z, "apply_jacobi");
   upload_mask(active);
   auto& k = kernels_->jacobi;
   set_args(k, "cg_jacobi_columns", n, m, dinv.data->buffer, R.data->buffer, Z.data->buffer, mask_->buffer);
@@ -492,9 +481,7 @@ void OpenclPcgBackend::apply_jacobi(const Vector& dinv, const Block& R, Block& Z
 }
 
 void OpenclPcgBackend::copy_columns(const Block& X, Block& Y, const Mask& active) {
-  check_same_shape(X, Y, "copy_columns");
-  const int n = checked_int(X.rows, "rows"), m = checked_int(X.cols, "columns");
-  checked_int(X.rows * X.cols, "entries");
+  const auto [n, m] = block_dims(X, Y, "copy_columns");
   upload_mask(active);
   auto& k = kernels_->copy;
   set_args(k, "cg_copy_columns", n, m, X.data->buffer, Y.data->buffer, mask_->buffer);
