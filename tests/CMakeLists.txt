@@ -1,9 +1,20 @@
 find_package(Catch2 2.13 REQUIRED)
+# Test names as written, spaces included (add_test quotes them from CMake 3.19 on).
+if(POLICY CMP0110)
+  cmake_policy(SET CMP0110 NEW)
+endif()
 include(Catch)
 
 # Catch's main is compiled once and shared: catch.hpp is the heaviest header in the build.
 add_library(morphcl_catch_main OBJECT catch_main.cpp)
 target_link_libraries(morphcl_catch_main PUBLIC Catch2::Catch2)
+# Every discovered entry runs one test case by its name, with -w NoTests: a name that matches no test case (a ';'
+# splits a name into two such entries) fails instead of passing with nothing run. scripts/check_ctest_names.sh
+# checks every entry against the binaries' test case names.
+set(MORPHCL_CATCH_ARGS -w NoTests)
+# A test case that cannot check what it names (a missing prerequisite) ends its run with kSkipReturnCode of
+# test_skip.hpp, which ctest then lists as skipped rather than passed.
+set(MORPHCL_SKIP_RETURN_CODE 77)
 
 # Tests that need no OpenCL device: I/O, the Eigen reference, error handling. These also run sanitized.
 add_executable(morphcl_tests_host
@@ -25,7 +36,24 @@ target_compile_definitions(morphcl_tests_host PRIVATE MORPHCL_TEST_DATA="${CMAKE
 target_link_libraries(morphcl_tests_host PRIVATE morphcl morphcl_catch_main)
 # Debian's python3-numpy lives in the system interpreter, which another python3 on the PATH may shadow.
 find_program(MORPHCL_NUMPY_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
-catch_discover_tests(morphcl_tests_host PROPERTIES LABELS host ENVIRONMENT "MORPHCL_PYTHON=${MORPHCL_NUMPY_PYTHON}")
+catch_discover_tests(morphcl_tests_host EXTRA_ARGS ${MORPHCL_CATCH_ARGS}
+                     PROPERTIES LABELS host SKIP_RETURN_CODE ${MORPHCL_SKIP_RETURN_CODE}
+                                ENVIRONMENT "MORPHCL_PYTHON=${MORPHCL_NUMPY_PYTHON}")
+# The harness itself: an entry whose name matches no test case exits 2 (not 0); a test case whose prerequisite is
+# missing (here numpy: no python3 at all) exits with the skip code, and with MORPHCL_REQUIRE_ALL=1 fails (1).
+set(numpy_case "pc2\\, mdd and npy: numpy reads the layouts independently")  # Catch reads a bare ',' as "or"
+add_test(NAME "tests: an entry whose name matches no test case fails"
+         COMMAND sh -c "\"$0\" 'no test case has this name' -w NoTests > /dev/null; test $? -eq 2"
+                 $<TARGET_FILE:morphcl_tests_host>)
+add_test(NAME "tests: a missing prerequisite reads as a skip, or as a failure where every one is required"
+         COMMAND sh -c "export PATH=/nonexistent MORPHCL_PYTHON=/nonexistent/python3
+                        MORPHCL_REQUIRE_ALL=0 \"$0\" \"$1\" -w NoTests > /dev/null;
+                        test $? -eq ${MORPHCL_SKIP_RETURN_CODE} &&
+                        { MORPHCL_REQUIRE_ALL=1 \"$0\" \"$1\" -w NoTests > /dev/null; test $? -eq 1; }"
+                 $<TARGET_FILE:morphcl_tests_host> ${numpy_case})
+set_tests_properties("tests: an entry whose name matches no test case fails"
+                     "tests: a missing prerequisite reads as a skip, or as a failure where every one is required"
+                     PROPERTIES LABELS host)
 
 if(MORPHCL_OPENCL_TESTS)
   add_executable(morphcl_tests_cl
@@ -41,7 +69,8 @@ if(MORPHCL_OPENCL_TESTS)
   )
   target_compile_options(morphcl_tests_cl PRIVATE ${MORPHCL_WARNINGS})
   target_link_libraries(morphcl_tests_cl PRIVATE morphcl morphcl_catch_main)
-  catch_discover_tests(morphcl_tests_cl PROPERTIES LABELS opencl)
+  catch_discover_tests(morphcl_tests_cl EXTRA_ARGS ${MORPHCL_CATCH_ARGS}
+                       PROPERTIES LABELS opencl SKIP_RETURN_CODE ${MORPHCL_SKIP_RETURN_CODE})
 
   # The command line end to end: exit codes, messages, files.
   add_executable(morphcl_tests_cli test_cli.cpp test_cli_stream.cpp)
@@ -50,7 +79,8 @@ if(MORPHCL_OPENCL_TESTS)
                                                        MORPHCL_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
   target_link_libraries(morphcl_tests_cli PRIVATE morphcl morphcl_catch_main)
   add_dependencies(morphcl_tests_cli morphcl_cli)
-  catch_discover_tests(morphcl_tests_cli PROPERTIES LABELS cli)
+  catch_discover_tests(morphcl_tests_cli EXTRA_ARGS ${MORPHCL_CATCH_ARGS}
+                       PROPERTIES LABELS cli SKIP_RETURN_CODE ${MORPHCL_SKIP_RETURN_CODE})
 endif()
 
 # A downstream project builds against the installed package.

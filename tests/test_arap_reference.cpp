@@ -182,7 +182,7 @@ TEST_CASE("arap: a bent tube in 3-D turns its triangles without turning any over
   CHECK(linear_lowest < 0.9 * lowest);
 }
 
-TEST_CASE("arap: the centroid or the anchor vertex follows its linear path; parts are placed apart", "[arap]") {
+TEST_CASE("arap: the centroid or the anchor vertex follows its linear path, and parts are placed apart", "[arap]") {
   const unsigned seed = test_seed(103);
   INFO("seed " << seed);
   std::mt19937 rng(seed);

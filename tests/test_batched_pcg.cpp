@@ -160,7 +160,7 @@ TEST_CASE("batched_pcg: well-conditioned systems give x_true within cond times t
   }
 }
 
-TEST_CASE("batched_pcg: columns are independent; zero and huge columns", "[solver]") {
+TEST_CASE("batched_pcg: columns are independent, zero and huge columns included", "[solver]") {
   const unsigned seed = test_seed(503);
   INFO("seed " << seed);
   std::mt19937 rng(seed);

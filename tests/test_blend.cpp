@@ -74,7 +74,7 @@ TEST_CASE("blend: blocks of frames give the same frames as one launch", "[kernel
 
 TEST_CASE("blend: double precision matches reference to 1e-12", "[kernel]") {
   if (!test_device().info().fp64) {
-    WARN("device has no fp64: skipped");
+    skip("the device has no fp64: double precision is not checked");
     return;
   }
   const unsigned seed = test_seed(3);

@@ -99,7 +99,7 @@ TEST_CASE("differential: a separable mask on the device (one solve, then the ble
   }
 }
 
-TEST_CASE("differential: every warm start converges to the reference; neighbours' second pass starts closer",
+TEST_CASE("differential: every warm start converges to the reference, and neighbours' second pass starts closer",
           "[kernel][differential]") {
   const Shape a = icosphere(3), b = bumpy_copy(a, 0.5);
   Eigen::VectorXd onset(a.n_vertices());

@@ -262,7 +262,7 @@ TEST_CASE("differential: the frames' Laplacian at free vertices is the interpola
   CHECK(anchor_worst == 0);
 }
 
-TEST_CASE("differential: a mask of zeros keeps the source; outside a cap nothing moves", "[differential]") {
+TEST_CASE("differential: a mask of zeros keeps the source, and outside a cap nothing moves", "[differential]") {
   const Shape A = icosphere(3), B = bumpy_copy(A, 0.5);
   const int n = A.n_vertices(), n_frames = 7;
   {

@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "morphcl/io.hpp"
+#include "test_skip.hpp"
 #include "test_tempdir.hpp"
 
 namespace fs = std::filesystem;
@@ -1127,7 +1128,7 @@ void check_npy(const Shape& shape) {
 
   const std::string python = python_with_numpy();
   if (python.empty()) {
-    WARN("python3 with numpy not found (set MORPHCL_PYTHON to one): numpy.load is not checked");
+    morphcl_test::skip("python3 with numpy not found (set MORPHCL_PYTHON to one): numpy.load is not checked");
     return;
   }
   const std::string script = dir.write("load.py",
@@ -1399,10 +1400,10 @@ void require_fitted_view_box(const SvgFrame<T>& frame) {
   CHECK(std::abs(frame.height - height * pixels_per_unit) <= 0.5 + 1e-9);
 }
 
-/// xmllint, if there is one, finds the file well-formed.
+/// xmllint finds the file well-formed; without xmllint the test case is skipped (the rest of it still runs).
 void check_well_formed(const std::vector<std::string>& paths) {
   if (std::system("xmllint --version > /dev/null 2>&1") != 0) {
-    WARN("xmllint not found: the SVG files are not checked with an XML parser");
+    morphcl_test::skip("xmllint not found (Debian: libxml2-utils): the SVG files are not checked with an XML parser");
     return;
   }
   for (const std::string& path : paths) {

@@ -31,6 +31,7 @@ using morphcl::Exit;
 using morphcl::FrameFormat;
 using morphcl::Shape;
 using morphcl_test::require_error;
+using morphcl_test::skip;
 using morphcl_test::test_seed;
 
 namespace {
@@ -272,7 +273,7 @@ std::vector<double> numpy_numbers(const TempDir& dir, const std::string& python,
 TEST_CASE("pc2, mdd and npy: numpy reads the layouts independently", "[io]") {
   const std::string python = python_with_numpy();
   if (python.empty()) {
-    WARN("python3 with numpy not found (set MORPHCL_PYTHON to one): PC2/MDD/NPY are not checked with numpy");
+    skip("python3 with numpy not found (set MORPHCL_PYTHON to one): PC2/MDD/NPY are not checked with numpy");
     return;
   }
   TempDir dir;

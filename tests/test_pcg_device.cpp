@@ -240,7 +240,8 @@ TEST_CASE("pcg_device: manufactured solutions, and agreement with the Eigen back
   }
 }
 
-TEST_CASE("pcg_device: a zero right-hand side gives exactly zero; a bad diagonal stops at once", "[kernel][solver]") {
+TEST_CASE("pcg_device: a zero right-hand side gives exactly zero, and a bad diagonal stops at once",
+          "[kernel][solver]") {
   const unsigned seed = test_seed(603);
   INFO("seed " << seed);
   std::mt19937 rng(seed);

@@ -11,6 +11,7 @@
 #include "test_util.hpp"
 
 using namespace morphcl;
+using morphcl_test::skip;
 using morphcl_test::test_seed;
 namespace fs = std::filesystem;
 
@@ -104,13 +105,14 @@ std::vector<Eigen::MatrixXd> blend_frames(const Shape& a, const Shape& b, const 
   return frames;
 }
 
-// Compares `image` pixel by pixel with tests/data/golden/<name>; MORPHCL_UPDATE_GOLDEN=1 rewrites the golden instead.
+// Compares `image` pixel by pixel with tests/data/golden/<name>; MORPHCL_UPDATE_GOLDEN=1 rewrites the golden instead,
+// and then the test case is skipped: it compared nothing.
 void check_golden(const Image& image, const std::string& name) {
   const std::string golden = std::string(MORPHCL_TEST_DATA) + "/golden/" + name;
   const char* update = std::getenv("MORPHCL_UPDATE_GOLDEN");
   if (update && std::string(update) == "1") {
     write_png(golden, image);
-    WARN("rewrote " << golden);
+    skip("MORPHCL_UPDATE_GOLDEN=1: rewrote " + golden + ", compared nothing");
     return;
   }
   const std::string actual = (fs::temp_directory_path() / ("morphcl-actual-" + name)).string();

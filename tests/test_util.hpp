@@ -7,6 +7,7 @@
 #include "morphcl/check.hpp"
 #include "morphcl/device.hpp"
 #include "morphcl/error.hpp"
+#include "test_skip.hpp"
 
 namespace morphcl_test {
 
