@@ -152,6 +152,34 @@ void BM_blend_device_deliver(benchmark::State& state) {
   state.counters["deliver_ms"] = benchmark::Counter(deliver * 1e3, benchmark::Counter::kAvgIterations);
 }
 
+// Wall-clock compute + deliver of 256 frames of 100k vertices in blocks of at most range(0) MiB: where the frame
+// rate stops rising with the block is the block size the library uses (kMaxBlockBytes), since a larger block
+// only costs memory.
+void BM_blend_block_size(benchmark::State& state) {
+  const morphcl::Device* device = device_or_skip(state);
+  if (!device) return;
+  const BlendProblem& p = problem_of(state, false);
+  const std::size_t frame_bytes = static_cast<std::size_t>(p.n_vertices()) * 3 * sizeof(float);
+  const int block = static_cast<int>(std::max<std::size_t>(1, (static_cast<std::size_t>(state.range(3)) << 20) / frame_bytes));
+  DeviceBlend blend(*device, morphcl::Precision::f32, p, block);
+  compute_all(blend, p.n_frames());
+  const morphcl::FrameSink sink = [](const morphcl::FrameBlock& b) {
+    float last = b.f32[b.values_per_frame() * static_cast<std::size_t>(b.n_frames) - 1];
+    benchmark::DoNotOptimize(last);
+  };
+  double total = 0;
+  for (auto _ : state) {
+    const auto start = Clock::now();
+    for (int first = 0; first < p.n_frames(); first += blend.block_frames()) {
+      blend.compute(first, std::min(blend.block_frames(), p.n_frames() - first));
+      blend.deliver(sink);
+    }
+    total += std::chrono::duration<double>(Clock::now() - start).count();
+  }
+  set_counters(state, p, sizeof(float), total);
+  state.counters["block_frames"] = blend.block_frames();
+}
+
 // The reference computes and stores double frames, twice the kernel's bytes for the same frames: compare
 // frames_per_second. Its time includes allocating (and page-faulting) the result, as every caller pays.
 void BM_blend_reference(benchmark::State& state) {
@@ -215,6 +243,11 @@ BENCHMARK(BM_fill_bandwidth_streaming)->Arg(1)->Arg(2)->UseRealTime()->Unit(benc
 BENCHMARK(BM_blend_device)->Apply(blend_sizes)->UseManualTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_blend_device_per_vertex)->Args({100'000, 64, 2})->UseManualTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_blend_device_deliver)->Args({100'000, 64, 2})->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_blend_block_size)
+    ->ArgsProduct({{100'000}, {256}, {2}, {1, 2, 4, 8, 16, 32, 64, 128, 256}})
+    ->ArgNames({"V", "F", "n", "block_MiB"})
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
 // One iteration of the 1M-vertex reference takes seconds: the minimum time's first trial already suffices.
 BENCHMARK(BM_blend_reference)->Apply(blend_sizes)->UseRealTime()->Unit(benchmark::kMillisecond);
 

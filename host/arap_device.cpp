@@ -230,10 +230,10 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
   const double tol = tolerance > 0 ? tolerance : (backend.precision == Precision::f64 ? 1e-10 : 1e-5);
   const bool refine = backend.precision == Precision::f32 && tolerance <= 0;
   const RealUploader up(device, backend.precision);
-  // Frames per solve: a block of #free by frames * dim stays within kMaxBlockBytes (the solver keeps six).
+  // Frames per solve: a block of #free by frames * dim stays within kMaxSolveBlockBytes (the solver keeps six).
   const std::size_t frame_bytes = static_cast<std::size_t>(n_free) * dim * up.real_size();
   const int block_frames = std::min(
-      n_frames, static_cast<int>(std::max<std::size_t>(1, kMaxBlockBytes / std::max<std::size_t>(1, frame_bytes))));
+      n_frames, static_cast<int>(std::max<std::size_t>(1, kMaxSolveBlockBytes / std::max<std::size_t>(1, frame_bytes))));
 
   const Renumbered rn = renumber(plan);
   const RhsInputs in = upload_inputs(up, plan, rn);

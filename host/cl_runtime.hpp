@@ -27,7 +27,9 @@ struct Device::Impl {
   std::map<std::string, cl::Program> programs;
 
   /// The program of kernels/<file> built for `precision` (cached); build failures throw with the whole log.
-  cl::Program& program(const std::string& file, Precision precision, const std::string& extra_options = "");
+  /// vector_bytes: the realv width to build with (0: info.vector_bytes, the device's own).
+  cl::Program& program(const std::string& file, Precision precision, const std::string& extra_options = "",
+                       int vector_bytes = 0);
 };
 
 /// Builds `sources` (named `name` in messages) for impl's device with `options`; a failed build throws

@@ -37,13 +37,19 @@ void write_text(const std::string& path, const std::string& text) {
   std::error_code error;
   std::filesystem::create_directories(std::filesystem::path(path).parent_path(), error);
   if (error) throw Error(Exit::cant_create, "cannot create the folder of " + path + ": " + error.message());
-  const std::string part = path + ".part";
+  const std::string part = create_temporary(path);
   {
     std::ofstream out(part, std::ios::binary);
     out << text;
-    if (!out.flush()) throw Error(Exit::cant_create, "cannot write " + part);
+    if (!out.flush()) {
+      std::remove(part.c_str());
+      throw Error(Exit::cant_create, "cannot write " + part);
+    }
   }
-  if (std::rename(part.c_str(), path.c_str()) != 0) throw Error(Exit::cant_create, "cannot rename " + part + " to " + path);
+  if (std::rename(part.c_str(), path.c_str()) != 0) {
+    std::remove(part.c_str());
+    throw Error(Exit::cant_create, "cannot rename " + part + " to " + path);
+  }
 }
 
 }  // namespace

@@ -2,7 +2,11 @@
 #include <algorithm>
 #include <cctype>
 #include <cstdlib>
+#include <cstdio>
+#include <mutex>
 #include <sstream>
+
+#include <unistd.h>
 
 #include "cl_runtime.hpp"
 
@@ -24,6 +28,21 @@ std::string type_name(cl_device_type type) {
   if (type & CL_DEVICE_TYPE_CPU) return "cpu";
   if (type & CL_DEVICE_TYPE_ACCELERATOR) return "accelerator";
   return "other";
+}
+
+// The realv width of kernels/common.clh for a device: a CPU device's native float vector (4 floats with SSE, 8
+// with AVX2, 16 with AVX-512), since a wider vector changes how x86 passes it between functions; 64 bytes
+// (a cache line) on GPUs and others, which have no such limit.
+int vector_bytes_of(const cl::Device& device, cl_device_type type) {
+  const char* env = std::getenv("MORPHCL_VECTOR_BYTES");
+  if (env && *env) {
+    const std::string value = env;
+    if (value != "16" && value != "32" && value != "64")
+      throw Error(Exit::usage, "MORPHCL_VECTOR_BYTES=" + value + ": expected 16, 32 or 64");
+    return std::stoi(value);
+  }
+  if (!(type & CL_DEVICE_TYPE_CPU)) return 64;
+  return cpu_vector_bytes(device.getInfo<CL_DEVICE_NATIVE_VECTOR_WIDTH_FLOAT>());
 }
 
 struct Found {
@@ -62,6 +81,7 @@ std::vector<Found> find_devices() {
         f.info.global_mem_bytes = devices[d].getInfo<CL_DEVICE_GLOBAL_MEM_SIZE>();
         f.info.max_alloc_bytes = devices[d].getInfo<CL_DEVICE_MAX_MEM_ALLOC_SIZE>();
         f.info.fp64 = devices[d].getInfo<CL_DEVICE_DOUBLE_FP_CONFIG>() != 0;
+        f.info.vector_bytes = vector_bytes_of(devices[d], devices[d].getInfo<CL_DEVICE_TYPE>());
         // Names come padded or NUL-terminated from some drivers.
         f.info.name.erase(std::find(f.info.name.begin(), f.info.name.end(), '\0'), f.info.name.end());
         f.info.platform_name.erase(std::find(f.info.platform_name.begin(), f.info.platform_name.end(), '\0'),
@@ -93,7 +113,62 @@ bool parse_index(const std::string& spec, int& platform, int& device) {
   return true;
 }
 
+// What the process writes to stderr while it lives: some OpenCL compilers (PoCL's clang) print their diagnostics
+// there themselves ("3 warnings generated."), which belong in the build log of a failed build, not on the user's
+// terminal after a good one. Builds are serialised so that two captures never nest.
+class StderrCapture {
+ public:
+  StderrCapture() : lock_(mutex()) {
+    std::fflush(stderr);
+    file_ = std::tmpfile();
+    if (file_) saved_ = dup(STDERR_FILENO);
+    if (saved_ >= 0 && dup2(fileno(file_), STDERR_FILENO) < 0) {
+      close(saved_);
+      saved_ = -1;
+    }
+  }
+  StderrCapture(const StderrCapture&) = delete;
+  StderrCapture& operator=(const StderrCapture&) = delete;
+  ~StderrCapture() {
+    restore();
+    if (file_) std::fclose(file_);
+  }
+  /// Puts stderr back and returns what was written to it meanwhile.
+  std::string finish() {
+    restore();
+    std::string text;
+    if (!file_) return text;
+    std::rewind(file_);
+    char buffer[4096];
+    std::size_t got = 0;
+    while ((got = std::fread(buffer, 1, sizeof buffer, file_)) > 0 && text.size() < (1u << 20)) text.append(buffer, got);
+    return text;
+  }
+
+ private:
+  static std::mutex& mutex() {
+    static std::mutex m;
+    return m;
+  }
+  void restore() {
+    if (saved_ < 0) return;
+    std::fflush(stderr);
+    dup2(saved_, STDERR_FILENO);
+    close(saved_);
+    saved_ = -1;
+  }
+  std::lock_guard<std::mutex> lock_;
+  std::FILE* file_ = nullptr;
+  int saved_ = -1;
+};
+
 }  // namespace
+
+int cpu_vector_bytes(unsigned native_float_width) {
+  int bytes = 16;
+  while (bytes < 64 && static_cast<unsigned>(bytes) < 4 * native_float_width) bytes *= 2;
+  return bytes;
+}
 
 std::vector<DeviceInfo> list_devices() {
   std::vector<DeviceInfo> infos;
@@ -154,8 +229,10 @@ void Device::require(Precision precision) const {
                                        "' has no fp64 support; use --precision float or another device");
 }
 
-cl::Program& Device::Impl::program(const std::string& file, Precision precision, const std::string& extra_options) {
+cl::Program& Device::Impl::program(const std::string& file, Precision precision, const std::string& extra_options,
+                                   int vector_bytes) {
   const std::string options = std::string("-cl-std=CL1.2") + (precision == Precision::f64 ? " -DMORPHCL_DOUBLE" : "") +
+                              " -DMORPHCL_VECTOR_BYTES=" + std::to_string(vector_bytes > 0 ? vector_bytes : info.vector_bytes) +
                               (extra_options.empty() ? "" : " " + extra_options);
   const std::string key = file + "|" + options;
   auto cached = programs.find(key);
@@ -175,27 +252,31 @@ cl::Program& Device::Impl::program(const std::string& file, Precision precision,
 cl::Program build_program(const Device::Impl& impl, const std::string& name, const cl::Program::Sources& sources,
                           const std::string& options) {
   cl::Program program = with_cl_errors("creating program " + name, [&] { return cl::Program(impl.context, sources); });
+  StderrCapture printed;
   try {
     program.build(std::vector<cl::Device>{impl.device}, options.c_str());
   } catch (const cl::Error& e) {
+    const std::string compiler_output = printed.finish();
     std::string log;
     try {
       log = program.getBuildInfo<CL_PROGRAM_BUILD_LOG>(impl.device);
     } catch (const cl::Error&) {
       log = "(the build log could not be read)";
     }
+    if (!compiler_output.empty() && log.find(compiler_output) == std::string::npos) log += "\n" + compiler_output;
     throw Error(Exit::software, "building " + name + " (options: " + options + ") on device '" + impl.info.name +
                                     "' failed: " + cl_error_name(e.err()) + "\nbuild log:\n" + log);
   }
   return program;
 }
 
-void build_all_programs(const Device& device, Precision precision, const std::string& extra_options) {
+void build_all_programs(const Device& device, Precision precision, const std::string& extra_options,
+                        int vector_bytes) {
   device.require(precision);
   for (const auto& source : kernel_sources()) {
     const std::string& name = source.first;
     if (name.size() > 3 && name.compare(name.size() - 3, 3, ".cl") == 0)
-      device.impl().program(name, precision, extra_options);
+      device.impl().program(name, precision, extra_options, vector_bytes);
   }
 }
 

@@ -40,7 +40,7 @@ DeviceFrames::DeviceFrames(const Device& device, Precision precision, int n_vert
                                        std::to_string(device.info().max_alloc_bytes) + " bytes)");
   const int fit = static_cast<int>(std::max<std::size_t>(1, limit / frame_bytes));
   block_frames_ = std::max(1, std::min(n_frames, max_block_frames > 0 ? std::min(max_block_frames, fit) : fit));
-  // Kernels write whole 64-byte vectors at 64-byte-aligned offsets of the output buffer.
+  // Kernels write whole vectors (at most 64 bytes) at vector-aligned offsets of the output buffer.
   if (device.impl().device.getInfo<CL_DEVICE_MEM_BASE_ADDR_ALIGN>() < 512)
     throw Error(Exit::unavailable, "device '" + device.info().name + "' aligns buffers to less than 64 bytes");
   with_cl_errors("allocating frames on " + device.info().name, [&] {

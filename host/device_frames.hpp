@@ -9,8 +9,13 @@
 
 namespace morphcl {
 
-/// The most frame memory one block takes on a device (also bounded by the device's largest buffer).
-constexpr std::size_t kMaxBlockBytes = std::size_t(256) << 20;
+/// The most frame memory one block of frames takes on a device (also bounded by the device's largest buffer). The
+/// frame rate stops rising at 8-16 MiB (bench BM_blend_block_size: 100k vertices, blocks of 1-256 MiB; 256 MiB
+/// was no faster), so a larger block would only cost memory.
+constexpr std::size_t kMaxBlockBytes = std::size_t(16) << 20;
+/// The most solution memory one batched solve takes (ARAP): the solver keeps several blocks of its size, and its
+/// iterations cost less per column the more columns share each pass over the matrix.
+constexpr std::size_t kMaxSolveBlockBytes = std::size_t(256) << 20;
 
 /// Frames [first, first + count) of a reference in double: count by #V by dim values, row-major.
 using ReferenceFrames = std::function<std::vector<double>(int first, int count)>;
@@ -49,8 +54,8 @@ class DeviceFrames {
   double launch(cl::Kernel& kernel, int first, int count, const cl::NDRange& global,
                 const cl::NDRange& local = cl::NullRange);
   double launch(cl::Kernel& kernel, int first, int count) { return launch(kernel, first, count, global_range()); }
-  /// Values in one 64-byte vector of the device precision (REALV_WIDTH of kernels/common.clh).
-  int vector_width() const { return precision_ == Precision::f32 ? 16 : 8; }
+  /// Values in one vector (realv) of the device precision: REALV_WIDTH of kernels/common.clh.
+  int vector_width() const { return device_.info().vector_bytes / static_cast<int>(real_size()); }
   /// Maps the block launched last, hands it to `sink`, unmaps (also when the sink throws).
   void deliver(const FrameSink& sink);
 

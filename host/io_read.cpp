@@ -16,7 +16,9 @@
 #include <system_error>
 #include <vector>
 
+#include <filesystem>
 #include "io_internal.hpp"
+
 #include "morphcl/io.hpp"
 
 namespace morphcl::detail {
@@ -956,6 +958,9 @@ Shape read_polygon(const std::string& path) {
 }
 
 Shape read_shape(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw Error(Exit::no_input, path + ": is a folder, expected a shape file (.obj, .off, .ply, .txt or .xy)");
   const std::string ext = detail::lower_extension(path);
   if (ext == "obj") return read_obj(path);
   if (ext == "off") return read_off(path);

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <filesystem>
 #include <limits>
 #include <memory>
@@ -15,6 +16,11 @@
 #include <system_error>
 #include <utility>
 #include <vector>
+
+#include <fcntl.h>
+#include <sys/file.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include "io_anim.hpp"
 #include "io_internal.hpp"
@@ -202,6 +208,30 @@ std::string svg_start(double x0, double x1, double y0, double y1) {
   return out;
 }
 
+/// This process's mark on its temporary files and its claims: the pid and a random number, so that a name is
+/// unique to the run even when a pid is reused.
+const std::string& run_token() {
+  static const std::string token = [] {
+    std::uint64_t mix = static_cast<std::uint64_t>(getpid()) * 0x9E3779B97F4A7C15ull;
+    std::FILE* random = std::fopen("/dev/urandom", "rb");
+    std::uint32_t bits = 0;
+    if (random) {
+      if (std::fread(&bits, sizeof bits, 1, random) != 1) bits = 0;
+      std::fclose(random);
+    }
+    mix ^= static_cast<std::uint64_t>(std::time(nullptr)) ^ bits;
+    char text[48];
+    std::snprintf(text, sizeof text, "%ld-%08x", static_cast<long>(getpid()), static_cast<unsigned>(mix ^ (mix >> 32)));
+    return std::string(text);
+  }();
+  return token;
+}
+
+/// The temporary name of `final_path` for the run with `token`.
+std::string part_name(const std::string& final_path, const std::string& token) {
+  return final_path + ".part-" + token;
+}
+
 /// A file being written; removed again unless it was committed under its final name.
 class OutFile {
  public:
@@ -210,13 +240,22 @@ class OutFile {
   OutFile& operator=(const OutFile&) = delete;
   ~OutFile() { discard(); }
 
+  /// Creates `path`, which must not exist yet (O_EXCL): a temporary name is never shared with another run.
   void create(const std::string& path) {
     discard();
-    file_ = std::fopen(path.c_str(), "wb");
-    if (!file_) throw Error(Exit::cant_create, "cannot create " + path + ": " + std::strerror(errno));
+    const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+    if (fd < 0) throw Error(Exit::cant_create, "cannot create " + path + ": " + std::strerror(errno));
+    file_ = fdopen(fd, "wb");
+    if (!file_) {
+      const int saved_errno = errno;
+      ::close(fd);
+      std::remove(path.c_str());
+      throw Error(Exit::cant_create, "cannot create " + path + ": " + std::strerror(saved_errno));
+    }
     path_ = path;
   }
   bool is_open() const { return file_ != nullptr; }
+  const std::string& path() const { return path_; }
 
   void write(const std::string& bytes) { write(bytes.data(), bytes.size()); }
   void write(const void* bytes, std::size_t n) {
@@ -239,19 +278,41 @@ class OutFile {
     close();
     if (std::rename(path_.c_str(), final_path.c_str()) != 0) {
       const int saved_errno = errno;
+      const std::string from = path_;
       discard();
       throw Error(Exit::cant_create,
-                  "cannot rename " + path_ + " to " + final_path + ": " + std::strerror(saved_errno));
+                  "cannot rename " + from + " to " + final_path + ": " + std::strerror(saved_errno));
     }
     path_.clear();
   }
 
-  /// Gives up the file: the caller takes over its removal.
-  std::string release() {
-    close();
-    std::string path = path_;
+  /// Opens `path` to write over it: from scratch (truncated), or keeping its first `keep` bytes and appending.
+  void open_existing(const std::string& path, bool keep_some, std::uint64_t keep) {
+    discard();
+    const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_CLOEXEC | (keep_some ? 0 : O_TRUNC), 0666);
+    if (fd < 0) throw Error(Exit::cant_create, "cannot create " + path + ": " + std::strerror(errno));
+    if ((keep_some && ftruncate(fd, static_cast<off_t>(keep)) != 0) ||
+        lseek(fd, 0, SEEK_END) < 0 || !(file_ = fdopen(fd, "wb"))) {
+      const int saved_errno = errno;
+      ::close(fd);
+      throw Error(Exit::cant_create, "cannot open " + path + " to continue it: " + std::strerror(saved_errno));
+    }
+    path_ = path;
+  }
+
+  /// Closes the file, errors ignored, and leaves it where it is (a resumable file kept after an interruption).
+  void keep() noexcept {
+    if (file_) std::fclose(file_);
+    file_ = nullptr;
     path_.clear();
-    return path;
+  }
+
+  /// Stops owning the (closed) file: it stays under its temporary name.
+  std::string release_name() {
+    close();
+    std::string name = path_;
+    path_.clear();
+    return name;
   }
 
   void discard() noexcept {
@@ -268,6 +329,91 @@ class OutFile {
   }
 
   std::FILE* file_ = nullptr;
+  std::string path_;
+};
+
+/// The claim of one run on one output: a lock file beside it, `<dir>/.<name>.lock`, held with flock(2) for as
+/// long as the run writes. The kernel drops the lock when the process ends however it ends (kill -9 too), so a
+/// claim file whose lock can be taken was left by a run that no longer runs: stale. The file records the holder's
+/// token (pid-random) so that its successor can remove the temporaries it left.
+class OutputClaim {
+ public:
+  OutputClaim() = default;
+  OutputClaim(const OutputClaim&) = delete;
+  OutputClaim& operator=(const OutputClaim&) = delete;
+  ~OutputClaim() { release(); }
+
+  /// Takes the claim on `output` (a single file's path or a sequence's pattern) or throws Error(cant_create)
+  /// naming the run that holds it. Returns the token of a stale claim it took over ("" if there was none).
+  std::string take(const std::string& output) {
+    const std::filesystem::path target(output);
+    const std::filesystem::path dir = target.has_parent_path() ? target.parent_path() : std::filesystem::path(".");
+    path_ = (dir / ("." + target.filename().string() + ".lock")).string();
+    for (int attempt = 0; attempt < 100; ++attempt) {
+      fd_ = ::open(path_.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0666);
+      if (fd_ < 0) {
+        const int saved_errno = errno;
+        path_.clear();
+        throw Error(Exit::cant_create, "cannot create the lock file " + (dir / ("." + target.filename().string() +
+                                       ".lock")).string() + " for " + output + ": " + std::strerror(saved_errno));
+      }
+      if (flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+        const int saved_errno = errno;
+        const std::string holder = read_all();
+        ::close(fd_);
+        fd_ = -1;
+        const std::string lock = path_;
+        path_.clear();
+        if (saved_errno == EWOULDBLOCK) {
+          const std::string pid = holder.substr(0, holder.find('-'));
+          throw Error(Exit::cant_create, output + " is being written by another morphcl run (pid " +
+                                             (pid.empty() ? std::string("unknown") : pid) + ", lock file " + lock +
+                                             "): wait for it to end, or write elsewhere");
+        }
+        throw Error(Exit::cant_create, "cannot lock " + lock + ": " + std::strerror(saved_errno));
+      }
+      // The previous holder may have removed the file between our open and our lock: then lock the new one.
+      struct stat held {}, named {};
+      if (fstat(fd_, &held) == 0 && stat(path_.c_str(), &named) == 0 && held.st_ino == named.st_ino &&
+          held.st_dev == named.st_dev) {
+        const std::string stale = read_all();
+        const std::string mine = run_token() + "\n";
+        if (ftruncate(fd_, 0) != 0 || pwrite(fd_, mine.data(), mine.size(), 0) != static_cast<ssize_t>(mine.size())) {
+          const int saved_errno = errno;
+          release();
+          throw Error(Exit::cant_create, "cannot write the lock file for " + output + ": " + std::strerror(saved_errno));
+        }
+        return stale.substr(0, stale.find('\n'));
+      }
+      ::close(fd_);
+      fd_ = -1;
+    }
+    throw Error(Exit::cant_create, "cannot take the lock file " + path_ + " for " + output);
+  }
+
+  /// Removes the lock file (still holding the lock, so no other run can have taken it) and drops the lock.
+  void release() noexcept {
+    if (fd_ < 0) return;
+    ::unlink(path_.c_str());
+    ::close(fd_);
+    fd_ = -1;
+    path_.clear();
+  }
+
+ private:
+  std::string read_all() const {
+    std::string text;
+    char buffer[256];
+    ssize_t got = 0;
+    off_t at = 0;
+    while ((got = pread(fd_, buffer, sizeof buffer, at)) > 0 && text.size() < 4096) {
+      text.append(buffer, static_cast<std::size_t>(got));
+      at += got;
+    }
+    return text;
+  }
+
+  int fd_ = -1;
   std::string path_;
 };
 
@@ -289,6 +435,83 @@ std::string npy_header(Precision precision, int n_frames, int n_vertices, int di
 }
 
 }  // namespace
+
+std::string create_temporary(const std::string& final_path) {
+  const std::string part = part_name(final_path, run_token());
+  OutFile file;
+  file.create(part);
+  file.close();
+  return file.release_name();
+}
+
+bool is_resumable(FrameFormat format) {
+  return format == FrameFormat::pc2 || format == FrameFormat::npy || format == FrameFormat::mdd;
+}
+
+ResumeState find_resumable(const OutputSpec& spec, const Shape& topology, int n_frames, Precision precision) {
+  ResumeState state;
+  const std::string partial = spec.pattern + ".partial";
+  std::error_code ec;
+  if (!is_resumable(spec.format) || !std::filesystem::is_regular_file(partial, ec)) return state;
+  state.found = true;
+  std::string key;
+  {
+    std::FILE* file = std::fopen((partial + ".key").c_str(), "rb");
+    char line[256] = {0};
+    if (file) {
+      if (std::fgets(line, sizeof line, file)) key = line;
+      std::fclose(file);
+    }
+    while (!key.empty() && (key.back() == '\n' || key.back() == '\r')) key.pop_back();
+  }
+  if (key.empty()) {
+    state.problem = "its key file " + partial + ".key is missing";
+    return state;
+  }
+  if (key != spec.resume_key) {
+    state.problem = "it was written by a run with other inputs or options";
+    return state;
+  }
+  const std::uint64_t size = std::filesystem::file_size(partial, ec);
+  const auto n_vertices = static_cast<std::uint64_t>(topology.n_vertices());
+  std::string expected;
+  if (spec.format == FrameFormat::pc2) {
+    // Magic, version and points, then (after the start frame and rate, which depend on the selection) samples.
+    expected = detail::pc2_header(topology.n_vertices(), n_frames, 0, 1);
+    state.header_bytes = 32;
+    state.frame_bytes = 12 * n_vertices;
+  } else if (spec.format == FrameFormat::mdd) {
+    expected = detail::mdd_header(topology.n_vertices(), std::vector<double>(static_cast<std::size_t>(n_frames), 0.0))
+                   .substr(0, 8);  // frames, points
+    state.header_bytes = 8 + 4 * static_cast<std::uint64_t>(n_frames);
+    state.frame_bytes = 12 * n_vertices;
+  } else {
+    expected = npy_header(precision, n_frames, topology.n_vertices(), topology.dim());
+    state.header_bytes = expected.size();
+    state.frame_bytes = n_vertices * static_cast<std::uint64_t>(topology.dim()) *
+                        (precision == Precision::f32 ? sizeof(float) : sizeof(double));
+  }
+  std::string head(expected.size(), '\0');
+  {
+    std::FILE* file = std::fopen(partial.c_str(), "rb");
+    const bool read = file && std::fread(&head[0], 1, head.size(), file) == head.size();
+    if (file) std::fclose(file);
+    if (!read || size < state.header_bytes) {
+      state.problem = "its header is incomplete";
+      return state;
+    }
+  }
+  if (spec.format == FrameFormat::pc2) {
+    head.replace(20, 8, expected, 20, 8);  // start frame and sample rate: not compared
+  }
+  if (head != expected) {
+    state.problem = "its header is not that of this run (frame count, vertex count or precision differ)";
+    return state;
+  }
+  const std::uint64_t complete = state.frame_bytes ? (size - state.header_bytes) / state.frame_bytes : 0;
+  state.frames = static_cast<int>(std::min<std::uint64_t>(complete, static_cast<std::uint64_t>(n_frames)));
+  return state;
+}
 
 FrameFormat parse_frame_format(const std::string& name) {
   std::string lower = name;
@@ -461,11 +684,6 @@ std::vector<int> frames_not_written(const OutputSpec& spec, const std::vector<in
 // ---------------------------------------------------------------------------------------------------- writer
 
 struct FrameWriter::State {
-  struct Pending {
-    std::string part;
-    std::string final_path;
-  };
-
   OutputSpec spec;
   Eigen::MatrixXi faces;
   int n_vertices = 0;
@@ -473,16 +691,28 @@ struct FrameWriter::State {
   int n_frames = 0;
   int next_frame = 0;
   bool finished = false;
-  std::vector<Pending> pending;  ///< complete frame files waiting for finish(), in frame order
-  std::vector<std::string> written;
+  std::vector<std::string> written;  ///< frames renamed into place, in order
+  OutputClaim claim;             ///< held from the constructor until the writer is destroyed
   OutFile single;                ///< the file of a single-file format
   bool single_started = false;   ///< its header is written (NPY's waits for the first block's precision)
+  bool resumable = false;        ///< the single file is <pattern>.partial, kept when the writer ends early
+  bool header_present = false;   ///< resumed: the .partial file's header is already written
   Precision single_precision = Precision::f32;
   std::unique_ptr<detail::GlbBuilder> glb;
   std::string ply_faces;         ///< the face element of every PLY frame, made by the first one
 
   ~State() {
-    for (const Pending& p : pending) std::remove(p.part.c_str());
+    if (resumable && !finished) single.keep();
+  }
+
+  /// Removes the temporaries that a run with `token` (which no longer runs) left among this writer's outputs.
+  void remove_stale_parts(const std::string& token) const {
+    if (token.empty() || token == run_token()) return;
+    if (is_single_file(spec.format)) {
+      std::remove(part_name(spec.pattern, token).c_str());
+      return;
+    }
+    for (int k = 0; k < n_frames; ++k) std::remove(part_name(frame_path(spec, global(k)), token).c_str());
   }
 
   [[noreturn]] static void misuse(const std::string& what) { throw Error(Exit::software, "FrameWriter: " + what); }
@@ -493,10 +723,9 @@ struct FrameWriter::State {
   void write_frame_file(const FrameBlock& block, int f) {
     const int frame = global(block.first_frame + f);
     const std::string final_path = frame_path(spec, frame);
-    const std::string part = final_path + ".part";
     const Precision precision = block.precision();
     OutFile out;
-    out.create(part);
+    out.create(part_name(final_path, run_token()));
 
     constexpr std::size_t flush_at = 1 << 20;
     std::string buffer;
@@ -644,7 +873,9 @@ struct FrameWriter::State {
         misuse(std::string("a ") + extension_of(spec.format) + " output is not a sequence of files");
     }
     flush(true);
-    pending.push_back({out.release(), final_path});
+    // Final at once: an interrupted run keeps every frame it finished, and --no-overwrite continues from there.
+    out.commit(final_path);
+    written.push_back(final_path);
   }
 
   /// The header of a single file, where it does not depend on the blocks.
@@ -652,6 +883,7 @@ struct FrameWriter::State {
     const int first = n_frames > 0 ? global(0) : 0;
     switch (spec.format) {
       case FrameFormat::pc2: {
+        if (header_present) break;
         // Blender reads start_frame and sample_rate: evenly spaced frames keep their spacing, others get 1.
         int step = n_frames > 1 ? global(1) - global(0) : 1;
         for (int k = 2; k < n_frames; ++k)
@@ -661,6 +893,7 @@ struct FrameWriter::State {
         break;
       }
       case FrameFormat::mdd: {
+        if (header_present) break;
         std::vector<double> times;
         for (int k = 0; k < n_frames; ++k) times.push_back(global(k) / spec.fps);
         single.write(detail::mdd_header(n_vertices, times));
@@ -688,7 +921,7 @@ struct FrameWriter::State {
     if (spec.format == FrameFormat::npy) {
       if (!single_started) {
         single_precision = block.precision();
-        single.write(npy_header(single_precision, n_frames, n_vertices, dim));
+        if (!header_present) single.write(npy_header(single_precision, n_frames, n_vertices, dim));
         single_started = true;
       } else if (block.precision() != single_precision) {
         misuse("blocks of one NPY file must all have the same precision");
@@ -759,8 +992,44 @@ FrameWriter::FrameWriter(OutputSpec spec, const Shape& topology, int n_frames) {
   state->n_vertices = topology.n_vertices();
   state->dim = topology.dim();
   state->n_frames = n_frames;
-  if (is_single_file(state->spec.format)) {
-    state->single.create(state->spec.pattern + ".part");
+  // One run per output at a time: a second run stops here, before writing anything.
+  state->remove_stale_parts(state->claim.take(state->spec.pattern));
+  if (is_single_file(state->spec.format) && is_resumable(state->spec.format) && !state->spec.resume_key.empty()) {
+    State& st = *state;
+    const int keep = st.spec.resume_frames;
+    if (keep < 0 || keep > n_frames) State::misuse("resume_frames outside the run");
+    const std::string partial = st.spec.pattern + ".partial";
+    st.resumable = true;
+    st.header_present = keep > 0;
+    const std::uint64_t frame_bytes = st.spec.format == FrameFormat::npy
+                                          ? 0  // NPY: from the header's length, read below
+                                          : 12ull * static_cast<std::uint64_t>(st.n_vertices);
+    std::uint64_t header = 0;
+    if (st.spec.format == FrameFormat::pc2) header = 32;
+    if (st.spec.format == FrameFormat::mdd) header = 8 + 4ull * static_cast<std::uint64_t>(n_frames);
+    std::uint64_t per_frame = frame_bytes;
+    if (st.spec.format == FrameFormat::npy && keep > 0) {
+      const ResumeState found = find_resumable(st.spec, topology, n_frames, st.spec.resume_precision);
+      if (!found.problem.empty() || found.frames < keep)
+        throw Error(Exit::data, partial + ": cannot continue it: " +
+                                    (found.problem.empty() ? std::string("it holds fewer frames") : found.problem));
+      header = found.header_bytes;
+      per_frame = found.frame_bytes;
+    }
+    st.single.open_existing(partial, keep > 0, header + per_frame * static_cast<std::uint64_t>(keep));
+    if (keep > 0) {
+      st.single_started = st.spec.format != FrameFormat::npy;
+      st.next_frame = keep;
+    } else {
+      // The key goes beside the file: a later run continues only a file of the same inputs and options.
+      const std::string key_path = partial + ".key";
+      std::FILE* key = std::fopen(key_path.c_str(), "wb");
+      if (!key || std::fputs((st.spec.resume_key + "\n").c_str(), key) < 0 || std::fclose(key) != 0)
+        throw Error(Exit::cant_create, "cannot write " + key_path + ": " + std::strerror(errno));
+    }
+    st.start_single();
+  } else if (is_single_file(state->spec.format)) {
+    state->single.create(part_name(state->spec.pattern, run_token()));
     state->start_single();
   }
   state_ = std::move(state);
@@ -783,10 +1052,19 @@ void FrameWriter::write(const FrameBlock& block) {
   }
   if (s.spec.normals && (block.f32 ? block.normals_f32 == nullptr : block.normals_f64 == nullptr))
     State::misuse("normals were asked for, but a block has none in its precision");
+  const auto check_stop = [&] {
+    if (s.spec.stop && s.spec.stop()) throw StopRequested();
+  };
   if (is_single_file(s.spec.format)) {
+    check_stop();
     s.append_single(block);
   } else {
-    for (int f = 0; f < block.n_frames; ++f) s.write_frame_file(block, f);
+    for (int f = 0; f < block.n_frames; ++f) {
+      check_stop();
+      s.write_frame_file(block, f);
+      ++s.next_frame;
+    }
+    return;
   }
   s.next_frame += block.n_frames;
 }
@@ -795,36 +1073,35 @@ std::vector<std::string> FrameWriter::finish() {
   State& s = *state_;
   if (s.finished) return s.written;
   s.finished = true;
+  // The claim ends with finish(), once the output is in place (or is known incomplete).
+  struct Release {
+    OutputClaim& claim;
+    ~Release() { claim.release(); }
+  } release{s.claim};
   const bool complete = s.next_frame == s.n_frames;
   const std::string missing =
       "only " + std::to_string(s.next_frame) + " of " + std::to_string(s.n_frames) + " frames were computed";
 
   if (is_single_file(s.spec.format)) {
     if (!complete) {
+      if (s.resumable) {
+        s.single.keep();
+        throw Error(Exit::io, s.spec.pattern + ": " + missing + "; they are kept in " + s.spec.pattern +
+                                  ".partial, which --resume continues");
+      }
       s.single.discard();
       throw Error(Exit::io, s.spec.pattern + ": " + missing + "; nothing was written");
     }
-    if (s.spec.format == FrameFormat::npy && !s.single_started)
+    if (s.spec.format == FrameFormat::npy && !s.single_started && !s.header_present)
       s.single.write(npy_header(Precision::f32, s.n_frames, s.n_vertices, s.dim));
     if (s.spec.format == FrameFormat::usda) s.single.write(detail::usda_footer());
     if (s.spec.format == FrameFormat::glb) s.single.write(s.glb->bytes());
     s.single.commit(s.spec.pattern);
+    if (s.resumable) std::remove((s.spec.pattern + ".partial.key").c_str());
     s.written.push_back(s.spec.pattern);
     return s.written;
   }
 
-  std::size_t renamed = 0;
-  for (; renamed < s.pending.size(); ++renamed) {
-    const State::Pending& p = s.pending[renamed];
-    if (std::rename(p.part.c_str(), p.final_path.c_str()) != 0) {
-      const int saved_errno = errno;
-      s.pending.erase(s.pending.begin(), s.pending.begin() + static_cast<std::ptrdiff_t>(renamed));
-      throw Error(Exit::cant_create,
-                  "cannot rename " + p.part + " to " + p.final_path + ": " + std::strerror(saved_errno));
-    }
-    s.written.push_back(p.final_path);
-  }
-  s.pending.clear();
   if (!complete) {
     throw Error(Exit::io, missing + ": the first " + std::to_string(s.written.size()) +
                               " frames were written, the others are missing");

@@ -1,14 +1,23 @@
 // The morphcl command line.
 #include <CLI/CLI.hpp>
 #include <chrono>
+#include <cfloat>
 #include <cmath>
+#include <csignal>
 #include <cstdlib>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <iostream>
 #include <optional>
+#include <set>
+#include <type_traits>
+#include <utility>
 
 #include <sys/resource.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "morphcl/affine_frames.hpp"
@@ -31,11 +40,72 @@ namespace {
 
 using namespace morphcl;
 
+// SIGINT and SIGTERM ask the run to stop at the next block boundary; a second one ends it at once (the handler
+// puts the default action back).
+volatile std::sig_atomic_t g_signal = 0;
+extern "C" void on_stop_signal(int signal) {
+  g_signal = signal;
+  std::signal(signal, SIG_DFL);
+}
+
+/// Thrown at a block boundary after SIGINT or SIGTERM.
+struct Interrupted {
+  int signal;
+};
+
+const char* signal_name(int signal) { return signal == SIGINT ? "SIGINT" : signal == SIGTERM ? "SIGTERM" : "a signal"; }
+
+// Whole numbers in decimal only (CLI11 would also take 0x10 as 16 and 1e3 as 1000).
+const CLI::Validator kDecimal(
+    [](std::string& text) -> std::string {
+      const std::size_t start = !text.empty() && (text[0] == '-' || text[0] == '+') ? 1 : 0;
+      if (text.size() == start || text.find_first_not_of("0123456789", start) != std::string::npos)
+        return "'" + text + "' is not a whole number in decimal digits";
+      return "";
+    },
+    "INT", "decimal");
+
+// A number > 0, said in words (CLI::PositiveNumber names the whole double range in its message).
+const CLI::Validator kPositive(
+    [](std::string& text) -> std::string {
+      double value = 0;
+      std::size_t used = 0;
+      try {
+        value = std::stod(text, &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used != text.size() || text.empty()) return "'" + text + "' is not a number";
+      if (!(value > 0) || !std::isfinite(value)) return "'" + text + "' must be a finite number greater than 0";
+      return "";
+    },
+    "POSITIVE", "positive");
+
+const CLI::Validator kNonNegative(
+    [](std::string& text) -> std::string {
+      if (text.empty() || text.find_first_not_of("0123456789") != std::string::npos)
+        return "'" + text + "' must be a whole number >= 0 in decimal digits";
+      return "";
+    },
+    "UINT", "non-negative");
+
 struct Common {
   std::string device;
   std::string precision = "float";
   bool quiet = false;
+  /// The command line less what does not change the frames (-q, --progress, --resume, --no-overwrite), and the
+  /// device in force: with the inputs' bytes, the key of a resumable output.
+  std::string run_key;
 };
+
+/// 64-bit FNV-1a of `text` (continuing from `hash`).
+std::uint64_t fnv1a(const std::string& text, std::uint64_t hash = 14695981039346656037ull) {
+  for (const unsigned char c : text) {
+    hash ^= c;
+    hash *= 1099511628211ull;
+  }
+  return hash;
+}
 
 void add_common(CLI::App& app, Common& common) {
   app.add_option("--device", common.device,
@@ -66,13 +136,17 @@ struct OutputArgs {
   std::string output = "morphcl-out", format;
   bool check = false;
   std::string frames;  ///< --frames selection ("" = every frame)
-  bool normals = false, no_overwrite = false;
+  bool normals = false, no_overwrite = false, resume = false;
   double fps = 24.0;
   /// The frames to compute (global, 0-based), set by select_frames and read by write_frames; unset for a command
   /// that computes every frame.
   mutable std::optional<std::vector<int>> selected;
   std::string preview, progress = "auto";
   int preview_frames = 8;
+  CLI::Option* frames_option = nullptr;  ///< to tell --frames '' from no --frames
+  /// Set by select_frames for a resumable single file: its key, and the frames already in its .partial file.
+  mutable std::string resume_key;
+  mutable int resume_frames = 0;
 };
 
 void add_output(CLI::App& app, OutputArgs& out) {
@@ -81,17 +155,20 @@ void add_output(CLI::App& app, OutputArgs& out) {
   app.add_option("--format", out.format,
                  "obj, ply, off, txt, svg (sequences), npy, pc2, mdd, glb, usda (one file) (default: from -o, else the "
                  "input's)");
-  app.add_option("--frames", out.frames,
+  out.frames_option = app.add_option("--frames", out.frames,
                  "frames to write, 1-based: comma-separated N, A-B or A-B:S (every S-th), e.g. 1-100,120-200:2 "
                  "(default: all)");
   app.add_flag("--normals", out.normals, "also write per-frame vertex normals (obj, ply, glb)");
   app.add_flag("--no-overwrite", out.no_overwrite, "skip frames whose file is already complete");
-  app.add_option("--fps", out.fps, "frames per second of pc2/mdd/glb/usda clocks (default 24)")
-      ->check(CLI::PositiveNumber);
+  app.add_flag("--resume", out.resume,
+               "continue an interrupted run: a pc2, npy or mdd file from its .partial file (same inputs and "
+               "options), a sequence as --no-overwrite");
+  app.add_option("--fps", out.fps, "frames per second of pc2/mdd/glb/usda clocks (default 24)")->check(kPositive);
   app.add_flag("--check", out.check, "compare with the Eigen reference; exit 70 past the tolerance");
   app.add_option("--preview", out.preview, "also write a contact sheet of chosen frames to FILE.png");
   app.add_option("--preview-frames", out.preview_frames,
                  "frames in the preview: up to K evenly spaced, first and last included (default 8)")
+      ->check(kDecimal)
       ->check(CLI::Range(1, 1000));
   app.add_option("--progress", out.progress,
                  "auto (a bar on a terminal, else a line every 2 s), bar, plain, json (one object per line) or none")
@@ -102,10 +179,85 @@ using Reference = std::function<std::vector<double>(int first, int count)>;
 
 // The frames to compute, out of a run of n_total: --frames (all by default), less those already written with
 // --no-overwrite. Every frame is a function of the inputs and its own t alone, so runs can fill a sequence apart.
-std::vector<int> select_frames(const OutputArgs& out, const Shape& topology, int n_total, const Common& common) {
+// The device and inode of every input that exists, so that an output can be told apart from them whatever its
+// name (links included).
+std::set<std::pair<dev_t, ino_t>> file_ids(const std::vector<std::string>& paths) {
+  std::set<std::pair<dev_t, ino_t>> ids;
+  for (const auto& path : paths) {
+    struct stat info {};
+    if (!path.empty() && stat(path.c_str(), &info) == 0) ids.insert({info.st_dev, info.st_ino});
+  }
+  return ids;
+}
+
+// Usage errors found before any work: an output that is an input, "-o -", an empty --frames.
+void check_outputs(const OutputArgs& out, const Shape& topology, int n_total, const std::vector<int>& selection,
+                   const std::vector<std::string>& inputs) {
+  const auto ids = file_ids(inputs);
+  const OutputSpec spec = make_output_spec(out.output, out.format, "frame", topology, n_total);
+  const auto refuse_if_input = [&](const std::string& path) {
+    struct stat info {};
+    if (stat(path.c_str(), &info) == 0 && ids.count({info.st_dev, info.st_ino}))
+      throw Error(Exit::usage, "the output " + path + " is one of the inputs: it would be overwritten; write the "
+                               "frames elsewhere (-o)");
+  };
+  if (is_single_file(spec.format)) {
+    refuse_if_input(spec.pattern);
+  } else {
+    for (const int frame : selection) refuse_if_input(frame_path(spec, frame));
+  }
+  if (!out.preview.empty()) refuse_if_input(out.preview);
+}
+
+std::vector<int> select_frames(const OutputArgs& out, const Shape& topology, int n_total, const Common& common,
+                               const std::vector<std::string>& inputs) {
+  if (out.output == "-")
+    throw Error(Exit::usage, "-o -: frames cannot go to standard output; give a folder, a pattern or a file name");
+  if (out.frames_option && out.frames_option->count() > 0 && out.frames.find_first_not_of(" \t") == std::string::npos)
+    throw Error(Exit::usage, "--frames '" + out.frames + "': no frames selected; give items like 7, 1-100 or "
+                             "1-100:2 (leave --frames out for every frame)");
   std::vector<int> selection = parse_frame_selection(out.frames, n_total);
-  if (out.no_overwrite) {
-    const OutputSpec spec = make_output_spec(out.output, out.format, "frame", topology, n_total);
+  check_outputs(out, topology, n_total, selection, inputs);
+  OutputSpec spec = make_output_spec(out.output, out.format, "frame", topology, n_total);
+  if (is_single_file(spec.format) && is_resumable(spec.format)) {
+    // The key of this run: its options, its device, and every input's bytes.
+    std::uint64_t key = fnv1a(common.run_key);
+    for (const auto& path : inputs) {
+      if (path.empty()) continue;
+      std::ifstream in(path, std::ios::binary);
+      key = fnv1a(path + "\n" + std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()), key);
+    }
+    char text[32];
+    std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(key));
+    out.resume_key = text;
+    spec.resume_key = text;
+    const bool f64 = common.precision == "double" || is_reference(device_spec(common.device));
+    const ResumeState found =
+        find_resumable(spec, topology, static_cast<int>(selection.size()), f64 ? Precision::f64 : Precision::f32);
+    if (out.resume) {
+      if (!out.preview.empty())
+        throw Error(Exit::usage, "--resume with --preview: the preview needs every frame; make it in a run of its own");
+      if (found.found && !found.problem.empty())
+        throw Error(Exit::data, "--resume: " + spec.pattern + ".partial cannot be continued: " + found.problem +
+                                    "; run without --resume to start over");
+      out.resume_frames = found.frames;
+      if (!common.quiet)
+        std::fprintf(stderr, found.found ? "morphcl: --resume: %d of %zu frames are in %s.partial; continuing\n"
+                                         : "morphcl: --resume: %d of %zu frames: no %s.partial to continue; "
+                                           "starting from the first frame\n",
+                     found.frames, selection.size(), spec.pattern.c_str());
+      out.selected = selection;
+      return std::vector<int>(selection.begin() + found.frames, selection.end());
+    }
+    if (found.found && !common.quiet)
+      std::fprintf(stderr, "morphcl: note: %s.partial, left by an interrupted run, is replaced (--resume continues "
+                           "it instead)\n", spec.pattern.c_str());
+  } else if (out.resume && is_single_file(spec.format)) {
+    throw Error(Exit::usage, std::string("--resume: ") + extension_of(spec.format) +
+                                 " files are assembled whole at the end and cannot be continued; pc2, npy and mdd "
+                                 "can");
+  }
+  if (out.no_overwrite || out.resume) {
     const std::size_t before = selection.size();
     selection = frames_not_written(spec, selection);
     if (!common.quiet && selection.size() < before)
@@ -140,7 +292,83 @@ double peak_rss_mib() {
   return static_cast<double>(usage.ru_maxrss) / 1024.0;
 }
 
-// Writes the frames `produce` hands to its sink; with --check compares every block with `reference`.
+// The first value of `block` that is not finite, as "frame K (vertex i, coordinate c) is X", or "" if all are.
+template <typename Real>
+std::string first_non_finite(const Real* values, const FrameBlock& block, const std::vector<int>* selection) {
+  const std::size_t per_frame = block.values_per_frame();
+  const std::size_t n = static_cast<std::size_t>(block.n_frames) * per_frame;
+  std::size_t bad = n;
+  // A value is Inf or NaN exactly when its exponent bits are all set: one pass of integer tests that the compiler
+  // vectorises (a few percent of writing the block), then a search only on failure.
+  using Bits = std::conditional_t<sizeof(Real) == 4, std::uint32_t, std::uint64_t>;
+  constexpr Bits exponent = sizeof(Real) == 4 ? Bits(0x7f800000u) : Bits(0x7ff0000000000000ull);
+  Bits any = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    Bits b;
+    std::memcpy(&b, values + k, sizeof b);
+    any |= static_cast<Bits>((b & exponent) == exponent);
+  }
+  if (!any) return "";
+  for (std::size_t k = 0; k < n && bad == n; ++k)
+    if (!std::isfinite(values[k])) bad = k;
+  if (bad == n) return "";
+  const int local = block.first_frame + static_cast<int>(bad / per_frame);
+  const int frame = selection ? (*selection)[static_cast<std::size_t>(local)] : local;
+  const std::size_t within = bad % per_frame;
+  char text[160];
+  std::snprintf(text, sizeof text, "frame %d (vertex %zu, coordinate %zu) is %g", frame + 1, within / block.dim,
+                within % block.dim, static_cast<double>(values[bad]));
+  return text;
+}
+
+// Coordinates beyond the range of the chosen precision are refused before any work.
+void check_precision_range(const std::vector<Shape>& shapes, const Backend& backend) {
+  if (backend.is_reference() || backend.precision == Precision::f64) return;
+  for (const Shape& shape : shapes) {
+    Eigen::Index i = 0, c = 0;
+    const double largest = shape.V.size() ? shape.V.cwiseAbs().maxCoeff(&i, &c) : 0.0;
+    if (largest > static_cast<double>(FLT_MAX)) {
+      char value[40];
+      std::snprintf(value, sizeof value, "%.6g", shape.V(i, c));
+      throw Error(Exit::data, shape.source + ": vertex " + std::to_string(i + 1) + " has the coordinate " + value +
+                                  ", beyond the range of float (about 3.4e38): use --precision double");
+    }
+  }
+}
+
+// After SIGINT or SIGTERM: lets the writer end (a sequence keeps its complete frames, a single file is dropped),
+// says what was kept, and throws Interrupted.
+[[noreturn]] void stopped_by_signal(AsyncFrameWriter& writer, const OutputSpec& spec, int n_frames,
+                                    const std::vector<int>* selection) {
+  const int signal = g_signal ? static_cast<int>(g_signal) : SIGINT;
+  try {
+    writer.finish();
+  } catch (const std::exception&) {
+  }
+  std::string kept;
+  if (is_single_file(spec.format) && !spec.resume_key.empty()) {
+    kept = "the frames that were complete are kept in " + spec.pattern + ".partial (of " + std::to_string(n_frames) +
+           "); the same command with --resume continues it";
+  } else if (is_single_file(spec.format)) {
+    kept = "nothing was kept: " + spec.pattern + " is written whole or not at all";
+  } else {
+    std::vector<int> all;
+    if (selection) {
+      all = *selection;
+    } else {
+      for (int k = 0; k < n_frames; ++k) all.push_back(k);
+    }
+    const std::size_t done = all.size() - frames_not_written(spec, all).size();
+    kept = "kept the " + std::to_string(done) + " of " + std::to_string(all.size()) +
+           " frames that were complete; the same command with --no-overwrite writes the rest";
+  }
+  std::fprintf(stderr, "morphcl: stopped by %s: %s\n", signal_name(signal), kept.c_str());
+  throw Interrupted{signal};
+}
+
+// Writes the frames `produce` hands to its sink; with --check compares every block with `reference`. Blocks with
+// a value that is not finite are refused (exit 70 naming the frame), and SIGINT or SIGTERM stop the run at the next
+// block boundary with every complete frame kept.
 int write_frames(const Backend& backend, const Shape& topology, int n_frames, const OutputArgs& args,
                  const Common& common, const std::function<void(const FrameSink&)>& produce, const Reference& reference,
                  double check_tolerance = 0) {
@@ -151,8 +379,13 @@ int write_frames(const Backend& backend, const Shape& topology, int n_frames, co
   if (args.selected) spec.frames = *args.selected;
   spec.normals = args.normals;
   spec.fps = args.fps;
+  spec.stop = [] { return g_signal != 0; };
+  spec.resume_key = args.resume_key;
+  spec.resume_frames = args.resume_frames;
+  spec.resume_precision = backend.is_reference() ? Precision::f64 : backend.precision;
+  const int resumed = args.resume_frames;  // the method's frame k is the writer's frame resumed + k
   if (args.selected) n_frames = static_cast<int>(args.selected->size());
-  // Written on a thread while the next blocks are computed; the queue holds at most 2 x 64 MiB of frames.
+  // Written on a thread while the next blocks are computed; the queue holds at most 2 x 16 MiB of frames.
   AsyncFrameWriter writer(spec, topology, n_frames);
   std::optional<FrameNormals> normals;
   if (args.normals) normals.emplace(backend, topology.F, topology.n_vertices());
@@ -164,13 +397,29 @@ int write_frames(const Backend& backend, const Shape& topology, int n_frames, co
                     n_frames, [](const std::string& text) { std::fputs(text.c_str(), stderr); }, {},
                     args.progress != "auto");
   const auto start = std::chrono::steady_clock::now();
-  produce([&](const FrameBlock& block) {
-    writer.write(normals ? normals->add_normals(block) : block);
-    if (preview) (*preview)(block);
-    if (args.check) discrepancy.merge(compare(block, reference(block.first_frame, block.n_frames).data()));
-    progress.update(block.first_frame + block.n_frames);
-  });
-  auto paths = writer.finish();
+  const std::vector<int>* selection = args.selected ? &*args.selected : nullptr;
+  std::vector<std::string> paths;
+  try {
+    produce([&](const FrameBlock& computed) {
+      FrameBlock block = computed;
+      block.first_frame += resumed;
+      const std::string bad = block.f32 ? first_non_finite(block.f32, block, selection)
+                                        : first_non_finite(block.f64, block, selection);
+      if (!bad.empty())
+        throw Error(Exit::software, bad + ": the method's arithmetic overflowed or failed on these inputs; that "
+                                          "frame and the ones after it were not written");
+      writer.write(normals ? normals->add_normals(block) : block);
+      if (preview) (*preview)(block);
+      if (args.check) discrepancy.merge(compare(computed, reference(computed.first_frame, computed.n_frames).data()));
+      progress.update(block.first_frame + block.n_frames);
+      if (g_signal) throw Interrupted{g_signal};
+    });
+    paths = writer.finish();
+  } catch (const Interrupted&) {
+    stopped_by_signal(writer, spec, n_frames, selection);
+  } catch (const StopRequested&) {
+    stopped_by_signal(writer, spec, n_frames, selection);
+  }
   progress.finish();
   if (preview) {
     // Labelled by their numbers in the whole run, also when --frames selects some.
@@ -234,13 +483,31 @@ int run_linear(const LinearArgs& args, const Common& common) {
     problem.weights = two_shape_weights(args.n_frames);
   }
   const int n_total = static_cast<int>(problem.weights.rows());
-  const auto selection = select_frames(args.out, shapes[0], n_total, common);
+  std::vector<std::string> inputs = args.inputs;
+  inputs.push_back(args.weights);
+  inputs.push_back(args.mask);
+  const auto selection = select_frames(args.out, shapes[0], n_total, common, inputs);
   if (selection.empty()) return nothing_to_write(common);
   problem.weights = pick_rows(problem.weights, selection);
   if (!args.mask.empty()) problem.mask = read_mask(args.mask, shapes[0].n_vertices());
   validate(problem);
 
   const Backend backend = open_backend(common);
+  check_precision_range(shapes, backend);
+  // A frame's coordinates are at most sum_k |w_fk| max|V_k|: where that overflows the precision, so may the frame.
+  double largest = 0;
+  for (const auto& shape : shapes) largest = std::max(largest, shape.V.size() ? shape.V.cwiseAbs().maxCoeff() : 0.0);
+  const double limit = backend.precision == Precision::f32 && !backend.is_reference() ? FLT_MAX : DBL_MAX;
+  for (Eigen::Index f = 0; f < problem.weights.rows(); ++f) {
+    const double bound = problem.weights.row(f).cwiseAbs().sum() * largest;
+    if (!(bound <= limit))
+      throw Error(Exit::data, (args.weights.empty() ? std::string("the weights") : args.weights) + ": frame " +
+                                  std::to_string(selection[static_cast<std::size_t>(f)] + 1) +
+                                  "'s weights (absolute sum " + std::to_string(problem.weights.row(f).cwiseAbs().sum()) +
+                                  ") times coordinates up to " + std::to_string(largest) + " overflow " +
+                                  (limit == FLT_MAX ? "float: use --precision double or smaller weights"
+                                                    : "double: use smaller weights"));
+  }
   return write_frames(
       backend, shapes[0], n_total, args.out, common,
       [&](const FrameSink& sink) { blend(backend, problem, sink); },
@@ -264,11 +531,12 @@ int run_affine(const AffineArgs& args, const Common& common) {
                                                            : Decomposition::polar;
   options.reflections = args.reflections == "flip" ? ReflectionPolicy::flip_smallest : ReflectionPolicy::refuse;
   options.turns = args.turns;
-  const AffinePlan plan = make_affine_plan(shapes[0].V, shapes[1].V, options);
-  const auto selection = select_frames(args.out, shapes[0], args.n_frames, common);
+  const auto selection = select_frames(args.out, shapes[0], args.n_frames, common, args.inputs);
   if (selection.empty()) return nothing_to_write(common);
+  const AffinePlan plan = make_affine_plan(shapes[0].V, shapes[1].V, options);
   const auto ts = pick(uniform_ts(args.n_frames), selection);
   const Backend backend = open_backend(common);
+  check_precision_range(shapes, backend);
   if (!common.quiet) {
     std::fprintf(stderr, "morphcl: affine map of rank %d, rotation %.6g degrees%s\n", plan.rank,
                  rotation_angle(plan.decomposition == Decomposition::svd ? plan.Ra : plan.R, plan.turns) * 180 / 3.14159265358979323846,
@@ -312,11 +580,12 @@ int run_intrinsic(const IntrinsicArgs& args, const Common& common) {
     throw Error(Exit::usage, shapes[0].source + ": intrinsic interpolation is for 2-D polygons (.txt or .xy files)");
   IntrinsicOptions options;
   parse_anchor(args.anchor, shapes[0].n_vertices(), options.anchor, options.anchor_vertex);
-  const IntrinsicPlan plan = make_intrinsic_plan(shapes[0].V, shapes[1].V, options);
-  const auto selection = select_frames(args.out, shapes[0], args.n_frames, common);
+  const auto selection = select_frames(args.out, shapes[0], args.n_frames, common, args.inputs);
   if (selection.empty()) return nothing_to_write(common);
+  const IntrinsicPlan plan = make_intrinsic_plan(shapes[0].V, shapes[1].V, options);
   const auto ts = pick(uniform_ts(args.n_frames), selection);
   const Backend backend = open_backend(common);
+  check_precision_range(shapes, backend);
   return write_frames(
       backend, shapes[0], args.n_frames, args.out, common,
       [&](const FrameSink& sink) { intrinsic(backend, plan, ts, sink); },
@@ -342,6 +611,10 @@ int run_differential(const DifferentialArgs& args, const Common& common) {
     throw Error(Exit::usage, "give one transition state: --mask FILE, or --onset FILE with --duration D");
 
   const int n = shapes[0].n_vertices();
+  const auto selection =
+      select_frames(args.out, shapes[0], args.n_frames, common, {args.inputs[0], args.inputs[1], args.mask, args.onset,
+                                                                  args.anchors});
+  if (selection.empty()) return nothing_to_write(common);
   const Eigen::VectorXd mask = !args.mask.empty() ? read_mask(args.mask, n) : Eigen::VectorXd();
   const Eigen::MatrixXd full_state = !args.mask.empty()
                                         ? mask_state(mask, args.n_frames)
@@ -352,10 +625,9 @@ int run_differential(const DifferentialArgs& args, const Common& common) {
   if (!args.anchors.empty()) options.anchors = read_indices(args.anchors, n);
   // The plan (its anchors) comes from the whole run, so a frame does not depend on which others are selected.
   const DifferentialPlan plan = make_differential_plan(shapes[0], shapes[1], full_state, options);
-  const auto selection = select_frames(args.out, shapes[0], args.n_frames, common);
-  if (selection.empty()) return nothing_to_write(common);
   const Eigen::MatrixXd state = pick_rows(full_state, selection);
   const Backend backend = open_backend(common);
+  check_precision_range(shapes, backend);
   if (!common.quiet)
     std::fprintf(stderr, "morphcl: %d free vertices, %d anchors\n", plan.n_free(), plan.n_anchors());
   // On a device, every frame's system is one block for the batched PCG; the reference factors once (LDLT).
@@ -453,11 +725,12 @@ int run_arap(const ArapArgs& args, const Common& common) {
   options.seed_face = args.seed_face;
   options.turns = args.turns;
   parse_anchor(args.anchor, shapes[0].n_vertices(), options.anchor, options.anchor_vertex);
-  const ArapPlan plan = make_arap_plan(shapes[0], shapes[1], options);
-  const auto selection = select_frames(args.out, shapes[0], args.n_frames, common);
+  const auto selection = select_frames(args.out, shapes[0], args.n_frames, common, args.inputs);
   if (selection.empty()) return nothing_to_write(common);
+  const ArapPlan plan = make_arap_plan(shapes[0], shapes[1], options);
   const auto ts = pick(uniform_ts(args.n_frames), selection);
   const Backend backend = open_backend(common);
+  check_precision_range(shapes, backend);
   if (!common.quiet)
     std::fprintf(stderr,
                  "morphcl: as-rigid-as-possible: %d triangles in %d-D, %d part%s, %d free vertices; rotations from "
@@ -526,6 +799,7 @@ int main(int argc, char** argv) {
       ->required()
       ->expected(2, 1 << 20);
   linear->add_option("-n,--count", linear_args.n_frames, "number of frames for two shapes: t = i/(N-1)")
+      ->check(kDecimal)
       ->check(CLI::Range(1, 100000000));
   linear->add_option("--weights", linear_args.weights, "weights file: one row per frame, one column per shape");
   linear->add_option("--mask", linear_args.mask, "per-vertex transition factors in [0, 1], one per line");
@@ -539,6 +813,7 @@ int main(int argc, char** argv) {
       ->expected(2);
   affine_cmd->add_option("-n,--count", affine_args.n_frames, "number of frames: t = i/(N-1)")
       ->required()
+      ->check(kDecimal)
       ->check(CLI::Range(1, 100000000));
   affine_cmd->add_option("--decomposition", affine_args.decomposition,
                          "polar (eq. 4.5, default), svd (R_a^t ((1-t) I + t D) R_b^t) or linear ((1-t) I + t A)")
@@ -546,6 +821,7 @@ int main(int argc, char** argv) {
   affine_cmd->add_option("--fit", affine_args.fit, "svd (default: handles flat and collinear shapes) or normal")
       ->check(CLI::IsMember({"svd", "normal"}));
   affine_cmd->add_option("--turns", affine_args.turns, "extra full turns of the rotation (0: the short way round)")
+      ->check(kDecimal)
       ->check(CLI::Range(-1000, 1000));
   affine_cmd->add_option("--reflections", affine_args.reflections,
                          "refuse (default) mirror-image shapes, or flip the smallest singular direction")
@@ -561,6 +837,7 @@ int main(int argc, char** argv) {
       ->expected(2);
   intrinsic_cmd->add_option("-n,--count", intrinsic_args.n_frames, "number of frames: t = i/(N-1)")
       ->required()
+      ->check(kDecimal)
       ->check(CLI::Range(1, 100000000));
   intrinsic_cmd->add_option("--anchor", intrinsic_args.anchor,
                             "centroid (default: the vertex centroid moves linearly) or vertex:K");
@@ -575,12 +852,13 @@ int main(int argc, char** argv) {
       ->expected(2);
   differential_cmd->add_option("-n,--count", differential_args.n_frames, "number of frames: t = i/(N-1)")
       ->required()
+      ->check(kDecimal)
       ->check(CLI::Range(1, 100000000));
   differential_cmd->add_option("--mask", differential_args.mask, "per-vertex factors in [0, 1]: t_i = m_i t");
   differential_cmd->add_option("--onset", differential_args.onset,
                                "per-vertex start times in [0, 1]: t_i = smoothstep((t - s_i) / D)");
   differential_cmd->add_option("--duration", differential_args.duration, "D for --onset (default 0.25)")
-      ->check(CLI::PositiveNumber);
+      ->check(kPositive);
   differential_cmd->add_option("--anchors", differential_args.anchors,
                                "0-based vertex indices, one per line (default: the vertices that never move)");
   differential_cmd->add_option("--solve", differential_args.solve, "dirichlet (default) or least-squares")
@@ -596,10 +874,11 @@ int main(int argc, char** argv) {
   differential_cmd->add_option("--tolerance", differential_args.tolerance,
                                "relative residual every frame's solve must reach (default 1e-5 in float, 1e-10 in "
                                "double)")
-      ->check(CLI::PositiveNumber);
+      ->check(kPositive);
   differential_cmd->add_option("--max-iterations", differential_args.max_iterations,
                                "PCG iterations per pass at most (default: max(1000, 4 x free vertices))")
-      ->check(CLI::PositiveNumber);
+      ->check(kDecimal)
+      ->check(CLI::Range(1, 1000000000));
   differential_cmd->add_flag("--allow-unconverged", differential_args.allow_unconverged,
                              "keep frames whose solve stagnates short of the tolerance, naming them on stderr "
                              "(default: exit 70)");
@@ -616,11 +895,13 @@ int main(int argc, char** argv) {
       ->expected(2);
   arap_cmd->add_option("-n,--count", arap_args.n_frames, "number of frames: t = i/(N-1)")
       ->required()
+      ->check(kDecimal)
       ->check(CLI::Range(1, 100000000));
   arap_cmd->add_option("--seed-face", arap_args.seed_face,
                        "the triangle whose rotation angle seeds the propagation (default: the largest)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(kNonNegative);
   arap_cmd->add_option("--turns", arap_args.turns, "extra full turns of the seed's rotation (0: the short way round)")
+      ->check(kDecimal)
       ->check(CLI::Range(-1000, 1000));
   arap_cmd->add_option("--anchor", arap_args.anchor, "centroid (default: the vertex centroid moves linearly) or vertex:K");
   arap_cmd->add_option("--warm-start", arap_args.warm_start,
@@ -635,7 +916,8 @@ int main(int argc, char** argv) {
   bool info_json = false;
   auto* info = app.add_subcommand("info", "shapes: counts, extent, topology, defects, correspondence, memory of a run");
   info->add_option("shapes", info_inputs, "shapes: .obj .off .ply (meshes), .txt .xy (polygons)")->required()->expected(1, 1 << 20);
-  info->add_option("-n,--count", info_frames, "frames of the run to size (default 100)")->check(CLI::Range(1, 100000000));
+  info->add_option("-n,--count", info_frames, "frames of the run to size (default 100)")->check(kDecimal)
+      ->check(CLI::Range(1, 100000000));
   info->add_flag("--json", info_json, "one JSON document instead of text");
 
   std::string figure_name, figure_stem = "figure-4-4";
@@ -658,6 +940,20 @@ int main(int argc, char** argv) {
     return static_cast<int>(Exit::usage);
   }
 
+  for (int k = 1; k < argc; ++k) {
+    const std::string a = argv[k];
+    if (a == "-q" || a == "--quiet" || a == "--resume" || a == "--no-overwrite" || a.rfind("--progress=", 0) == 0)
+      continue;
+    if (a == "--progress") {
+      ++k;
+      continue;
+    }
+    common.run_key += a + '\0';
+  }
+  const char* device_env = std::getenv("MORPHCL_DEVICE");
+  common.run_key += std::string("MORPHCL_DEVICE=") + (device_env ? device_env : "");
+  std::signal(SIGINT, on_stop_signal);
+  std::signal(SIGTERM, on_stop_signal);
   try {
     if (*devices) return run_devices();
     if (*info) return run_info(info_inputs, info_frames, info_json, stdout);
@@ -668,6 +964,8 @@ int main(int argc, char** argv) {
     if (*differential_cmd) return run_differential(differential_args, common);
     if (*arap_cmd) return run_arap(arap_args, common);
     if (*figure) return run_figure(figure_name, figure_stem);
+  } catch (const Interrupted& stop) {
+    return 128 + stop.signal;  // what a shell reports for a process ended by the signal: 130, 143
   } catch (const Error& e) {
     std::fprintf(stderr, "morphcl: error: %s\n", e.what());
     return e.exit_code();

@@ -10,6 +10,7 @@
 #include <system_error>
 
 #include "morphcl/error.hpp"
+#include "morphcl/io.hpp"
 
 #define STB_IMAGE_WRITE_IMPLEMENTATION
 #define STB_IMAGE_IMPLEMENTATION
@@ -271,7 +272,7 @@ void write_png(const std::string& path, const Image& image) {
   std::error_code error;
   if (!parent.empty()) std::filesystem::create_directories(parent, error);
   if (error) throw Error(Exit::cant_create, "cannot create " + parent.string() + ": " + error.message());
-  const std::string part = path + ".part";
+  const std::string part = create_temporary(path);  // says why when the folder is not writable
   if (image.width < 1 || image.height < 1 ||
       !stbi_write_png(part.c_str(), image.width, image.height, 3, image.rgb.data(), image.width * 3)) {
     std::remove(part.c_str());

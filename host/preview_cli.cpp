@@ -10,6 +10,7 @@
 #include <system_error>
 
 #include "morphcl/error.hpp"
+#include "morphcl/io.hpp"
 #include "morphcl/preview.hpp"
 
 namespace morphcl {
@@ -66,8 +67,18 @@ void write_polygon_preview(const std::string& path, const std::vector<int>& fram
   const auto parent = std::filesystem::path(path).parent_path();
   std::error_code error;
   if (!parent.empty()) std::filesystem::create_directories(parent, error);
-  const std::string part = path + ".part";
-  const cairo_status_t status = error ? CAIRO_STATUS_WRITE_ERROR : cairo_surface_write_to_png(surface, part.c_str());
+  if (error) {
+    cairo_surface_destroy(surface);
+    throw Error(Exit::cant_create, "cannot create the folder " + parent.string() + " of " + path + ": " + error.message());
+  }
+  std::string part;
+  try {
+    part = create_temporary(path);  // says why when the folder is not writable
+  } catch (...) {
+    cairo_surface_destroy(surface);
+    throw;
+  }
+  const cairo_status_t status = cairo_surface_write_to_png(surface, part.c_str());
   cairo_surface_destroy(surface);
   if (status != CAIRO_STATUS_SUCCESS) {
     std::remove(part.c_str());

@@ -3,12 +3,6 @@
 #include "common.clh"
 #endif
 
-#ifdef MORPHCL_DOUBLE
-typedef double3 real3;
-#else
-typedef float3 real3;
-#endif
-
 // Row r (free vertex r), frame f, coordinate c of the block, #rows by #frames * dim row-major, so one solver
 // product reads K once for every frame:
 //   rhs[r][f * dim + c] = sum over the corners k of r of (A_T(t_f) g_k)_c,
@@ -62,22 +56,29 @@ __kernel void arap_rhs_3d(__global const int* restrict corner_ptr, __global cons
   const uint r = (uint)get_global_id(1);
   if (f >= (uint)n_frames || r >= (uint)n_rows) return;
   const real t = ts[f], u = (real)1 - t;
-  real3 b = (real3)(0, 0, 0);
+  // Scalars, not real3: a 3-vector of doubles is wider than an SSE register, and passing one to a builtin
+  // (vload3, cross, dot) changes the x86 calling convention on targets without AVX (clang's -Wpsabi).
+  real bx = 0, by = 0, bz = 0;
   const int end = corner_ptr[r + 1];
   for (int k = corner_ptr[r]; k < end; ++k) {
     __global const real* p = faces + (size_t)corner_face[k] * 10;
-    const real3 g = vload3(k, corner_g);
-    const real3 axis = (real3)(p[1], p[2], p[3]);
-    // S is symmetric: rows (S00 S01 S02), (S01 S11 S12), (S02 S12 S22).
-    const real3 sg = (real3)(p[4] * g.x + p[5] * g.y + p[6] * g.z, p[5] * g.x + p[7] * g.y + p[8] * g.z,
-                             p[6] * g.x + p[8] * g.y + p[9] * g.z);
-    const real3 h = u * g + t * sg;
+    const real gx = corner_g[3 * k], gy = corner_g[3 * k + 1], gz = corner_g[3 * k + 2];
+    const real ax = p[1], ay = p[2], az = p[3];
+    // S is symmetric: rows (S00 S01 S02), (S01 S11 S12), (S02 S12 S22); h = (1 - t) g + t S g.
+    const real hx = u * gx + t * (p[4] * gx + p[5] * gy + p[6] * gz);
+    const real hy = u * gy + t * (p[5] * gx + p[7] * gy + p[8] * gz);
+    const real hz = u * gz + t * (p[6] * gx + p[8] * gy + p[9] * gz);
     // Rodrigues: h cos + (axis x h) sin + axis (axis . h)(1 - cos).
     real c;
     const real s = sincos(t * p[0], &c);
-    b += h * c + cross(axis, h) * s + axis * (dot(axis, h) * ((real)1 - c));
+    const real along = (ax * hx + ay * hy + az * hz) * ((real)1 - c);
+    bx += hx * c + (ay * hz - az * hy) * s + ax * along;
+    by += hy * c + (az * hx - ax * hz) * s + ay * along;
+    bz += hz * c + (ax * hy - ay * hx) * s + az * along;
   }
   const size_t o = ((size_t)r * (size_t)n_frames + f) * 3;
-  vstore3(b, 0, rhs + o);
-  vstore3(u * vload3(r, start0) + t * vload3(r, start1), 0, guess + o);
+  rhs[o] = bx;
+  rhs[o + 1] = by;
+  rhs[o + 2] = bz;
+  for (int d = 0; d < 3; ++d) guess[o + d] = u * start0[3 * r + d] + t * start1[3 * r + d];
 }

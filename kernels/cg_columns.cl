@@ -168,16 +168,11 @@ __kernel void cg_precondition_columns(const int n, const int m, __global const r
 
 // ---- The row-slab layout (for CPU devices) -------------------------------------------------------------------
 // Work-item g owns the rows [g * rows_per_item, min(n, (g + 1) * rows_per_item)) and every column: it reads each
-// row's m values as whole 64-byte vectors, front to back, and keeps its per-column sums in its own row of
+// row's m values as whole vectors (realv), front to back, and keeps its per-column sums in its own row of
 // `partial` (no barriers, no local memory). Masked columns are left untouched, as in the kernels above.
 
-#ifdef MORPHCL_DOUBLE
-typedef long8 maskv;
-#define mask_tile(mask, j0) (-convert_long8(vload8(0, (mask) + (j0))))
-#else
-typedef int16 maskv;
-#define mask_tile(mask, j0) (-convert_int16(vload16(0, (mask) + (j0))))
-#endif
+typedef realv_mask maskv;
+#define mask_tile(mask, j0) (-convert_realv_mask(vload_realv(0, (mask) + (j0))))
 
 // Q = A P and pq(j) = sum_i P(i, j) Q(i, j) over the work-item's rows, into partial[g * m + j].
 __kernel void cg_rows_spmm_dots(const int n, const int m, const int rows_per_item,

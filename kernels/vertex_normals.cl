@@ -5,12 +5,6 @@
 #include "common.clh"
 #endif
 
-#ifdef MORPHCL_DOUBLE
-typedef double3 real3;
-#else
-typedef float3 real3;
-#endif
-
 // Work-item g = frame * n_vertices + vertex.
 //   positions     n_frames by n_vertices by 3
 //   faces         n_faces by 3 vertex indices
@@ -25,15 +19,25 @@ __kernel void vertex_normals(__global const real* restrict positions, __global c
   const size_t frame = g / n_vertices;
   const uint vertex = (uint)(g - frame * n_vertices);
   __global const real* p = positions + frame * n_vertices * 3;
-  real3 sum = (real3)(0);
+  // Scalars, not real3: a 3-vector of doubles is wider than an SSE register, and passing one to a builtin
+  // (vload3, cross) changes the x86 calling convention on targets without AVX (clang's -Wpsabi).
+  real sx = 0, sy = 0, sz = 0;
   const int end = face_start[vertex + 1];
   for (int k = face_start[vertex]; k < end; ++k) {
     const int t = vertex_faces[k];
-    const real3 a = vload3(faces[3 * t], p);
-    const real3 b = vload3(faces[3 * t + 1], p);
-    const real3 c = vload3(faces[3 * t + 2], p);
-    sum += cross(b - a, c - a);
+    __global const real* a = p + 3 * (size_t)faces[3 * t];
+    __global const real* b = p + 3 * (size_t)faces[3 * t + 1];
+    __global const real* c = p + 3 * (size_t)faces[3 * t + 2];
+    const real ux = b[0] - a[0], uy = b[1] - a[1], uz = b[2] - a[2];
+    const real vx = c[0] - a[0], vy = c[1] - a[1], vz = c[2] - a[2];
+    sx += uy * vz - uz * vy;
+    sy += uz * vx - ux * vz;
+    sz += ux * vy - uy * vx;
   }
-  const real norm = sqrt(dot(sum, sum));
-  vstore3(norm > (real)0 ? sum / norm : (real3)(0), g, normals);
+  const real norm = sqrt(sx * sx + sy * sy + sz * sz);
+  const bool some = norm > (real)0;
+  __global real* out = normals + 3 * g;
+  out[0] = some ? sx / norm : (real)0;
+  out[1] = some ? sy / norm : (real)0;
+  out[2] = some ? sz / norm : (real)0;
 }

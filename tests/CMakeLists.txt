@@ -69,11 +69,22 @@ if(MORPHCL_OPENCL_TESTS)
   )
   target_compile_options(morphcl_tests_cl PRIVATE ${MORPHCL_WARNINGS})
   target_link_libraries(morphcl_tests_cl PRIVATE morphcl morphcl_catch_main)
+  # The kernels are also compiled offline for every x86 target PoCL may meet (SSE2, AVX2, AVX-512), whatever CPU
+  # runs the tests, by clang's OpenCL front end (Debian's clang-14, the LLVM of Debian's PoCL).
+  find_program(MORPHCL_OPENCL_CLANG NAMES clang-14 clang)
+  if(MORPHCL_OPENCL_CLANG)
+    target_compile_definitions(morphcl_tests_cl PRIVATE MORPHCL_OPENCL_CLANG="${MORPHCL_OPENCL_CLANG}")
+  else()
+    add_test(NAME "kernels: offline x86 builds (clang-14 not found: apt-get install clang-14)"
+             COMMAND ${CMAKE_COMMAND} -E false)
+    set_tests_properties("kernels: offline x86 builds (clang-14 not found: apt-get install clang-14)"
+                         PROPERTIES SKIP_RETURN_CODE 1 LABELS opencl)
+  endif()
   catch_discover_tests(morphcl_tests_cl EXTRA_ARGS ${MORPHCL_CATCH_ARGS}
                        PROPERTIES LABELS opencl SKIP_RETURN_CODE ${MORPHCL_SKIP_RETURN_CODE})
 
   # The command line end to end: exit codes, messages, files.
-  add_executable(morphcl_tests_cli test_cli.cpp test_cli_stream.cpp)
+  add_executable(morphcl_tests_cli test_cli.cpp test_cli_outputs.cpp test_cli_stream.cpp)
   target_compile_options(morphcl_tests_cli PRIVATE ${MORPHCL_WARNINGS})
   target_compile_definitions(morphcl_tests_cli PRIVATE MORPHCL_EXE="$<TARGET_FILE:morphcl_cli>"
                                                        MORPHCL_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")

@@ -180,12 +180,13 @@ TEST_CASE("arap: a column that cannot converge names its frame", "[kernel][arap]
   const Shape a = icosphere(1), b = bumpy_copy(a, 1.0);
   const ArapPlan plan = make_arap_plan(a, b);
   const Backend backend{test_device(), Precision::f32};
-  // No float solve reaches a relative residual of 1e-30: every column stagnates.
+  // No float solve reaches a relative residual of 1e-30: every column stagnates or breaks down, and whichever
+  // is found first is named by its frame and time.
   require_error(
       [&] {
         arap(
             backend, plan, {0.25, 0.5}, [](const FrameBlock&) {}, nullptr, 1e-30);
       },
-      Exit::software, {"ARAP solve of frame 1", "coordinate", "stopped"});
+      Exit::software, {"ARAP solve of frame ", "(t = 0.", "coordinate", "stopped"});
   require_error([&] { arap(backend, plan, {}, [](const FrameBlock&) {}); }, Exit::usage, {"no frames"});
 }

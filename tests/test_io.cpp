@@ -1029,9 +1029,17 @@ void write_in_blocks(morphcl::FrameWriter& writer, const std::vector<T>& values,
 
 bool no_part_files(const TempDir& dir) {
   for (const std::string& name : dir.list()) {
-    if (name.size() >= 5 && name.compare(name.size() - 5, 5, ".part") == 0) return false;
+    if (name.find(".part") != std::string::npos) return false;
   }
   return true;
+}
+
+/// The files of `dir` whose names start with `stem` + ".part-": the temporaries of that output.
+std::vector<std::string> parts_of(const TempDir& dir, const std::string& stem) {
+  std::vector<std::string> found;
+  for (const std::string& name : dir.list())
+    if (name.rfind(stem + ".part-", 0) == 0) found.push_back(name);
+  return found;
 }
 
 template <typename T>
@@ -1104,7 +1112,7 @@ void check_npy(const Shape& shape) {
   {
     morphcl::FrameWriter writer(spec, shape, n_frames);
     write_in_blocks(writer, values, shape, n_frames, 3);
-    REQUIRE(fs::exists(path + ".part"));
+    REQUIRE(parts_of(dir, "frames.npy").size() == 1);
     REQUIRE_FALSE(fs::exists(path));
     REQUIRE(writer.finish() == std::vector<std::string>{path});
   }
@@ -1179,14 +1187,24 @@ TEST_CASE("writer: NPY files have the header and data numpy expects", "[io]") {
   check_npy<double>(test_polygon());
 }
 
-TEST_CASE("writer: frame files keep the .part name until finish", "[io]") {
+TEST_CASE("writer: each frame file is final as soon as it is written, under the run's claim", "[io]") {
   TempDir dir;
   const Shape mesh = Mesh().shape("pyramid.obj");
   const std::vector<double> values = moving_frames<double>(mesh, 3);
   const morphcl::OutputSpec spec = morphcl::make_output_spec(dir.file("f.obj"), "", "", mesh, 3);
   morphcl::FrameWriter writer(spec, mesh, 3);
-  write_in_blocks(writer, values, mesh, 3, 1);
-  REQUIRE(dir.list() == std::vector<std::string>{"f.0001.obj.part", "f.0002.obj.part", "f.0003.obj.part"});
+  REQUIRE(dir.list() == std::vector<std::string>{".f.%04d.obj.lock"});
+  write_in_blocks(writer, values, mesh, 3, 1, 2);
+  REQUIRE(dir.list() == std::vector<std::string>{".f.%04d.obj.lock", "f.0001.obj", "f.0002.obj"});
+  // A second writer of the same output (another run) is refused while this one holds it.
+  REQUIRE_ERROR(morphcl::FrameWriter(spec, mesh, 3), Exit::cant_create, "being written by another morphcl run");
+  morphcl::FrameBlock last;
+  last.first_frame = 2;
+  last.n_frames = 1;
+  last.n_vertices = mesh.n_vertices();
+  last.dim = 3;
+  last.f64 = values.data() + 2 * static_cast<std::size_t>(mesh.n_vertices()) * 3;
+  writer.write(last);
   const std::vector<std::string> paths = writer.finish();
   REQUIRE(paths == std::vector<std::string>{dir.file("f.0001.obj"), dir.file("f.0002.obj"), dir.file("f.0003.obj")});
   REQUIRE(dir.list() == std::vector<std::string>{"f.0001.obj", "f.0002.obj", "f.0003.obj"});
@@ -1195,20 +1213,24 @@ TEST_CASE("writer: frame files keep the .part name until finish", "[io]") {
   CHECK(obj.find("\nf 1 4 3\n") != std::string::npos);
 }
 
-TEST_CASE("writer: a writer destroyed without finish leaves no file behind", "[io]") {
-  TempDir dir;
+TEST_CASE("writer: a writer destroyed without finish keeps complete frames and no temporary", "[io]") {
   const Shape mesh = Mesh().shape("pyramid.obj");
   const std::vector<float> values = moving_frames<float>(mesh, 4);
   for (const char* format : {"obj", "ply", "off", "npy"}) {
     INFO("format " << format);
+    TempDir dir;
     {
       const morphcl::OutputSpec spec =
           morphcl::make_output_spec(dir.file(std::string("out.") + format), "", "", mesh, 4);
       morphcl::FrameWriter writer(spec, mesh, 4);
-      write_in_blocks(writer, values, mesh, 4, 2);
+      write_in_blocks(writer, values, mesh, 4, 2, 2);
       REQUIRE_FALSE(dir.list().empty());
     }
-    REQUIRE(dir.list().empty());
+    if (std::string(format) == "npy") {
+      REQUIRE(dir.list().empty());  // a single file is whole or absent
+    } else {
+      REQUIRE(dir.list() == std::vector<std::string>{std::string("out.0001.") + format, std::string("out.0002.") + format});
+    }
   }
 }
 
@@ -1237,15 +1259,15 @@ TEST_CASE("writer: outputs that cannot be created are cant_create errors", "[io]
   const Shape mesh = Mesh().shape("pyramid.obj");
   const std::vector<double> values = moving_frames<double>(mesh, 2);
   const std::string missing = dir.file("missing");
-  {
-    const morphcl::OutputSpec spec = morphcl::make_output_spec(missing + "/f.%02d.ply", "", "", mesh, 2);
-    morphcl::FrameWriter writer(spec, mesh, 2);
-    REQUIRE_ERROR(write_in_blocks(writer, values, mesh, 2, 2), Exit::cant_create,
-                  "cannot create " + missing + "/f.01.ply.part", "No such file or directory");
-  }
+  // The claim (a lock file beside the output) is the first file a writer creates.
+  const morphcl::OutputSpec spec = morphcl::make_output_spec(missing + "/f.%02d.ply", "", "", mesh, 2);
+  REQUIRE_ERROR(morphcl::FrameWriter(spec, mesh, 2), Exit::cant_create,
+                "cannot create the lock file " + missing + "/.f.%02d.ply.lock", "No such file or directory");
   const morphcl::OutputSpec npy = morphcl::make_output_spec(missing + "/f.npy", "", "", mesh, 2);
-  REQUIRE_ERROR(morphcl::FrameWriter(npy, mesh, 2), Exit::cant_create, "cannot create " + missing + "/f.npy.part");
+  REQUIRE_ERROR(morphcl::FrameWriter(npy, mesh, 2), Exit::cant_create, "cannot create the lock file",
+                missing + "/f.npy");
   REQUIRE(dir.list().empty());
+  (void)values;
 }
 
 TEST_CASE("writer: blocks must come in order and fit the topology", "[io]") {
@@ -1556,28 +1578,28 @@ TEST_CASE("svg: a mesh cannot be written as SVG", "[io]") {
   REQUIRE(dir.list().empty());
 }
 
-TEST_CASE("svg: frame files keep the .part name until finish", "[io]") {
+TEST_CASE("svg: frame files are final as soon as they are written", "[io]") {
   TempDir dir;
   const Shape polygon = test_polygon();
   const std::vector<float> values = moving_frames<float>(polygon, 3);
   const morphcl::OutputSpec spec = morphcl::make_output_spec(dir.file("f.svg"), "", "", polygon, 3);
   REQUIRE(spec.format == FrameFormat::svg);
-  SECTION("finish renames the complete files") {
+  SECTION("finish returns the complete files") {
     morphcl::FrameWriter writer(spec, polygon, 3);
     write_in_blocks(writer, values, polygon, 3, 1);
-    REQUIRE(dir.list() == std::vector<std::string>{"f.0001.svg.part", "f.0002.svg.part", "f.0003.svg.part"});
+    REQUIRE(dir.list() == std::vector<std::string>{".f.%04d.svg.lock", "f.0001.svg", "f.0002.svg", "f.0003.svg"});
     const std::vector<std::string> paths = writer.finish();
     REQUIRE(paths == std::vector<std::string>{dir.file("f.0001.svg"), dir.file("f.0002.svg"), dir.file("f.0003.svg")});
     REQUIRE(dir.list() == std::vector<std::string>{"f.0001.svg", "f.0002.svg", "f.0003.svg"});
     REQUIRE(writer.finish() == paths);
   }
-  SECTION("a writer destroyed without finish leaves no file behind") {
+  SECTION("a writer destroyed without finish keeps the complete frames and its claim goes") {
     {
       morphcl::FrameWriter writer(spec, polygon, 3);
-      write_in_blocks(writer, values, polygon, 3, 2);
-      REQUIRE(dir.list().size() == 3);
+      write_in_blocks(writer, values, polygon, 3, 2, 2);
+      REQUIRE(dir.list().size() == 3);  // two frames and the claim
     }
-    REQUIRE(dir.list().empty());
+    REQUIRE(dir.list() == std::vector<std::string>{"f.0001.svg", "f.0002.svg"});
   }
   SECTION("missing frames: the complete frames are kept, no .part is left") {
     morphcl::FrameWriter writer(spec, polygon, 3);
@@ -1586,12 +1608,11 @@ TEST_CASE("svg: frame files keep the .part name until finish", "[io]") {
     REQUIRE(dir.list() == std::vector<std::string>{"f.0001.svg", "f.0002.svg"});
     CHECK(read_svg<float>(dir.file("f.0002.svg")).points.size() == static_cast<std::size_t>(polygon.n_vertices()));
   }
-  SECTION("a missing folder is a cant_create error for the .part file") {
+  SECTION("a missing folder is a cant_create error for the claim") {
     const std::string missing = dir.file("missing");
     const morphcl::OutputSpec in_missing = morphcl::make_output_spec(missing + "/f.%02d.svg", "", "", polygon, 3);
-    morphcl::FrameWriter writer(in_missing, polygon, 3);
-    REQUIRE_ERROR(write_in_blocks(writer, values, polygon, 3, 3), Exit::cant_create,
-                  "cannot create " + missing + "/f.01.svg.part");
+    REQUIRE_ERROR(morphcl::FrameWriter(in_missing, polygon, 3), Exit::cant_create,
+                  "cannot create the lock file " + missing + "/.f.%02d.svg.lock");
     REQUIRE(dir.list().empty());
   }
 }

@@ -150,7 +150,7 @@ TEST_CASE("async writer: the same bytes as FrameWriter for every format, size an
   }
 }
 
-TEST_CASE("async writer: an error on the writer's thread is rethrown by the next call, nothing is renamed",
+TEST_CASE("async writer: an error on the writer's thread is rethrown by the next call, only whole frames stay",
           "[io][async]") {
   const unsigned seed = test_seed(9102);
   INFO("seed " << seed);
@@ -170,7 +170,11 @@ TEST_CASE("async writer: an error on the writer's thread is rethrown by the next
         require_error([&] { writer.finish(); }, Exit::software, {"start at frame 4"});
         require_error([&] { writer.write(frames.block(4, 1, true, false)); }, Exit::software, {"start at frame 4"});
       }
-      CHECK(dir.list().empty());
+      // The frames before the gap are complete files of a sequence; a single file is whole or absent.
+      CHECK(dir.list() == (std::string(pattern) == "one.pc2"
+                               ? std::vector<std::string>{}
+                               : std::vector<std::string>{"seq.0001.obj", "seq.0002.obj", "seq.0003.obj",
+                                                          "seq.0004.obj"}));
     }
     SECTION(std::string("rethrown by a later write() ") + pattern) {
       bool thrown = false;
@@ -189,12 +193,15 @@ TEST_CASE("async writer: an error on the writer's thread is rethrown by the next
         }
       }
       CHECK(thrown);
-      CHECK(dir.list().empty());
+      CHECK(dir.list() == (std::string(pattern) == "one.pc2"
+                               ? std::vector<std::string>{}
+                               : std::vector<std::string>{"seq.0001.obj", "seq.0002.obj", "seq.0003.obj",
+                                                          "seq.0004.obj", "seq.0005.obj"}));
     }
   }
 }
 
-TEST_CASE("async writer: a producer that throws leaves no file and no .part behind", "[io][async]") {
+TEST_CASE("async writer: a producer that throws leaves only complete frames, no temporary", "[io][async]") {
   const unsigned seed = test_seed(9103);
   INFO("seed " << seed);
   std::mt19937 rng(seed);
@@ -213,7 +220,16 @@ TEST_CASE("async writer: a producer that throws leaves no file and no .part behi
         writer.finish();
       };
       CHECK_THROWS_WITH(produce(), "the device failed");
-      CHECK(dir.list().empty());
+      // A single file is whole or absent; a sequence keeps the frames the thread finished (of the first 9).
+      for (const std::string& name : dir.list()) {
+        INFO(name);
+        CHECK(std::string(pattern).rfind("seq.", 0) == 0);
+        CHECK(name.size() == std::string("seq.0001.ply").size());
+        CHECK(name.rfind("seq.000", 0) == 0);
+        CHECK(std::stoi(name.substr(4, 4)) <= 9);
+      }
+      std::error_code ec;
+      for (const std::string& name : dir.list()) fs::remove(dir.file(name), ec);
     }
   }
 }
@@ -242,13 +258,15 @@ TEST_CASE("async writer: an incomplete run renames the complete frames of a sequ
 
 TEST_CASE("async writer: errors the producer can see come at once", "[io][async]") {
   TempDir dir;
-  std::mt19937 rng(test_seed(9105));
+  const unsigned seed = test_seed(9105);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
   const Shape mesh = random_strip(rng, 7);
   require_error(
       [&] {
         AsyncFrameWriter w(morphcl::make_output_spec(dir.file("none/x.pc2"), "", "frame", mesh, 2), mesh, 2);
       },
-      Exit::cant_create, {"none/x.pc2.part"});
+      Exit::cant_create, {"cannot create the lock file", "none/x.pc2"});
   require_error(
       [&] {
         AsyncFrameWriter w(morphcl::make_output_spec(dir.file("x.pc2"), "", "frame", mesh, 2), mesh, 2, 0);

@@ -42,7 +42,7 @@ std::vector<double> blend_reference(const BlendProblem& problem, int first, int 
 class DeviceBlend {
  public:
   /// `problem` must outlive this object. max_block_frames = 0 sizes the block to the device's memory (at most
-  /// 256 MiB of frames).
+  /// kMaxBlockBytes, 16 MiB, of frames).
   DeviceBlend(const Device& device, Precision precision, const BlendProblem& problem, int max_block_frames = 0);
   ~DeviceBlend();
   DeviceBlend(const DeviceBlend&) = delete;

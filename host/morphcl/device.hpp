@@ -20,12 +20,20 @@ struct DeviceInfo {
   std::uint64_t global_mem_bytes = 0;
   std::uint64_t max_alloc_bytes = 0;
   bool fp64 = false;
+  /// Bytes of the vector (realv) the kernels are built with: the widest the device's registers hold (its native
+  /// float vector width on CPU devices, 16 to 64 bytes; 64 elsewhere), or $MORPHCL_VECTOR_BYTES (16, 32 or 64)
+  /// for a device whose compiler targets another CPU than the one it reports (e.g. PoCL's POCL_LLVM_CPU_NAME).
+  int vector_bytes = 64;
   std::string index() const { return std::to_string(platform) + ":" + std::to_string(device); }
 };
 
 /// Every device of every platform. Throws Error(unavailable) with how to install a driver when there is no
 /// OpenCL platform at all.
 std::vector<DeviceInfo> list_devices();
+
+/// The realv width (bytes) for a CPU device whose native float vector holds `native_float_width` floats: the
+/// power of two from 16 to 64 bytes that holds them (SSE 4 floats: 16, AVX2 8: 32, AVX-512 16: 64).
+int cpu_vector_bytes(unsigned native_float_width);
 
 /// The device spec in force: `requested` if not empty, else $MORPHCL_DEVICE, else "" (the default choice).
 std::string device_spec(const std::string& requested);
@@ -56,8 +64,10 @@ class Device {
 /// Every embedded program (kernels/*.cl) as (file name, source with its #line directive).
 const std::vector<std::pair<std::string, std::string>>& kernel_sources();
 
-/// Builds every embedded kernel program on `device` in `precision` with `extra_options` (e.g. "-Werror");
-/// throws Error(software) carrying the device name and the whole build log of the first that fails.
-void build_all_programs(const Device& device, Precision precision, const std::string& extra_options);
+/// Builds every embedded kernel program on `device` in `precision` with `extra_options` (e.g. "-Werror") and
+/// vectors (realv) of `vector_bytes` (0: the device's own, DeviceInfo::vector_bytes); throws Error(software)
+/// carrying the device name and the whole build log of the first that fails.
+void build_all_programs(const Device& device, Precision precision, const std::string& extra_options,
+                        int vector_bytes = 0);
 
 }  // namespace morphcl

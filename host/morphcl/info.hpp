@@ -46,7 +46,7 @@ struct RunEstimate {
   std::vector<std::pair<std::string, std::uint64_t>> output_bytes;
   struct Device {
     std::string precision;          ///< "float" or "double"
-    int block_frames = 0;           ///< frames per block (at most 256 MiB of frames; a device may allow fewer)
+    int block_frames = 0;           ///< frames per block (at most 16 MiB of frames; a device may allow fewer)
     std::uint64_t block_bytes = 0;  ///< the block's frame buffer
     std::uint64_t input_bytes = 0;  ///< the shapes and per-block weights of a two-shape run
   };

@@ -2,6 +2,8 @@
 // Reading shapes, masks and weights; writing frames. Every input error names the file, the line (or byte
 // offset) and what was expected, and carries a sysexits.h code (see error.hpp).
 #include <memory>
+#include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -73,6 +75,38 @@ struct OutputSpec {
   std::vector<int> frames;
   bool normals = false;  ///< write the blocks' normals (the format must carry them, and every block must have them)
   double fps = 24.0;     ///< frames per second of the animation formats' clocks
+  /// Asked before each frame file and each block of a single file: true stops the writer with StopRequested
+  /// (e.g. after SIGINT), keeping the frame files already complete.
+  std::function<bool()> stop;
+  /// A key naming the run (its inputs and options) makes a PC2, NPY or MDD output resumable: the file is written as
+  /// <pattern>.partial, with the key in <pattern>.partial.key, and a writer that ends without finish() keeps both,
+  /// so that a later run with the same key can continue it. Other formats ignore it.
+  std::string resume_key;
+  /// Frames of the run already complete in <pattern>.partial (from find_resumable) that the writer keeps: its first
+  /// block then starts at this frame. 0: the file starts anew.
+  int resume_frames = 0;
+  Precision resume_precision = Precision::f32;  ///< of the blocks (NPY's header records it)
+};
+
+/// Whether `format` can be resumed from a .partial file (frames at fixed offsets after a fixed header).
+bool is_resumable(FrameFormat format);
+
+/// What a resumable output's <pattern>.partial holds for a writer of n_frames frames of `topology` in `precision`:
+/// found (the file exists), the complete frames in it, and why it cannot be continued ("" if it can): another
+/// run's key, another frame count, vertex count or precision, a damaged header.
+struct ResumeState {
+  bool found = false;
+  int frames = 0;
+  std::string problem;
+  std::uint64_t header_bytes = 0;  ///< where frame 0 starts in the file
+  std::uint64_t frame_bytes = 0;   ///< bytes of one frame
+};
+ResumeState find_resumable(const OutputSpec& spec, const Shape& topology, int n_frames, Precision precision);
+
+/// Thrown by a FrameWriter whose OutputSpec::stop said true.
+class StopRequested : public Error {
+ public:
+  StopRequested() : Error(Exit::software, "the writer was asked to stop") {}
 };
 /// n_frames is the whole run's frame count (it sets the digits of sequence file numbers).
 OutputSpec make_output_spec(const std::string& output, const std::string& format_name, const std::string& stem,
@@ -134,7 +168,8 @@ class FrameWriter {
 class AsyncFrameWriter {
  public:
   static constexpr int kDefaultQueueBlocks = 2;
-  static constexpr std::size_t kDefaultSlotBytes = std::size_t(64) << 20;
+  /// As large as a device block of frames (kMaxBlockBytes): larger slots only hold more memory.
+  static constexpr std::size_t kDefaultSlotBytes = std::size_t(16) << 20;
   /// Opens the FrameWriter here (so its errors are thrown here) and starts the thread; queue_blocks >= 1.
   AsyncFrameWriter(OutputSpec spec, const Shape& topology, int n_frames, int queue_blocks = kDefaultQueueBlocks,
                    std::size_t slot_bytes = kDefaultSlotBytes);
@@ -151,6 +186,11 @@ class AsyncFrameWriter {
   struct State;
   std::unique_ptr<State> state_;
 };
+
+/// Creates an empty file under a temporary name of `final_path` unique to this run and process
+/// (<final_path>.part-<pid>-<random>, created exclusively) and returns that name, for a file that is written there
+/// and then renamed to final_path once complete. Throws Error(cant_create) with the system's reason.
+std::string create_temporary(const std::string& final_path);
 
 /// Frames read back from a PC2, MDD, USDA, GLB (read with tinygltf) or NPY file, chosen by the extension.
 /// Malformed or truncated files throw Error(data) naming the file and the byte offset (or line) and what was
