@@ -189,9 +189,11 @@ class WordReader {
 
 /// Reads n_frames frames of n_vertices float32 x y z, naming the frame and vertex where the data ends.
 void read_xyz_frames(WordReader& words, FrameData& out, const std::string& path) {
-  const std::size_t needed = static_cast<std::size_t>(out.n_frames) * out.n_vertices * 12;
+  const std::size_t frame_bytes = static_cast<std::size_t>(out.n_vertices) * 12;
+  // Two int32 counts can ask for more than 2^64 bytes: compared by division, so that the product cannot wrap.
+  const bool fits = frame_bytes == 0 || static_cast<std::size_t>(out.n_frames) <= words.left() / frame_bytes;
+  const std::size_t needed = fits ? static_cast<std::size_t>(out.n_frames) * frame_bytes : SIZE_MAX;
   if (words.left() < needed) {
-    const std::size_t frame_bytes = static_cast<std::size_t>(out.n_vertices) * 12;
     const std::size_t complete = frame_bytes ? words.left() / frame_bytes : 0;
     fail_at_byte(path, words.position() + complete * frame_bytes,
                  "expected frame " + std::to_string(complete) + " of " + std::to_string(out.n_frames) + " (" +
@@ -236,7 +238,11 @@ FrameData read_pc2(const std::string& path) {
   out.n_vertices = count_word(words, path, "the point count (int32)", 0);
   const double start = words.finite_float("the start frame (float)");
   out.rate = words.finite_float("the sample rate (float)");
+  const std::size_t samples_at = words.position();
   out.n_frames = count_word(words, path, "the sample count (int32)", 0);
+  // Samples of no points take no bytes, so the file's size cannot bound their count (nor the memory of their times).
+  if (out.n_vertices == 0 && out.n_frames > 0)
+    fail_at_byte(path, samples_at, std::to_string(out.n_frames) + " samples of 0 points, expected at least 1 point");
   read_xyz_frames(words, out, path);
   for (int k = 0; k < out.n_frames; ++k) out.times.push_back(start + k * out.rate);
   return out;
@@ -362,6 +368,9 @@ FrameData read_usda(const std::string& path) {
   long long corners = 0;
   for (const long long c : counts) {
     if (c < 3) in.fail("a face of " + std::to_string(c) + " corners in faceVertexCounts, expected at least 3");
+    if (c > static_cast<long long>(indices.size()) - corners)
+      in.fail("faceVertexCounts adds up to more than the " + std::to_string(indices.size()) +
+              " corners of faceVertexIndices");
     corners += c;
   }
   if (corners != static_cast<long long>(indices.size()))
@@ -383,8 +392,10 @@ FrameData read_usda(const std::string& path) {
       for (int c = 0; c < 3; ++c) {
         if (c) in.expect(',', "between a point's coordinates");
         // point3f: the text is read as the float it stands for.
-        const double value = in.number(std::string("coordinate ") + "xyz"[c] + " of point " + std::to_string(n));
-        out.positions.push_back(static_cast<double>(static_cast<float>(value)));
+        const std::string what = std::string("coordinate ") + "xyz"[c] + " of point " + std::to_string(n);
+        const auto value = static_cast<float>(in.number(what));
+        if (!std::isfinite(value)) in.fail(what + " is beyond the float range of point3f");
+        out.positions.push_back(static_cast<double>(value));
       }
       in.expect(')', "to close a point");
       ++n;
@@ -447,13 +458,19 @@ FrameData read_npy(const std::string& path) {
   out.n_frames = static_cast<int>(dims[0]);
   out.n_vertices = static_cast<int>(dims[1]);
   out.dim = static_cast<int>(dims[2]);
+  // Frames of no vertices take no bytes, so the file's size cannot bound their count (nor the memory of their times).
+  if (dims[1] == 0 && dims[0] > 0)
+    fail_at_byte(path, 10,
+                 "a shape of " + std::to_string(dims[0]) + " frames of 0 vertices, expected at least 1 vertex");
   const std::size_t size = f4 ? 4 : 8;
-  const std::size_t n = static_cast<std::size_t>(dims[0] * dims[1] * dims[2]);
+  // Each dimension is below 2^31 and the last at most 3, so the count fits; its bytes are compared by division.
+  const std::size_t n = static_cast<std::size_t>(dims[0]) * static_cast<std::size_t>(dims[1]) *
+                        static_cast<std::size_t>(dims[2]);
   const std::size_t at = 10 + length;
-  if (data.size() - at != n * size)
+  if ((data.size() - at) / size != n || (data.size() - at) % size != 0)
     fail_at_byte(path, at,
-                 "expected " + std::to_string(n * size) + " bytes of data for the shape, found " +
-                     std::to_string(data.size() - at));
+                 "expected " + std::to_string(n) + " values of " + std::to_string(size) +
+                     " bytes for the shape, found " + std::to_string(data.size() - at) + " bytes");
   if (!detail::little_endian_host()) throw Error(Exit::software, "reading NPY needs a little-endian host");
   out.positions.resize(n);
   for (std::size_t k = 0; k < n; ++k) {

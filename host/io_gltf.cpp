@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -217,11 +218,19 @@ std::vector<double> float_values(const std::string& path, const tinygltf::Model&
   const std::size_t components = type == TINYGLTF_TYPE_VEC3 ? 3 : 1;
   const std::size_t stride = view.byteStride ? view.byteStride : components * 4;
   const std::size_t start = view.byteOffset + a.byteOffset;
-  const std::size_t needed = a.count == 0 ? 0 : (a.count - 1) * stride + components * 4;
-  if (start + needed > view.byteOffset + view.byteLength || view.byteOffset + view.byteLength > data.size())
-    throw Error(Exit::data, path + ": " + what + " (accessor " + std::to_string(index) + ") needs bytes " +
-                                std::to_string(start) + ".." + std::to_string(start + needed) + " of a buffer of " +
-                                std::to_string(data.size()));
+  // Offsets, lengths and counts come from the file and may be near 2^64: every bound is checked by subtraction or
+  // division, never by a sum or product that could wrap.
+  const bool view_fits = view.byteOffset <= data.size() && view.byteLength <= data.size() - view.byteOffset;
+  const std::size_t room = view_fits && a.byteOffset <= view.byteLength ? view.byteLength - a.byteOffset : 0;
+  const bool fits = view_fits && a.byteOffset <= view.byteLength &&
+                    (a.count == 0 || (components * 4 <= room && a.count - 1 <= (room - components * 4) / stride));
+  if (!fits)
+    throw Error(Exit::data, path + ": " + what + " (accessor " + std::to_string(index) + "): " +
+                                std::to_string(a.count) + " values from byte " + std::to_string(start) +
+                                " do not fit in buffer view " + std::to_string(a.bufferView) + " (" +
+                                std::to_string(view.byteLength) + " bytes from byte " +
+                                std::to_string(view.byteOffset) + " of a buffer of " + std::to_string(data.size()) +
+                                ")");
   std::vector<double> values(a.count * components);
   for (std::size_t k = 0; k < a.count; ++k)
     for (std::size_t c = 0; c < components; ++c) {
@@ -232,6 +241,17 @@ std::vector<double> float_values(const std::string& path, const tinygltf::Model&
       values[k * components + c] = v;
     }
   return values;
+}
+
+/// tinygltf's reader of the GLB file and of the buffers it names by URI, for regular files only: tinygltf takes a
+/// file's size from seeking to its end, which for a folder is 2^63 - 1 bytes (then allocated).
+bool read_regular_file(std::vector<unsigned char>* out, std::string* err, const std::string& file, void* user) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(file, ec)) {
+    if (err) *err += "not a regular file: " + file + "\n";
+    return false;
+  }
+  return tinygltf::ReadWholeFile(out, err, file, user);
 }
 
 }  // namespace
@@ -245,6 +265,8 @@ FrameData read_glb(const std::string& path) {
     if (!probe) throw Error(Exit::no_input, "cannot open " + path + ": " + std::strerror(errno));
     std::fclose(probe);
   }
+  loader.SetFsCallbacks(tinygltf::FsCallbacks{&tinygltf::FileExists, &tinygltf::ExpandFilePath, &read_regular_file,
+                                              &tinygltf::WriteWholeFile, nullptr});
   if (!loader.LoadBinaryFromFile(&model, &err, &warn, path))
     throw Error(Exit::data, path + ": not a valid GLB file: " + (err.empty() ? warn : err));
   if (model.meshes.size() != 1 || model.meshes[0].primitives.size() != 1)
@@ -256,8 +278,12 @@ FrameData read_glb(const std::string& path) {
   const std::vector<double> base = float_values(path, model, position->second, TINYGLTF_TYPE_VEC3, "POSITION");
   const auto normal = primitive.attributes.find("NORMAL");
   std::vector<double> base_normals;
-  if (normal != primitive.attributes.end())
+  if (normal != primitive.attributes.end()) {
     base_normals = float_values(path, model, normal->second, TINYGLTF_TYPE_VEC3, "NORMAL");
+    if (base_normals.size() != base.size())
+      throw Error(Exit::data, path + ": NORMAL has " + std::to_string(base_normals.size() / 3) + " values, POSITION " +
+                                  std::to_string(base.size() / 3));
+  }
 
   FrameData out;
   out.n_vertices = static_cast<int>(base.size() / 3);
@@ -278,9 +304,13 @@ FrameData read_glb(const std::string& path) {
       for (std::size_t j = 0; j < dn.size(); ++j) out.normals.push_back(base_normals[j] + dn[j]);
     }
   }
-  if (!model.animations.empty() && !model.animations[0].samplers.empty())
+  if (!model.animations.empty() && !model.animations[0].samplers.empty()) {
     out.times =
         float_values(path, model, model.animations[0].samplers[0].input, TINYGLTF_TYPE_SCALAR, "keyframe times");
+    if (out.times.size() != static_cast<std::size_t>(out.n_frames))
+      throw Error(Exit::data, path + ": " + std::to_string(out.times.size()) + " keyframe times for " +
+                                  std::to_string(out.n_frames) + " morph targets, expected one per target");
+  }
   if (primitive.indices >= 0) {
     if (primitive.indices >= static_cast<int>(model.accessors.size()))
       throw Error(Exit::data, path + ": the indices' accessor does not exist");
@@ -289,9 +319,14 @@ FrameData read_glb(const std::string& path) {
         a.bufferView < 0 || a.bufferView >= static_cast<int>(model.bufferViews.size()))
       throw Error(Exit::data, path + ": expected triangle indices as unsigned 32-bit scalars");
     const tinygltf::BufferView& view = model.bufferViews[static_cast<std::size_t>(a.bufferView)];
-    const std::vector<unsigned char>& data = model.buffers.at(static_cast<std::size_t>(view.buffer)).data;
+    if (view.buffer < 0 || view.buffer >= static_cast<int>(model.buffers.size()))
+      throw Error(Exit::data, path + ": the indices' buffer view " + std::to_string(a.bufferView) + " has no buffer");
+    const std::vector<unsigned char>& data = model.buffers[static_cast<std::size_t>(view.buffer)].data;
     const std::size_t start = view.byteOffset + a.byteOffset;
-    if (start + a.count * 4 > data.size()) throw Error(Exit::data, path + ": the indices run past the buffer");
+    // As in float_values: no sum or product of the file's numbers that could wrap.
+    if (view.byteOffset > data.size() || a.byteOffset > data.size() - view.byteOffset ||
+        a.count > (data.size() - start) / 4)
+      throw Error(Exit::data, path + ": the indices run past the buffer");
     out.faces.resize(static_cast<Eigen::Index>(a.count / 3), 3);
     for (std::size_t k = 0; k < a.count; ++k) {
       std::uint32_t v;

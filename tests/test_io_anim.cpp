@@ -8,6 +8,8 @@
 #define TINYGLTF_NO_EXTERNAL_IMAGE
 #include <tiny_gltf.h>
 
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -15,6 +17,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <random>
 #include <sstream>
 #include <string>
@@ -652,4 +655,169 @@ TEST_CASE("anim readers: truncated and malformed files name the byte or line and
     require_error([&] { morphcl::read_glb(dir.write("cut.glb", glb_bytes.substr(0, n))); }, Exit::data, {"cut.glb"});
   }
   require_error([&] { morphcl::read_frames(dir.write("x.stl", "solid")); }, Exit::usage, {"x.stl", ".pc2"});
+}
+
+namespace {
+
+/// A PC2 header with the given counts, followed by `frame_bytes` bytes of float zeros.
+std::string pc2_bytes(std::int32_t points, std::int32_t samples, std::size_t frame_bytes) {
+  std::string bytes("POINTCACHE2\0", 12);
+  const auto word = [&](auto value) {
+    char raw[4];
+    std::memcpy(raw, &value, 4);
+    bytes.append(raw, 4);
+  };
+  word(std::int32_t{1});
+  word(points);
+  word(1.0f);
+  word(24.0f);
+  word(samples);
+  return bytes + std::string(frame_bytes, '\0');
+}
+
+/// An NPY file of '<f4' with the shape written as given and `data_bytes` bytes of zeros.
+std::string npy_bytes(const std::string& shape, std::size_t data_bytes) {
+  std::string header = "{'descr': '<f4', 'fortran_order': False, 'shape': (" + shape + "), }";
+  header.append((64 - (10 + header.size() + 1) % 64) % 64, ' ');
+  header += '\n';
+  std::string bytes = "\x93NUMPY\x01";
+  bytes += '\0';
+  bytes += static_cast<char>(header.size() & 0xff);
+  bytes += static_cast<char>(header.size() >> 8);
+  return bytes + header + std::string(data_bytes, '\0');
+}
+
+/// The GLB with its JSON chunk changed by `edit` (the lengths rewritten to match).
+template <class Edit>
+std::string edited_glb(const std::string& glb, Edit&& edit) {
+  std::uint32_t json_length = 0;
+  std::memcpy(&json_length, glb.data() + 12, 4);
+  nlohmann::json json = nlohmann::json::parse(glb.substr(20, json_length));
+  edit(json);
+  std::string text = json.dump();
+  text.append((4 - text.size() % 4) % 4, ' ');
+  const std::string rest = glb.substr(20 + json_length);
+  const auto word = [](std::uint32_t value) {
+    char raw[4];
+    std::memcpy(raw, &value, 4);
+    return std::string(raw, 4);
+  };
+  return "glTF" + word(2) + word(static_cast<std::uint32_t>(20 + text.size() + rest.size())) +
+         word(static_cast<std::uint32_t>(text.size())) + "JSON" + text + rest;
+}
+
+}  // namespace
+
+TEST_CASE("pc2: counts whose bytes pass 2^64, and samples of no points, are errors without the memory", "[io]") {
+  TempDir dir;
+  // 718524582 samples of 2139423913 points are 2^64 + 776 bytes: a product that wraps would expect 776.
+  require_error([&] { morphcl::read_pc2(dir.write("wrap.pc2", pc2_bytes(2139423913, 718524582, 776))); }, Exit::data,
+                {"wrap.pc2", "byte 32", "expected frame 0 of 718524582"});
+  // A 32-byte file of a billion samples of no points would need 8 GB of times.
+  require_error([&] { morphcl::read_pc2(dir.write("empty.pc2", pc2_bytes(0, 1000000000, 0))); }, Exit::data,
+                {"empty.pc2", "byte 28", "1000000000 samples of 0 points"});
+  const morphcl::FrameData none = morphcl::read_pc2(dir.write("none.pc2", pc2_bytes(0, 0, 0)));
+  CHECK(none.n_frames == 0);
+  const morphcl::FrameData one = morphcl::read_pc2(dir.write("one.pc2", pc2_bytes(1, 2, 24)));
+  CHECK(one.n_frames == 2);
+  CHECK(one.positions == std::vector<double>(6, 0.0));
+}
+
+TEST_CASE("npy: a shape whose count passes 2^63, and frames of no vertices, are errors", "[io]") {
+  TempDir dir;
+  // (2^31 - 1)^2 x 3 overflows a signed 64-bit product.
+  require_error([&] { morphcl::read_npy(dir.write("wrap.npy", npy_bytes("2147483647, 2147483647, 3", 12))); },
+                Exit::data, {"wrap.npy", "13835058042397261827 values of 4 bytes", "found 12 bytes"});
+  require_error([&] { morphcl::read_npy(dir.write("empty.npy", npy_bytes("2147483647, 0, 3", 0))); }, Exit::data,
+                {"empty.npy", "2147483647 frames of 0 vertices"});
+  require_error([&] { morphcl::read_npy(dir.write("odd.npy", npy_bytes("1, 1, 3", 13))); }, Exit::data,
+                {"odd.npy", "3 values of 4 bytes", "found 13 bytes"});
+  const morphcl::FrameData none = morphcl::read_npy(dir.write("none.npy", npy_bytes("0, 0, 3", 0)));
+  CHECK(none.n_frames == 0);
+  const morphcl::FrameData one = morphcl::read_npy(dir.write("one.npy", npy_bytes("1, 2, 2", 16)));
+  CHECK((one.n_frames == 1 && one.n_vertices == 2 && one.dim == 2 && one.positions.size() == 4));
+}
+
+TEST_CASE("usda: a coordinate beyond float and face counts whose sum overflows are errors", "[io]") {
+  TempDir dir;
+  const auto usda = [](const std::string& counts, const std::string& point) {
+    return "#usda 1.0\n(\n    timeCodesPerSecond = 24\n)\ndef Mesh \"m\"\n{\n    int[] faceVertexCounts = [" + counts +
+           "]\n    int[] faceVertexIndices = [0, 1, 2]\n    point3f[] points.timeSamples = {\n        1: [(0, 0, 0), "
+           "(1, 0, 0), " +
+           point + "],\n    }\n}\n";
+  };
+  const morphcl::FrameData good = morphcl::read_usda(dir.write("good.usda", usda("3", "(0, 1, 3.4028234e38)")));
+  CHECK(good.positions.back() == static_cast<double>(std::numeric_limits<float>::max()));
+  require_error([&] { morphcl::read_usda(dir.write("big.usda", usda("3", "(0, 1, 3.5e38)"))); }, Exit::data,
+                {"big.usda:10:", "coordinate z of point 2", "float range"});
+  require_error([&] { morphcl::read_usda(dir.write("small.usda", usda("3", "(-1e39, 1, 0)"))); }, Exit::data,
+                {"small.usda:10:", "coordinate x of point 2", "float range"});
+  require_error(
+      [&] { morphcl::read_usda(dir.write("sum.usda", usda("9223372036854775807, 9223372036854775807", "(0, 1, 0)"))); },
+      Exit::data, {"sum.usda", "adds up to more than the 3 corners"});
+}
+
+TEST_CASE("glb: sizes near 2^64, missing buffers or normals, times that miss the targets and folders are errors",
+          "[io]") {
+  TempDir dir;
+  const unsigned seed = test_seed(109);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  const Shape mesh = random_shape(rng, 4, 3);
+  const std::vector<float> values = random_frames<float>(rng, mesh, 3);
+  const std::string whole = dir.file("whole.glb");
+  write_all(morphcl::make_output_spec(whole, "", "s", mesh, 3), mesh, values, 3, 3);
+  const std::string glb = read_bytes(whole);
+  REQUIRE(morphcl::read_glb(dir.write("same.glb", edited_glb(glb, [](nlohmann::json&) {}))).n_frames == 3);
+  const auto accessor_of = [](const nlohmann::json& json, const std::string& attribute) {
+    return json["meshes"][0]["primitives"][0]["attributes"][attribute].get<int>();
+  };
+  const auto indices_of = [](const nlohmann::json& json) {
+    return json["meshes"][0]["primitives"][0]["indices"].get<int>();
+  };
+  // (count - 1) x 12 + 12 wraps to 20 bytes.
+  const std::string count_wrap = dir.write("count.glb", edited_glb(glb, [&](nlohmann::json& json) {
+    json["accessors"][accessor_of(json, "POSITION")]["count"] = std::uint64_t{1537228672809129303u};
+  }));
+  require_error([&] { morphcl::read_glb(count_wrap); }, Exit::data, {"count.glb", "POSITION", "do not fit"});
+  const std::string offset_wrap = dir.write("offset.glb", edited_glb(glb, [&](nlohmann::json& json) {
+    json["accessors"][accessor_of(json, "POSITION")]["byteOffset"] = std::uint64_t{18446744073709551600u};
+  }));
+  require_error([&] { morphcl::read_glb(offset_wrap); }, Exit::data, {"offset.glb"});
+  // count x 4 wraps to 8 bytes.
+  const std::string index_wrap = dir.write("index.glb", edited_glb(glb, [&](nlohmann::json& json) {
+    json["accessors"][indices_of(json)]["count"] = std::uint64_t{4611686018427387906u};
+  }));
+  require_error([&] { morphcl::read_glb(index_wrap); }, Exit::data, {"index.glb", "indices run past the buffer"});
+  const std::string no_buffer = dir.write("buffer.glb", edited_glb(glb, [&](nlohmann::json& json) {
+    json["bufferViews"][json["accessors"][indices_of(json)]["bufferView"].get<int>()]["buffer"] = 5;
+  }));
+  require_error([&] { morphcl::read_glb(no_buffer); }, Exit::data, {"buffer.glb", "has no buffer"});
+  const std::string times = dir.write("times.glb", edited_glb(glb, [&](nlohmann::json& json) {
+    json["meshes"][0]["primitives"][0]["targets"].erase(2);
+  }));
+  require_error([&] { morphcl::read_glb(times); }, Exit::data, {"times.glb", "3 keyframe times for 2 morph targets"});
+  // Fewer normals than positions: the targets' normals were added to normals that are not there.
+  morphcl::OutputSpec with_normals = morphcl::make_output_spec(dir.file("normals.glb"), "", "s", mesh, 3);
+  with_normals.normals = true;
+  const std::vector<float> normals = random_frames<float>(rng, mesh, 3);
+  write_all(with_normals, mesh, values, 3, 3, &normals);
+  const std::string glb_normals = read_bytes(dir.file("normals.glb"));
+  const std::string short_normals = dir.write("short.glb", edited_glb(glb_normals, [&](nlohmann::json& json) {
+    json["accessors"][accessor_of(json, "NORMAL")]["count"] = 3;
+  }));
+  require_error([&] { morphcl::read_glb(short_normals); }, Exit::data,
+                {"short.glb", "NORMAL has 3 values, POSITION 4"});
+  // tinygltf sizes a file by seeking to its end, 2^63 - 1 bytes for a folder.
+  std::filesystem::create_directory(dir.file("folder"));
+  const std::string folder_uri = dir.write("uri.glb", edited_glb(glb, [&](nlohmann::json& json) {
+    json["buffers"].push_back({{"uri", "folder"}, {"byteLength", 4}});
+  }));
+  require_error([&] { morphcl::read_glb(folder_uri); }, Exit::data, {"uri.glb", "not a regular file"});
+  try {
+    morphcl::read_glb(dir.file("folder"));
+    FAIL("a folder read as a GLB file");
+  } catch (const Error& e) {
+    CHECK(std::string(e.what()).find("folder") != std::string::npos);
+  }
 }
