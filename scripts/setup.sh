@@ -11,6 +11,7 @@ packages=(
   libeigen3-dev catch2 libbenchmark-dev libtinyobjloader-dev libcli11-dev
   libtinygltf-dev nlohmann-json3-dev libstb-dev
   libsuitesparse-dev libopenblas-dev libviennacl-dev
+  clang-14 libclang-rt-14-dev llvm-14
   python3 python3-numpy libxml2-utils
 )
 missing=()

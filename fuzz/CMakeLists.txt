@@ -1,0 +1,41 @@
+# libFuzzer targets, one per reader: fuzz_<name> runs read_fuzzer.cpp with MORPHCL_FUZZ_TARGET=<name>, seeded
+# from corpus/<name>/ (with dict/<name>.dict where there is one). scripts/fuzz.sh builds them in a folder of their
+# own with clang. The readers' sources are compiled here again, into morphcl_fuzz_readers, with the sanitizers
+# (AddressSanitizer, UBSan) and libFuzzer's coverage instrumentation; so is tinyobjloader's implementation, which
+# read_obj calls. The library target itself is left as it is (and need not be built).
+if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  message(FATAL_ERROR "MORPHCL_FUZZ needs clang for libFuzzer, but the C++ compiler is ${CMAKE_CXX_COMPILER_ID} "
+                      "(${CMAKE_CXX_COMPILER}): configure a separate build folder with CXX=clang++-14, or run "
+                      "scripts/fuzz.sh")
+endif()
+
+set(MORPHCL_FUZZ_SANITIZERS -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g)
+
+add_library(morphcl_fuzz_readers STATIC
+  ${PROJECT_SOURCE_DIR}/host/io_anim.cpp
+  ${PROJECT_SOURCE_DIR}/host/io_gltf.cpp
+  ${PROJECT_SOURCE_DIR}/host/io_read.cpp
+  tinyobj_impl.cpp)
+target_include_directories(morphcl_fuzz_readers PUBLIC ${PROJECT_SOURCE_DIR}/host)
+target_include_directories(morphcl_fuzz_readers SYSTEM PRIVATE
+  ${MORPHCL_TINYGLTF_INCLUDE} ${MORPHCL_NLOHMANN_JSON_INCLUDE}
+  $<TARGET_PROPERTY:tinyobjloader::tinyobjloader_double,INTERFACE_INCLUDE_DIRECTORIES>)
+target_compile_definitions(morphcl_fuzz_readers PRIVATE TINYOBJLOADER_USE_DOUBLE)
+target_compile_options(morphcl_fuzz_readers PRIVATE -fsanitize=fuzzer-no-link ${MORPHCL_FUZZ_SANITIZERS})
+target_link_libraries(morphcl_fuzz_readers PUBLIC Eigen3::Eigen)
+
+# The driver is compiled once; target_name.cpp tells each executable which reader it runs.
+add_library(morphcl_fuzz_driver OBJECT read_fuzzer.cpp)
+target_compile_options(morphcl_fuzz_driver PRIVATE -fsanitize=fuzzer-no-link ${MORPHCL_FUZZ_SANITIZERS}
+                                                   ${MORPHCL_WARNINGS})
+target_link_libraries(morphcl_fuzz_driver PRIVATE morphcl_fuzz_readers)
+
+set(MORPHCL_FUZZ_TARGETS obj off ply_ascii ply_binary polygon mask onset anchors weights pc2 mdd npy usda glb)
+add_custom_target(morphcl_fuzz)
+foreach(name IN LISTS MORPHCL_FUZZ_TARGETS)
+  add_executable(fuzz_${name} target_name.cpp $<TARGET_OBJECTS:morphcl_fuzz_driver>)
+  target_compile_definitions(fuzz_${name} PRIVATE MORPHCL_FUZZ_TARGET=${name})
+  target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_libraries(fuzz_${name} PRIVATE morphcl_fuzz_readers)
+  add_dependencies(morphcl_fuzz fuzz_${name})
+endforeach()
