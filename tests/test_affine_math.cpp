@@ -249,7 +249,9 @@ TEST_CASE("affine: a single vertex, or vertices at one point, is a pure translat
     const auto frames = affine_frames_reference(plan, V0, {0.0, 0.25, 1.0});
     CHECK(max_abs(frame(frames, 1, 1, 3) - (0.75 * V0 + 0.25 * V1)) < kExact);
     CHECK(max_abs(frame(frames, 2, 1, 3) - V1) < kExact);
-    std::mt19937 rng(test_seed(417));
+    const unsigned seed = test_seed(417);
+    INFO("seed " << seed);
+    std::mt19937 rng(seed);
     const Eigen::MatrixXd same = Eigen::MatrixXd::Constant(5, 2, 0.1);
     const AffineFit point = fit_affine(same, random_matrix(rng, 5, 2, 0, 1), method);
     CHECK(point.rank == 0);

@@ -443,7 +443,9 @@ TEST_CASE("batched_pcg: the iteration limit stops with an honest residual", "[so
 
 TEST_CASE("batched_pcg: shapes that do not correspond are errors", "[solver]") {
   EigenBackend backend;
-  std::mt19937 rng(test_seed(507));
+  const unsigned seed = test_seed(507);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
   const Matrix A = grid_laplacian(rng, 7);
   Block B = Block::Ones(7, 3), X_rows = Block::Zero(6, 3), X_cols = Block::Zero(7, 2);
   require_error([&] { batched_pcg(backend, A, B, X_rows); }, Exit::data, {"batched_pcg", "X is 6 by 3"});

@@ -69,7 +69,9 @@ TEST_CASE("reference: identical shapes blend to themselves", "[reference]") {
 }
 
 TEST_CASE("reference: bad problems are refused with a reason", "[reference]") {
-  std::mt19937 rng(test_seed(14));
+  const unsigned seed = test_seed(14);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
   const BlendProblem good = random_problem(rng, 7, 3, 2, 3);
   CHECK_NOTHROW(validate(good));
   {

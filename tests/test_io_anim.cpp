@@ -191,7 +191,9 @@ TEST_CASE("anim: every single-file format reads back the frames written, in floa
 
 TEST_CASE("anim: the formats follow the extension and --format, and GLB refuses polygons", "[io]") {
   TempDir dir;
-  std::mt19937 rng(test_seed(102));
+  const unsigned seed = test_seed(102);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
   const Shape mesh = random_shape(rng, 9, 3);
   const Shape polygon = random_shape(rng, 5, 2);
   for (const char* ext : {"pc2", "mdd", "glb", "usda"}) {
@@ -214,7 +216,9 @@ TEST_CASE("anim: the formats follow the extension and --format, and GLB refuses 
 
 TEST_CASE("pc2: the header is Blender's and frame k starts at byte 32 + 12 V k", "[io]") {
   TempDir dir;
-  std::mt19937 rng(test_seed(103));
+  const unsigned seed = test_seed(103);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
   for (const int n_vertices : {1, 7, 93}) {
     const Shape mesh = random_shape(rng, n_vertices, 3);
     constexpr int n_frames = 17;
@@ -280,7 +284,9 @@ TEST_CASE("pc2, mdd and npy: numpy reads the layouts independently", "[io]") {
     return;
   }
   TempDir dir;
-  std::mt19937 rng(test_seed(104));
+  const unsigned seed = test_seed(104);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
   const Shape mesh = random_shape(rng, 93, 3);
   constexpr int n_frames = 3;
   const std::vector<float> values = random_frames<float>(rng, mesh, n_frames);
@@ -468,7 +474,9 @@ TEST_CASE("frames: the selection grammar, and errors that name the item", "[io]"
 
 TEST_CASE("frames: sequence files are named by their global frame, single files record it", "[io]") {
   TempDir dir;
-  std::mt19937 rng(test_seed(106));
+  const unsigned seed = test_seed(106);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
   const Shape mesh = random_shape(rng, 7, 3);
   const std::vector<int> selection = {2, 5, 9};
   const std::vector<double> values = random_frames<double>(rng, mesh, 3);
@@ -518,7 +526,9 @@ TEST_CASE("frames: sequence files are named by their global frame, single files 
 
 TEST_CASE("normals: OBJ writes vn and f a//a, PLY nx ny nz, and formats without normals refuse them", "[io]") {
   TempDir dir;
-  std::mt19937 rng(test_seed(107));
+  const unsigned seed = test_seed(107);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
   const Shape mesh = random_shape(rng, 16, 3);
   const std::vector<float> values = random_frames<float>(rng, mesh, 2);
   std::vector<float> normals;
@@ -586,7 +596,9 @@ TEST_CASE("normals: OBJ writes vn and f a//a, PLY nx ny nz, and formats without 
 
 TEST_CASE("anim readers: truncated and malformed files name the byte or line and what was expected", "[io]") {
   TempDir dir;
-  std::mt19937 rng(test_seed(108));
+  const unsigned seed = test_seed(108);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
   const Shape mesh = random_shape(rng, 4, 3);
   const std::vector<float> values = random_frames<float>(rng, mesh, 3);
   for (const char* format : {"pc2", "mdd", "npy"}) {

@@ -114,7 +114,9 @@ TEST_CASE("normals: the device matches the reference for odd vertex and frame co
 }
 
 TEST_CASE("normals: double frames on a float device and the reference backend", "[kernel][normals]") {
-  std::mt19937 rng(test_seed(202));
+  const unsigned seed = test_seed(202);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
   const Shape mesh = random_grid(rng, 200);
   const std::vector<double> values = moving_frames<double>(mesh, 3);
   FrameBlock block;
