@@ -305,7 +305,40 @@ TEST_CASE("cli: differential keeps unmasked vertices put and reports bad transit
   INFO(r.output);
   REQUIRE(r.code == 0);
   CHECK(r.output.find("anchors") != std::string::npos);
-  CHECK(fs::exists(dir / "out.npy"));
+  {
+    // Vertices outside the mask are anchors: in every frame exactly where the source has them, to the rounding of
+    // the file's precision (half a float32 ulp at most), while the masked cap moves towards the target.
+    const FrameData out = read_frames((dir / "out.npy").string());
+    REQUIRE(out.n_frames == 3);
+    REQUIRE(out.n_vertices == sphere.n_vertices());
+    const Shape target = bumpy_copy(sphere, 0.4);
+    int put = 0, unmoved_in_cap = 0;
+    double cap_motion = 0;
+    for (int f = 0; f < out.n_frames; ++f)
+      for (int i = 0; i < sphere.n_vertices(); ++i) {
+        const bool masked = sphere.V(i, 2) > 0.3;
+        double moved = 0;
+        bool within_rounding = true;
+        for (int c = 0; c < 3; ++c) {
+          const double value = out.positions[(static_cast<std::size_t>(f) * out.n_vertices + i) * 3 + c];
+          const double off = std::abs(value - sphere.V(i, c));
+          moved = std::max(moved, off);
+          within_rounding = within_rounding && off <= std::ldexp(std::abs(sphere.V(i, c)), -24);
+        }
+        if (!masked) {
+          INFO("frame " << f + 1 << ", unmasked vertex " << i << " moved by " << moved);
+          CHECK(within_rounding);
+          ++put;
+        } else if (f == out.n_frames - 1) {
+          cap_motion = std::max(cap_motion, moved);
+          const double to_target = (target.V.row(i) - sphere.V.row(i)).norm();
+          if (to_target > 1e-3 && moved < 1e-6) ++unmoved_in_cap;
+        }
+      }
+    CHECK(put > 0);
+    CHECK(cap_motion > 1e-2);
+    CHECK(unmoved_in_cap == 0);
+  }
   const Run onset = run("differential " + q(dir / "a.obj") + " " + q(dir / "b.obj") + " -n 3 --onset " +
                         q(dir / "mask.txt") + " --duration 0.5 -o " + q(dir / "wave"));
   INFO(onset.output);

@@ -1,6 +1,7 @@
 // Differential frames solved on the device by the batched PCG, against the LDLT reference.
 #include "morphcl/builtin_shapes.hpp"
 #include "morphcl/differential.hpp"
+#include "test_spd.hpp"
 #include "test_util.hpp"
 
 using namespace morphcl;
@@ -130,15 +131,15 @@ TEST_CASE("differential: streamed blocks of any size give the same frames as one
   Eigen::VectorXd onset(a.n_vertices());
   for (int i = 0; i < a.n_vertices(); ++i) onset(i) = 0.5 * (a.V(i, 0) + 1) * 0.7;
   const int n_frames = 17;
+  const double solver_tolerance = 1e-5;
   const Eigen::MatrixXd state = onset_state(onset, 0.3, n_frames);
   const DifferentialPlan plan = make_differential_plan(a, b, state);
-  const auto reference = differential_frames_reference(plan, state);
   CHECK(differential_block_frames(test_device(), Precision::f32, plan) >= 1);
-  for (int block : {1, 3, 5, 17, 100}) {
+  const auto solve = [&](int block) {
     std::vector<double> frames;
     int next = 0;
     differential_frames_device(
-        test_device(), Precision::f32, plan, state, 1e-5,
+        test_device(), Precision::f32, plan, state, solver_tolerance,
         [&](const FrameBlock& blk) {
           CHECK(blk.first_frame == next);
           CHECK(blk.n_frames <= block);
@@ -146,9 +147,50 @@ TEST_CASE("differential: streamed blocks of any size give the same frames as one
           frames.insert(frames.end(), blk.f64, blk.f64 + blk.values_per_frame() * blk.n_frames);
         },
         nullptr, WarmStart::neighbours, block);
-    INFO("block " << block);
     CHECK(next == n_frames);
-    CHECK(max_relative_difference(frames, reference) <= 1e-3);
+    return frames;
+  };
+  // Frame f, coordinate c of `frames` on the free vertices: the unknowns of K x = b.
+  const auto free_column = [&](const std::vector<double>& frames, int f, int c) {
+    Eigen::VectorXd x(plan.n_free());
+    for (int k = 0; k < plan.n_free(); ++k)
+      x(k) = frames[(static_cast<std::size_t>(f) * plan.n_vertices + plan.free[static_cast<std::size_t>(k)]) * 3 + c];
+    return x;
+  };
+  // Blocks change which frames are solved together and so each frame's warm start and iteration count: the runs
+  // agree to the solver's tolerance, not bit for bit. Each frame's true residual is at most rho ||b|| (rho the
+  // tolerance with kTrueResidualMargin), so two runs differ by at most 2 rho ||b|| / lambda_min(K) per column.
+  const double rho = kTrueResidualMargin * solver_tolerance;
+  const double lambda_min = smallest_eigenvalue(plan.K);
+  REQUIRE(lambda_min > 0);
+  const std::vector<double> one_block = solve(n_frames);
+  for (int block : {1, 3, 5, 17, 100}) {
+    INFO("block " << block << ", lambda_min " << lambda_min);
+    const std::vector<double> frames = block == n_frames ? one_block : solve(block);
+    REQUIRE(frames.size() == one_block.size());
+    double worst = 0;  // the largest difference as a fraction of its bound
+    for (int f = 0; f < n_frames; ++f) {
+      const Eigen::MatrixXd B = differential_rhs(plan, state, f);
+      for (int c = 0; c < 3; ++c) {
+        INFO("frame " << f << ", coordinate " << c);
+        const Eigen::VectorXd x = free_column(frames, f, c), x1 = free_column(one_block, f, c);
+        const double b_norm = B.col(c).norm();
+        CHECK((B.col(c) - plan.K * x).norm() <= rho * b_norm);
+        CHECK((B.col(c) - plan.K * x1).norm() <= rho * b_norm);
+        const double bound = solution_difference_bound(rho * b_norm, rho * b_norm, lambda_min);
+        CHECK((x - x1).norm() <= bound);
+        worst = std::max(worst, (x - x1).norm() / bound);
+      }
+    }
+    // Anchors are set on their paths, not solved: the same in every run.
+    for (int f = 0; f < n_frames; ++f)
+      for (const int v : plan.anchors)
+        for (int c = 0; c < 3; ++c) {
+          const std::size_t k = (static_cast<std::size_t>(f) * plan.n_vertices + v) * 3 + c;
+          CHECK(frames[k] == one_block[k]);
+        }
+    INFO("worst difference / bound " << worst);
+    CHECK(worst <= 1);
   }
 }
 

@@ -23,10 +23,8 @@ using HostBlock = OpenclPcgBackend::HostBlock;
 
 // Solver tolerance per precision: float cannot reach a residual of 1e-10.
 double solve_tolerance(Precision p) { return p == Precision::f64 ? 1e-10 : 1e-4; }
-// The recurrence's residual drifts from the true one by rounding; a tenfold margin covers it (as in the Eigen tests).
-double true_residual_tolerance(Precision p) { return 10 * solve_tolerance(p); }
-// Two solutions with relative residuals below 1e-10 differ by at most cond · 1e-10, and cond reaches 1e4 here.
-double device_vs_eigen_tolerance(Precision p) { return p == Precision::f64 ? 1e-5 : 1e-1; }
+// The recurrence's residual drifts from the true one by rounding (check.hpp's kTrueResidualMargin covers it).
+double true_residual_tolerance(Precision p) { return kTrueResidualMargin * solve_tolerance(p); }
 // Summing in another order changes the iteration at which a column crosses the tolerance by a step or two.
 constexpr int kIterationSlack = 2;
 // One pass of a kernel rounds once per entry (a CSR row sums a handful of products).
@@ -42,11 +40,17 @@ double worst_true_residual(const HostMatrix& A, const HostBlock& B, const HostBl
   return worst;
 }
 
-// The largest over columns of ‖X_j - Y_j‖ / ‖Y_j‖.
-double worst_relative_difference(const HostBlock& X, const HostBlock& Y) {
+// The largest over columns of ‖X_j - Y_j‖ as a fraction of solution_difference_bound (check.hpp) for true relative
+// residuals of at most rho_x and rho_y: (rho_x + rho_y) ‖B_j‖ / lambda_min(A). At most 1 whenever both residual
+// bounds hold; it is the forward error that the residuals leave, whatever the conditioning.
+double worst_difference_over_bound(const HostBlock& X, const HostBlock& Y, const HostBlock& B, double rho_x,
+                                   double rho_y, double lambda_min) {
   double worst = 0;
-  for (Eigen::Index j = 0; j < X.cols(); ++j)
-    worst = std::max(worst, (X.col(j) - Y.col(j)).norm() / std::max(Y.col(j).norm(), 1e-300));
+  for (Eigen::Index j = 0; j < X.cols(); ++j) {
+    const double bound = solution_difference_bound(rho_x * B.col(j).norm(), rho_y * B.col(j).norm(), lambda_min);
+    const double difference = (X.col(j) - Y.col(j)).norm();
+    worst = std::max(worst, bound > 0 ? difference / bound : (difference > 0 ? HUGE_VAL : 0.0));
+  }
   return worst;
 }
 
@@ -196,6 +200,9 @@ TEST_CASE("pcg_device: manufactured solutions, and agreement with the Eigen back
     if (n > 1000 && layout != OpenclPcgBackend::Layout::rows) continue;
     const HostMatrix A = grid_laplacian(rng, n);
     const auto dA = device.upload_matrix(A);
+    const double lambda_min = smallest_eigenvalue(A);
+    INFO("lambda_min " << lambda_min);
+    REQUIRE(lambda_min > 0);
     for (int m : {1, 3, 17}) {
       // The largest size only with a shape's few coordinates: it alone takes most of the time.
       if (n > 1000 && m != 3) continue;
@@ -232,9 +239,13 @@ TEST_CASE("pcg_device: manufactured solutions, and agreement with the Eigen back
       CHECK(residual <= true_residual_tolerance(p));
       for (std::size_t j = 0; j < static_cast<std::size_t>(m); ++j)
         CHECK(std::abs(on_device.columns[j].iterations - on_host.columns[j].iterations) <= kIterationSlack);
-      const double difference = worst_relative_difference(X, X_eigen);
-      INFO("worst device-versus-Eigen difference " << difference);
-      CHECK(difference <= device_vs_eigen_tolerance(p));
+      const double eigen_residual = worst_true_residual(A, B, X_eigen);
+      INFO("Eigen's worst true residual " << eigen_residual);
+      CHECK(eigen_residual <= true_residual_tolerance(p));
+      const double difference = worst_difference_over_bound(X, X_eigen, B, true_residual_tolerance(p),
+                                                            true_residual_tolerance(p), lambda_min);
+      INFO("worst device-versus-Eigen difference, as a fraction of its bound " << difference);
+      CHECK(difference <= 1);
     }
   }
   }
@@ -280,6 +291,9 @@ TEST_CASE("pcg_device: the float backend solves to a float tolerance", "[kernel]
     for (int m : {1, 3, 17}) {
       INFO("n " << n << ", m " << m);
       const HostMatrix A = grid_laplacian(rng, n);
+      const double lambda_min = smallest_eigenvalue(A);
+      INFO("lambda_min " << lambda_min);
+      REQUIRE(lambda_min > 0);
       const HostBlock X_true = random_block(rng, n, m);
       const HostBlock B = A * Eigen::MatrixXd(X_true);
       PcgOptions options;
@@ -292,8 +306,11 @@ TEST_CASE("pcg_device: the float backend solves to a float tolerance", "[kernel]
       const double residual = worst_true_residual(A, B, X);
       INFO("worst true residual " << residual);
       CHECK(residual <= true_residual_tolerance(Precision::f32));
-      // cond reaches 1e4 and float's residual 1e-4 leaves a forward error of a few percent at worst.
-      CHECK(worst_relative_difference(X, X_true) <= 1e-1);
+      // X_true's own residual is the rounding of B = A X_true in double, within kDoubleTolerance.
+      const double difference = worst_difference_over_bound(X, X_true, B, true_residual_tolerance(Precision::f32),
+                                                            kDoubleTolerance, lambda_min);
+      INFO("worst forward error, as a fraction of its bound " << difference);
+      CHECK(difference <= 1);
     }
   }
 }

@@ -1,5 +1,6 @@
 #pragma once
 // SPD test systems shared by the solver tests.
+#include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
 #include <algorithm>
 #include <cmath>
@@ -45,6 +46,29 @@ inline Eigen::SparseMatrix<double, Eigen::RowMajor> grid_laplacian(std::mt19937&
   Eigen::SparseMatrix<double, Eigen::RowMajor> K(n, n);
   K.setFromTriplets(t.begin(), t.end());
   return K;
+}
+
+/// A lower bound on the smallest eigenvalue of an SPD matrix (for morphcl::solution_difference_bound): inverse
+/// iteration on its sparse Cholesky factor gives a Rayleigh quotient λ and a residual ‖K v − λ v‖, and some eigenvalue
+/// lies within that residual of λ; once the iteration has converged it is the smallest. Returns λ − residual, which
+/// errs low (a looser bound) where the iteration has not converged.
+template <class Sparse>
+double smallest_eigenvalue(const Sparse& K) {
+  const Eigen::SparseMatrix<double> A = K;
+  Eigen::SimplicialLLT<Eigen::SparseMatrix<double>> llt(A);
+  if (llt.info() != Eigen::Success) return 0;
+  Eigen::VectorXd v(A.rows());
+  for (Eigen::Index i = 0; i < v.size(); ++i) v(i) = 1 + 0.5 * std::sin(0.7 * static_cast<double>(i));
+  v.normalize();
+  double lambda = 0, residual = 0;
+  for (int iteration = 0; iteration < 500; ++iteration) {
+    v = llt.solve(v).normalized();
+    const Eigen::VectorXd Kv = A * v;
+    lambda = v.dot(Kv);
+    residual = (Kv - lambda * v).norm();
+    if (residual <= 1e-9 * lambda) break;
+  }
+  return lambda - residual;
 }
 
 }  // namespace morphcl_test

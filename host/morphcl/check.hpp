@@ -14,6 +14,19 @@ inline double tolerance(Precision precision) {
   return precision == Precision::f32 ? kFloatTolerance : kDoubleTolerance;
 }
 
+/// Iterative solves stop on their recurrence's residual, which drifts from the true residual ‖b − K x‖ by
+/// rounding; the true relative residual is held to this multiple of the solver's tolerance.
+constexpr double kTrueResidualMargin = 10;
+
+/// How far apart two solutions of an SPD system K x = b may be, given bounds on their residuals r = b − K x:
+/// x₁ − x₂ = K⁻¹ (r₂ − r₁), so ‖x₁ − x₂‖ ≤ (‖r₁‖ + ‖r₂‖) / λ_min(K) (2-norms, one column). With relative residuals
+/// ρ (‖r‖ ≤ ρ ‖b‖, ρ = kTrueResidualMargin × the solver tolerance) and ‖b‖ ≤ λ_max(K) ‖x‖ that is a relative
+/// difference of at most 2 ρ κ(K): the tolerance that device solves are held to against each other and against
+/// the reference, λ_min computed for the matrix at hand.
+inline double solution_difference_bound(double residual_norm_1, double residual_norm_2, double lambda_min) {
+  return (residual_norm_1 + residual_norm_2) / lambda_min;
+}
+
 struct Discrepancy {
   double max_abs = 0;    ///< largest |device - reference|
   double scale = 0;      ///< largest |reference|
