@@ -243,7 +243,7 @@ TEST_CASE("cli outputs: an output that is an input is refused before any work", 
   fs::remove_all(dir);
 }
 
-TEST_CASE("cli outputs: killed, interrupted or terminated runs keep their frames and resume to a clean run's bytes",
+TEST_CASE("cli outputs: killed or interrupted or terminated runs keep their frames and resume to a clean run's bytes",
           "[cli][outputs]") {
   const fs::path dir = fresh_dir("resume");
   write_pair(dir);
@@ -302,7 +302,7 @@ TEST_CASE("cli outputs: killed, interrupted or terminated runs keep their frames
   fs::remove_all(dir);
 }
 
-TEST_CASE("cli outputs: values beyond the precision are refused, non-finite frames never written", "[cli][outputs]") {
+TEST_CASE("cli outputs: values beyond the precision are refused and non-finite frames never written", "[cli][outputs]") {
   const fs::path dir = fresh_dir("finite");
   write_pair(dir);
   SECTION("a coordinate beyond float") {
@@ -394,5 +394,60 @@ TEST_CASE("cli outputs: memory does not grow with the frame count", "[cli][outpu
   const double small = peak_mib(20), large = peak_mib(2000);
   INFO("peak RSS: 20 frames " << small << " MiB, 2000 frames " << large << " MiB");
   CHECK(large - small < 64.0);
+  fs::remove_all(dir);
+}
+
+TEST_CASE("cli outputs: an interrupted PC2 or NPY or MDD run continues with --resume to a clean run's bytes",
+          "[cli][outputs]") {
+  const fs::path dir = fresh_dir("resume-single");
+  write_pair(dir);
+  for (const std::string& format : {std::string("pc2"), std::string("npy"), std::string("mdd")}) {
+    INFO(format);
+    const fs::path out = dir / ("anim." + format), clean = dir / ("clean." + format);
+    const std::vector<std::string> args{"linear", (dir / "a.obj").string(), (dir / "b.obj").string(), "-n",
+                                        "20000", "--progress", "none", "-o"};
+    auto to = [&](const fs::path& p, bool resume) {
+      auto a = args;
+      a.push_back(p.string());
+      if (resume) a.push_back("--resume");
+      return a;
+    };
+    REQUIRE(exit_status(start(to(clean, false), dir / "clean.log")) == 0);
+    const pid_t pid = start(to(out, false), dir / "run.log");
+    // Wait for the .partial file to hold some frames, then interrupt.
+    const fs::path partial = out.string() + ".partial";
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    std::error_code ec;
+    const auto partial_bytes = [&] {
+      const auto size = fs::file_size(partial, ec);
+      return ec ? std::uintmax_t(0) : size;  // 0 until the file exists
+    };
+    while (std::chrono::steady_clock::now() < deadline && partial_bytes() < (4u << 20))
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    kill(pid, SIGINT);
+    const int code = exit_status(pid);
+    INFO(bytes_of(dir / "run.log"));
+    if (code == 0) continue;  // the machine wrote all 20 000 frames before the signal: nothing to resume
+    CHECK(code == 130);
+    CHECK(bytes_of(dir / "run.log").find("--resume continues it") != std::string::npos);
+    CHECK(fs::exists(partial));
+    CHECK(!fs::exists(out));
+    // Other inputs: the partial file is not this run's.
+    const Run other = run("linear " + q(dir / "b.obj") + " " + q(dir / "a.obj") + " -n 20000 -o " + q(out) +
+                          " --resume -q");
+    INFO(other.output);
+    CHECK(other.code == 65);
+    CHECK(other.output.find("other inputs or options") != std::string::npos);
+    REQUIRE(exit_status(start(to(out, true), dir / "resume.log")) == 0);
+    INFO(bytes_of(dir / "resume.log"));
+    CHECK(bytes_of(dir / "resume.log").find("frames are in") != std::string::npos);
+    CHECK(bytes_of(out) == bytes_of(clean));
+    CHECK(!fs::exists(partial));
+    CHECK(!fs::exists(partial.string() + ".key"));
+  }
+  const Run glb = run("linear " + q(dir / "a.obj") + " " + q(dir / "b.obj") + " -n 3 -o " + q(dir / "x.glb") +
+                      " --resume");
+  CHECK(glb.code == 64);
+  CHECK(glb.output.find("cannot be continued") != std::string::npos);
   fs::remove_all(dir);
 }
