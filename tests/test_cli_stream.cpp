@@ -67,13 +67,15 @@ void write_obj(const fs::path& path, const Shape& shape) {
 
 }  // namespace
 
-// A device block is at most 256 MiB of frames: 546 float frames of this 40 962-vertex sphere. Both runs span
-// several whole blocks, so both reach the steady state of (queue slots + 1) blocks; their outputs differ by
-// 1.08 GB. Were frames kept until the end (or the queue unbounded), the larger run would need about 1 GB more.
+// The steady state of a run that streams its frames: the process's fixed cost (what a one-frame run peaks at), one
+// device block of frames (on a CPU device, host memory) and the writer's queue of 2 slots of at most a block each.
+// `morphcl info` says how large a block is. Both runs span several whole blocks, so both reach that state; were
+// frames kept until the end (or the queue unbounded), the larger run would need its whole extra output more.
 TEST_CASE("cli: peak memory of a pc2 run does not grow with the frame count", "[cli][stream]") {
-  // The steady state may differ by allocator and page-cache noise, far below the 1 GB that keeping frames would
-  // add.
-  constexpr double kSlackMiB = 96;
+  // Allocator noise between runs of one binary: less than one block, so that holding one block more fails. (On
+  // PoCL the steady state came within 0.2 MiB of the sum: 107.6 + 3 x 15.9 MiB for 16 MiB blocks.)
+  constexpr double kSlackMiB = 12;
+  constexpr int kBlocksHeld = 1 + 2;  // the device's block and the queue's two slots
   const fs::path dir = fs::temp_directory_path() / ("morphcl-cli-stream-" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
@@ -83,26 +85,48 @@ TEST_CASE("cli: peak memory of a pc2 run does not grow with the frame count", "[
   write_obj(dir / "b.obj", bumpy_copy(sphere, 0.7));
   const std::size_t frame_bytes = static_cast<std::size_t>(sphere.n_vertices()) * 3 * sizeof(float);
 
-  double peak[2] = {0, 0};
-  const int counts[2] = {1100, 3300};
-  for (int k = 0; k < 2; ++k) {
+  const Child info = run_measured({"info", (dir / "a.obj").string(), "-n", "100000"}, dir / "log.txt");
+  INFO(info.output);
+  REQUIRE(info.code == 0);
+  const std::string key = "device memory (float): blocks of ";
+  const std::size_t at = info.output.find(key);
+  REQUIRE(at != std::string::npos);
+  std::istringstream line(info.output.substr(at + key.size()));
+  int block_frames = 0;
+  std::string frames_word;
+  double block_mib = 0;
+  line >> block_frames >> frames_word >> block_mib;
+  REQUIRE(block_frames >= 1);
+  REQUIRE(block_mib > 0);
+  CHECK(block_mib == Approx(block_frames * static_cast<double>(frame_bytes) / (1 << 20)).epsilon(0.01));
+
+  const auto run_pc2 = [&](int n_frames, double& peak_mib, double& output_mib) {
     const fs::path out = dir / "out.pc2";
     const Child c = run_measured({"linear", (dir / "a.obj").string(), (dir / "b.obj").string(), "-n",
-                                  std::to_string(counts[k]), "--progress", "none", "-o", out.string()},
+                                  std::to_string(n_frames), "--progress", "none", "-o", out.string()},
                                  dir / "log.txt");
     INFO(c.output);
     REQUIRE(c.code == 0);
     CHECK(c.output.find("peak RSS") != std::string::npos);
     // A PC2 file: a 32-byte header, then every frame.
-    CHECK(fs::file_size(out) == 32 + static_cast<std::size_t>(counts[k]) * frame_bytes);
-    peak[k] = c.peak_rss_mib;
+    CHECK(fs::file_size(out) == 32 + static_cast<std::size_t>(n_frames) * frame_bytes);
+    peak_mib = c.peak_rss_mib;
+    output_mib = static_cast<double>(fs::file_size(out)) / (1 << 20);
     fs::remove(out);
-  }
-  INFO(counts[0] << " frames: peak RSS " << peak[0] << " MiB; " << counts[1] << " frames: " << peak[1] << " MiB");
-  const double output_difference_mib = (counts[1] - counts[0]) * static_cast<double>(frame_bytes) / (1 << 20);
-  CHECK(output_difference_mib > 1000);
+  };
+  double base = 0, base_output = 0;
+  run_pc2(1, base, base_output);
+  const int counts[2] = {8 * block_frames, 24 * block_frames};
+  double peak[2] = {0, 0}, output[2] = {0, 0};
+  for (int k = 0; k < 2; ++k) run_pc2(counts[k], peak[k], output[k]);
+  const double steady = base + kBlocksHeld * block_mib;
+  INFO("block " << block_frames << " frames, " << block_mib << " MiB; 1 frame: peak RSS " << base << " MiB; "
+                << counts[0] << " frames: " << peak[0] << " MiB; " << counts[1] << " frames: " << peak[1]
+                << " MiB; steady-state bound " << steady << " + " << kSlackMiB << " MiB");
+  // The larger run writes more than the whole allowance: keeping its frames would fail both checks below.
+  CHECK(output[1] - output[0] > kBlocksHeld * block_mib + kSlackMiB);
   CHECK(peak[1] <= peak[0] + kSlackMiB);
-  // Steady state: inputs, the device's block and the queue's two slots (3 x 256 MiB), under the larger output.
-  CHECK(peak[1] < counts[1] * static_cast<double>(frame_bytes) / (1 << 20));
+  CHECK(peak[0] <= steady + kSlackMiB);
+  CHECK(peak[1] <= steady + kSlackMiB);
   fs::remove_all(dir);
 }
