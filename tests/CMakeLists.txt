@@ -87,7 +87,8 @@ if(MORPHCL_OPENCL_TESTS)
   add_executable(morphcl_tests_cli test_cli.cpp test_cli_outputs.cpp test_cli_stream.cpp)
   target_compile_options(morphcl_tests_cli PRIVATE ${MORPHCL_WARNINGS})
   target_compile_definitions(morphcl_tests_cli PRIVATE MORPHCL_EXE="$<TARGET_FILE:morphcl_cli>"
-                                                       MORPHCL_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
+                                                       MORPHCL_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
+                                                       MORPHCL_PROJECT_VERSION="${PROJECT_VERSION}")
   target_link_libraries(morphcl_tests_cli PRIVATE morphcl morphcl_catch_main)
   add_dependencies(morphcl_tests_cli morphcl_cli)
   catch_discover_tests(morphcl_tests_cli EXTRA_ARGS ${MORPHCL_CATCH_ARGS}

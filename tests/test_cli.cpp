@@ -513,6 +513,66 @@ TEST_CASE("cli: --preview writes a contact sheet of the chosen frames, the same 
   fs::remove_all(dir);
 }
 
+TEST_CASE("cli: --help lists the commands, --version names the release, and both exit 0", "[cli]") {
+  const Run help = run("--help");
+  INFO(help.output);
+  CHECK(help.code == 0);
+  CHECK(help.output.find("Usage:") != std::string::npos);
+  for (const char* command : {"demo", "devices", "linear", "affine", "intrinsic", "differential", "arap", "info"})
+    CHECK(help.output.find(std::string("\n  ") + command + " ") != std::string::npos);
+  const Run version = run("--version");
+  INFO(version.output);
+  CHECK(version.code == 0);
+  CHECK(version.output == std::string("morphcl ") + MORPHCL_PROJECT_VERSION + "\n");
+  const Run linear_help = run("linear --help");
+  INFO(linear_help.output);
+  CHECK(linear_help.code == 0);
+  CHECK(linear_help.output.find("--mask") != std::string::npos);
+  // No command at all is a usage error that points to --help.
+  const Run none = run("");
+  INFO(none.output);
+  CHECK(none.code == 64);
+  CHECK(none.output.find("--help") != std::string::npos);
+}
+
+TEST_CASE("cli: info lists degenerate, duplicate and non-manifold faces, the first five of each", "[cli][info]") {
+  const fs::path dir = fresh_dir("info-defects");
+  {
+    // Faces 0 and 1 are one triangle twice (1 repeats 0); edge 0-1 is in faces 0 to 4, edge 1-2 in 0, 1 and 5;
+    // face 4 is flat (vertices 0, 1, 4 on a line) and face 5 repeats vertex 1.
+    std::ofstream out(dir / "defects.obj");
+    out << "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nv 2 0 0\nv 0 -1 0\n"
+        << "f 1 2 3\nf 3 2 1\nf 1 2 4\nf 1 2 6\nf 1 2 5\nf 2 2 3\n";
+  }
+  const Run r = run("info " + q(dir / "defects.obj"));
+  INFO(r.output);
+  CHECK(r.code == 0);
+  CHECK(r.output.find("\n  degenerate faces: 2 (4, 5)\n") != std::string::npos);
+  CHECK(r.output.find("\n  duplicate faces: 1 (1 repeats 0)\n") != std::string::npos);
+  CHECK(r.output.find("\n  non-manifold edges: 2 (0-1, 1-2)\n") != std::string::npos);
+  const Run j = run("info " + q(dir / "defects.obj") + " --json");
+  INFO(j.output);
+  REQUIRE(j.code == 0);
+  const nlohmann::json doc = nlohmann::json::parse(j.output);
+  const auto& shape = doc.at("shapes").at(0);
+  CHECK(shape.at("degenerate_faces") == nlohmann::json({4, 5}));
+  CHECK(shape.at("duplicate_faces") == nlohmann::json({{0, 1}}));
+  CHECK(shape.at("non_manifold_edges") == nlohmann::json({{0, 1}, {1, 2}}));
+  {
+    // Seven degenerate faces: the listing stops at five.
+    std::ofstream out(dir / "flat.obj");
+    out << "v 0 0 0\nv 1 0 0\nv 2 0 0\n";
+    for (int k = 0; k < 7; ++k) out << "f 1 2 3\n";
+  }
+  const Run flat = run("info " + q(dir / "flat.obj"));
+  INFO(flat.output);
+  CHECK(flat.code == 0);
+  CHECK(flat.output.find("\n  degenerate faces: 7 (0, 1, 2, 3, 4, ...)\n") != std::string::npos);
+  CHECK(flat.output.find("\n  duplicate faces: 6 (1 repeats 0, 2 repeats 0, 3 repeats 0, 4 repeats 0, 5 repeats 0, "
+                         "...)\n") != std::string::npos);
+  fs::remove_all(dir);
+}
+
 TEST_CASE("cli: info reports counts, topology, correspondence and the memory of a run", "[cli][info]") {
   const fs::path dir = fresh_dir("info");
   const Shape sphere = icosphere(1);
