@@ -245,15 +245,19 @@ std::string face_text(const int* corners, std::size_t n) {
 }  // namespace
 
 Shape read_obj(const std::string& path) {
-  const std::string text = read_file(path);
+  std::string text = read_file(path);
   std::vector<std::string_view> tokens;
   std::string_view line;
 
   // Positive indices may refer to vertices defined further down, so the vertex count is needed first.
+  // Vertex weights ('vw' lines, not used here) are blanked out, in place: tinyobjloader converts a joint id to int
+  // without a range check, undefined behaviour for an id beyond int's range.
   long long total_vertices = 0;
   for (LineCursor lines(text); lines.next(line);) {
     split(line, tokens);
     if (!tokens.empty() && tokens[0] == "v") ++total_vertices;
+    if (!tokens.empty() && tokens[0] == "vw")
+      std::fill_n(&text[static_cast<std::size_t>(line.data() - text.data())], line.size(), ' ');
   }
 
   std::vector<double> coords;

@@ -1616,3 +1616,18 @@ TEST_CASE("svg: frame files are final as soon as they are written", "[io]") {
     REQUIRE(dir.list().empty());
   }
 }
+
+TEST_CASE("obj: vertex weight lines are ignored, even with a joint id beyond int's range", "[io]") {
+  TempDir dir;
+  // tinyobjloader converts the joint id to int unchecked (undefined behaviour past int's range); read_obj never
+  // hands it vw lines, and the error lines after them keep their numbers.
+  const std::string path = dir.write(
+      "vw.obj", "v 0 0 0\nvw 0 888888888888888888888888888888888888888888888888888888888888888 1\nv 1 0 0\n"
+                "vw 1 0 0.5 1 0.5\nv 0 1 0\nf 1 2 3\n");
+  const Shape shape = morphcl::read_obj(path);
+  REQUIRE(shape.n_vertices() == 3);
+  REQUIRE(shape.V.row(1) == Eigen::RowVector3d(1, 0, 0));
+  REQUIRE(shape.F == Eigen::RowVector3i(0, 1, 2));
+  const std::string bad = dir.write("bad.obj", "vw 0 1e300 1\nv 0 0 0\nv 1 0 0\nv 0 1 x\nf 1 2 3\n");
+  REQUIRE_ERROR(morphcl::read_obj(bad), Exit::data, at(bad, 4), "'x'");
+}
