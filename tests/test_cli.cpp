@@ -1,7 +1,9 @@
 // The command line end to end: what a user types, what it prints, what it exits with, what it leaves on disk.
 #include <sys/wait.h>
 
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -629,6 +631,38 @@ std::vector<std::string> names_in(const fs::path& dir) {
 constexpr double kGlbReadTolerance = 2.5e-7;
 
 }  // namespace
+
+TEST_CASE("cli: a write refused mid-file exits 74 naming the file and the reason, and leaves no temporary",
+          "[cli][io]") {
+  const fs::path dir = fresh_dir("write-fails");
+  const Shape sphere = icosphere(4);  // 2562 vertices: 30 KiB a float frame, about 150 KiB as OBJ text
+  write_obj(dir / "a.obj", sphere);
+  write_obj(dir / "b.obj", bumpy_copy(sphere, 0.7));
+  // A file size limit (at most 128 KiB: ulimit counts 512- or 1024-byte blocks) refuses bytes past it with EFBIG,
+  // as a full disk refuses them with ENOSPC; SIGXFSZ is ignored so that the write returns the error. The reference
+  // backend: an OpenCL driver's own cache files would meet the limit first.
+  const std::string limit = "trap '' XFSZ; ulimit -f 128;";
+  const std::string inputs = q(dir / "a.obj") + " " + q(dir / "b.obj") + " -n 10 --device reference -o ";
+  {
+    // A resumable single file is kept as .partial with its key, for --resume; no temporary, no out.npy.
+    const Run r = run("linear " + inputs + q(dir / "out.npy"), limit);
+    INFO(r.output);
+    CHECK(r.code == 74);
+    CHECK(r.output.find("cannot write " + (dir / "out.npy.partial").string() + ": " + std::strerror(EFBIG)) !=
+          std::string::npos);
+    CHECK(names_in(dir) == std::vector<std::string>{"a.obj", "b.obj", "out.npy.partial", "out.npy.partial.key"});
+  }
+  {
+    // A sequence: the frame being written is named by its temporary, which is removed.
+    const Run r = run("linear " + inputs + q(dir / "seq") + "/ --format obj", limit);
+    INFO(r.output);
+    CHECK(r.code == 74);
+    CHECK(r.output.find("cannot write " + (dir / "seq" / "frame.0001.obj.part-").string()) != std::string::npos);
+    CHECK(r.output.find(std::strerror(EFBIG)) != std::string::npos);
+    CHECK(names_in(dir / "seq").empty());
+  }
+  fs::remove_all(dir);
+}
 
 TEST_CASE("cli: pc2, mdd, glb and usda, by extension or --format, hold the frames of the npy output", "[cli][formats]") {
   const fs::path dir = fresh_dir("formats");

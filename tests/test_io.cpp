@@ -2,10 +2,14 @@
 // naming its file and line (or byte).
 #include <catch2/catch.hpp>
 
+#include <sys/resource.h>
+
 #include <algorithm>
 #include <array>
 #include <charconv>
+#include <cerrno>
 #include <cmath>
+#include <csignal>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -22,6 +26,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "morphcl/builtin_shapes.hpp"
 #include "morphcl/io.hpp"
 #include "test_skip.hpp"
 #include "test_tempdir.hpp"
@@ -1211,6 +1216,65 @@ TEST_CASE("writer: each frame file is final as soon as it is written, under the 
   const std::string obj = read_bytes(paths[0]);
   CHECK(obj.compare(0, 2, "v ") == 0);
   CHECK(obj.find("\nf 1 4 3\n") != std::string::npos);
+}
+
+namespace {
+
+/// While alive, the process may write files of at most `bytes`: past that, write(2) fails with EFBIG, as it fails
+/// with ENOSPC on a full disk (SIGXFSZ ignored, so the call returns the error instead of the signal ending us).
+class FileSizeLimit {
+ public:
+  explicit FileSizeLimit(rlim_t bytes) {
+    REQUIRE(getrlimit(RLIMIT_FSIZE, &saved_) == 0);
+    previous_ = std::signal(SIGXFSZ, SIG_IGN);
+    rlimit limit = saved_;
+    limit.rlim_cur = std::min(bytes, saved_.rlim_max);
+    REQUIRE(setrlimit(RLIMIT_FSIZE, &limit) == 0);
+  }
+  ~FileSizeLimit() {
+    setrlimit(RLIMIT_FSIZE, &saved_);
+    std::signal(SIGXFSZ, previous_);
+  }
+  FileSizeLimit(const FileSizeLimit&) = delete;
+  FileSizeLimit& operator=(const FileSizeLimit&) = delete;
+
+ private:
+  rlimit saved_{};
+  void (*previous_)(int) = SIG_DFL;
+};
+
+}  // namespace
+
+TEST_CASE("writer: a write that fails mid-file names the file and the reason, and leaves nothing behind", "[io]") {
+  const Shape sphere = morphcl::icosphere(4);  // 2562 vertices: 30 KiB a float frame, about 90 KiB as OBJ text
+  constexpr int n_frames = 8;
+  const std::vector<float> values = moving_frames<float>(sphere, n_frames);
+  for (const char* name : {"f.npy", "f.pc2", "f.mdd", "f.%04d.obj", "f.%04d.ply"}) {
+    INFO(name);
+    TempDir dir;
+    const morphcl::OutputSpec spec = morphcl::make_output_spec(dir.file(name), "", "f", sphere, n_frames);
+    const bool single = morphcl::is_single_file(spec.format);
+    {
+      morphcl::FrameWriter writer(spec, sphere, n_frames);
+      const FileSizeLimit limit(64 * 1024);
+      // A single file passes 64 KiB in its third frame, a sequence within its first frame file (OBJ text and
+      // PLY's faces make a frame file of about 90 KiB).
+      const std::string temporary = single ? dir.file(name) : dir.file("f.0001.");
+      const auto write_all = [&] {
+        write_in_blocks(writer, values, sphere, n_frames, 2);
+        writer.finish();
+      };
+      REQUIRE_ERROR(write_all(), Exit::io, "cannot write " + temporary, ".part-", std::strerror(EFBIG));
+    }
+    // A single file is whole or absent; a sequence keeps the frames it finished, and no temporary stays.
+    CHECK(no_part_files(dir));
+    for (const std::string& left : dir.list()) {
+      INFO("left: " << left);
+      CHECK(!single);
+      CHECK(left.find(".lock") == std::string::npos);
+      CHECK(fs::file_size(dir.file(left)) <= 64 * 1024);
+    }
+  }
 }
 
 TEST_CASE("writer: a writer destroyed without finish keeps complete frames and no temporary", "[io]") {
