@@ -17,6 +17,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <limits>
 #include <random>
 #include <sstream>
@@ -831,5 +832,73 @@ TEST_CASE("glb: sizes near 2^64, missing buffers or normals, times that miss the
     FAIL("a folder read as a GLB file");
   } catch (const Error& e) {
     CHECK(std::string(e.what()).find("folder") != std::string::npos);
+  }
+}
+
+TEST_CASE("glb: malformed accessors, views and primitives name what is wrong", "[io]") {
+  TempDir dir;
+  const unsigned seed = test_seed(110);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  const Shape mesh = random_shape(rng, 4, 3);
+  const std::vector<float> values = random_frames<float>(rng, mesh, 3);
+  const std::string whole = dir.file("whole.glb");
+  write_all(morphcl::make_output_spec(whole, "", "s", mesh, 3), mesh, values, 3, 3);
+  const std::string glb = read_bytes(whole);
+  const auto primitive = [](nlohmann::json& json) -> nlohmann::json& { return json["meshes"][0]["primitives"][0]; };
+  const auto position = [&](nlohmann::json& json) { return primitive(json)["attributes"]["POSITION"].get<int>(); };
+  // Each edit of the JSON chunk, and what the error must say besides the file's name.
+  struct Case {
+    const char* name;
+    std::function<void(nlohmann::json&)> edit;
+    std::vector<std::string> says;
+  };
+  const std::vector<Case> cases{
+      {"two-primitives.glb",
+       [&](nlohmann::json& j) {
+         const nlohmann::json copy = primitive(j);
+         j["meshes"][0]["primitives"].push_back(copy);
+       },
+       {"expected one mesh of one primitive"}},
+      {"no-accessor.glb", [&](nlohmann::json& j) { primitive(j)["attributes"]["POSITION"] = 99; },
+       {"POSITION: accessor 99 does not exist"}},
+      {"view-no-buffer.glb",
+       [&](nlohmann::json& j) { j["bufferViews"][j["accessors"][position(j)]["bufferView"].get<int>()]["buffer"] = 7; },
+       {"POSITION: buffer view", "has no buffer"}},
+      {"no-position.glb", [&](nlohmann::json& j) { primitive(j)["attributes"].erase("POSITION"); },
+       {"the primitive has no POSITION"}},
+      {"short-type.glb", [&](nlohmann::json& j) { j["accessors"][position(j)]["componentType"] = 5123; },
+       {"POSITION (accessor", "expected VEC3 floats"}},
+      {"scalar.glb", [&](nlohmann::json& j) { j["accessors"][position(j)]["type"] = "SCALAR"; },
+       {"POSITION (accessor", "expected VEC3 floats"}},
+      {"normalized.glb", [&](nlohmann::json& j) { j["accessors"][position(j)]["normalized"] = true; },
+       {"POSITION (accessor", "expected VEC3 floats"}},
+      {"no-view.glb", [&](nlohmann::json& j) { j["accessors"][position(j)].erase("bufferView"); },
+       {"POSITION: accessor", "has no buffer view"}},
+      {"target-no-position.glb", [&](nlohmann::json& j) { primitive(j)["targets"][1].erase("POSITION"); },
+       {"morph target 1 has no POSITION"}},
+      {"target-count.glb",
+       [&](nlohmann::json& j) {
+         const int accessor = primitive(j)["targets"][0]["POSITION"].get<int>();
+         j["accessors"][accessor]["count"] = 3;
+       },
+       {"morph target 0 has a different vertex count"}},
+      {"index-type.glb",
+       [&](nlohmann::json& j) { j["accessors"][primitive(j)["indices"].get<int>()]["componentType"] = 5123; },
+       {"expected triangle indices as unsigned 32-bit scalars"}},
+  };
+  for (const Case& c : cases) {
+    INFO(c.name);
+    const std::string path = dir.write(c.name, edited_glb(glb, c.edit));
+    std::vector<std::string> says{path};
+    says.insert(says.end(), c.says.begin(), c.says.end());
+    try {
+      morphcl::read_glb(path);
+      FAIL_CHECK("no error");
+    } catch (const Error& e) {
+      INFO(e.what());
+      CHECK(e.exit_code() == static_cast<int>(Exit::data));
+      for (const std::string& part : says) CHECK(std::string(e.what()).find(part) != std::string::npos);
+    }
   }
 }
