@@ -553,7 +553,7 @@ bool carries_normals(FrameFormat format) {
 }
 
 OutputSpec make_output_spec(const std::string& output, const std::string& format_name, const std::string& stem,
-                            const Shape& first_shape, int n_frames) {
+                            const Shape& first_shape, int n_frames, bool create_folder) {
   if (output.empty()) throw Error(Exit::usage, "the output path is empty");
   const bool is_pattern = output.find('%') != std::string::npos;
   FrameFormat implied = FrameFormat::obj;
@@ -587,7 +587,7 @@ OutputSpec make_output_spec(const std::string& output, const std::string& format
     const std::size_t dot = output.rfind('.');
     spec.pattern = output.substr(0, dot) + "." + number + output.substr(dot);
   } else {
-    const std::filesystem::path dir = make_directory(output);
+    const std::filesystem::path dir = create_folder ? std::filesystem::path(make_directory(output)) : std::filesystem::path(output);
     const std::string file = is_single_file(spec.format) ? name + "." + extension_of(spec.format)
                                                          : name + "." + number + "." + extension_of(spec.format);
     spec.pattern = (dir / file).string();

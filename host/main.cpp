@@ -194,7 +194,7 @@ std::set<std::pair<dev_t, ino_t>> file_ids(const std::vector<std::string>& paths
 void check_outputs(const OutputArgs& out, const Shape& topology, int n_total, const std::vector<int>& selection,
                    const std::vector<std::string>& inputs) {
   const auto ids = file_ids(inputs);
-  const OutputSpec spec = make_output_spec(out.output, out.format, "frame", topology, n_total);
+  const OutputSpec spec = make_output_spec(out.output, out.format, "frame", topology, n_total, false);
   const auto refuse_if_input = [&](const std::string& path) {
     struct stat info {};
     if (stat(path.c_str(), &info) == 0 && ids.count({info.st_dev, info.st_ino}))
@@ -218,7 +218,7 @@ std::vector<int> select_frames(const OutputArgs& out, const Shape& topology, int
                              "1-100:2 (leave --frames out for every frame)");
   std::vector<int> selection = parse_frame_selection(out.frames, n_total);
   check_outputs(out, topology, n_total, selection, inputs);
-  OutputSpec spec = make_output_spec(out.output, out.format, "frame", topology, n_total);
+  OutputSpec spec = make_output_spec(out.output, out.format, "frame", topology, n_total, false);
   if (is_single_file(spec.format) && is_resumable(spec.format)) {
     // The key of this run: its options, its device, and every input's bytes.
     std::uint64_t key = fnv1a(common.run_key);

@@ -17,6 +17,7 @@
 
 #include "morphcl/builtin_shapes.hpp"
 #include "morphcl/io.hpp"
+#include "test_skip.hpp"
 #include "test_util.hpp"
 
 namespace fs = std::filesystem;
@@ -326,7 +327,7 @@ TEST_CASE("cli outputs: values beyond the precision are refused and non-finite f
     INFO(r.output);
     CHECK(r.code == 65);
     CHECK(r.output.find("frame 2's weights") != std::string::npos);
-    CHECK(files_with(dir / "o", "frame").empty());
+    CHECK((!fs::exists(dir / "o") || files_with(dir / "o", "frame").empty()));
   }
   SECTION("a polygon whose arithmetic overflows in double") {
     std::ofstream(dir / "p.txt") << "0 0\n1.79e308 0\n1.79e308 1\n0 1\n";
@@ -335,7 +336,7 @@ TEST_CASE("cli outputs: values beyond the precision are refused and non-finite f
                       q(dir / "o"));
     INFO(r.output);
     CHECK(r.code != 0);
-    CHECK(files_with(dir / "o", "frame").empty());
+    CHECK((!fs::exists(dir / "o") || files_with(dir / "o", "frame").empty()));
   }
   fs::remove_all(dir);
 }
@@ -450,4 +451,55 @@ TEST_CASE("cli outputs: an interrupted PC2 or NPY or MDD run continues with --re
   CHECK(glb.code == 64);
   CHECK(glb.output.find("cannot be continued") != std::string::npos);
   fs::remove_all(dir);
+}
+
+TEST_CASE("cli outputs: a full disk keeps whole frames, no temporaries, and a resumable PC2", "[cli][outputs]") {
+  const fs::path dir = fresh_dir("full");
+  write_pair(dir);
+  const fs::path disk = dir / "disk";
+  fs::create_directories(disk);
+  // A 1 MiB file system of our own (root, as CI runs, may mount one).
+  if (std::system(("mount -t tmpfs -o size=1m tmpfs " + q(disk) + " 2> /dev/null").c_str()) != 0) {
+    morphcl_test::skip("cannot mount a tmpfs here (needs root): the full-disk behaviour is not checked");
+    fs::remove_all(dir);
+    return;
+  }
+  struct Unmount {
+    fs::path at, dir;
+    ~Unmount() {
+      if (std::system(("umount " + q(at) + " 2> /dev/null").c_str()) == 0) fs::remove_all(dir);
+    }
+  } unmount{disk, dir};
+  const std::string pair = q(dir / "a.obj") + " " + q(dir / "b.obj");
+  REQUIRE(run("linear " + pair + " -n 100 -q -o " + q(dir / "clean") + " > /dev/null").code == 0);
+  REQUIRE(run("linear " + pair + " -n 300 -q -o " + q(dir / "clean.pc2") + " > /dev/null").code == 0);
+
+  const Run seq = run("linear " + pair + " -n 100 -q -o " + q(disk / "seq") + " > /dev/null");
+  INFO(seq.output);
+  CHECK(seq.code == 74);
+  CHECK(seq.output.find("No space left on device") != std::string::npos);
+  CHECK(files_with(disk, ".part").empty());
+  CHECK(files_with(disk, ".lock").empty());
+  std::size_t whole = 0;
+  for (const auto& e : fs::directory_iterator(disk / "seq")) {
+    INFO(e.path());
+    CHECK(bytes_of(e.path()) == bytes_of(dir / "clean" / e.path().filename()));
+    ++whole;
+  }
+  CHECK(whole > 0);
+  CHECK(whole < 100);
+  fs::remove_all(disk / "seq");
+
+  const Run pc2 = run("linear " + pair + " -n 300 -q -o " + q(disk / "anim.pc2"));
+  INFO(pc2.output);
+  CHECK(pc2.code == 74);
+  CHECK(!fs::exists(disk / "anim.pc2"));
+  CHECK(fs::exists(disk / "anim.pc2.partial"));
+  // More room, then the same command with --resume finishes the file as one run would have.
+  REQUIRE(std::system(("mount -o remount,size=4m " + q(disk)).c_str()) == 0);
+  const Run resumed = run("linear " + pair + " -n 300 -q -o " + q(disk / "anim.pc2") + " --resume");
+  INFO(resumed.output);
+  CHECK(resumed.code == 0);
+  CHECK(bytes_of(disk / "anim.pc2") == bytes_of(dir / "clean.pc2"));
+  CHECK(files_with(disk, ".partial").empty());
 }

@@ -108,9 +108,10 @@ class StopRequested : public Error {
  public:
   StopRequested() : Error(Exit::software, "the writer was asked to stop") {}
 };
-/// n_frames is the whole run's frame count (it sets the digits of sequence file numbers).
+/// n_frames is the whole run's frame count (it sets the digits of sequence file numbers). A folder output is
+/// created unless create_folder is false (to name the files before any work).
 OutputSpec make_output_spec(const std::string& output, const std::string& format_name, const std::string& stem,
-                            const Shape& first_shape, int n_frames);
+                            const Shape& first_shape, int n_frames, bool create_folder = true);
 
 /// The path of global frame `frame` (0-based; files are numbered from 1) of a sequence of n_frames: padding of
 /// 4 digits, wider when n_frames > 9999, when the pattern is the default one. A single file's path otherwise.
