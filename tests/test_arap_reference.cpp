@@ -312,3 +312,33 @@ TEST_CASE("arap: the reference backend hands out the reference's frames in order
   require_error([&] { arap(Backend{}, plan, {}, [](const FrameBlock&) {}); }, Exit::usage, {"no frames"});
   require_error([&] { arap(Backend{}, plan, {std::nan("")}, [](const FrameBlock&) {}); }, Exit::data, {"not finite"});
 }
+
+TEST_CASE("arap: parts joined at a single vertex are one part, their angles propagated across the vertex", "[arap]") {
+  // A bowtie: triangles 0 and 1 share vertex 0 only. Triangle 0 (the larger, so the seed) turns by 170 degrees,
+  // triangle 1 by 190. Propagated across the shared vertex, triangle 1 keeps 190 (the branch nearest its
+  // neighbour's); seeded on its own it would take -170 and turn the other way.
+  const double deg = kPi / 180;
+  Shape a;
+  a.V.resize(5, 2);
+  a.V << 0, 0, 2, 0, 0, 2, -1, 0, 0, -1;
+  a.F.resize(2, 3);
+  a.F << 0, 1, 2, 0, 3, 4;
+  Shape b = a;
+  const auto turn = [&](int vertex, double angle) {
+    const Eigen::Vector2d p = a.V.row(vertex).transpose();
+    b.V.row(vertex) = (Eigen::Rotation2Dd(angle) * p).transpose();
+  };
+  turn(1, 170 * deg);
+  turn(2, 170 * deg);
+  turn(3, 190 * deg);
+  turn(4, 190 * deg);
+  const ArapPlan plan = make_arap_plan(a, b);
+  CHECK(plan.seeds == std::vector<int>{0});
+  CHECK(std::abs(plan.angle(0) - 170 * deg) <= 1e-12);
+  CHECK(std::abs(plan.angle(1) - 190 * deg) <= 1e-12);
+  // Half way, the edge from vertex 0 to vertex 3 (pointing at 180 degrees) has turned by 95, to 275 = -85.
+  const auto frames = arap_frames_reference(plan, {0.5});
+  const double dx = frames[6] - frames[0], dy = frames[7] - frames[1];
+  CHECK(std::abs(std::atan2(dy, dx) - (-85 * deg)) <= 1e-9);
+  CHECK(std::abs(std::hypot(dx, dy) - 1) <= 1e-9);
+}
