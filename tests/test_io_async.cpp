@@ -2,8 +2,13 @@
 // and a queue whose memory does not grow with the frame count.
 #include <algorithm>
 #include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <future>
+#include <new>
 #include <random>
 #include <sstream>
 #include <stdexcept>
@@ -13,6 +18,22 @@
 #include "morphcl/io.hpp"
 #include "test_tempdir.hpp"
 #include "test_util.hpp"
+
+namespace {
+/// Armed with a size, the next array allocation of at least that many bytes throws std::bad_alloc, once: how a
+/// queue slot fails to fill. 0: disarmed.
+std::atomic<std::size_t> fail_array_new_from{0};
+}  // namespace
+
+// The replaceable array forms, on malloc and free (as the default ones are), with the one-shot failure above.
+void* operator new[](std::size_t bytes) {
+  std::size_t from = fail_array_new_from.load();
+  if (from != 0 && bytes >= from && fail_array_new_from.compare_exchange_strong(from, 0)) throw std::bad_alloc();
+  if (void* p = std::malloc(bytes ? bytes : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 
 namespace fs = std::filesystem;
 using morphcl::AsyncFrameWriter;
@@ -321,4 +342,35 @@ TEST_CASE("async writer: the queue holds at most queue_blocks pieces, however ma
       }
     }
   }
+}
+
+TEST_CASE("async writer: a slot that cannot be filled gives the error back and the slot back", "[io][async]") {
+  const unsigned seed = test_seed(9107);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  TempDir dir;
+  const int n_vertices = 1001, n_frames = 14;
+  const Shape mesh = random_strip(rng, n_vertices);
+  const Frames frames(rng, n_frames, n_vertices);
+  const std::size_t frame_bytes = static_cast<std::size_t>(n_vertices) * 3 * sizeof(float);
+  // One slot: were it not handed back after the failure, the next write would wait for it for ever.
+  AsyncFrameWriter writer(morphcl::make_output_spec(dir.file("f.pc2"), "", "frame", mesh, n_frames), mesh, n_frames,
+                          1);
+  fail_array_new_from = 7 * frame_bytes;  // the slot's buffer for 7 frames
+  CHECK_THROWS_AS(writer.write(frames.block(0, 7, true, false)), std::bad_alloc);
+  CHECK(fail_array_new_from == 0);  // it was the slot's allocation that failed
+  fail_array_new_from = 0;
+  // Nothing of that block was queued: the run goes on from frame 0 and completes. A write waiting for a slot that
+  // never comes back would wait for ever, and so would the writer's destructor: the run stops here instead.
+  auto next = std::async(std::launch::async, [&] {
+    writer.write(frames.block(0, 7, true, false));
+    writer.write(frames.block(7, 7, true, false));
+  });
+  if (next.wait_for(std::chrono::seconds(60)) != std::future_status::ready) {
+    std::fprintf(stderr, "async writer: the slot that failed to fill never came back (a write waited 60 s)\n");
+    std::_Exit(1);
+  }
+  next.get();
+  CHECK(writer.finish() == std::vector<std::string>{dir.file("f.pc2")});
+  CHECK(fs::file_size(dir.file("f.pc2")) == 32 + n_frames * frame_bytes);
 }
