@@ -78,7 +78,8 @@ void intrinsic(const Backend& backend, const IntrinsicPlan& plan, const std::vec
         kernel.setArg(arg++, *b);
       kernel.setArg(arg++, plan.n);
       kernel.setArg(arg++, plan.anchor == Anchor::vertex ? plan.anchor_vertex : -1);
-      kernel.setArg(arg++, cl::Local(static_cast<std::size_t>(group) * 4 * frames.real_size()));
+      // Two real4 per work-item: a compensated pair of the reductions and scans.
+      kernel.setArg(arg++, cl::Local(static_cast<std::size_t>(group) * 8 * frames.real_size()));
     });
     frames.launch(kernel, first, count, cl::NDRange(static_cast<std::size_t>(group) * count), cl::NDRange(group));
     frames.deliver(sink);

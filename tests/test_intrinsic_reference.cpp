@@ -2,6 +2,7 @@
 // linear blend shortens them, headings across the branch cut, the singular system, the simplicity sweep, errors.
 #include <Eigen/Cholesky>
 #include <cmath>
+#include <limits>
 #include <regex>
 #include <string>
 #include <vector>
@@ -17,6 +18,8 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 // Exact up to rounding: the walk along n edges and the unwrapped headings stay within a few hundred ulps.
 constexpr double kExact = 1e-12;
+// The reference's own rounding, against the same frames in long double: a few dozen ulps of the frame's size.
+constexpr double kDoubleRounding = 1e-14;
 // How far (relative) a frame's edge may leave the range of its ends' lengths. Edges whose ends agree weigh L_tol^2,
 // about 1e-6 of a changing edge's weight, so the closing change S falls on the changing edges almost entirely.
 constexpr double kLengthSlack = 1e-6;
@@ -197,6 +200,73 @@ Eigen::MatrixXd strip_outline(const std::vector<double>& turns, double h) {
   return V;
 }
 
+// An ellipse (semi-axes 1 and 0.6) whose radius ripples by 10% in 7 lobes of random phase, sampled at n
+// increasing parameters jittered by up to a quarter step: smooth, and star-shaped about the origin, so simple.
+Eigen::MatrixXd ripple_ellipse(std::mt19937& rng, int n) {
+  std::uniform_real_distribution<double> jitter(-0.25, 0.25), phase(0, 2 * kPi);
+  const double lobes_at = phase(rng);
+  Eigen::MatrixXd V(n, 2);
+  for (int i = 0; i < n; ++i) {
+    const double u = 2 * kPi * (i + jitter(rng)) / n, r = 1 + 0.1 * std::cos(7 * u + lobes_at);
+    V.row(i) << r * std::cos(u), 0.6 * r * std::sin(u);
+  }
+  return V;
+}
+
+// Neumaier's compensated sum in long double.
+struct LongSum {
+  long double sum = 0, comp = 0;
+  void add(long double x) {
+    const long double t = sum + x;
+    comp += std::abs(sum) >= std::abs(x) ? (sum - t) + x : (x - t) + sum;
+    sum = t;
+  }
+  long double value() const { return sum + comp; }
+};
+
+// Frame t of the plan computed again from its lengths and headings in long double (64-bit significands on x86,
+// 11 bits more than double), every sum compensated: a yardstick for the reference's rounding. n by 2.
+Eigen::MatrixXd long_double_frame(const IntrinsicPlan& plan, double t) {
+  using real = long double;
+  const int n = plan.n;
+  std::vector<real> L(n), c(n), s(n);
+  LongSum wcc, wsc, wss, lc, ls;
+  for (int i = 0; i < n; ++i) {
+    L[i] = (1 - real(t)) * plan.LP(i) + real(t) * plan.LQ(i);
+    const real alpha = (1 - real(t)) * plan.alphaP(i) + real(t) * plan.alphaQ(i);
+    c[i] = std::cos(alpha);
+    s[i] = std::sin(alpha);
+    const real w = plan.w(i);
+    wcc.add(w * c[i] * c[i]);
+    wsc.add(w * s[i] * c[i]);
+    wss.add(w * s[i] * s[i]);
+    lc.add(L[i] * c[i]);
+    ls.add(L[i] * s[i]);
+  }
+  const real det = wcc.value() * wss.value() - wsc.value() * wsc.value();
+  const real lambda1 = 2 * (wss.value() * lc.value() - wsc.value() * ls.value()) / det;
+  const real lambda2 = 2 * (wcc.value() * ls.value() - wsc.value() * lc.value()) / det;
+  std::vector<real> x(n), y(n);
+  LongSum wx, wy, cx, cy;
+  for (int i = 0; i < n; ++i) {
+    x[i] = wx.value();
+    y[i] = wy.value();
+    cx.add(x[i]);
+    cy.add(y[i]);
+    const real length = L[i] - real(0.5) * plan.w(i) * (lambda1 * c[i] + lambda2 * s[i]);
+    wx.add(length * c[i]);
+    wy.add(length * s[i]);
+  }
+  const bool vertex = plan.anchor == Anchor::vertex;
+  const real shift_x = (1 - real(t)) * plan.anchorP(0) + real(t) * plan.anchorQ(0) -
+                       (vertex ? x[plan.anchor_vertex] : cx.value() / n);
+  const real shift_y = (1 - real(t)) * plan.anchorP(1) + real(t) * plan.anchorQ(1) -
+                       (vertex ? y[plan.anchor_vertex] : cy.value() / n);
+  Eigen::MatrixXd V(n, 2);
+  for (int i = 0; i < n; ++i) V.row(i) << static_cast<double>(x[i] + shift_x), static_cast<double>(y[i] + shift_y);
+  return V;
+}
+
 }  // namespace
 
 TEST_CASE("intrinsic: the plan holds the lengths, unwrapped headings and weights", "[intrinsic]") {
@@ -301,6 +371,34 @@ TEST_CASE("intrinsic: t = 0 and t = 1 reproduce P and Q", "[intrinsic]") {
       // P and Q are closed: their closing changes vanish.
       CHECK(max_abs(closing_length_changes(plan, 0)) <= kExact * plan.LP.maxCoeff());
       CHECK(max_abs(closing_length_changes(plan, 1)) <= kExact * plan.LQ.maxCoeff());
+    }
+}
+
+TEST_CASE("intrinsic: the reference is exact to double rounding however many vertices", "[intrinsic]") {
+  if (std::numeric_limits<long double>::digits <= std::numeric_limits<double>::digits) {
+    WARN("long double is no wider than double here: no yardstick for the reference");
+    return;
+  }
+  const unsigned seed = test_seed(610);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  for (int n : {10, 1000, 100000})
+    for (Anchor anchor : {Anchor::centroid, Anchor::vertex}) {
+      INFO("#V " << n << ", vertex anchor " << (anchor == Anchor::vertex));
+      const Eigen::MatrixXd P = ripple_ellipse(rng, n);
+      const Eigen::MatrixXd Q = P * Eigen::Vector2d(1.3, 0.8).asDiagonal() * rotation(2.5).transpose();
+      IntrinsicOptions options;
+      options.anchor = anchor;
+      options.anchor_vertex = n / 3;
+      const IntrinsicPlan plan = make_intrinsic_plan(P, Q, options);
+      const std::vector<double> ts = samples(5);
+      const std::vector<double> frames = intrinsic_frames_reference(plan, ts);
+      for (int f = 0; f < 5; ++f) {
+        const Eigen::MatrixXd want = long_double_frame(plan, ts[static_cast<std::size_t>(f)]);
+        const double error = max_abs(frame(frames, f, n) - want) / extent(want);
+        INFO("t " << ts[static_cast<std::size_t>(f)] << ", relative error " << error);
+        CHECK(error <= kDoubleRounding);
+      }
     }
 }
 

@@ -1,5 +1,7 @@
 #pragma once
 // Comparing frames computed on a device with the reference's, with the tolerances every test and --check use.
+#include <algorithm>
+#include <cmath>
 #include <string>
 
 #include "frames.hpp"
@@ -12,6 +14,24 @@ constexpr double kFloatTolerance = 1e-5;
 constexpr double kDoubleTolerance = 1e-12;
 inline double tolerance(Precision precision) {
   return precision == Precision::f32 ? kFloatTolerance : kDoubleTolerance;
+}
+
+/// Frames built as a walk along their edges (the intrinsic method). The sums along the walk are compensated, so
+/// they add a few ulps whatever the number of edges; what remains is each edge vector's own rounding in the
+/// device's precision: its heading rounded (|alpha| u, u the unit roundoff; the unwrapped headings of a simple
+/// polygon mostly stay within 4 pi), its sine and cosine and the products, about 5 u of its length L_i (rms),
+/// independent from edge to edge. The walk adds these up like a random walk, closed into a bridge by the closure
+/// and moved by the anchor: about 8 u sqrt(sum_i L_i^2) at most in a coordinate. Relative to the frame's size this
+/// shrinks like 1 / sqrt(n) on a smooth curve (L_i ~ perimeter / n), far below the plain tolerance at any n; on a
+/// jagged outline whose edges are a fair part of its size it grows like sqrt(n) and passes the plain float
+/// tolerance from some thousands of edges (the tests' random stars, edges 0.23 of the size on average, measured on
+/// PoCL: 0.47 u sqrt(n) of the size at 10^5 and 10^6 edges); in double, from about a million edges as long as
+/// the polygon is wide.
+constexpr double kWalkRounding = 8;
+/// `walk` = sqrt(sum_i L_i^2) of the frame's edges, `size` its size as compare() measures it (largest |coordinate|).
+inline double walk_tolerance(Precision precision, double walk, double size) {
+  const double unit_roundoff = precision == Precision::f32 ? 0x1p-24 : 0x1p-53;
+  return std::max(tolerance(precision), size > 0 ? kWalkRounding * unit_roundoff * walk / size : 0.0);
 }
 
 /// Iterative solves stop on their recurrence's residual, which drifts from the true residual ‖b − K x‖ by
