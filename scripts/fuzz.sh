@@ -32,6 +32,11 @@ CXX=${FUZZ_CXX:-clang++-14} cmake -S . -B "$build_dir" -G Ninja -DMORPHCL_FUZZ=O
 cmake --build "$build_dir" --parallel "$(nproc)" --target $(printf 'fuzz_%s ' "${targets[@]}")
 echo "fuzz: built in $(($(date +%s) - start)) s"
 
+# Each target writes its inputs to a file of its own under TMPDIR (a crashed one leaves it behind): kept in the build
+# folder, and emptied here.
+export TMPDIR="$build_dir/tmp"
+mkdir -p "$TMPDIR"
+rm -f "$TMPDIR"/morphcl-fuzz-*
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 failed=()
