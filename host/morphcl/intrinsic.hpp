@@ -45,10 +45,13 @@ IntrinsicPlan make_intrinsic_plan(const Eigen::MatrixXd& P, const Eigen::MatrixX
 /// closure conditions; a singular system (all headings parallel) takes its least-squares (pseudo-inverse) solution.
 Eigen::VectorXd closing_length_changes(const IntrinsicPlan& plan, double t);
 
-/// The reference, in double: #ts by n by 2 values, row-major.
+/// The reference, in double: #ts by n by 2 values, row-major. Every sum along the polygon (the closure sums, the
+/// vertex walk, the centroid) is compensated, so the frames are exact to double rounding at any vertex count.
 std::vector<double> intrinsic_frames_reference(const IntrinsicPlan& plan, const std::vector<double>& ts);
 
-/// Every frame on `backend`, block by block, in order (kernels/intrinsic_frames.cl on a device).
+/// Every frame on `backend`, block by block, in order (kernels/intrinsic_frames.cl on a device, where the sums along
+/// the polygon are compensated too and add no error that grows with the vertex count; what remains is each edge's
+/// own rounding, see walk_tolerance in check.hpp).
 /// work_group: work-items per frame on a device, a power of two; 0 chooses (1 on CPU devices, where one
 /// work-group runs on one core, else up to 256 with at least 8 edges per work-item).
 void intrinsic(const Backend& backend, const IntrinsicPlan& plan, const std::vector<double>& ts, const FrameSink& sink,
