@@ -87,6 +87,7 @@ add_library(morphcl STATIC
   host/pcg_device.cpp
   host/preview.cpp
   host/progress.cpp
+  solvers/amg.cpp
   ${MORPHCL_KERNEL_CPP}
 )
 add_library(morphcl::morphcl ALIAS morphcl)

@@ -18,6 +18,7 @@ struct OpenclPcgBackend::Kernels {
   cl::Kernel spmm, dot, axpy, xpay, jacobi, copy, zero, update, precondition;
   cl::Kernel update_precondition, precondition_xpay;                            // entries layout
   cl::Kernel rows_spmm_dots, rows_update_precondition, rows_precondition_xpay;  // rows layout
+  cl::Kernel rows_csr, csr;                                                     // multigrid products
 };
 
 namespace {
@@ -74,6 +75,8 @@ OpenclPcgBackend::OpenclPcgBackend(const Device& device, Precision precision, La
     kernels_->rows_spmm_dots = cl::Kernel(program, "cg_rows_spmm_dots");
     kernels_->rows_update_precondition = cl::Kernel(program, "cg_rows_update_precondition");
     kernels_->rows_precondition_xpay = cl::Kernel(program, "cg_rows_precondition_xpay");
+    kernels_->rows_csr = cl::Kernel(program, "cg_rows_csr");
+    kernels_->csr = cl::Kernel(program, "cg_csr_columns");
   });
 }
 
@@ -495,6 +498,74 @@ void OpenclPcgBackend::zero_columns(Block& X, const Mask& which) {
   auto& k = kernels_->zero;
   set_args(k, "cg_zero_columns", n, m, X.data->buffer, mask_->buffer);
   launch_entries(device_, k, X.rows, X.cols, "cg_zero_columns");
+}
+
+OpenclPcgBackend::Vector OpenclPcgBackend::upload_vector(const std::vector<double>& v) const {
+  Vector out;
+  out.host = v;
+  out.data = upload_reals(v);
+  return out;
+}
+
+void OpenclPcgBackend::write_block(const HostBlock& X, Block& Y) const {
+  if (X.rows() != Y.rows || X.cols() != Y.cols)
+    throw Error(Exit::software, "OpenclPcgBackend::write_block: " + std::to_string(X.rows()) + " by " +
+                                    std::to_string(X.cols()) + " into " + std::to_string(Y.rows) + " by " +
+                                    std::to_string(Y.cols));
+  write_reals(*Y.data, X.data(), static_cast<std::size_t>(X.size()));
+}
+
+void OpenclPcgBackend::csr_columns(int mode, const Matrix& A, const Block& X, const Block* B, const Vector* w,
+                                   Block& Y, const Mask& active, const char* op) {
+  if (X.rows != A.cols || Y.rows != A.rows || X.cols != Y.cols || (B && (B->rows != Y.rows || B->cols != Y.cols)))
+    throw Error(Exit::software, std::string("OpenclPcgBackend::") + op + ": A is " + std::to_string(A.rows) +
+                                    " by " + std::to_string(A.cols) + ", X " + std::to_string(X.rows) + " by " +
+                                    std::to_string(X.cols) + ", Y " + std::to_string(Y.rows) + " by " +
+                                    std::to_string(Y.cols));
+  const int n = checked_int(Y.rows, "rows"), m = checked_int(Y.cols, "columns");
+  checked_int(Y.rows * Y.cols, "entries");
+  checked_int(X.rows * X.cols, "entries");
+  if (n == 0 || m == 0) return;
+  upload_mask(active);
+  // Modes that do not read B or w get another buffer in their place: the kernel never touches it.
+  const cl::Buffer& b = B ? B->data->buffer : X.data->buffer;
+  const cl::Buffer& wv = w ? w->data->buffer : A.values->buffer;
+  if (layout_ == Layout::entries) {
+    auto& k = kernels_->csr;
+    set_args(k, "cg_csr_columns", n, m, mode, A.row_ptr->buffer, A.col_idx->buffer, A.values->buffer,
+             X.data->buffer, b, wv, Y.data->buffer, mask_->buffer);
+    launch_entries(device_, k, Y.rows, Y.cols, "cg_csr_columns");
+    return;
+  }
+  const Slabs plan = slabs(device_, Y.rows);
+  auto& k = kernels_->rows_csr;
+  set_args(k, "cg_rows_csr", n, m, plan.rows_per_item, mode, A.row_ptr->buffer, A.col_idx->buffer,
+           A.values->buffer, X.data->buffer, b, wv, Y.data->buffer, mask_->buffer);
+  run_rows(device_, precision_, k, "cg_rows_csr", plan, Y.cols, 0, nullptr, {}, active);
+}
+
+// Must match CG_CSR_* of kernels/cg_columns.cl.
+namespace {
+constexpr int kCsrProduct = 0, kCsrResidual = 1, kCsrAdd = 2, kCsrSweep = 3;
+}  // namespace
+
+void OpenclPcgBackend::residual_columns(const Matrix& A, const Block& B, const Block& X, Block& R,
+                                        const Mask& active) {
+  csr_columns(kCsrResidual, A, X, &B, nullptr, R, active, "residual_columns");
+}
+
+void OpenclPcgBackend::jacobi_sweep(const Matrix& A, const Vector& w, const Block& B, const Block& X, Block& Y,
+                                    const Mask& active) {
+  if (X.data == Y.data) throw Error(Exit::software, "OpenclPcgBackend::jacobi_sweep: X and Y are the same block");
+  csr_columns(kCsrSweep, A, X, &B, &w, Y, active, "jacobi_sweep");
+}
+
+void OpenclPcgBackend::restrict_columns(const Matrix& R, const Block& X, Block& Y, const Mask& active) {
+  csr_columns(kCsrProduct, R, X, nullptr, nullptr, Y, active, "restrict_columns");
+}
+
+void OpenclPcgBackend::prolong_add(const Matrix& P, const Block& Xc, Block& X, const Mask& active) {
+  csr_columns(kCsrAdd, P, Xc, nullptr, nullptr, X, active, "prolong_add");
 }
 
 }  // namespace morphcl

@@ -307,3 +307,69 @@ __kernel void cg_precondition_xpay_columns(const int n, const int m, __global co
   const int i = q / m, j = q - i * m;
   if (mask[j]) P[q] = dinv[i] * R[q] + beta[j] * P[q];
 }
+
+// ---- Sparse products of the multigrid cycle (solvers/morphcl/amg.hpp) -------------------------------------------
+// One kernel for the four products of a V-cycle, by `mode` (the same for every work-item of a launch):
+//   0: Y = A X (restriction, A rectangular)      1: Y = B - A X (residual)
+//   2: Y += A X (prolongation and correction)    3: Y = X + w ∘ (B - A X) (a damped Jacobi sweep, A square)
+// A is CSR with n rows; X has as many rows as A has columns, Y (and B) n. B and w are read only in the modes that
+// use them (the host passes any buffer otherwise).
+#define CG_CSR_PRODUCT 0
+#define CG_CSR_RESIDUAL 1
+#define CG_CSR_ADD 2
+#define CG_CSR_SWEEP 3
+
+// The rows layout: work-item g owns rows [g * rows_per_item, ...) and every column, as the kernels above.
+__kernel void cg_rows_csr(const int n, const int m, const int rows_per_item, const int mode,
+                          __global const int* restrict row_ptr, __global const int* restrict col_idx,
+                          __global const real* restrict values, __global const real* restrict X,
+                          __global const real* restrict B, __global const real* restrict w,
+                          __global real* restrict Y, __global const uchar* restrict mask) {
+  const int g = (int)get_global_id(0);
+  const int i0 = g * rows_per_item, i1 = min(n, i0 + rows_per_item);
+  const int whole = m - m % REALV_WIDTH;
+  for (int i = i0; i < i1; ++i) {
+    const int k0 = row_ptr[i], k1 = row_ptr[i + 1];
+    const size_t row = (size_t)i * m;
+    const real wi = mode == CG_CSR_SWEEP ? w[i] : (real)0;
+    for (int j0 = 0; j0 < whole; j0 += REALV_WIDTH) {
+      realv s = 0;
+      for (int k = k0; k < k1; ++k) s += values[k] * vload_realv(0, X + (size_t)col_idx[k] * m + j0);
+      const realv old = vload_realv(0, Y + row + j0);
+      realv y = s;
+      if (mode == CG_CSR_RESIDUAL) y = vload_realv(0, B + row + j0) - s;
+      else if (mode == CG_CSR_ADD) y = old + s;
+      else if (mode == CG_CSR_SWEEP) y = vload_realv(0, X + row + j0) + wi * (vload_realv(0, B + row + j0) - s);
+      vstore_realv(select(old, y, mask_tile(mask, j0)), 0, Y + row + j0);
+    }
+    for (int j = whole; j < m; ++j) {
+      if (!mask[j]) continue;
+      real s = 0;
+      for (int k = k0; k < k1; ++k) s += values[k] * X[(size_t)col_idx[k] * m + j];
+      real y = s;
+      if (mode == CG_CSR_RESIDUAL) y = B[row + j] - s;
+      else if (mode == CG_CSR_ADD) y = Y[row + j] + s;
+      else if (mode == CG_CSR_SWEEP) y = X[row + j] + wi * (B[row + j] - s);
+      Y[row + j] = y;
+    }
+  }
+}
+
+// The entries layout: work-item q = i * m + j computes Y(i, j).
+__kernel void cg_csr_columns(const int n, const int m, const int mode, __global const int* restrict row_ptr,
+                             __global const int* restrict col_idx, __global const real* restrict values,
+                             __global const real* restrict X, __global const real* restrict B,
+                             __global const real* restrict w, __global real* restrict Y,
+                             __global const uchar* restrict mask) {
+  const int q = (int)get_global_id(0);
+  if (q >= n * m) return;
+  const int i = q / m, j = q - i * m;
+  if (!mask[j]) return;
+  real s = 0;
+  for (int k = row_ptr[i]; k < row_ptr[i + 1]; ++k) s += values[k] * X[(size_t)col_idx[k] * m + j];
+  real y = s;
+  if (mode == CG_CSR_RESIDUAL) y = B[q] - s;
+  else if (mode == CG_CSR_ADD) y = Y[q] + s;
+  else if (mode == CG_CSR_SWEEP) y = X[q] + w[i] * (B[q] - s);
+  Y[q] = y;
+}

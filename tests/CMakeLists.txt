@@ -26,6 +26,7 @@ add_executable(morphcl_tests_host
   test_blend_reference.cpp
   test_differential_reference.cpp
   test_intrinsic_reference.cpp
+  test_amg.cpp
   test_batched_pcg.cpp
   test_info.cpp
   test_preview.cpp
@@ -58,6 +59,7 @@ set_tests_properties("tests: an entry whose name matches no test case fails"
 if(MORPHCL_OPENCL_TESTS)
   add_executable(morphcl_tests_cl
     test_affine_frames.cpp
+    test_amg_device.cpp
     test_arap_device.cpp
     test_blend.cpp
     test_device.cpp

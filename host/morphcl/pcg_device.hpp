@@ -94,8 +94,26 @@ class OpenclPcgBackend {
   /// Fused: P_j = dinv ∘ R_j + beta_j P_j in one kernel.
   void precondition_xpay(const Vector& dinv, const Block& R, const Columns& beta, Block& P, const Mask& active);
 
+  // ---- The operations of the multigrid cycle (solvers/morphcl/amg.hpp), one kernel each ----
+
+  /// A per-row scale in the device precision.
+  Vector upload_vector(const std::vector<double>& v) const;
+  /// X into Y (same shape), converted to the device precision.
+  void write_block(const HostBlock& X, Block& Y) const;
+  /// R_j = B_j - A X_j.
+  void residual_columns(const Matrix& A, const Block& B, const Block& X, Block& R, const Mask& active);
+  /// Y_j = X_j + w ∘ (B_j - A X_j) (Y must not be X).
+  void jacobi_sweep(const Matrix& A, const Vector& w, const Block& B, const Block& X, Block& Y, const Mask& active);
+  /// Y_j = R X_j, R rectangular.
+  void restrict_columns(const Matrix& R, const Block& X, Block& Y, const Mask& active);
+  /// X_j += P Xc_j, P rectangular.
+  void prolong_add(const Matrix& P, const Block& Xc, Block& X, const Mask& active);
+
  private:
   struct Kernels;
+  /// One launch of kernels/cg_columns.cl's cg_rows_csr or cg_csr_columns (mode as there).
+  void csr_columns(int mode, const Matrix& A, const Block& X, const Block* B, const Vector* w, Block& Y,
+                   const Mask& active, const char* op);
 
   std::size_t real_size() const { return precision_ == Precision::f64 ? sizeof(double) : sizeof(float); }
   /// A device buffer of `bytes` (at least 1).

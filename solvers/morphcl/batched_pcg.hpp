@@ -214,9 +214,21 @@ void precondition_dots(B& b, const typename B::Vector& dinv, const typename B::B
 ///   @param[in] options  tolerance, iteration limits, preconditioner
 ///   @return per-column status, iterations and residual, plus product counts
 /// Throws morphcl::Error (Exit::data) when the shapes do not correspond.
-template <class Backend>
+namespace pcg_ops {
+/// The preconditioner of batched_pcg's first form: Jacobi (or none, with PcgOptions::jacobi false).
+struct DiagonalOnly {};
+}  // namespace pcg_ops
+
+template <class Backend, class Preconditioner = pcg_ops::DiagonalOnly>
 PcgResult batched_pcg(Backend& backend, const typename Backend::Matrix& A, const typename Backend::Block& B,
-                      typename Backend::Block& X, const PcgOptions& options = {}) {
+                      typename Backend::Block& X, const PcgOptions& options = {},
+                      Preconditioner* preconditioner = nullptr) {
+  // A preconditioner object M has `void apply(const Block& R, Block& Z, const Mask& active)`: Z_j = M^-1 R_j for
+  // the active columns, M symmetric positive definite (e.g. AmgPreconditioner of amg.hpp). It replaces Jacobi;
+  // PcgOptions::jacobi then only decides whether A's diagonal is checked for non-positive entries first.
+  constexpr bool kCustom = !std::is_same_v<Preconditioner, pcg_ops::DiagonalOnly>;
+  if constexpr (kCustom)
+    if (!preconditioner) throw Error(Exit::software, "batched_pcg: no preconditioner given");
   using Columns = typename Backend::Columns;
   using Mask = typename Backend::Mask;
 
@@ -300,14 +312,20 @@ PcgResult batched_pcg(Backend& backend, const typename Backend::Matrix& A, const
 
   // Without a preconditioner Z is R itself, and r^T z is the r^T r already known. A backend with the fused
   // Jacobi operations never forms Z: rz comes with the update, dinv ∘ R goes straight into P.
-  constexpr bool kFusable = pcg_ops::HasFusedJacobi<Backend>::value;
+  constexpr bool kFusable = pcg_ops::HasFusedJacobi<Backend>::value && !kCustom;
   const bool fused = kFusable && options.jacobi;
-  auto Z = options.jacobi && !fused ? backend.make_block(n, m) : backend.make_block(0, m);
-  const auto& Zr = options.jacobi ? Z : R;
+  const bool has_z = kCustom || (options.jacobi && !fused);
+  auto Z = has_z ? backend.make_block(n, m) : backend.make_block(0, m);
+  const auto& Zr = kCustom || options.jacobi ? Z : R;
   auto P = backend.make_block(n, m);
   auto Q = backend.make_block(n, m);
   Columns rz_next(mc), zeros(mc, 0.0);
   auto precondition = [&]() {
+    if constexpr (kCustom) {
+      preconditioner->apply(R, Z, active);
+      backend.dots(R, Z, rz, active);
+      return;
+    }
     if (fused)
       rz = rz_next;
     else if (options.jacobi)

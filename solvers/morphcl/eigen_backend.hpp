@@ -25,6 +25,8 @@ class EigenBackend {
   using Vector = Eigen::VectorXd;
   using Columns = std::vector<double>;
   using Mask = std::vector<unsigned char>;
+  using HostMatrix = Matrix;
+  using HostBlock = Block;
 
   /// threads: how many std::threads share a large operation (1 = serial).
   explicit EigenBackend(int threads = 2) : threads_(std::max(1, threads)) {}
@@ -136,6 +138,37 @@ class EigenBackend {
 
   void zero_columns(Block& X, const Mask& which) {
     for_each_entry(X, which, no_sums_, [&](Index i, Index j, double*) { X(i, j) = 0; });
+  }
+
+  // ---- The operations of the multigrid cycle (amg.hpp) ----
+
+  Matrix upload_matrix(const HostMatrix& A) const { return A; }
+  Vector upload_vector(const std::vector<double>& v) const {
+    return Eigen::Map<const Eigen::VectorXd>(v.data(), static_cast<Index>(v.size()));
+  }
+  HostBlock download_block(const Block& X) const { return X; }
+  void write_block(const HostBlock& X, Block& Y) const { Y = X; }
+
+  /// R_j = B_j - A X_j for the active columns.
+  void residual_columns(const Matrix& A, const Block& B, const Block& X, Block& R, const Mask& active) {
+    product(A, X, R, active, nullptr);
+    for_each_entry(R, active, no_sums_, [&](Index i, Index j, double*) { R(i, j) = B(i, j) - R(i, j); });
+  }
+  /// Y_j = X_j + w ∘ (B_j - A X_j) for the active columns (Y must not be X).
+  void jacobi_sweep(const Matrix& A, const Vector& w, const Block& B, const Block& X, Block& Y, const Mask& active) {
+    product(A, X, Y, active, nullptr);
+    for_each_entry(Y, active, no_sums_,
+                   [&](Index i, Index j, double*) { Y(i, j) = X(i, j) + w(i) * (B(i, j) - Y(i, j)); });
+  }
+  /// Y_j = R X_j for the active columns, R rectangular.
+  void restrict_columns(const Matrix& R, const Block& X, Block& Y, const Mask& active) {
+    product(R, X, Y, active, nullptr);
+  }
+  /// X_j += P Xc_j for the active columns, P rectangular.
+  void prolong_add(const Matrix& P, const Block& Xc, Block& X, const Mask& active) {
+    Block T = Block::Zero(P.rows(), Xc.cols());
+    product(P, Xc, T, active, nullptr);
+    for_each_entry(X, active, no_sums_, [&](Index i, Index j, double*) { X(i, j) += T(i, j); });
   }
 
  private:

@@ -1,0 +1,206 @@
+// The host setup of the smoothed-aggregation hierarchy (see morphcl/amg.hpp).
+#include "morphcl/amg.hpp"
+
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+#include "morphcl/error.hpp"
+
+namespace morphcl {
+
+struct AmgCoarseSolver {
+  Eigen::LLT<Eigen::MatrixXd> llt;
+  Eigen::Index rows = 0;
+};
+
+namespace {
+
+using Matrix = AmgLevel::Matrix;
+
+// rho(D^-1 A) from below by 20 steps of the power method on the symmetric D^-1/2 A D^-1/2 (the same spectrum),
+// with a 5% margin, capped by Gershgorin's bound max_i sum_j |a_ij| / a_ii, which can never be too small.
+double spectral_radius(const Matrix& A, const Eigen::VectorXd& diagonal) {
+  const Eigen::Index n = A.rows();
+  double gershgorin = 0;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    double sum = 0;
+    for (Matrix::InnerIterator it(A, i); it; ++it) sum += std::abs(it.value());
+    gershgorin = std::max(gershgorin, sum / diagonal(i));
+  }
+  if (n == 0) return 1;
+  const Eigen::VectorXd s = diagonal.cwiseSqrt().cwiseInverse();
+  // A fixed, irregular start: no eigenvector of a mesh Laplacian is orthogonal to it in practice.
+  Eigen::VectorXd v(n);
+  for (Eigen::Index i = 0; i < n; ++i) v(i) = 1.0 + 0.5 * std::sin(0.7 * static_cast<double>(i) + 0.3);
+  v.normalize();
+  double lambda = 0;
+  for (int k = 0; k < 20; ++k) {
+    const Eigen::VectorXd w = s.asDiagonal() * (A * (s.asDiagonal() * v));
+    lambda = v.dot(w);
+    const double norm = w.norm();
+    if (!(norm > 0)) break;
+    v = w / norm;
+  }
+  return std::min(gershgorin, 1.05 * lambda > 0 ? 1.05 * lambda : gershgorin);
+}
+
+// The aggregate of every row (PyAMG's standard aggregation): first, every row whose strong neighbours are all
+// free forms an aggregate with them; then the rows left join the aggregate of their strongest neighbour placed in
+// the first pass; then what is still left forms aggregates with its free strong neighbours (a row without strong
+// neighbours alone). Returns the number of aggregates.
+int aggregate(const Matrix& A, const Eigen::VectorXd& diagonal, double theta, std::vector<int>& agg) {
+  const Eigen::Index n = A.rows();
+  std::vector<std::vector<std::pair<int, double>>> strong(static_cast<std::size_t>(n));
+  for (Eigen::Index i = 0; i < n; ++i)
+    for (Matrix::InnerIterator it(A, i); it; ++it) {
+      const Eigen::Index j = it.col();
+      if (j == i) continue;
+      const double s = std::abs(it.value());
+      if (s >= theta * std::sqrt(diagonal(i) * diagonal(j)))
+        strong[static_cast<std::size_t>(i)].push_back({static_cast<int>(j), s});
+    }
+  agg.assign(static_cast<std::size_t>(n), -1);
+  int count = 0;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const auto& nb = strong[static_cast<std::size_t>(i)];
+    if (agg[static_cast<std::size_t>(i)] >= 0 || nb.empty()) continue;
+    bool free = true;
+    for (const auto& [j, s] : nb) free = free && agg[static_cast<std::size_t>(j)] < 0;
+    if (!free) continue;
+    agg[static_cast<std::size_t>(i)] = count;
+    for (const auto& [j, s] : nb) agg[static_cast<std::size_t>(j)] = count;
+    ++count;
+  }
+  const std::vector<int> first = agg;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    if (agg[static_cast<std::size_t>(i)] >= 0) continue;
+    double best = -1;
+    for (const auto& [j, s] : strong[static_cast<std::size_t>(i)])
+      if (first[static_cast<std::size_t>(j)] >= 0 && s > best) {
+        best = s;
+        agg[static_cast<std::size_t>(i)] = first[static_cast<std::size_t>(j)];
+      }
+  }
+  for (Eigen::Index i = 0; i < n; ++i) {
+    if (agg[static_cast<std::size_t>(i)] >= 0) continue;
+    agg[static_cast<std::size_t>(i)] = count;
+    for (const auto& [j, s] : strong[static_cast<std::size_t>(i)])
+      if (agg[static_cast<std::size_t>(j)] < 0) agg[static_cast<std::size_t>(j)] = count;
+    ++count;
+  }
+  return count;
+}
+
+Eigen::VectorXd checked_diagonal(const Matrix& A) {
+  Eigen::VectorXd d = A.diagonal();
+  for (Eigen::Index i = 0; i < d.size(); ++i)
+    if (!(d(i) > 0) || !std::isfinite(d(i)))
+      throw Error(Exit::data, "amg_setup: diagonal entry " + std::to_string(i) + " is " + pcg_ops::number(d(i)) +
+                                  ", not positive: the matrix is not SPD");
+  return d;
+}
+
+}  // namespace
+
+double AmgHierarchy::operator_complexity() const {
+  if (levels.empty() || levels.front().A.nonZeros() == 0) return 1;
+  double total = 0;
+  for (const auto& l : levels) total += static_cast<double>(l.A.nonZeros());
+  return total / static_cast<double>(levels.front().A.nonZeros());
+}
+
+Eigen::MatrixXd AmgHierarchy::coarse_solve(const Eigen::MatrixXd& B) const {
+  if (!coarse || B.rows() != coarse->rows)
+    throw Error(Exit::software, "AmgHierarchy::coarse_solve: " + std::to_string(B.rows()) + " rows, the coarsest level has " +
+                                    std::to_string(coarse ? coarse->rows : 0));
+  if (B.rows() == 0) return B;
+  return coarse->llt.solve(B);
+}
+
+std::string AmgHierarchy::describe() const {
+  std::string rows;
+  for (std::size_t l = 0; l < levels.size(); ++l)
+    rows += (l ? ", " : "") + std::to_string(levels[l].A.rows());
+  char text[160];
+  std::snprintf(text, sizeof text, "%d level%s (%s rows), operator complexity %.2f, setup %.3f s", n_levels(),
+                n_levels() == 1 ? "" : "s", rows.c_str(), operator_complexity(), setup_seconds);
+  return text;
+}
+
+AmgHierarchy amg_setup(const Matrix& A0, const AmgOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  if (A0.rows() != A0.cols())
+    throw Error(Exit::data, "amg_setup: the matrix is " + std::to_string(A0.rows()) + " by " +
+                                std::to_string(A0.cols()) + ", not square");
+  if (!(options.strength >= 0) || options.coarse_rows < 1 || options.max_levels < 1)
+    throw Error(Exit::usage, "amg_setup: strength must be non-negative, coarse_rows and max_levels positive");
+  AmgHierarchy h;
+  Matrix A = A0;
+  A.makeCompressed();
+  for (;;) {
+    AmgLevel level;
+    const Eigen::VectorXd d = checked_diagonal(A);
+    level.rho = spectral_radius(A, d);
+    const double omega = options.smoother_weight / level.rho;
+    level.smoother.resize(static_cast<std::size_t>(A.rows()));
+    for (Eigen::Index i = 0; i < A.rows(); ++i) level.smoother[static_cast<std::size_t>(i)] = omega / d(i);
+    const bool last = A.rows() <= options.coarse_rows || h.n_levels() + 1 >= options.max_levels;
+    std::vector<int> agg;
+    const int n_coarse = last ? 0 : aggregate(A, d, options.strength, agg);
+    // Coarsening that no longer shrinks the level (below 90%) would only add levels: factor this one instead.
+    if (last || n_coarse == 0 || n_coarse > 0.9 * static_cast<double>(A.rows())) {
+      level.A = A;
+      h.levels.push_back(std::move(level));
+      break;
+    }
+    // The tentative prolongator: the constant on each aggregate, normalised.
+    std::vector<int> size(static_cast<std::size_t>(n_coarse), 0);
+    for (const int a : agg) ++size[static_cast<std::size_t>(a)];
+    std::vector<Eigen::Triplet<double>> entries;
+    entries.reserve(agg.size());
+    for (std::size_t i = 0; i < agg.size(); ++i)
+      entries.emplace_back(static_cast<int>(i), agg[i],
+                           1.0 / std::sqrt(static_cast<double>(size[static_cast<std::size_t>(agg[i])])));
+    Matrix T(A.rows(), n_coarse);
+    T.setFromTriplets(entries.begin(), entries.end());
+    // One damped Jacobi step smooths it: P = (I - omega_p D^-1 A) T.
+    const double omega_p = options.prolongator_weight / level.rho;
+    const Eigen::VectorXd scale = (omega_p * d.cwiseInverse()).eval();
+    Matrix AT = A * T;
+    Matrix P = T - Matrix(scale.asDiagonal() * AT);
+    P.prune(0.0);
+    P.makeCompressed();
+    Matrix R = P.transpose();
+    R.makeCompressed();
+    Matrix AP = A * P;
+    Matrix Ac = R * AP;
+    // The Galerkin product is symmetric in exact arithmetic; make it so in floating point too.
+    Matrix Act = Ac.transpose();
+    Ac = 0.5 * (Ac + Act);
+    Ac.prune(0.0);
+    Ac.makeCompressed();
+    level.A = std::move(A);
+    level.P = std::move(P);
+    level.R = std::move(R);
+    level.aggregate = std::move(agg);
+    h.levels.push_back(std::move(level));
+    A = std::move(Ac);
+  }
+  auto coarse = std::make_shared<AmgCoarseSolver>();
+  const Matrix& Ac = h.levels.back().A;
+  coarse->rows = Ac.rows();
+  if (coarse->rows > 0) {
+    coarse->llt.compute(Eigen::MatrixXd(Ac));
+    if (coarse->llt.info() != Eigen::Success)
+      throw Error(Exit::software, "amg_setup: the coarsest operator (" + std::to_string(Ac.rows()) +
+                                      " rows) is not positive definite: the matrix is not SPD");
+  }
+  h.coarse = std::move(coarse);
+  h.setup_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return h;
+}
+
+}  // namespace morphcl

@@ -1,0 +1,192 @@
+// The smoothed-aggregation hierarchy and its V-cycle on the Eigen reference backend: what the setup must produce
+// (prolongators that reproduce constants, symmetric positive semidefinite coarse operators), a symmetric
+// preconditioner, and iteration counts that do not grow with the mesh.
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "morphcl/amg.hpp"
+#include "morphcl/batched_pcg.hpp"
+#include "morphcl/check.hpp"
+#include "morphcl/eigen_backend.hpp"
+#include "test_amg_systems.hpp"
+#include "test_spd.hpp"
+#include "test_util.hpp"
+
+using namespace morphcl;
+using namespace morphcl_test;
+
+namespace {
+
+using Matrix = EigenBackend::Matrix;
+using Block = EigenBackend::Block;
+
+// One product of sparse rows sums a handful of terms: double rounds it to a few ulps.
+constexpr double kRounding = 1e-12;
+// What the goal of the solver issue asks of a zero-start AMG-PCG to 1e-5, whatever the size.
+constexpr int kMaxColdIterations = 25;
+
+}  // namespace
+
+TEST_CASE("amg: every prolongator reproduces the constant where A's rows sum to zero", "[amg]") {
+  for (const int side : {20, 40, 90}) {
+    INFO("grid " << side << " by " << side << " with one anchor");
+    const Matrix A = one_anchor_grid(side);
+    const AmgHierarchy h = amg_setup(A);
+    REQUIRE(h.n_levels() >= 2);
+    for (int l = 0; l + 1 < h.n_levels(); ++l) {
+      const AmgLevel& level = h.levels[static_cast<std::size_t>(l)];
+      INFO("level " << l);
+      const Eigen::Index nc = level.P.cols();
+      REQUIRE(static_cast<Eigen::Index>(level.aggregate.size()) == level.A.rows());
+      // The tentative prolongator's columns are 1 / sqrt(|aggregate|): c_k = sqrt(|aggregate k|) maps to 1.
+      Eigen::VectorXd c = Eigen::VectorXd::Zero(nc);
+      for (const int a : level.aggregate) c(a) += 1;
+      c = c.cwiseSqrt();
+      const Eigen::VectorXd Pc = level.P * c;
+      // The Jacobi smoothing keeps 1 exactly where (A 1)_i = 0 (the rows away from the anchor).
+      const Eigen::VectorXd A1 = level.A * Eigen::VectorXd::Ones(level.A.rows());
+      int interior = 0;
+      for (Eigen::Index i = 0; i < level.A.rows(); ++i) {
+        if (std::abs(A1(i)) > kRounding * level.A.coeff(i, i)) continue;
+        ++interior;
+        CHECK(std::abs(Pc(i) - 1) <= 1e-10);
+      }
+      CHECK(interior > 0);
+      // R is P's transpose.
+      CHECK((Matrix(level.P.transpose()) - level.R).norm() == 0);
+    }
+  }
+}
+
+TEST_CASE("amg: coarse operators are symmetric and positive semidefinite, and coarsening shrinks", "[amg]") {
+  const unsigned seed = test_seed(901);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  for (const Matrix& A : {grid_laplacian(rng, 1500), one_anchor_grid(40)}) {
+    const AmgHierarchy h = amg_setup(A);
+    INFO(h.describe());
+    CHECK(h.n_levels() >= 2);
+    CHECK(h.levels.back().A.rows() <= AmgOptions{}.coarse_rows);
+    CHECK(h.operator_complexity() < 2.0);
+    for (int l = 1; l < h.n_levels(); ++l) {
+      const Eigen::MatrixXd Ac(h.levels[static_cast<std::size_t>(l)].A);
+      INFO("level " << l << ": " << Ac.rows() << " rows");
+      CHECK(Ac.rows() < h.levels[static_cast<std::size_t>(l - 1)].A.rows());
+      CHECK((Ac - Ac.transpose()).cwiseAbs().maxCoeff() == 0);
+      const Eigen::VectorXd lambda = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(Ac).eigenvalues();
+      CHECK(lambda.minCoeff() >= -kRounding * lambda.maxCoeff());
+    }
+  }
+}
+
+TEST_CASE("amg: the V-cycle is a symmetric positive definite operator", "[amg]") {
+  const unsigned seed = test_seed(902);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  for (const int sweeps : {1, 2}) {
+    INFO("sweeps " << sweeps);
+    const Matrix A = one_anchor_grid(50);
+    AmgOptions options;
+    options.sweeps = sweeps;
+    const AmgHierarchy h = amg_setup(A, options);
+    EigenBackend backend(1);
+    AmgPreconditioner<EigenBackend> M(backend, h, options);
+    const Eigen::Index n = A.rows(), m = 5;
+    const Block X = random_matrix(rng, n, m, -1, 1), Y = random_matrix(rng, n, m, -1, 1);
+    Block MX = backend.make_block(n, m), MY = backend.make_block(n, m);
+    const EigenBackend::Mask all(static_cast<std::size_t>(m), 1);
+    M.apply(X, MX, all);
+    M.apply(Y, MY, all);
+    for (Eigen::Index j = 0; j < m; ++j) {
+      const double xy = X.col(j).dot(MY.col(j)), yx = Y.col(j).dot(MX.col(j));
+      const double scale = std::sqrt(X.col(j).dot(MX.col(j)) * Y.col(j).dot(MY.col(j)));
+      // xᵀ M⁻¹ y = yᵀ M⁻¹ x to rounding, relative to the M⁻¹-norms of x and y.
+      CHECK(std::abs(xy - yx) <= 1e-10 * scale);
+      CHECK(X.col(j).dot(MX.col(j)) > 0);
+    }
+  }
+}
+
+TEST_CASE("amg: zero-start AMG-PCG needs at most 25 iterations at every size, one anchor included", "[amg][solver]") {
+  const unsigned seed = test_seed(903);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  std::vector<std::pair<std::string, Matrix>> systems;
+  for (const int side : {16, 45, 130, 260}) systems.emplace_back("one-anchor grid " + std::to_string(side), one_anchor_grid(side));
+  for (const int n : {500, 5000, 50000}) systems.emplace_back("weighted grid " + std::to_string(n), grid_laplacian(rng, n));
+  int previous = 0;
+  for (const auto& [name, A] : systems) {
+    const AmgHierarchy h = amg_setup(A);
+    INFO(name << ": " << h.describe());
+    EigenBackend backend(2);
+    AmgPreconditioner<EigenBackend> M(backend, h);
+    const Eigen::Index m = 3;
+    const Block B = random_matrix(rng, A.rows(), m, -1, 1);
+    Block X = backend.make_block(A.rows(), m);
+    PcgOptions options;
+    options.tolerance = 1e-5;
+    const PcgResult r = batched_pcg(backend, A, B, X, options, &M);
+    CHECK(r.all_converged());
+    CHECK(r.iterations <= kMaxColdIterations);
+    UNSCOPED_INFO(name << ": " << r.iterations << " iterations");
+    // Independent of the solver's recurrence: the residual recomputed.
+    for (Eigen::Index j = 0; j < m; ++j)
+      CHECK((B.col(j) - A * X.col(j)).norm() <= kTrueResidualMargin * 1e-5 * B.col(j).norm());
+    previous = std::max(previous, r.iterations);
+  }
+  INFO("the most iterations: " << previous);
+  CHECK(previous > 0);
+}
+
+TEST_CASE("amg: AMG-PCG and Jacobi-PCG reach the same solution", "[amg][solver]") {
+  const unsigned seed = test_seed(904);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  const Matrix A = grid_laplacian(rng, 3000);
+  const AmgHierarchy h = amg_setup(A);
+  EigenBackend backend(1);
+  AmgPreconditioner<EigenBackend> M(backend, h);
+  const Block B = random_matrix(rng, A.rows(), 4, -1, 1);
+  Block X1 = backend.make_block(A.rows(), 4), X2 = X1;
+  PcgOptions options;
+  options.tolerance = 1e-10;
+  const PcgResult amg = batched_pcg(backend, A, B, X1, options, &M);
+  const PcgResult jacobi = batched_pcg(backend, A, B, X2, options);
+  REQUIRE(amg.all_converged());
+  REQUIRE(jacobi.all_converged());
+  CHECK(amg.iterations * 4 < jacobi.iterations);
+  const double lambda_min = smallest_eigenvalue(A);
+  for (Eigen::Index j = 0; j < 4; ++j)
+    CHECK((X1.col(j) - X2.col(j)).norm() <=
+          solution_difference_bound(kTrueResidualMargin * 1e-10 * B.col(j).norm(),
+                                    kTrueResidualMargin * 1e-10 * B.col(j).norm(), lambda_min));
+}
+
+TEST_CASE("amg: a system at most coarse_rows is solved exactly, in one iteration", "[amg][solver]") {
+  for (const int side : {1, 2, 7, 17}) {
+    INFO("side " << side);
+    const Matrix A = side == 1 ? Matrix(Eigen::MatrixXd::Identity(1, 1).sparseView()) : one_anchor_grid(side);
+    const AmgHierarchy h = amg_setup(A);
+    CHECK(h.n_levels() == 1);
+    EigenBackend backend(1);
+    AmgPreconditioner<EigenBackend> M(backend, h);
+    Block B = Block::Ones(A.rows(), 3), X = backend.make_block(A.rows(), 3);
+    PcgOptions options;
+    options.tolerance = 1e-10;
+    const PcgResult r = batched_pcg(backend, A, B, X, options, &M);
+    CHECK(r.all_converged());
+    CHECK(r.iterations <= 1);
+  }
+}
+
+TEST_CASE("amg: a matrix that is not SPD is refused with its reason", "[amg]") {
+  Matrix A(3, 3);
+  A.insert(0, 0) = 1;
+  A.insert(1, 1) = -2;
+  A.insert(2, 2) = 1;
+  require_error([&] { amg_setup(A); }, Exit::data, {"diagonal entry 1", "not SPD"});
+  require_error([&] { amg_setup(Matrix(3, 2)); }, Exit::data, {"not square"});
+}
