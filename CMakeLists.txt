@@ -75,6 +75,7 @@ add_library(morphcl STATIC
   host/differential_device.cpp
   host/differential_plan.cpp
   host/differential_separable.cpp
+  host/frame_solve.cpp
   host/info.cpp
   host/intrinsic.cpp
   host/intrinsic_plan.cpp
@@ -88,6 +89,7 @@ add_library(morphcl STATIC
   host/preview.cpp
   host/progress.cpp
   solvers/amg.cpp
+  solvers/projection.cpp
   ${MORPHCL_KERNEL_CPP}
 )
 add_library(morphcl::morphcl ALIAS morphcl)

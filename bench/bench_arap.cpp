@@ -102,7 +102,10 @@ void BM_arap_device(benchmark::State& state) {
     return;
   }
   const morphcl::Backend backend{*device, precision};
-  const auto warm = state.range(2) ? morphcl::ArapWarmStart::neighbours : morphcl::ArapWarmStart::linear;
+  const auto warm = state.range(2) == 2   ? morphcl::ArapWarmStart::projection
+                    : state.range(2) == 1 ? morphcl::ArapWarmStart::neighbours
+                                          : morphcl::ArapWarmStart::linear;
+  const auto preconditioner = state.range(3) ? morphcl::Preconditioner::jacobi : morphcl::Preconditioner::amg;
   morphcl::ArapSolveStats stats;
   const std::vector<double> reference = morphcl::arap_frames_reference(w.plan, w.ts);
   double worst = 0;
@@ -116,7 +119,7 @@ void BM_arap_device(benchmark::State& state) {
             for (std::size_t k = 0; k < b.values_per_frame() * static_cast<std::size_t>(b.n_frames); ++k)
               worst = std::max(worst, std::abs(b.f64[k] - reference[base + k]));
           },
-          &stats, 0, warm);
+          &stats, 0, warm, preconditioner);
     } catch (const morphcl::Error& e) {
       state.SkipWithError(e.what());
       return;
@@ -127,7 +130,10 @@ void BM_arap_device(benchmark::State& state) {
   state.counters["refinements"] = stats.refinements;
   state.counters["worst_residual"] = stats.worst_residual;
   state.SetLabel(std::string(precision == morphcl::Precision::f64 ? "double, residual 1e-10" : "float, residual 1e-5") +
-                 (warm == morphcl::ArapWarmStart::neighbours ? ", neighbours warm start" : ", linear warm start"));
+                 (warm == morphcl::ArapWarmStart::projection   ? ", projection warm start"
+                  : warm == morphcl::ArapWarmStart::neighbours ? ", neighbours warm start"
+                                                               : ", linear warm start") +
+                 (state.range(3) ? ", Jacobi" : ", " + stats.solver));
   set_counters(state, w);
   state.counters["pcg_iterations"] = stats.iterations;
   state.counters["second_pass_iterations"] = stats.second_pass_iterations;
@@ -175,9 +181,14 @@ void BM_arap_reference_refactor(benchmark::State& state) {
 
 }  // namespace
 
-// Arguments: workload (2, 3), double (1) or float (0), neighbours (1) or linear (0) warm start.
+// Arguments: workload (2, 3), double (1) or float (0), projection (2), neighbours (1) or linear (0) warm start,
+// AMG (0) or Jacobi (1).
 BENCHMARK(BM_arap_device)
-    ->ArgsProduct({{2, 3}, {1, 0}, {0, 1}})
+    ->ArgsProduct({{2, 3}, {0}, {1, 2}, {0}})
+    ->Args({2, 0, 1, 1})
+    ->Args({3, 0, 1, 1})
+    ->Args({2, 1, 2, 0})
+    ->Args({3, 1, 2, 0})
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);

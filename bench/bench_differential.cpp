@@ -12,9 +12,12 @@
 #include <memory>
 
 #include "bench_util.hpp"
+#include "morphcl/amg.hpp"
+#include "morphcl/batched_pcg.hpp"
 #include "morphcl/blend.hpp"
 #include "morphcl/builtin_shapes.hpp"
 #include "morphcl/differential.hpp"
+#include "morphcl/eigen_backend.hpp"
 #include "viennacl_peer.hpp"
 
 namespace {
@@ -97,7 +100,7 @@ std::vector<int> sample_columns(int count) {
   return columns;
 }
 
-const char* kWarmNames[] = {"zero", "linear", "neighbours", "bisection"};
+const char* kWarmNames[] = {"zero", "linear", "neighbours", "bisection", "projection"};
 
 void BM_differential_device(benchmark::State& state) {
   const auto& device = bench_device();
@@ -107,17 +110,29 @@ void BM_differential_device(benchmark::State& state) {
   }
   const Workload& w = workload(static_cast<int>(state.range(0)));
   const auto warm = static_cast<morphcl::WarmStart>(state.range(1));
-  state.SetLabel(std::string("float, warm start ") + kWarmNames[state.range(1)]);
+  morphcl::DifferentialSolveOptions options;
+  options.tolerance = kTolerance;
+  options.warm_start = warm;
+  options.preconditioner = state.range(2) ? morphcl::Preconditioner::jacobi : morphcl::Preconditioner::amg;
+  state.SetLabel(std::string("float, warm start ") + kWarmNames[state.range(1)] +
+                 (state.range(2) ? ", Jacobi" : ", AMG"));
   morphcl::DifferentialSolveStats stats;
   std::vector<double> frames;
   for (auto _ : state) {
-    frames = morphcl::differential_frames_device(*device, morphcl::Precision::f32, w.plan, w.state, kTolerance,
-                                                 &stats, warm);
+    frames.clear();
+    morphcl::differential_frames_device(
+        *device, morphcl::Precision::f32, w.plan, w.state, options,
+        [&](const morphcl::FrameBlock& b) {
+          frames.insert(frames.end(), b.f64, b.f64 + b.values_per_frame() * static_cast<std::size_t>(b.n_frames));
+        },
+        &stats);
     benchmark::DoNotOptimize(frames.data());
   }
+  state.counters["basis"] = stats.basis;
   set_counters(state, w, 3.0 * kFrames, error_of_frames(w, frames));
   state.counters["pcg_iterations"] = stats.iterations;
-  if (warm == morphcl::WarmStart::neighbours || warm == morphcl::WarmStart::bisection)
+  if (warm == morphcl::WarmStart::neighbours || warm == morphcl::WarmStart::bisection ||
+      warm == morphcl::WarmStart::projection)
     state.counters["later_pass_iterations"] = stats.second_pass_iterations;
   state.counters["column_iterations"] = static_cast<double>(stats.column_iterations);
 }
@@ -244,10 +259,45 @@ void BM_blend_same_size(benchmark::State& state) {
   state.counters["vertices"] = w.plan.n_vertices;
 }
 
+// Zero-start AMG-PCG to 1e-5 on the wave's first frames: iterations against the mesh size, and the setup.
+void BM_amg_cold_iterations(benchmark::State& state) {
+  const auto level = static_cast<int>(state.range(0));
+  const morphcl::Shape a = morphcl::icosphere(level);
+  const bool one_anchor = state.range(1) != 0;
+  morphcl::DifferentialOptions options;
+  for (int i = 0; i < a.n_vertices(); i += one_anchor ? a.n_vertices() : 100) options.anchors.push_back(i);
+  Eigen::MatrixXd st = Eigen::MatrixXd::Constant(1, a.n_vertices(), 0.5);
+  const auto plan = morphcl::make_differential_plan(a, morphcl::bumpy_copy(a, 0.3), st, options);
+  morphcl::AmgHierarchy h;
+  int iterations = 0;
+  for (auto _ : state) {
+    h = morphcl::amg_setup(plan.K);
+    morphcl::EigenBackend backend(2);
+    morphcl::AmgPreconditioner<morphcl::EigenBackend> M(backend, h);
+    const morphcl::EigenBackend::Block B = morphcl::differential_rhs(plan, st, 0);
+    morphcl::EigenBackend::Block X = backend.make_block(B.rows(), B.cols());
+    morphcl::PcgOptions pcg;
+    pcg.tolerance = kTolerance;
+    iterations = morphcl::batched_pcg(backend, plan.K, B, X, pcg, &M).iterations;
+  }
+  state.SetLabel(std::string(one_anchor ? "one anchor" : "every 100th vertex anchored") + ", " + h.describe());
+  state.counters["rows"] = static_cast<double>(plan.n_free());
+  state.counters["pcg_iterations"] = iterations;
+  state.counters["levels"] = h.n_levels();
+  state.counters["operator_complexity"] = h.operator_complexity();
+  state.counters["setup_seconds"] = h.setup_seconds;
+}
+
 }  // namespace
 
+// Arguments: icosphere level, warm start (kWarmNames), AMG (0) or Jacobi (1).
 BENCHMARK(BM_differential_device)
-    ->ArgsProduct({{6, 7}, {0, 1, 2, 3}})
+    ->Args({6, 3, 0})
+    ->Args({6, 4, 0})
+    ->Args({6, 3, 1})
+    ->Args({7, 3, 0})
+    ->Args({7, 4, 0})
+    ->Args({7, 3, 1})
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
@@ -257,5 +307,10 @@ BENCHMARK(BM_differential_eigen_cg)->Arg(6)->Arg(7)->UseRealTime()->Unit(benchma
 BENCHMARK(BM_differential_viennacl_cg)->Arg(6)->Arg(7)->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(BM_differential_separable)->Arg(6)->Arg(7)->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);
 BENCHMARK(BM_blend_same_size)->Arg(6)->Arg(7)->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);
+BENCHMARK(BM_amg_cold_iterations)
+    ->ArgsProduct({{4, 5, 6, 7, 8}, {0, 1}})
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
 
 int main(int argc, char** argv) { return morphcl::bench::bench_main(argc, argv); }

@@ -10,6 +10,8 @@
 #include <vector>
 
 #include "device_frames.hpp"
+#include "frame_solve.hpp"
+#include "morphcl/frame_order.hpp"
 #include "morphcl/arap.hpp"
 #include "morphcl/pcg_device.hpp"
 
@@ -184,7 +186,7 @@ void deliver(const ArapPlan& plan, const Renumbered& rn, const HostBlock& X, con
 }  // namespace
 
 void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double>& ts, const FrameSink& sink,
-          ArapSolveStats* stats, double tolerance, ArapWarmStart warm_start) {
+          ArapSolveStats* stats, double tolerance, ArapWarmStart warm_start, Preconditioner preconditioner) {
   if (ts.empty()) throw Error(Exit::usage, "no frames to compute");
   for (double t : ts)
     if (!std::isfinite(t)) throw Error(Exit::data, "a transition parameter is not finite");
@@ -244,8 +246,9 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
   const std::size_t block_values = static_cast<std::size_t>(n_free) * block_frames * dim;
   cl::Buffer rhs = up.scratch(block_values), guess = up.scratch(block_values);
 
-  OpenclPcgBackend solver(device, backend.precision);
-  const auto K = solver.upload_matrix(rn.K);
+  FrameSolver solver(device, backend.precision, rn.K, preconditioner,
+                     warm_start == ArapWarmStart::projection ? kProjectionVectors : 0);
+  st.solver = solver.describe();
   PcgOptions options;
   options.tolerance = tol;
   // Jacobi CG on this Laplacian takes about 6 sqrt(#free) iterations (1 406 at 50 625 vertices); the cap leaves room
@@ -273,10 +276,8 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
                                       std::string(1, "xyz"[j % dim]) + " stopped: " + what);
     };
     if (!refine) {
-      const auto b = solver.upload_block(B);
-      auto x = solver.upload_block(X0);
-      const PcgResult result = batched_pcg(solver, K, b, x, options);
-      HostBlock X = solver.download_block(x);
+      HostBlock X = X0;
+      const PcgResult result = solver.solve(B, X, options);
       iterations += result.iterations;
       st.products += result.spmm_count;
       st.column_products += result.spmm_columns;
@@ -310,16 +311,15 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
         }
       }
       if (done || pass == kPasses) break;
-      const auto d = solver.upload_block(R);
-      auto dx = solver.upload_block(HostBlock::Zero(n_free, m));
+      HostBlock dx = HostBlock::Zero(n_free, m);
       PcgOptions inner_options = options;
       inner_options.tolerance = std::max(kInnerTolerance, needed);
-      const PcgResult inner = batched_pcg(solver, K, d, dx, inner_options);
+      const PcgResult inner = solver.solve(R, dx, inner_options);
       for (std::size_t j = 0; j < inner.columns.size(); ++j)
         if (inner.columns[j].status == PcgStatus::breakdown)
           fail(static_cast<Eigen::Index>(j),
                "breakdown in refinement pass " + std::to_string(pass + 1) + ": " + status_text(inner.columns[j]));
-      X += solver.download_block(dx);
+      X += dx;
       iterations += inner.iterations;
       st.products += inner.spmm_count;
       st.column_products += inner.spmm_columns;
@@ -363,8 +363,10 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
     HostBlock X(n_free, m);
     // Solves the block's frames `which` (run indices) from their linear blends plus, for a frame f of `between`,
     // the mean of frames f - 1's and f + 1's departures from theirs (both solved already).
+    bool learn_after = true;  // projection: whether frames solved after this pass will use its solutions
     const auto pass = [&](const std::vector<int>& which, bool between, int& iterations) {
       if (which.empty()) return;
+      const bool project = warm_start == ArapWarmStart::projection;
       HostBlock Bp(n_free, static_cast<Eigen::Index>(which.size()) * dim), X0(Bp.rows(), Bp.cols());
       for (std::size_t k = 0; k < which.size(); ++k) {
         const Eigen::Index to = static_cast<Eigen::Index>(k) * dim;
@@ -375,12 +377,26 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
           X0.middleCols(to, dim) += 0.5 * (X.middleCols(at - dim, dim) - L.middleCols(at - dim, dim) +
                                            X.middleCols(at + dim, dim) - L.middleCols(at + dim, dim));
       }
+      if (project) X0 = solver.start(Bp, X0);
       const HostBlock Xp = solve(which, Bp, X0, iterations);
+      if (project && learn_after) solver.learn(Xp);
       for (std::size_t k = 0; k < which.size(); ++k)
         X.middleCols(static_cast<Eigen::Index>(which[k] - first) * dim, dim) =
             Xp.middleCols(static_cast<Eigen::Index>(k) * dim, dim);
     };
-    if (warm_start == ArapWarmStart::neighbours && count >= 3) {
+    if (warm_start == ArapWarmStart::projection) {
+      // The first and last frame, then halfway between solved ones, each pass projected onto those before it.
+      const auto passes = bisection_passes(count);
+      for (std::size_t p = 0; p < passes.size(); ++p) {
+        std::vector<int> which;
+        for (const int k : passes[p]) which.push_back(first + k);
+        learn_after = p + 1 < passes.size() || first + count < n_frames;
+        int iterations = 0;
+        pass(which, false, iterations);
+        st.iterations += iterations;
+        if (!(p == 0 && first == 0)) st.second_pass_iterations += iterations;
+      }
+    } else if (warm_start == ArapWarmStart::neighbours && count >= 3) {
       // Every other frame (and the block's last) first; then each frame between two solved ones.
       std::vector<int> even, odd;
       for (int f = first; f < first + count; ++f)

@@ -7,30 +7,31 @@
 #include <functional>
 #include <optional>
 
+#include "frame_solve.hpp"
 #include "morphcl/differential.hpp"
+#include "morphcl/frame_order.hpp"
 #include "morphcl/pcg_device.hpp"
 
 namespace morphcl {
 
 namespace {
 
-// Solves the frames `which` (their right-hand sides and warm starts as columns f * dim + c of one block) on the
+// Solves the frames `which` (their right-hand sides and starts as columns f * dim + c of one block) on the
 // device; returns the free vertices' positions in the same layout and adds to the statistics.
-OpenclPcgBackend::HostBlock solve_block(OpenclPcgBackend& backend, const OpenclPcgBackend::Matrix& K,
-                                        const DifferentialPlan& plan, const std::vector<int>& which,
-                                        const OpenclPcgBackend::HostBlock& B, const OpenclPcgBackend::HostBlock& X0,
-                                        const DifferentialSolveOptions& solve, DifferentialSolveStats& stats,
-                                        int& iterations) {
+OpenclPcgBackend::HostBlock solve_block(FrameSolver& solver, const DifferentialPlan& plan,
+                                        const std::vector<int>& which, const OpenclPcgBackend::HostBlock& B,
+                                        const OpenclPcgBackend::HostBlock& X0, const DifferentialSolveOptions& solve,
+                                        DifferentialSolveStats& stats, int& iterations) {
   const int dim = plan.dim;
   const bool allow_unconverged = solve.allow_unconverged;
-  auto x = backend.upload_block(X0);
+  OpenclPcgBackend::HostBlock X = X0;
   PcgOptions options;
   options.tolerance = solve.tolerance;
   options.max_iterations = solve.max_iterations > 0 ? solve.max_iterations : std::max(1000, 4 * plan.n_free());
   // CG's residual norm is not monotone: on large meshes it plateaus for hundreds of iterations on its way down
   // (seen at 163k vertices in double), so only a window of several times the expected count calls it stagnant.
   options.stagnation_window = std::max(200, static_cast<int>(8 * std::sqrt(static_cast<double>(plan.n_free()))));
-  const PcgResult result = batched_pcg(backend, K, backend.upload_block(B), x, options);
+  const PcgResult result = solver.solve(B, X, options);
   for (std::size_t j = 0; j < result.columns.size(); ++j) {
     const auto& c = result.columns[j];
     const bool short_of_tolerance = c.status == PcgStatus::stagnated || c.status == PcgStatus::max_iterations;
@@ -51,7 +52,7 @@ OpenclPcgBackend::HostBlock solve_block(OpenclPcgBackend& backend, const OpenclP
   stats.products += result.spmm_count;
   stats.column_iterations += result.spmm_columns;
   iterations = result.iterations;
-  return backend.download_block(x);
+  return X;
 }
 
 }  // namespace
@@ -160,13 +161,13 @@ void differential_frames_device(const Device& device, Precision precision, const
   DifferentialSolveStats& st = stats ? *stats : local;
   st = DifferentialSolveStats{};
   const int block = max_block_frames > 0 ? max_block_frames : differential_block_frames(device, precision, plan);
-  std::optional<OpenclPcgBackend> backend;
-  OpenclPcgBackend::Matrix K;
+  std::optional<FrameSolver> solver;
   Renumbered rn;
   if (n_free > 0) {
     rn = renumber(plan);
-    backend.emplace(device, precision);
-    K = backend->upload_matrix(rn.K);
+    solver.emplace(device, precision, rn.K, solve.preconditioner,
+                   warm_start == WarmStart::projection ? kProjectionVectors : 0);
+    st.solver = solver->describe();
   }
   std::vector<double> out;
   for (int first = 0; first < n_frames; first += block) {
@@ -176,6 +177,7 @@ void differential_frames_device(const Device& device, Precision precision, const
     // Solves frames `which`; a frame starts from zero, its linear blend, or its linear blend plus the weighted
     // departures of solved frames from theirs (`from`: per frame, the (frame, weight) pairs).
     using Sources = std::vector<std::pair<int, double>>;
+    bool learn_after = true;  // projection: whether frames solved after this pass will use its solutions
     const auto pass = [&](const std::vector<int>& which, const std::function<Sources(int)>& from, int& iterations) {
       if (which.empty() || n_free == 0) return;
       HostBlock B, X0;
@@ -187,20 +189,34 @@ void differential_frames_device(const Device& device, Precision precision, const
           X0.middleCols(cols, dim).setZero();
           continue;
         }
+        if (warm_start == WarmStart::projection) continue;
         for (const auto& [g, w] : from ? from(which[k]) : Sources{}) {
           const auto at = static_cast<std::size_t>(g - first);
           X0.middleCols(cols, dim) += w * (solved[at] - linear[at]);
         }
       }
+      if (warm_start == WarmStart::projection) X0 = solver->start(B, X0);
       int pass_iterations = 0;
-      const HostBlock X = solve_block(*backend, K, plan, which, B, X0, solve, st, pass_iterations);
+      const HostBlock X = solve_block(*solver, plan, which, B, X0, solve, st, pass_iterations);
+      // The run's last frame needs no basis after it.
+      if (warm_start == WarmStart::projection && learn_after) solver->learn(X);
       iterations = std::max(iterations, pass_iterations);
       for (std::size_t k = 0; k < which.size(); ++k)
         solved[static_cast<std::size_t>(which[k] - first)] = X.middleCols(static_cast<Eigen::Index>(k) * dim, dim);
     };
     std::vector<int> all;
     for (int f = first; f < first + count; ++f) all.push_back(f);
-    if (warm_start == WarmStart::neighbours && count >= 3) {
+    if (warm_start == WarmStart::projection) {
+      // The first and last frame, then halfway between solved ones: each pass from the frames solved before it.
+      const auto passes = bisection_passes(count);
+      for (std::size_t p = 0; p < passes.size(); ++p) {
+        std::vector<int> which;
+        for (const int k : passes[p]) which.push_back(first + k);
+        learn_after = p + 1 < passes.size() || first + count < n_frames;
+        // Only the run's very first pass starts cold; every later one, in later blocks too, projects.
+        pass(which, nullptr, p == 0 && first == 0 ? st.iterations : st.second_pass_iterations);
+      }
+    } else if (warm_start == WarmStart::neighbours && count >= 3) {
       // Every other frame (and the block's last) first; each frame between two solved ones starts from its
       // linear blend plus the mean of its neighbours' departures from theirs.
       std::vector<int> even, odd;
@@ -249,6 +265,7 @@ void differential_frames_device(const Device& device, Precision precision, const
       for (int r = 0; r < n_free; ++r)
         for (int c = 0; c < dim; ++c) frame[static_cast<std::size_t>(rn.vertex[static_cast<std::size_t>(r)]) * dim + c] = X(r, c);
     }
+    st.basis = solver ? solver->basis_size() : 0;
     FrameBlock b;
     b.first_frame = first;
     b.n_frames = count;

@@ -597,7 +597,8 @@ int run_intrinsic(const IntrinsicArgs& args, const Common& common) {
 struct DifferentialArgs {
   std::vector<std::string> inputs;
   int n_frames = 0;
-  std::string mask, onset, anchors, solve = "dirichlet", laplacian = "uniform", warm_start = "bisection";
+  std::string mask, onset, anchors, solve = "dirichlet", laplacian = "uniform", warm_start = "bisection",
+              preconditioner = "amg";
   double duration = 0.25;
   bool per_frame = false, allow_unconverged = false;
   double tolerance = 0;
@@ -660,10 +661,11 @@ int run_differential(const DifferentialArgs& args, const Common& common) {
   }
   std::vector<double> reference;
   if (args.out.check || backend.is_reference()) reference = differential_frames_reference(plan, state);
-  const WarmStart warm = args.warm_start == "zero"        ? WarmStart::zero
-                         : args.warm_start == "linear"    ? WarmStart::linear
-                         : args.warm_start == "bisection" ? WarmStart::bisection
-                                                          : WarmStart::neighbours;
+  const WarmStart warm = args.warm_start == "zero"         ? WarmStart::zero
+                         : args.warm_start == "linear"     ? WarmStart::linear
+                         : args.warm_start == "bisection"  ? WarmStart::bisection
+                         : args.warm_start == "projection" ? WarmStart::projection
+                                                           : WarmStart::neighbours;
   return write_frames(
       backend, shapes[0], args.n_frames, args.out, common,
       [&](const FrameSink& sink) {
@@ -682,6 +684,7 @@ int run_differential(const DifferentialArgs& args, const Common& common) {
         DifferentialSolveOptions solve;
         solve.tolerance = tolerance;
         solve.warm_start = warm;
+        solve.preconditioner = args.preconditioner == "jacobi" ? Preconditioner::jacobi : Preconditioner::amg;
         solve.max_iterations = args.max_iterations;
         solve.allow_unconverged = args.allow_unconverged;
         differential_frames_device(backend.device, backend.precision, plan, state, solve, sink, &stats);
@@ -696,9 +699,10 @@ int run_differential(const DifferentialArgs& args, const Common& common) {
         }
         if (!common.quiet)
           std::fprintf(stderr,
-                       "morphcl: batched PCG on %s: %d right-hand sides, warm start %s, %d iterations%s, %ld block "
-                       "products, worst relative residual %.2e (tolerance %.0e)\n",
-                       backend.describe().c_str(), stats.columns, args.warm_start.c_str(), stats.iterations,
+                       "morphcl: batched PCG on %s, %s: %d right-hand sides, warm start %s, %d iterations%s, %ld "
+                       "block products, worst relative residual %.2e (tolerance %.0e)\n",
+                       backend.describe().c_str(), stats.solver.c_str(), stats.columns, args.warm_start.c_str(),
+                       stats.iterations,
                        stats.second_pass_iterations > 0
                            ? (" then " + std::to_string(stats.second_pass_iterations)).c_str()
                            : "",
@@ -715,7 +719,7 @@ int run_differential(const DifferentialArgs& args, const Common& common) {
 struct ArapArgs {
   std::vector<std::string> inputs;
   int n_frames = 0, seed_face = -1, turns = 0;
-  std::string anchor = "centroid", warm_start = "neighbours";
+  std::string anchor = "centroid", warm_start = "projection", preconditioner = "amg";
   OutputArgs out;
 };
 
@@ -743,13 +747,17 @@ int run_arap(const ArapArgs& args, const Common& common) {
       [&](const FrameSink& sink) {
         ArapSolveStats stats;
         arap(backend, plan, ts, sink, &stats, 0,
-             args.warm_start == "linear" ? ArapWarmStart::linear : ArapWarmStart::neighbours);
+             args.warm_start == "linear"       ? ArapWarmStart::linear
+             : args.warm_start == "neighbours" ? ArapWarmStart::neighbours
+                                               : ArapWarmStart::projection,
+             args.preconditioner == "jacobi" ? Preconditioner::jacobi : Preconditioner::amg);
         if (!common.quiet && !backend.is_reference())
           std::fprintf(stderr,
-                       "morphcl: batched PCG on %s: %d right-hand sides, warm start %s, %d iterations (%d in the "
-                       "second pass), %ld block products, worst relative residual %.2e; right-hand sides %.3f s, "
-                       "solve %.3f s, placing %.3f s\n",
-                       backend.describe().c_str(), stats.columns, args.warm_start.c_str(), stats.iterations,
+                       "morphcl: batched PCG on %s, %s: %d right-hand sides, warm start %s, %d iterations (%d "
+                       "after the first pass), %ld block products, worst relative residual %.2e; right-hand sides "
+                       "%.3f s, solve %.3f s, placing %.3f s\n",
+                       backend.describe().c_str(), stats.solver.c_str(), stats.columns, args.warm_start.c_str(),
+                       stats.iterations,
                        stats.second_pass_iterations, stats.products,
                        stats.worst_residual, stats.rhs_seconds, stats.solve_seconds, stats.place_seconds);
       },
@@ -868,9 +876,13 @@ int main(int argc, char** argv) {
                              "then the frames by the blend kernel)");
   differential_cmd->add_option("--warm-start", differential_args.warm_start,
                                "where the device PCG starts: bisection (default: every 2^k-th frame first, then the "
-                               "frames between from their solved neighbours), neighbours (every other frame first), "
-                               "linear (the linear blend) or zero")
-      ->check(CLI::IsMember({"neighbours", "bisection", "linear", "zero"}));
+                               "frames between from their solved neighbours), projection (the first and last frame, "
+                               "then halfway between solved ones, each from the projection onto the frames solved "
+                               "before it), neighbours (every other frame first), linear (the linear blend) or zero")
+      ->check(CLI::IsMember({"projection", "neighbours", "bisection", "linear", "zero"}));
+  differential_cmd->add_option("--preconditioner", differential_args.preconditioner,
+                               "of the device PCG: amg (default: smoothed-aggregation multigrid) or jacobi")
+      ->check(CLI::IsMember({"amg", "jacobi"}));
   differential_cmd->add_option("--tolerance", differential_args.tolerance,
                                "relative residual every frame's solve must reach (default 1e-5 in float, 1e-10 in "
                                "double)")
@@ -905,9 +917,14 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(-1000, 1000));
   arap_cmd->add_option("--anchor", arap_args.anchor, "centroid (default: the vertex centroid moves linearly) or vertex:K");
   arap_cmd->add_option("--warm-start", arap_args.warm_start,
-                       "where the device PCG starts: neighbours (default: every other frame first, the rest from "
-                       "their neighbours) or linear (the linear blend)")
-      ->check(CLI::IsMember({"neighbours", "linear"}));
+                       "where the device PCG starts: projection (default: the first and last frame, then halfway "
+                       "between solved ones, each from the projection onto the frames solved before it), "
+                       "neighbours (every other frame first, the rest from their neighbours) or linear (the "
+                       "linear blend)")
+      ->check(CLI::IsMember({"projection", "neighbours", "linear"}));
+  arap_cmd->add_option("--preconditioner", arap_args.preconditioner,
+                       "of the device PCG: amg (default: smoothed-aggregation multigrid) or jacobi")
+      ->check(CLI::IsMember({"amg", "jacobi"}));
   add_output(*arap_cmd, arap_args.out);
   add_common(*arap_cmd, common);
 

@@ -31,6 +31,7 @@ add_executable(morphcl_tests_host
   test_info.cpp
   test_preview.cpp
   test_progress.cpp
+  test_projection.cpp
 )
 target_compile_options(morphcl_tests_host PRIVATE ${MORPHCL_WARNINGS})
 target_compile_definitions(morphcl_tests_host PRIVATE MORPHCL_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")

@@ -130,20 +130,26 @@ TEST_CASE("arap: every warm start gives the reference's frames, in float and dou
       for (int n_frames : {1, 3, 17}) {
         const auto ts = ts_of(n_frames);
         const auto reference = arap_frames_reference(plan, ts);
-        for (const ArapWarmStart warm : {ArapWarmStart::linear, ArapWarmStart::neighbours}) {
+        for (const ArapWarmStart warm :
+             {ArapWarmStart::linear, ArapWarmStart::neighbours, ArapWarmStart::projection}) {
           ArapSolveStats stats;
           const auto frames = collect(backend, plan, ts, &stats, warm);
           const double difference = relative_difference(frames, reference);
           INFO(a.source << " (" << a.n_vertices() << " vertices, dim " << plan.dim << "), " << n_frames
                         << " frames, " << (precision == Precision::f64 ? "double" : "float") << ", "
-                        << (warm == ArapWarmStart::linear ? "linear" : "neighbours") << ": " << stats.iterations
+                        << (warm == ArapWarmStart::linear       ? "linear"
+                            : warm == ArapWarmStart::neighbours ? "neighbours"
+                                                                : "projection")
+                        << ": " << stats.iterations
                         << " iterations (" << stats.second_pass_iterations << " in the second pass), difference "
                         << difference);
           CHECK(difference <= solve_tolerance(precision));
           CHECK(stats.worst_residual <= (precision == Precision::f64 ? 1e-10 : 1e-5) * 1.0001);
           CHECK(stats.columns == n_frames * plan.dim);
-          // Only the neighbours scheme has a second pass, and only with a frame between two others.
-          CHECK((stats.second_pass_iterations > 0) == (warm == ArapWarmStart::neighbours && n_frames >= 3));
+          // The linear start has no second pass; the neighbours scheme has one with a frame between two others
+          // (projection's later passes may need no iteration at all: the projection alone meets the tolerance).
+          if (warm != ArapWarmStart::projection)
+            CHECK((stats.second_pass_iterations > 0) == (warm == ArapWarmStart::neighbours && n_frames >= 3));
           CHECK(stats.second_pass_iterations <= stats.iterations);
         }
       }
@@ -181,11 +187,13 @@ TEST_CASE("arap: a column that cannot converge names its frame", "[kernel][arap]
   const ArapPlan plan = make_arap_plan(a, b);
   const Backend backend{test_device(), Precision::f32};
   // No float solve reaches a relative residual of 1e-30: every column stagnates or breaks down, and whichever
-  // is found first is named by its frame and time.
+  // is found first is named by its frame and time. (Jacobi: on a mesh this small the AMG hierarchy is one exact
+  // level, whose one iteration can leave the float recurrence's residual at exactly 0.)
   require_error(
       [&] {
         arap(
-            backend, plan, {0.25, 0.5}, [](const FrameBlock&) {}, nullptr, 1e-30);
+            backend, plan, {0.25, 0.5}, [](const FrameBlock&) {}, nullptr, 1e-30, ArapWarmStart::neighbours,
+            Preconditioner::jacobi);
       },
       Exit::software, {"ARAP solve of frame ", "(t = 0.", "coordinate", "stopped"});
   require_error([&] { arap(backend, plan, {}, [](const FrameBlock&) {}); }, Exit::usage, {"no frames"});

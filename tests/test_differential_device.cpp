@@ -111,7 +111,8 @@ TEST_CASE("differential: every warm start converges to the reference, and neighb
     for (int i = 0; i < a.n_vertices(); i += 50) options.anchors.push_back(i);
     const DifferentialPlan plan = make_differential_plan(a, b, state, options);
     const auto reference = differential_frames_reference(plan, state);
-    for (const WarmStart warm : {WarmStart::zero, WarmStart::linear, WarmStart::neighbours, WarmStart::bisection}) {
+    for (const WarmStart warm : {WarmStart::zero, WarmStart::linear, WarmStart::neighbours, WarmStart::bisection,
+                                 WarmStart::projection}) {
       DifferentialSolveStats stats;
       const auto frames = differential_frames_device(test_device(), Precision::f32, plan, state, 1e-5, &stats, warm);
       const double difference = max_relative_difference(frames, reference);
@@ -120,8 +121,15 @@ TEST_CASE("differential: every warm start converges to the reference, and neighb
       CHECK(difference <= 1e-3);
       CHECK(stats.worst_residual <= 1e-5 * 1.0001);
       CHECK(stats.columns == 3 * n_frames);
-      if (warm != WarmStart::zero && warm != WarmStart::linear && n_frames >= 17)
-        CHECK(stats.second_pass_iterations < stats.iterations);
+      if (warm == WarmStart::neighbours || warm == WarmStart::bisection)
+        if (n_frames >= 17) CHECK(stats.second_pass_iterations < stats.iterations);
+      // Projection keeps a basis of the frames solved before the last pass: at least one vector per such frame
+      // (its coordinates may be dependent), at most the cap.
+      if (warm == WarmStart::projection && n_frames >= 3) {
+        CHECK(stats.basis >= 1);
+        CHECK(stats.basis <= kProjectionVectors);
+      }
+      CHECK(stats.solver.rfind("AMG: ", 0) == 0);
     }
   }
 }

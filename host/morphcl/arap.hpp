@@ -22,12 +22,14 @@
 // or, for the component of --anchor vertex:K, vertex K on (1 - t) a_K + t b_K.
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
+#include <string>
 #include <vector>
 
 #include "backend.hpp"
 #include "frames.hpp"
 #include "intrinsic.hpp"
 #include "shape.hpp"
+#include "morphcl/solve_options.hpp"
 
 namespace morphcl {
 
@@ -107,7 +109,9 @@ enum class ArapWarmStart {
   linear,      ///< every frame from the linear blend of its free vertices (relative to the pins)
   neighbours,  ///< every other frame (and each block's last) from its linear blend first, then each frame between
                ///< two solved ones from its linear blend plus the mean of its neighbours' departures from theirs
-               ///< (two passes; the default)
+               ///< (two passes)
+  projection,  ///< the first and last frame, then the frames halfway between solved ones, each from its linear
+               ///< blend plus the K-orthogonal projection of the rest onto every frame solved so far (the default)
 };
 
 /// What a device run did and where its time went.
@@ -124,6 +128,7 @@ struct ArapSolveStats {
   double rhs_seconds = 0;    ///< the right-hand-side kernel (device event time)
   double solve_seconds = 0;  ///< the batched PCG (wall clock, uploads of the blocks included)
   double place_seconds = 0;  ///< placing the frames on the host and handing them to the sink
+  std::string solver;        ///< the preconditioner: "Jacobi", or the AMG hierarchy's levels and setup
 };
 
 /// Every frame (one per t in ts) on `backend`, in order. On a device, kernels/arap_rhs.cl assembles every frame's
@@ -139,6 +144,6 @@ struct ArapSolveStats {
 /// reference backend runs arap_frames_reference. Error(usage) for no frames, Error(data) for a t not finite.
 void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double>& ts, const FrameSink& sink,
           ArapSolveStats* stats = nullptr, double tolerance = 0,
-          ArapWarmStart warm_start = ArapWarmStart::neighbours);
+          ArapWarmStart warm_start = ArapWarmStart::projection, Preconditioner preconditioner = Preconditioner::amg);
 
 }  // namespace morphcl

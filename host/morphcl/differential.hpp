@@ -5,6 +5,7 @@
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "backend.hpp"
@@ -12,6 +13,7 @@
 #include "device.hpp"
 #include "frames.hpp"
 #include "shape.hpp"
+#include "morphcl/solve_options.hpp"
 
 namespace morphcl {
 
@@ -136,6 +138,8 @@ struct DifferentialSolveStats {
   long column_iterations = 0;      ///< the sum over products of the columns still iterating: the work done
   double worst_residual = 0;       ///< largest relative residual ||b - K x|| / ||b|| the solver reached
   std::vector<int> unconverged;    ///< with allow_unconverged: the frames (0-based) kept short of the tolerance
+  std::string solver;              ///< the preconditioner: "Jacobi", or the AMG hierarchy's levels and setup
+  int basis = 0;                   ///< projection: the basis vectors at the end
 };
 
 /// Where the iterative solve starts.
@@ -145,8 +149,11 @@ enum class WarmStart {
   neighbours,  ///< every other frame from its linear blend first, then each frame between two solved ones from its
                ///< linear blend plus the mean of its neighbours' departures from theirs (two passes)
   bisection,   ///< frames every s apart first (s the largest power of two with 16 s <= #frames), then the frames
-               ///< halfway between solved ones from their neighbours' departures, halving s down to 1 (the default:
-               ///< the least work, and the fastest on the wave benchmark, see README)
+               ///< halfway between solved ones from their neighbours' departures, halving s down to 1 (the
+               ///< default: with AMG the fastest on a 26k-vertex wave, where projection saves no iterations, README)
+  projection,  ///< the first and last frame, then the frames halfway between solved ones, each pass from its linear
+               ///< blend plus the K-orthogonal projection of the rest onto every frame solved so far
+               ///< (solvers/morphcl/projection.hpp)
 };
 
 /// Every frame on an OpenCL device: the frames' right-hand sides (#free by #frames * dim) as blocks solved by the
@@ -163,6 +170,7 @@ std::vector<double> differential_frames_device(const Device& device, Precision p
 struct DifferentialSolveOptions {
   double tolerance = 1e-5;                     ///< relative residual per column
   WarmStart warm_start = WarmStart::bisection;
+  Preconditioner preconditioner = Preconditioner::amg;
   int max_block_frames = 0;                    ///< 0: differential_block_frames
   int max_iterations = 0;                      ///< per pass; 0: max(1000, 4 #free)
   /// Keep a column that stagnates or runs out of iterations short of the tolerance, its frame listed in

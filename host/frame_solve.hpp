@@ -1,0 +1,47 @@
+#pragma once
+// The solver that the differential and ARAP device solves share: K (renumbered) on the device, the preconditioner
+// (smoothed-aggregation AMG by default, or Jacobi), and the K-orthonormal basis of the frames solved so far whose
+// projection starts every later frame (solvers/morphcl/projection.hpp).
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "morphcl/amg.hpp"
+#include "morphcl/batched_pcg.hpp"
+#include "morphcl/pcg_device.hpp"
+#include "morphcl/projection.hpp"
+#include "morphcl/solve_options.hpp"
+
+namespace morphcl {
+
+class FrameSolver {
+ public:
+  using HostBlock = OpenclPcgBackend::HostBlock;
+  using HostMatrix = OpenclPcgBackend::HostMatrix;
+
+  /// K: #n by #n SPD in the device numbering, kept by reference. projection_vectors = 0: no projection.
+  FrameSolver(const Device& device, Precision precision, const HostMatrix& K, Preconditioner preconditioner,
+              int projection_vectors);
+
+  /// K X = B on the device from X (the start), to options; X becomes the solution.
+  PcgResult solve(const HostBlock& B, HostBlock& X, const PcgOptions& options);
+  /// The start of frames with right-hand sides B and linear blends L: L + W W^T (B - K L) once frames are known.
+  HostBlock start(const HostBlock& B, const HostBlock& L) const;
+  /// Adds solved frames to the projection's basis.
+  void learn(const HostBlock& X);
+  bool projects() const { return projection_.has_value(); }
+  int basis_size() const { return projection_ ? projection_->size() : 0; }
+  /// "AMG: 3 levels (...)" or "Jacobi".
+  std::string describe() const;
+  OpenclPcgBackend& backend() { return backend_; }
+
+ private:
+  OpenclPcgBackend backend_;
+  OpenclPcgBackend::Matrix K_;
+  const HostMatrix& host_K_;
+  std::optional<AmgHierarchy> hierarchy_;
+  std::unique_ptr<AmgPreconditioner<OpenclPcgBackend>> amg_;
+  std::optional<KProjection> projection_;
+};
+
+}  // namespace morphcl

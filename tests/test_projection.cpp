@@ -1,0 +1,103 @@
+// The projection warm start of successive right-hand sides and the bisection order of the frames it serves.
+#include <Eigen/SparseCholesky>
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <vector>
+
+#include "morphcl/amg.hpp"
+#include "morphcl/batched_pcg.hpp"
+#include "morphcl/eigen_backend.hpp"
+#include "morphcl/frame_order.hpp"
+#include "morphcl/projection.hpp"
+#include "test_amg_systems.hpp"
+#include "test_spd.hpp"
+#include "test_util.hpp"
+
+using namespace morphcl;
+using namespace morphcl_test;
+
+namespace {
+using Matrix = KProjection::Matrix;
+using Block = KProjection::Block;
+
+Block exact_solve(const Matrix& K, const Block& B) {
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt{Eigen::SparseMatrix<double>(K)};
+  return Block(ldlt.solve(Eigen::MatrixXd(B)));
+}
+}  // namespace
+
+TEST_CASE("projection: a right-hand side inside the span of solved ones converges in zero iterations",
+          "[projection][solver]") {
+  const unsigned seed = test_seed(921);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  for (const int n : {7, 93, 2000}) {
+    INFO("n " << n);
+    const Matrix K = grid_laplacian(rng, n);
+    KProjection projection(K);
+    const Block B = random_matrix(rng, n, 5, -1, 1);
+    const Block X = exact_solve(K, B);
+    CHECK(projection.add(X) == std::min(5, n));
+    // Combinations of the solved right-hand sides: their solutions are the same combinations.
+    const Eigen::MatrixXd C = random_matrix(rng, 5, 3, -1, 1);
+    const Block B2 = B * C;
+    const Block X0 = projection.guess(B2, Block());
+    CHECK((X0 - X * C).norm() <= 1e-8 * (X * C).norm());
+    EigenBackend backend(1);
+    Block Xs = X0;
+    PcgOptions options;
+    options.tolerance = 1e-8;
+    const PcgResult r = batched_pcg(backend, K, B2, Xs, options);
+    CHECK(r.all_converged());
+    CHECK(r.iterations == 0);
+    // Adding what is already in the span adds nothing.
+    CHECK(projection.add(X * C) == 0);
+    CHECK(projection.size() == std::min(5, n));
+  }
+}
+
+TEST_CASE("projection: the basis is capped, and the start is no further from the solution in the K-norm", "[projection]") {
+  const unsigned seed = test_seed(922);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  const Matrix K = one_anchor_grid(23);
+  KProjection projection(K, 8);
+  for (int k = 0; k < 3; ++k) projection.add(random_matrix(rng, K.rows(), 3, -1, 1));
+  CHECK(projection.size() == 8);
+  CHECK(projection.add(random_matrix(rng, K.rows(), 3, -1, 1)) == 0);
+  // The start from L is L + W W^T (b - K L): the K-orthogonal projection of the error onto span W, so the error
+  // left is K-orthogonal to the basis, and no worse in the K-norm than L's.
+  const Block B = random_matrix(rng, K.rows(), 2, -1, 1), L = random_matrix(rng, K.rows(), 2, -1, 1);
+  const Block X = exact_solve(K, B), X0 = projection.guess(B, L);
+  for (Eigen::Index j = 0; j < 2; ++j) {
+    const Eigen::VectorXd e0 = X.col(j) - X0.col(j), eL = X.col(j) - L.col(j);
+    CHECK(e0.dot(K * e0) <= eL.dot(K * eL) * (1 + 1e-12));
+  }
+}
+
+TEST_CASE("frame order: bisection passes take every frame once, the ends first", "[projection]") {
+  for (const int count : {1, 2, 3, 7, 17, 64, 65}) {
+    INFO("count " << count);
+    const auto passes = bisection_passes(count);
+    std::vector<int> seen(static_cast<std::size_t>(count), 0);
+    for (const auto& p : passes)
+      for (const int f : p) ++seen[static_cast<std::size_t>(f)];
+    CHECK(std::all_of(seen.begin(), seen.end(), [](int s) { return s == 1; }));
+    REQUIRE(!passes.empty());
+    CHECK(passes.front().front() == 0);
+    if (count > 1) CHECK(passes.front().back() == count - 1);
+    // Every later frame lies between two frames of earlier passes: the start interpolates.
+    std::vector<char> done(static_cast<std::size_t>(count), 0);
+    for (const int f : passes.front()) done[static_cast<std::size_t>(f)] = 1;
+    for (std::size_t p = 1; p < passes.size(); ++p) {
+      for (const int f : passes[p]) {
+        bool below = false, above = false;
+        for (int g = 0; g < f; ++g) below = below || done[static_cast<std::size_t>(g)];
+        for (int g = f + 1; g < count; ++g) above = above || done[static_cast<std::size_t>(g)];
+        CHECK((below && above));
+      }
+      for (const int f : passes[p]) done[static_cast<std::size_t>(f)] = 1;
+    }
+  }
+}
