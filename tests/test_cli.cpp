@@ -360,7 +360,7 @@ TEST_CASE("cli: differential keeps unmasked vertices put and reports bad transit
   CHECK(per_frame.code == 0);
   CHECK(per_frame.output.find("batched PCG") != std::string::npos);
   CHECK(per_frame.output.find(": ok") != std::string::npos);
-  for (const char* warm : {"zero", "linear", "neighbours", "bisection"}) {
+  for (const char* warm : {"zero", "linear", "neighbours", "bisection", "projection"}) {
     const Run wave = run("differential " + q(dir / "a.obj") + " " + q(dir / "b.obj") + " -n 17 --onset " +
                          q(dir / "mask.txt") + " --duration 0.5 --check --warm-start " + warm + " -o " +
                          q(dir / (std::string("wave-") + warm)));
@@ -368,10 +368,19 @@ TEST_CASE("cli: differential keeps unmasked vertices put and reports bad transit
     CHECK(wave.code == 0);
     CHECK(wave.output.find(std::string("warm start ") + warm) != std::string::npos);
     CHECK(wave.output.find(": ok") != std::string::npos);
+    CHECK(wave.output.find("AMG: ") != std::string::npos);  // the default preconditioner, its hierarchy reported
   }
+  const Run jacobi = run("differential " + q(dir / "a.obj") + " " + q(dir / "b.obj") + " -n 17 --onset " +
+                         q(dir / "mask.txt") + " --duration 0.5 --check --preconditioner jacobi -o " +
+                         q(dir / "wave-jacobi"));
+  INFO(jacobi.output);
+  CHECK(jacobi.code == 0);
+  CHECK(jacobi.output.find(", Jacobi: ") != std::string::npos);
+  CHECK(jacobi.output.find(": ok") != std::string::npos);
   // A solve cut short: exit 70 naming the frame and no file; kept with --allow-unconverged, the frames named.
   const std::string short_run = "differential " + q(dir / "a.obj") + " " + q(dir / "b.obj") + " -n 5 --onset " +
-                                q(dir / "mask.txt") + " --duration 0.5 --max-iterations 2 -o ";
+                                q(dir / "mask.txt") + " --duration 0.5 --max-iterations 2 --preconditioner jacobi "
+                                "-o ";  // with AMG this small mesh is one exact level: two iterations are plenty
   const Run cut = run(short_run + q(dir / "cut.npy"));
   INFO(cut.output);
   CHECK(cut.code == 70);
