@@ -138,9 +138,9 @@ void run_demo(const Backend& backend, const std::string& dir, std::ostream& repo
     const Eigen::MatrixXd state = mask_state(mask, kFrames);
     auto plan = std::make_shared<DifferentialPlan>(make_differential_plan(sphere, bumpy, state));
     j.produce = [plan, state, &backend](const FrameSink& sink) {
-      const SeparableState separable = *separable_form(state);
-      const auto basis = separable_basis(backend, *plan, separable, backend.precision == Precision::f64 ? 1e-10 : 1e-5);
-      blend(backend, separable_blend_problem(*plan, separable, basis), sink);
+      DifferentialSolveOptions options;
+      options.tolerance = backend.precision == Precision::f64 ? 1e-10 : 1e-5;
+      differential(backend, *plan, state, options, sink);  // separable: found and used
     };
     jobs.push_back(std::move(j));
   }
@@ -154,18 +154,9 @@ void run_demo(const Backend& backend, const std::string& dir, std::ostream& repo
     const Eigen::MatrixXd state = onset_state(onset, 0.3, kFrames);
     auto plan = std::make_shared<DifferentialPlan>(make_differential_plan(sphere, bumpy, state));
     j.produce = [plan, state, &backend](const FrameSink& sink) {
-      if (backend.is_reference()) {
-        const auto values = differential_frames_reference(*plan, state);
-        FrameBlock b;
-        b.n_frames = static_cast<int>(state.rows());
-        b.n_vertices = plan->n_vertices;
-        b.dim = plan->dim;
-        b.f64 = values.data();
-        sink(b);
-        return;
-      }
-      differential_frames_device(backend.device, backend.precision, *plan, state,
-                                 backend.precision == Precision::f64 ? 1e-10 : 1e-5, sink);
+      DifferentialSolveOptions options;
+      options.tolerance = backend.precision == Precision::f64 ? 1e-10 : 1e-5;
+      differential(backend, *plan, state, options, sink, nullptr, std::nullopt, true);
     };
     jobs.push_back(std::move(j));
   }

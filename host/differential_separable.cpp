@@ -1,6 +1,9 @@
 // Separable transition states: K solves, then every frame is a blend of the K solutions and the source.
+#include <Eigen/SparseCholesky>
 #include <algorithm>
 #include <cmath>
+
+#include "device_frames.hpp"
 
 #include "morphcl/differential.hpp"
 #include "morphcl/error.hpp"
@@ -63,6 +66,51 @@ BlendProblem separable_blend_problem(const DifferentialPlan& plan, const Separab
   problem.weights.rightCols(K) = separable.curves;
   problem.weights.col(0) = Eigen::VectorXd::Ones(separable.n_frames()) - separable.curves.rowwise().sum();
   return problem;
+}
+
+void differential(const Backend& backend, const DifferentialPlan& plan, const Eigen::MatrixXd& state,
+                  const DifferentialSolveOptions& options, const FrameSink& sink, DifferentialRun* run,
+                  const std::optional<SeparableState>& separable, bool per_frame) {
+  DifferentialRun local;
+  DifferentialRun& r = run ? *run : local;
+  r = DifferentialRun{};
+  if (state.rows() == 0) throw Error(Exit::usage, "no frames to compute");
+  std::optional<SeparableState> form = separable;
+  if (!form && !per_frame) form = separable_form(state);
+  if (form) {
+    const auto basis = separable_basis(backend, plan, *form, options.tolerance, &r.stats);
+    r.separable_terms = form->n_terms();
+    blend(backend, separable_blend_problem(plan, *form, basis), sink);
+    return;
+  }
+  if (!backend.is_reference()) {
+    differential_frames_device(backend.device, backend.precision, plan, state, options, sink, &r.stats);
+    return;
+  }
+  // The reference: K factored once, every block of frames back-substituted.
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt;
+  if (plan.n_free() > 0) {
+    ldlt.compute(Eigen::SparseMatrix<double>(plan.K));
+    if (ldlt.info() != Eigen::Success || (ldlt.vectorD().array() <= 0).any())
+      throw Error(Exit::software, "the differential system is not positive definite");
+  }
+  const std::size_t per_frame_values = static_cast<std::size_t>(plan.n_vertices) * static_cast<std::size_t>(plan.dim);
+  reference_blocks(
+      static_cast<int>(state.rows()), plan.n_vertices, plan.dim,
+      [&](int first, int count) {
+        std::vector<double> values(per_frame_values * static_cast<std::size_t>(count));
+        Eigen::MatrixXd x = Eigen::MatrixXd::Zero(plan.n_free(), plan.dim);
+        for (int f = 0; f < count; ++f) {
+          if (plan.n_free() > 0) x = ldlt.solve(differential_rhs(plan, state, first + f));
+          const Eigen::MatrixXd frame = assemble_frame(plan, x, state, first + f);
+          for (int i = 0; i < plan.n_vertices; ++i)
+            for (int c = 0; c < plan.dim; ++c)
+              values[per_frame_values * static_cast<std::size_t>(f) + static_cast<std::size_t>(i) * plan.dim + c] =
+                  frame(i, c);
+        }
+        return values;
+      },
+      sink);
 }
 
 }  // namespace morphcl

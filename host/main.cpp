@@ -634,61 +634,43 @@ int run_differential(const DifferentialArgs& args, const Common& common) {
   // On a device, every frame's system is one block for the batched PCG; the reference factors once (LDLT).
   const double tolerance = args.tolerance > 0 ? args.tolerance : backend.precision == Precision::f64 ? 1e-10 : 1e-5;
   const std::size_t per_frame = static_cast<std::size_t>(n) * static_cast<std::size_t>(shapes[0].dim());
-  // A mask is separable: one solve, then every frame is a blend of the source and that solution.
+  DifferentialSolveOptions solve;
+  solve.tolerance = tolerance;
+  solve.max_iterations = args.max_iterations;
+  solve.allow_unconverged = args.allow_unconverged;
+  solve.preconditioner = args.preconditioner == "jacobi" ? Preconditioner::jacobi : Preconditioner::amg;
+  solve.warm_start = args.warm_start == "zero"         ? WarmStart::zero
+                     : args.warm_start == "linear"     ? WarmStart::linear
+                     : args.warm_start == "bisection"  ? WarmStart::bisection
+                     : args.warm_start == "projection" ? WarmStart::projection
+                                                       : WarmStart::neighbours;
+  // A mask is separable: one solve, then every frame is a blend of the source and that solution. The mask itself
+  // is the basis state, whichever frames are selected: frame k = A + t_k (X_mask - A).
+  std::optional<SeparableState> separable;
   if (!args.mask.empty() && !args.per_frame) {
-    // The mask itself is the basis state, whichever frames are selected: frame k = A + t_k (X_mask - A).
-    SeparableState separable;
-    separable.masks = mask;
-    separable.curves = pick_rows(two_shape_weights(args.n_frames).rightCols(1), selection);
-    DifferentialSolveStats stats;
-    const auto basis = separable_basis(backend, plan, separable, tolerance, &stats);
-    const BlendProblem problem = separable_blend_problem(plan, separable, basis);
-    if (!common.quiet)
-      std::fprintf(stderr,
-                   "morphcl: separable mask: %d solve%s (%d iterations, worst relative residual %.2e), then the "
-                   "frames by the blend kernel\n",
-                   separable.n_terms(), separable.n_terms() == 1 ? "" : "s", stats.iterations, stats.worst_residual);
-    std::vector<double> reference;
-    if (args.out.check) reference = differential_frames_reference(plan, state);
-    return write_frames(
-        backend, shapes[0], args.n_frames, args.out, common,
-        [&](const FrameSink& sink) { blend(backend, problem, sink); },
-        [&](int first, int count) {
-          return std::vector<double>(reference.begin() + static_cast<long>(per_frame * first),
-                                     reference.begin() + static_cast<long>(per_frame * (first + count)));
-        },
-        backend.precision == Precision::f64 ? 1e-6 : 1e-3);
+    separable.emplace();
+    separable->masks = mask;
+    separable->curves = pick_rows(two_shape_weights(args.n_frames).rightCols(1), selection);
   }
   std::vector<double> reference;
-  if (args.out.check || backend.is_reference()) reference = differential_frames_reference(plan, state);
-  const WarmStart warm = args.warm_start == "zero"         ? WarmStart::zero
-                         : args.warm_start == "linear"     ? WarmStart::linear
-                         : args.warm_start == "bisection"  ? WarmStart::bisection
-                         : args.warm_start == "projection" ? WarmStart::projection
-                                                           : WarmStart::neighbours;
+  if (args.out.check) reference = differential_frames_reference(plan, state);
   return write_frames(
       backend, shapes[0], args.n_frames, args.out, common,
       [&](const FrameSink& sink) {
-        if (backend.is_reference()) {
-          // The reference factors K once (LDLT) and back-substitutes every frame.
-          FrameBlock b;
-          b.n_frames = static_cast<int>(state.rows());
-          b.n_vertices = n;
-          b.dim = shapes[0].dim();
-          b.f64 = reference.data();
-          sink(b);
+        DifferentialRun run;
+        differential(backend, plan, state, solve, sink, &run, separable, true);
+        const DifferentialSolveStats& stats = run.stats;
+        if (common.quiet) return;
+        if (run.separable_terms > 0) {
+          std::fprintf(stderr,
+                       "morphcl: separable mask: %d solve%s (%d iterations, worst relative residual %.2e), then the "
+                       "frames by the blend kernel\n",
+                       run.separable_terms, run.separable_terms == 1 ? "" : "s", stats.iterations,
+                       stats.worst_residual);
           return;
         }
-        // On a device, blocks of frames are solved by the batched PCG and written as they come.
-        DifferentialSolveStats stats;
-        DifferentialSolveOptions solve;
-        solve.tolerance = tolerance;
-        solve.warm_start = warm;
-        solve.preconditioner = args.preconditioner == "jacobi" ? Preconditioner::jacobi : Preconditioner::amg;
-        solve.max_iterations = args.max_iterations;
-        solve.allow_unconverged = args.allow_unconverged;
-        differential_frames_device(backend.device, backend.precision, plan, state, solve, sink, &stats);
-        if (!stats.unconverged.empty() && !common.quiet) {
+        if (backend.is_reference()) return;
+        if (!stats.unconverged.empty()) {
           std::string frames;
           for (std::size_t k = 0; k < stats.unconverged.size() && k < 20; ++k)
             frames += (k ? ", " : "") + std::to_string(selection[static_cast<std::size_t>(stats.unconverged[k])] + 1);
@@ -697,22 +679,21 @@ int run_differential(const DifferentialArgs& args, const Common& common) {
                        "morphcl: warning: %zu frame%s kept short of the tolerance %.0e (--allow-unconverged): %s\n",
                        stats.unconverged.size(), stats.unconverged.size() == 1 ? "" : "s", tolerance, frames.c_str());
         }
-        if (!common.quiet)
-          std::fprintf(stderr,
-                       "morphcl: batched PCG on %s, %s: %d right-hand sides, warm start %s, %d iterations%s, %ld "
-                       "block products, worst relative residual %.2e (tolerance %.0e)\n",
-                       backend.describe().c_str(), stats.solver.c_str(), stats.columns, args.warm_start.c_str(),
-                       stats.iterations,
-                       stats.second_pass_iterations > 0
-                           ? (" then " + std::to_string(stats.second_pass_iterations)).c_str()
-                           : "",
-                       stats.products, stats.worst_residual, tolerance);
+        std::fprintf(stderr,
+                     "morphcl: batched PCG on %s, %s: %d right-hand sides, warm start %s, %d iterations%s, %ld "
+                     "block products, worst relative residual %.2e (tolerance %.0e)\n",
+                     backend.describe().c_str(), stats.solver.c_str(), stats.columns, args.warm_start.c_str(),
+                     stats.iterations,
+                     stats.second_pass_iterations > 0 ? (" then " + std::to_string(stats.second_pass_iterations)).c_str()
+                                                      : "",
+                     stats.products, stats.worst_residual, tolerance);
       },
       [&](int first, int count) {
         return std::vector<double>(reference.begin() + static_cast<long>(per_frame * first),
                                    reference.begin() + static_cast<long>(per_frame * (first + count)));
       },
-      // An iterative solve to a relative residual: positions carry about cond(K) times that.
+      // An iterative solve to a relative residual: positions carry about cond(K) times that; a separable run is
+      // one solve in double where the device has fp64, then the blend.
       backend.precision == Precision::f64 ? 1e-6 : 1e-3);
 }
 

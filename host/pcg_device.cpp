@@ -19,6 +19,7 @@ struct OpenclPcgBackend::Kernels {
   cl::Kernel update_precondition, precondition_xpay;                            // entries layout
   cl::Kernel rows_spmm_dots, rows_update_precondition, rows_precondition_xpay;  // rows layout
   cl::Kernel rows_csr, csr;                                                     // multigrid products
+  cl::Kernel rows_update, rows_dots, rows_scale;                                // rows layout, unfused
 };
 
 namespace {
@@ -77,6 +78,9 @@ OpenclPcgBackend::OpenclPcgBackend(const Device& device, Precision precision, La
     kernels_->rows_precondition_xpay = cl::Kernel(program, "cg_rows_precondition_xpay");
     kernels_->rows_csr = cl::Kernel(program, "cg_rows_csr");
     kernels_->csr = cl::Kernel(program, "cg_csr_columns");
+    kernels_->rows_update = cl::Kernel(program, "cg_rows_update");
+    kernels_->rows_dots = cl::Kernel(program, "cg_rows_dots");
+    kernels_->rows_scale = cl::Kernel(program, "cg_rows_scale");
   });
 }
 
@@ -419,6 +423,14 @@ void OpenclPcgBackend::residual(const Matrix& A, const Block& B, const Block& X,
 void OpenclPcgBackend::dots(const Block& X, const Block& Y, Columns& out, const Mask& active) {
   const auto [n, m] = block_dims(X, Y, "dots");
   upload_mask(active);
+  if (layout_ == Layout::rows) {
+    const Slabs plan = slabs(device_, X.rows);
+    auto& partial = partial_buffer(plan.items * static_cast<std::size_t>(m) * real_size());
+    auto& k = kernels_->rows_dots;
+    set_args(k, "cg_rows_dots", n, m, plan.rows_per_item, X.data->buffer, Y.data->buffer, mask_->buffer);
+    run_rows(device_, precision_, k, "cg_rows_dots", plan, X.cols, 6, &partial, {&out}, active);
+    return;
+  }
   auto& k = kernels_->dot;
   set_args(k, "cg_dot_columns", n, m, X.data->buffer, Y.data->buffer, mask_->buffer);
   auto& partial = partial_buffer(reduction_groups(X.rows) * static_cast<std::size_t>(X.cols) * real_size());
@@ -432,6 +444,15 @@ void OpenclPcgBackend::update_solution(const Columns& alpha, const Block& P, con
   const auto [n, m] = block_dims(P, R, "update_solution");
   upload_mask(active);
   upload_scalars(alpha);
+  if (layout_ == Layout::rows) {
+    const Slabs plan = slabs(device_, P.rows);
+    auto& partial = partial_buffer(plan.items * static_cast<std::size_t>(m) * real_size());
+    auto& k = kernels_->rows_update;
+    set_args(k, "cg_rows_update", n, m, plan.rows_per_item, scalars_->buffer, P.data->buffer, Q.data->buffer,
+             X.data->buffer, R.data->buffer, mask_->buffer);
+    run_rows(device_, precision_, k, "cg_rows_update", plan, P.cols, 9, &partial, {&rr}, active);
+    return;
+  }
   auto& k = kernels_->update;
   set_args(k, "cg_update_columns",
            n, m, scalars_->buffer, P.data->buffer, Q.data->buffer, X.data->buffer, R.data->buffer, mask_->buffer);
@@ -470,6 +491,14 @@ void OpenclPcgBackend::xpay_columns(const Block& X, const Columns& beta, Block& 
   const auto [n, m] = block_dims(X, Y, "xpay_columns");
   upload_mask(active);
   upload_scalars(beta);
+  if (layout_ == Layout::rows) {
+    const Slabs plan = slabs(device_, X.rows);
+    auto& k = kernels_->rows_scale;
+    set_args(k, "cg_rows_scale", n, m, plan.rows_per_item, 0, X.data->buffer, scalars_->buffer, scalars_->buffer,
+             Y.data->buffer, mask_->buffer);
+    run_rows(device_, precision_, k, "cg_rows_scale", plan, X.cols, 0, nullptr, {}, active);
+    return;
+  }
   auto& k = kernels_->xpay;
   set_args(k, "cg_xpay_columns", n, m, X.data->buffer, scalars_->buffer, Y.data->buffer, mask_->buffer);
   launch_entries(device_, k, X.rows, X.cols, "cg_xpay_columns");
@@ -478,6 +507,14 @@ void OpenclPcgBackend::xpay_columns(const Block& X, const Columns& beta, Block& 
 void OpenclPcgBackend::apply_jacobi(const Vector& dinv, const Block& R, Block& Z, const Mask& active) {
   const auto [n, m] = block_dims(R, Z, "apply_jacobi");
   upload_mask(active);
+  if (layout_ == Layout::rows) {
+    const Slabs plan = slabs(device_, R.rows);
+    auto& k = kernels_->rows_scale;
+    set_args(k, "cg_rows_scale", n, m, plan.rows_per_item, 1, R.data->buffer, dinv.data->buffer, dinv.data->buffer,
+             Z.data->buffer, mask_->buffer);
+    run_rows(device_, precision_, k, "cg_rows_scale", plan, R.cols, 0, nullptr, {}, active);
+    return;
+  }
   auto& k = kernels_->jacobi;
   set_args(k, "cg_jacobi_columns", n, m, dinv.data->buffer, R.data->buffer, Z.data->buffer, mask_->buffer);
   launch_entries(device_, k, R.rows, R.cols, "cg_jacobi_columns");

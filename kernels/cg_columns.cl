@@ -373,3 +373,79 @@ __kernel void cg_csr_columns(const int n, const int m, const int mode, __global 
   else if (mode == CG_CSR_SWEEP) y = X[q] + w[i] * (B[q] - s);
   Y[q] = y;
 }
+
+// ---- The rows layout of the unfused operations (what a preconditioner other than Jacobi needs) -----------------
+
+// X += alpha P, R -= alpha Q per column, with rr(j) = sum R(i, j)^2 over the work-item's rows into
+// partial[g * m + j].
+__kernel void cg_rows_update(const int n, const int m, const int rows_per_item, __global const real* restrict alpha,
+                             __global const real* restrict P, __global const real* restrict Q,
+                             __global real* restrict X, __global real* restrict R,
+                             __global const uchar* restrict mask, __global real* restrict partial) {
+  const int g = (int)get_global_id(0);
+  const int i0 = g * rows_per_item, i1 = min(n, i0 + rows_per_item);
+  __global real* rr = partial + (size_t)g * m;
+  const int whole = m - m % REALV_WIDTH;
+  for (int j = 0; j < m; ++j) rr[j] = 0;
+  for (int i = i0; i < i1; ++i) {
+    const size_t row = (size_t)i * m;
+    for (int j0 = 0; j0 < whole; j0 += REALV_WIDTH) {
+      const maskv on = mask_tile(mask, j0);
+      const realv a = vload_realv(0, alpha + j0);
+      const realv x = vload_realv(0, X + row + j0);
+      vstore_realv(select(x, x + a * vload_realv(0, P + row + j0), on), 0, X + row + j0);
+      const realv r0 = vload_realv(0, R + row + j0);
+      const realv r = select(r0, r0 - a * vload_realv(0, Q + row + j0), on);
+      vstore_realv(r, 0, R + row + j0);
+      vstore_realv(vload_realv(0, rr + j0) + select((realv)0, r * r, on), 0, rr + j0);
+    }
+    for (int j = whole; j < m; ++j) {
+      if (!mask[j]) continue;
+      X[row + j] += alpha[j] * P[row + j];
+      const real r = R[row + j] - alpha[j] * Q[row + j];
+      R[row + j] = r;
+      rr[j] += r * r;
+    }
+  }
+}
+
+// out(j) = sum X(i, j) Y(i, j) over the work-item's rows into partial[g * m + j].
+__kernel void cg_rows_dots(const int n, const int m, const int rows_per_item, __global const real* restrict X,
+                           __global const real* restrict Y, __global const uchar* restrict mask,
+                           __global real* restrict partial) {
+  const int g = (int)get_global_id(0);
+  const int i0 = g * rows_per_item, i1 = min(n, i0 + rows_per_item);
+  __global real* acc = partial + (size_t)g * m;
+  const int whole = m - m % REALV_WIDTH;
+  for (int j = 0; j < m; ++j) acc[j] = 0;
+  for (int i = i0; i < i1; ++i) {
+    const size_t row = (size_t)i * m;
+    for (int j0 = 0; j0 < whole; j0 += REALV_WIDTH) {
+      const realv xy = vload_realv(0, X + row + j0) * vload_realv(0, Y + row + j0);
+      vstore_realv(vload_realv(0, acc + j0) + select((realv)0, xy, mask_tile(mask, j0)), 0, acc + j0);
+    }
+    for (int j = whole; j < m; ++j)
+      if (mask[j]) acc[j] += X[row + j] * Y[row + j];
+  }
+}
+
+// mode 0: Y = X + beta Y per column (the new search direction); mode 1: Y = w ∘ X (a diagonal scaling).
+__kernel void cg_rows_scale(const int n, const int m, const int rows_per_item, const int mode,
+                            __global const real* restrict X, __global const real* restrict beta,
+                            __global const real* restrict w, __global real* restrict Y,
+                            __global const uchar* restrict mask) {
+  const int g = (int)get_global_id(0);
+  const int i0 = g * rows_per_item, i1 = min(n, i0 + rows_per_item);
+  const int whole = m - m % REALV_WIDTH;
+  for (int i = i0; i < i1; ++i) {
+    const size_t row = (size_t)i * m;
+    const real wi = mode == 1 ? w[i] : (real)0;
+    for (int j0 = 0; j0 < whole; j0 += REALV_WIDTH) {
+      const realv y = vload_realv(0, Y + row + j0), x = vload_realv(0, X + row + j0);
+      const realv next = mode == 1 ? wi * x : x + vload_realv(0, beta + j0) * y;
+      vstore_realv(select(y, next, mask_tile(mask, j0)), 0, Y + row + j0);
+    }
+    for (int j = whole; j < m; ++j)
+      if (mask[j]) Y[row + j] = mode == 1 ? wi * X[row + j] : X[row + j] + beta[j] * Y[row + j];
+  }
+}

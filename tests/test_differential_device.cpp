@@ -221,3 +221,55 @@ TEST_CASE("differential: the least-squares form on the device matches its refere
     CHECK(difference <= (precision == Precision::f64 ? 1e-5 : 1e-2));
   }
 }
+
+TEST_CASE("differential: the library method picks the separable, device or reference path and each matches the "
+          "reference", "[kernel][differential]") {
+  const Shape a = icosphere(3), b = bumpy_copy(a, 0.5);
+  Eigen::VectorXd mask(a.n_vertices()), onset(a.n_vertices());
+  for (int i = 0; i < a.n_vertices(); ++i) {
+    mask(i) = a.V(i, 2) > 0.3 ? 1.0 : 0.0;
+    onset(i) = 0.5 * (a.V(i, 0) + 1) * 0.7;
+  }
+  for (const int n_frames : {1, 3, 17}) {
+    for (const bool wave : {false, true}) {
+      const Eigen::MatrixXd state = wave ? onset_state(onset, 0.3, n_frames) : mask_state(mask, n_frames);
+      const DifferentialPlan plan = make_differential_plan(a, b, state);
+      const auto reference = differential_frames_reference(plan, state);
+      const auto collect = [&](const Backend& backend, DifferentialRun& run, bool per_frame) {
+        std::vector<double> frames;
+        DifferentialSolveOptions options;
+        options.tolerance = 1e-5;
+        differential(
+            backend, plan, state, options,
+            [&](const FrameBlock& block) {
+              CHECK(block.first_frame == static_cast<int>(frames.size() / block.values_per_frame()));
+              // The blend kernel's frames come in the device precision, the solves' in double.
+              for (int f = 0; f < block.n_frames; ++f)
+                for (int i = 0; i < block.n_vertices; ++i)
+                  for (int c = 0; c < block.dim; ++c) frames.push_back(block.at(f, i, c));
+            },
+            &run, std::nullopt, per_frame);
+        return frames;
+      };
+      INFO(n_frames << " frames, " << (wave ? "wave" : "mask"));
+      DifferentialRun run;
+      // The reference backend, block by block: the same factorisation and sums as the reference itself.
+      const auto on_reference = collect(Backend{Device(), Precision::f64}, run, true);
+      CHECK(on_reference == reference);
+      CHECK(run.separable_terms == 0);
+      const Backend device{test_device(), Precision::f32};
+      const auto on_device = collect(device, run, false);
+      CHECK(max_relative_difference(on_device, reference) <= 1e-3);
+      // A mask's state is separable (one term); a wave's is not, unless it has one frame.
+      CHECK(run.separable_terms == (!wave || n_frames == 1 ? 1 : 0));
+      const auto per_frame = collect(device, run, true);
+      CHECK(run.separable_terms == 0);
+      CHECK(max_relative_difference(per_frame, reference) <= 1e-3);
+      // (One frame is t = 0: every vertex keeps still and is an anchor, nothing is solved.)
+      CHECK(run.stats.columns == (plan.n_free() > 0 ? 3 * n_frames : 0));
+      // The device's separable basis is solved in double where the device has fp64: 3 columns per term.
+      collect(device, run, false);
+      if (run.separable_terms > 0 && plan.n_free() > 0) CHECK(run.stats.columns == 3 * run.separable_terms);
+    }
+  }
+}

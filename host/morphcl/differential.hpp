@@ -227,4 +227,21 @@ std::vector<Eigen::MatrixXd> separable_basis(const Backend& backend, const Diffe
 BlendProblem separable_blend_problem(const DifferentialPlan& plan, const SeparableState& separable,
                                      const std::vector<Eigen::MatrixXd>& basis);
 
+/// The differential method as a whole, the way the command line and the demo run it: every frame of `state`
+/// (#frames by #V) to `sink`, in blocks of consecutive frames (f64).
+///   - separable: when given (a mask's state, for instance, with its curves for these frames), or when
+///     separable_form finds the state rank-one and per_frame is false: separable_basis's K solves, then the frames
+///     by the blend kernel (exact: the reconstruction is linear in the state).
+///   - otherwise on a device: differential_frames_device with `options` (AMG-preconditioned batched PCG).
+///   - otherwise on the reference: K factored once (Eigen LDLT), each block of frames back-substituted.
+/// stats (device solves only; zeros on the reference) says what was solved; separable_terms > 0 when the
+/// separable path ran.
+struct DifferentialRun {
+  DifferentialSolveStats stats;
+  int separable_terms = 0;  ///< K of the separable path; 0 when every frame was solved
+};
+void differential(const Backend& backend, const DifferentialPlan& plan, const Eigen::MatrixXd& state,
+                  const DifferentialSolveOptions& options, const FrameSink& sink, DifferentialRun* run = nullptr,
+                  const std::optional<SeparableState>& separable = std::nullopt, bool per_frame = false);
+
 }  // namespace morphcl
