@@ -35,8 +35,8 @@ __kernel void arap_rhs_2d(__global const int* restrict corner_ptr, __global cons
     const real gx = corner_g[2 * k], gy = corner_g[2 * k + 1];
     const real hx = u * gx + t * (p[1] * gx + p[2] * gy);
     const real hy = u * gy + t * (p[2] * gx + p[3] * gy);
-    real c;
-    const real s = sincos(t * p[0], &c);
+    const real2 cs = cos_sin(t * p[0]);
+    const real c = cs.x, s = cs.y;
     bx += c * hx - s * hy;
     by += s * hx + c * hy;
   }
@@ -69,8 +69,8 @@ __kernel void arap_rhs_3d(__global const int* restrict corner_ptr, __global cons
     const real hy = u * gy + t * (p[5] * gx + p[7] * gy + p[8] * gz);
     const real hz = u * gz + t * (p[6] * gx + p[8] * gy + p[9] * gz);
     // Rodrigues: h cos + (axis x h) sin + axis (axis . h)(1 - cos).
-    real c;
-    const real s = sincos(t * p[0], &c);
+    const real2 cs = cos_sin(t * p[0]);
+    const real c = cs.x, s = cs.y;
     const real along = (ax * hx + ay * hy + az * hz) * ((real)1 - c);
     bx += hx * c + (ay * hz - az * hy) * s + ax * along;
     by += hy * c + (az * hx - ax * hz) * s + ay * along;

@@ -25,39 +25,7 @@ MORPHCL_COMPENSATED_ADD(real)
 MORPHCL_COMPENSATED_ADD(real2)
 MORPHCL_COMPENSATED_ADD(real4)
 
-// (cos x, sin x). In double, the built-in. In float, the built-in's range reduction x - k pi/2 is rounded once to
-// float, and as x lies on the float grid that rounding has the same sign for all x of one quadrant and binade: a
-// bias of about a tenth of an ulp (measured on PoCL), which a walk along many edges of similar headings adds up.
-// Here the reduction keeps its rounding error (pi/2 in three parts after Cody and Waite, the first two with short
-// significands so that x - k c1 - k c2 is exact for |k| < 2^12, the last difference by a two-sum) and the Taylor
-// polynomials of sin and cos to r^11 and r^12 (truncation below 1e-11 on |r| <= pi/4) take it in, so the result
-// is rounded about once, without bias.
-inline real2 cos_sin(const real x) {
-#ifdef MORPHCL_DOUBLE
-  real c;
-  const real s = sincos(x, &c);
-  return (real2)(c, s);
-#else
-  const float k = rint(x * 0.636619772f);
-  const float exact = (x - k * 1.5703125f) - k * 4.8387050628662109375e-4f;
-  const float k_c3 = k * -4.371138828673793e-8f;
-  const float r = exact - k_c3;
-  const float exact_part = exact - r;
-  const float r_error = (exact - (r + exact_part)) + (exact_part - k_c3);
-  const float r2 = r * r;
-  const float sin_tail =
-      (r * r2) * ((1.0f - r2 * (1.0f / 20 - r2 * (1.0f / 840 - r2 * (1.0f / 60480 - r2 * (1.0f / 6652800))))) / 6.0f);
-  const float sin_r = r + (r_error * (1.0f - 0.5f * r2) - sin_tail);
-  const float cos_tail =
-      0.5f * r2 -
-      (r2 * r2) * ((1.0f - r2 * (1.0f / 30 - r2 * (1.0f / 1680 - r2 * (1.0f / 151200 - r2 * (1.0f / 19958400))))) / 24.0f);
-  const float cos_r = 1.0f - (cos_tail + r_error * r);
-  // Quadrant q: (cos, sin) of x is (cos r, sin r) turned by q quarter turns.
-  const int q = (int)k & 3;
-  const float s = (q & 1) ? cos_r : sin_r, c = (q & 1) ? sin_r : cos_r;
-  return (float2)((q == 1 || q == 2) ? -c : c, (q & 2) ? -s : s);
-#endif
-}
+// cos_sin (common.clh): (cos x, sin x) rounded about once, without the float built-in's bias.
 
 // Sums the compensated pairs (*sum, *comp) over the work-group (a power of two in size) through `scratch` (two
 // real4 per work-item), pairwise with two-sums; every work-item gets the total in *sum, rounded once.
