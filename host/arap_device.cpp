@@ -25,7 +25,7 @@ namespace {
 // the device in float, X += D; each pass gains up to three digits (kInnerTolerance) because D is small, and no more
 // than the column furthest from the goal needs (so a good warm start saves iterations), until every column's true
 // relative residual is within tolerance, in at most kPasses passes.
-constexpr int kPasses = 5;
+constexpr int kPasses = 5, kMaxPasses = 20;
 constexpr double kInnerTolerance = 1e-3;
 constexpr double kMargin = 0.3, kCoarsest = 0.1;
 
@@ -246,8 +246,9 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
   const std::size_t block_values = static_cast<std::size_t>(n_free) * block_frames * dim;
   cl::Buffer rhs = up.scratch(block_values), guess = up.scratch(block_values);
 
+  // Float corrections are checked against the true residual in double: the device may solve them equilibrated.
   FrameSolver solver(device, backend.precision, rn.K, preconditioner,
-                     warm_start == ArapWarmStart::projection ? kProjectionVectors : 0);
+                     warm_start == ArapWarmStart::projection ? kProjectionVectors : 0, refine);
   st.solver = solver.describe();
   PcgOptions options;
   options.tolerance = tol;
@@ -293,30 +294,57 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
     // that float's rounding floor scales with the correction rather than with the positions.
     HostBlock X = X0;
     const Eigen::VectorXd b_norm = B.colwise().norm().transpose();
-    std::vector<double> relative(static_cast<std::size_t>(m), 0.0);
+    std::vector<double> relative(static_cast<std::size_t>(m), HUGE_VAL);
+    HostBlock R(n_free, m), previous_X = X;
+    double previous_worst = HUGE_VAL;
+    int passes = 0;
     for (int pass = 0;; ++pass) {
-      HostBlock R = B - rn.K * X;
+      const HostBlock R_new = B - rn.K * X;
       bool done = true;
+      double worst = 0;
       // The correction's tolerance: what the column furthest from the goal needs (with a margin of kMargin), but
       // no finer than float reaches (kInnerTolerance) and no coarser than kCoarsest.
       double needed = kCoarsest;
       for (Eigen::Index j = 0; j < m; ++j) {
-        const double r = b_norm(j) > 0 ? R.col(j).norm() / b_norm(j) : 0.0;
-        relative[static_cast<std::size_t>(j)] = r;
-        if (r <= tol) {
+        const double r = b_norm(j) > 0 ? R_new.col(j).norm() / b_norm(j) : 0.0;
+        auto& kept = relative[static_cast<std::size_t>(j)];
+        // A correction that made a column worse is undone: every pass keeps each column's best.
+        if (r <= kept) {
+          kept = r;
+          R.col(j) = R_new.col(j);
+          previous_X.col(j) = X.col(j);
+        } else {
+          X.col(j) = previous_X.col(j);
+        }
+        if (kept <= tol) {
           R.col(j).setZero();  // converged: the inner solve skips it as a zero right-hand side
         } else {
           done = false;
-          needed = std::min(needed, kMargin * tol / r);
+          needed = std::min(needed, kMargin * tol / kept);
         }
+        worst = std::max(worst, kept);
       }
-      if (done || pass == kPasses) break;
+      // kPasses passes, and more while each still halves the worst residual, up to kMaxPasses. Where float stops
+      // gaining (a system it cannot resolve, such as one with a tiny triangle), the corrections go on in double
+      // on a device with fp64.
+      const bool progressing = worst <= 0.5 * previous_worst;
+      previous_worst = worst;
+      passes = pass;
+      if (done || pass == kMaxPasses) break;
+      if (!progressing && pass >= 1 && !solver.promoted() && solver.promote()) {
+        ++st.promoted;
+      } else if (pass >= kPasses && !progressing) {
+        break;
+      }
       HostBlock dx = HostBlock::Zero(n_free, m);
       PcgOptions inner_options = options;
-      inner_options.tolerance = std::max(kInnerTolerance, needed);
+      inner_options.tolerance = std::max(solver.promoted() ? 1e-8 : kInnerTolerance, needed);
       const PcgResult inner = solver.solve(R, dx, inner_options);
+      // A correction is only a step: the true residual in double decides. So a float breakdown of p^T K p (a
+      // direction float can no longer resolve, as next to a tiny triangle) keeps the iterate it reached, and only
+      // a correction that is not finite fails.
       for (std::size_t j = 0; j < inner.columns.size(); ++j)
-        if (inner.columns[j].status == PcgStatus::breakdown)
+        if (inner.columns[j].status == PcgStatus::breakdown && !dx.col(static_cast<Eigen::Index>(j)).allFinite())
           fail(static_cast<Eigen::Index>(j),
                "breakdown in refinement pass " + std::to_string(pass + 1) + ": " + status_text(inner.columns[j]));
       X += dx;
@@ -328,7 +356,7 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
     for (std::size_t j = 0; j < relative.size(); ++j) {
       if (relative[j] > tol)
         fail(static_cast<Eigen::Index>(j), "the true relative residual is " + pcg_ops::number(relative[j]) +
-                                               " after " + std::to_string(kPasses) +
+                                               " after " + std::to_string(passes) +
                                                " passes in float; try --precision double or "
                                                "--device reference");
       st.worst_residual = std::max(st.worst_residual, relative[j]);

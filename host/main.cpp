@@ -736,11 +736,12 @@ int run_arap(const ArapArgs& args, const Common& common) {
           std::fprintf(stderr,
                        "morphcl: batched PCG on %s, %s: %d right-hand sides, warm start %s, %d iterations (%d "
                        "after the first pass), %ld block products, worst relative residual %.2e; right-hand sides "
-                       "%.3f s, solve %.3f s, placing %.3f s\n",
+                       "%.3f s, solve %.3f s, placing %.3f s%s\n",
                        backend.describe().c_str(), stats.solver.c_str(), stats.columns, args.warm_start.c_str(),
                        stats.iterations,
                        stats.second_pass_iterations, stats.products,
-                       stats.worst_residual, stats.rhs_seconds, stats.solve_seconds, stats.place_seconds);
+                       stats.worst_residual, stats.rhs_seconds, stats.solve_seconds, stats.place_seconds,
+                       stats.promoted > 0 ? "; float stopped gaining, the last corrections in double" : "");
       },
       [&](int first, int count) {
         return arap_frames_reference(plan, std::vector<double>(ts.begin() + first, ts.begin() + first + count));

@@ -130,16 +130,20 @@ std::string AmgHierarchy::describe() const {
   return text;
 }
 
-AmgHierarchy amg_setup(const Matrix& A0, const AmgOptions& options) {
+AmgHierarchy amg_setup(const Matrix& A0, const AmgOptions& options, const Eigen::VectorXd& near_null) {
   const auto start = std::chrono::steady_clock::now();
   if (A0.rows() != A0.cols())
     throw Error(Exit::data, "amg_setup: the matrix is " + std::to_string(A0.rows()) + " by " +
                                 std::to_string(A0.cols()) + ", not square");
   if (!(options.strength >= 0) || options.coarse_rows < 1 || options.max_levels < 1)
     throw Error(Exit::usage, "amg_setup: strength must be non-negative, coarse_rows and max_levels positive");
+  if (near_null.size() != 0 && near_null.size() != A0.rows())
+    throw Error(Exit::data, "amg_setup: a near-null vector of " + std::to_string(near_null.size()) + " values for " +
+                                std::to_string(A0.rows()) + " rows");
   AmgHierarchy h;
   Matrix A = A0;
   A.makeCompressed();
+  Eigen::VectorXd b = near_null.size() ? near_null : Eigen::VectorXd::Ones(A0.rows());
   for (;;) {
     AmgLevel level;
     const Eigen::VectorXd d = checked_diagonal(A);
@@ -156,14 +160,16 @@ AmgHierarchy amg_setup(const Matrix& A0, const AmgOptions& options) {
       h.levels.push_back(std::move(level));
       break;
     }
-    // The tentative prolongator: the constant on each aggregate, normalised.
-    std::vector<int> size(static_cast<std::size_t>(n_coarse), 0);
-    for (const int a : agg) ++size[static_cast<std::size_t>(a)];
+    // The tentative prolongator: the near-null vector on each aggregate, normalised (for the constant,
+    // 1 / sqrt(|aggregate|)); the coarse level's near-null vector is the aggregates' norms.
+    Eigen::VectorXd norm2 = Eigen::VectorXd::Zero(n_coarse);
+    for (std::size_t i = 0; i < agg.size(); ++i) norm2(agg[i]) += b(static_cast<Eigen::Index>(i)) * b(static_cast<Eigen::Index>(i));
+    const Eigen::VectorXd coarse_b = norm2.cwiseSqrt();
     std::vector<Eigen::Triplet<double>> entries;
     entries.reserve(agg.size());
     for (std::size_t i = 0; i < agg.size(); ++i)
-      entries.emplace_back(static_cast<int>(i), agg[i],
-                           1.0 / std::sqrt(static_cast<double>(size[static_cast<std::size_t>(agg[i])])));
+      if (coarse_b(agg[i]) > 0)
+        entries.emplace_back(static_cast<int>(i), agg[i], b(static_cast<Eigen::Index>(i)) / coarse_b(agg[i]));
     Matrix T(A.rows(), n_coarse);
     T.setFromTriplets(entries.begin(), entries.end());
     // One damped Jacobi step smooths it: P = (I - omega_p D^-1 A) T.
@@ -188,6 +194,7 @@ AmgHierarchy amg_setup(const Matrix& A0, const AmgOptions& options) {
     level.aggregate = std::move(agg);
     h.levels.push_back(std::move(level));
     A = std::move(Ac);
+    b = coarse_b;
   }
   auto coarse = std::make_shared<AmgCoarseSolver>();
   const Matrix& Ac = h.levels.back().A;

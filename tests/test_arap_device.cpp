@@ -198,3 +198,24 @@ TEST_CASE("arap: a column that cannot converge names its frame", "[kernel][arap]
       Exit::software, {"ARAP solve of frame ", "(t = 0.", "coordinate", "stopped"});
   require_error([&] { arap(backend, plan, {}, [](const FrameBlock&) {}); }, Exit::usage, {"no frames"});
 }
+
+TEST_CASE("arap: float converges where the reference does, a tiny triangle included", "[kernel][arap]") {
+  // A sphere whose vertex 0 is moved next to a neighbour in both shapes: two triangles of area ~1e-7 of the
+  // others, cotangent weights ~1e7 in K. Float alone cannot resolve the stiff rows; the solve must still reach the
+  // reference (equilibrated float corrections, then corrections in double where float stops gaining).
+  Shape a = icosphere(4), b = bumpy_copy(a, 0.3);
+  const int i = a.F(0, 0), j = a.F(0, 1);
+  for (Shape* s : {&a, &b}) s->V.row(i) = s->V.row(j) + 3e-7 * (s->V.row(i) - s->V.row(j));
+  const ArapPlan plan = make_arap_plan(a, b);
+  for (const int n_frames : {3, 17}) {
+    const auto ts = ts_of(n_frames);
+    const auto reference = arap_frames_reference(plan, ts);
+    ArapSolveStats stats;
+    const auto frames = collect(Backend{test_device(), Precision::f32}, plan, ts, &stats, ArapWarmStart::projection);
+    const double difference = relative_difference(frames, reference);
+    INFO(n_frames << " frames: " << stats.iterations << " iterations, " << stats.refinements << " refinements, "
+                  << stats.promoted << " promoted to double, difference " << difference << ", " << stats.solver);
+    CHECK(difference <= solve_tolerance(Precision::f32));
+    CHECK(stats.worst_residual <= 1e-5 * 1.0001);
+  }
+}

@@ -129,6 +129,7 @@ struct ArapSolveStats {
   double solve_seconds = 0;  ///< the batched PCG (wall clock, uploads of the blocks included)
   double place_seconds = 0;  ///< placing the frames on the host and handing them to the sink
   std::string solver;        ///< the preconditioner: "Jacobi", or the AMG hierarchy's levels and setup
+  int promoted = 0;          ///< float solves whose corrections went on in double (float stopped gaining)
 };
 
 /// Every frame (one per t in ts) on `backend`, in order. On a device, kernels/arap_rhs.cl assembles every frame's

@@ -72,10 +72,13 @@ struct AmgHierarchy {
   std::string describe() const;
 };
 
-/// Builds the hierarchy of A (#n by #n, symmetric positive definite, nonnegative diagonal). Throws
-/// Error(Exit::data) for a matrix that is not square or a non-positive diagonal entry, Error(Exit::software) when
-/// the coarsest operator is not positive definite.
-AmgHierarchy amg_setup(const AmgLevel::Matrix& A, const AmgOptions& options = {});
+/// Builds the hierarchy of A (#n by #n, symmetric positive definite, nonnegative diagonal). near_null: the vector
+/// the tentative prolongators reproduce (#n; empty: the constant, the near-null space of a Laplacian; a system
+/// scaled as S K S has S^-1 1); each coarse level's is its aggregates' norms of it. Throws Error(Exit::data) for a
+/// matrix that is not square, a non-positive diagonal entry or a near-null vector of the wrong size,
+/// Error(Exit::software) when the coarsest operator is not positive definite.
+AmgHierarchy amg_setup(const AmgLevel::Matrix& A, const AmgOptions& options = {},
+                       const Eigen::VectorXd& near_null = Eigen::VectorXd());
 
 /// One V-cycle of an AmgHierarchy on a Backend (see the top of this file), with its per-level blocks kept between
 /// calls for the current number of columns.
