@@ -155,6 +155,7 @@ AmgHierarchy amg_setup(const Matrix& A0, const AmgOptions& options, const Eigen:
     std::vector<int> agg;
     const int n_coarse = last ? 0 : aggregate(A, d, options.strength, agg);
     // Coarsening that no longer shrinks the level (below 90%) would only add levels: factor this one instead.
+    level.near_null = b;
     if (last || n_coarse == 0 || n_coarse > 0.9 * static_cast<double>(A.rows())) {
       level.A = A;
       h.levels.push_back(std::move(level));

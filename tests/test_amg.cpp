@@ -30,7 +30,8 @@ constexpr int kMaxColdIterations = 25;
 
 }  // namespace
 
-TEST_CASE("amg: every prolongator reproduces the constant where A's rows sum to zero", "[amg]") {
+TEST_CASE("amg: every prolongator reproduces its near-null vector where A annihilates it, the constant first",
+          "[amg]") {
   for (const int side : {20, 40, 90}) {
     INFO("grid " << side << " by " << side << " with one anchor");
     const Matrix A = one_anchor_grid(side);
@@ -41,18 +42,23 @@ TEST_CASE("amg: every prolongator reproduces the constant where A's rows sum to 
       INFO("level " << l);
       const Eigen::Index nc = level.P.cols();
       REQUIRE(static_cast<Eigen::Index>(level.aggregate.size()) == level.A.rows());
-      // The tentative prolongator's columns are 1 / sqrt(|aggregate|): c_k = sqrt(|aggregate k|) maps to 1.
+      // The near-null vector b: the constant on the finest level, then the aggregates' norms of the level above.
+      const Eigen::VectorXd& b = level.near_null;
+      REQUIRE(b.size() == level.A.rows());
+      if (l == 0) CHECK((b.array() == 1.0).all());
+      // The tentative prolongator's column k is b on aggregate k over its norm: c_k = |b on aggregate k| maps to b.
       Eigen::VectorXd c = Eigen::VectorXd::Zero(nc);
-      for (const int a : level.aggregate) c(a) += 1;
+      for (Eigen::Index i = 0; i < b.size(); ++i) c(level.aggregate[static_cast<std::size_t>(i)]) += b(i) * b(i);
       c = c.cwiseSqrt();
+      CHECK((c - h.levels[static_cast<std::size_t>(l + 1)].near_null).norm() <= kRounding * c.norm());
       const Eigen::VectorXd Pc = level.P * c;
-      // The Jacobi smoothing keeps 1 exactly where (A 1)_i = 0 (the rows away from the anchor).
-      const Eigen::VectorXd A1 = level.A * Eigen::VectorXd::Ones(level.A.rows());
+      // The Jacobi smoothing keeps b exactly where (A b)_i = 0 (on the finest level: rows away from the anchor).
+      const Eigen::VectorXd Ab = level.A * b;
       int interior = 0;
       for (Eigen::Index i = 0; i < level.A.rows(); ++i) {
-        if (std::abs(A1(i)) > kRounding * level.A.coeff(i, i)) continue;
+        if (std::abs(Ab(i)) > kRounding * level.A.coeff(i, i) * b.cwiseAbs().maxCoeff()) continue;
         ++interior;
-        CHECK(std::abs(Pc(i) - 1) <= 1e-10);
+        CHECK(std::abs(Pc(i) - b(i)) <= 1e-10 * std::abs(b(i)));
       }
       CHECK(interior > 0);
       // R is P's transpose.
@@ -189,4 +195,30 @@ TEST_CASE("amg: a matrix that is not SPD is refused with its reason", "[amg]") {
   A.insert(2, 2) = 1;
   require_error([&] { amg_setup(A); }, Exit::data, {"diagonal entry 1", "not SPD"});
   require_error([&] { amg_setup(Matrix(3, 2)); }, Exit::data, {"not square"});
+}
+
+TEST_CASE("amg: a diagonally scaled system keeps its iteration count with the scaled near-null vector",
+          "[amg][solver]") {
+  const unsigned seed = test_seed(905);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  const Matrix K = one_anchor_grid(130);
+  // S K S with S spread over six orders of magnitude: the near-null vector of S K S is S^-1 1.
+  Eigen::VectorXd s(K.rows());
+  std::uniform_real_distribution<double> exponent(-3, 3);
+  for (Eigen::Index i = 0; i < s.size(); ++i) s(i) = std::pow(10.0, exponent(rng));
+  const Matrix A = s.asDiagonal() * K * s.asDiagonal();
+  const AmgHierarchy h = amg_setup(A, AmgOptions{}, s.cwiseInverse());
+  INFO(h.describe());
+  EigenBackend backend(2);
+  AmgPreconditioner<EigenBackend> M(backend, h);
+  const Block B = random_matrix(rng, A.rows(), 3, -1, 1);
+  Block X = backend.make_block(A.rows(), 3);
+  PcgOptions options;
+  options.tolerance = 1e-5;
+  const PcgResult r = batched_pcg(backend, A, B, X, options, &M);
+  INFO(r.iterations << " iterations");
+  CHECK(r.all_converged());
+  CHECK(r.iterations <= kMaxColdIterations);
+  require_error([&] { amg_setup(A, AmgOptions{}, Eigen::VectorXd::Ones(3)); }, Exit::data, {"near-null vector"});
 }

@@ -135,8 +135,8 @@ struct ArapSolveStats {
 /// Every frame (one per t in ts) on `backend`, in order. On a device, kernels/arap_rhs.cl assembles every frame's
 /// right-hand side and its linear blend by a gather over the corners, with the free vertices renumbered by reverse
 /// Cuthill–McKee (solvers/morphcl/reorder.hpp, so that the sparse product reads neighbours from cache), and the
-/// batched Jacobi PCG (solvers/) solves the frames' columns from `warm_start` to a relative residual of
-/// `tolerance` (0: 1e-5 in float, 1e-10 in double); throws Error(software) naming the frame and coordinate of a
+/// batched PCG (solvers/; AMG-preconditioned unless `preconditioner` is jacobi) solves the frames' columns from
+/// `warm_start` to a relative residual of `tolerance` (0: 1e-5 in float, 1e-10 in double); throws Error(software) naming the frame and coordinate of a
 /// column that does not converge. With the default float tolerance the solve is a sequence of corrections refined
 /// in double on the host: in float, K applied to positions rounds each row by about eps |K| |x| while b's interior
 /// rows are O(h^2), so on fine meshes float CG stalls above 1e-5; starting from the warm start, the true residual

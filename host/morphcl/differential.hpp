@@ -157,8 +157,8 @@ enum class WarmStart {
 };
 
 /// Every frame on an OpenCL device: the frames' right-hand sides (#free by #frames * dim) as blocks solved by the
-/// batched Jacobi PCG (solvers/) on the device, to a relative residual of `tolerance` per column, from
-/// `warm_start` (bisection by default: measured fastest on the wave benchmark, see README). Returns #frames by #V
+/// batched PCG (solvers/; AMG-preconditioned by default, see DifferentialSolveOptions) on the device, to a
+/// relative residual of `tolerance` per column, from `warm_start` (bisection by default: measured fastest on the wave benchmark, see README). Returns #frames by #V
 /// by dim values, row-major; throws Error(software) naming the frame, the coordinate and the reason when a column
 /// does not converge.
 std::vector<double> differential_frames_device(const Device& device, Precision precision, const DifferentialPlan& plan,

@@ -52,6 +52,7 @@ struct AmgLevel {
   Matrix R;                      ///< P^T
   std::vector<double> smoother;  ///< #n_l: omega / a_ii
   std::vector<int> aggregate;    ///< #n_l: the aggregate (row of level l + 1) of each row; empty on the coarsest
+  Eigen::VectorXd near_null;     ///< #n_l: what the tentative prolongator reproduces (level 0: the constant)
   double rho = 0;                ///< the estimate of rho(D^-1 A) the weights were taken from
 };
 

@@ -1,5 +1,6 @@
 #pragma once
-// Batched Jacobi-preconditioned conjugate gradient: A X = B for many right-hand sides at once.
+// Batched preconditioned conjugate gradient: A X = B for many right-hand sides at once, with Jacobi (fused into
+// the updates) or a preconditioner object such as the AMG V-cycle of amg.hpp.
 //
 // The solver is written once over a Backend (AMGCL style); eigen_backend.hpp is the reference
 // instantiation. A Backend is an object (it may own a queue) with these members:
