@@ -29,6 +29,18 @@ constexpr int kPasses = 5, kMaxPasses = 20;
 constexpr double kInnerTolerance = 1e-3;
 constexpr double kMargin = 0.3, kCoarsest = 0.1;
 
+// ||X_j|| for every column of a row-major block, in one pass over its rows (a column at a time would stride
+// through the whole block once per column).
+std::vector<double> column_norms(const OpenclPcgBackend::HostBlock& X) {
+  std::vector<double> sums(static_cast<std::size_t>(X.cols()), 0.0);
+  for (Eigen::Index i = 0; i < X.rows(); ++i) {
+    const double* row = X.data() + i * X.cols();
+    for (std::size_t j = 0; j < sums.size(); ++j) sums[j] += row[j] * row[j];
+  }
+  for (double& s : sums) s = std::sqrt(s);
+  return sums;
+}
+
 double seconds_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
@@ -293,37 +305,45 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
     // Float: every pass, the first included, solves for a correction of the current X (the warm start first), so
     // that float's rounding floor scales with the correction rather than with the positions.
     HostBlock X = X0;
-    const Eigen::VectorXd b_norm = B.colwise().norm().transpose();
+    const std::vector<double> b_norm = column_norms(B);
     std::vector<double> relative(static_cast<std::size_t>(m), HUGE_VAL);
     HostBlock R(n_free, m), previous_X = X;
+    std::vector<unsigned char> better(static_cast<std::size_t>(m)), finished(static_cast<std::size_t>(m));
     double previous_worst = HUGE_VAL;
     int passes = 0;
     for (int pass = 0;; ++pass) {
       const HostBlock R_new = B - rn.K * X;
+      const std::vector<double> r_norm = column_norms(R_new);
       bool done = true;
       double worst = 0;
       // The correction's tolerance: what the column furthest from the goal needs (with a margin of kMargin), but
       // no finer than float reaches (kInnerTolerance) and no coarser than kCoarsest.
       double needed = kCoarsest;
-      for (Eigen::Index j = 0; j < m; ++j) {
-        const double r = b_norm(j) > 0 ? R_new.col(j).norm() / b_norm(j) : 0.0;
-        auto& kept = relative[static_cast<std::size_t>(j)];
+      for (std::size_t j = 0; j < static_cast<std::size_t>(m); ++j) {
+        const double r = b_norm[j] > 0 ? r_norm[j] / b_norm[j] : 0.0;
         // A correction that made a column worse is undone: every pass keeps each column's best.
-        if (r <= kept) {
-          kept = r;
-          R.col(j) = R_new.col(j);
-          previous_X.col(j) = X.col(j);
-        } else {
-          X.col(j) = previous_X.col(j);
-        }
-        if (kept <= tol) {
-          R.col(j).setZero();  // converged: the inner solve skips it as a zero right-hand side
-        } else {
+        better[j] = r <= relative[j];
+        if (better[j]) relative[j] = r;
+        finished[j] = relative[j] <= tol;
+        if (!finished[j]) {
           done = false;
-          needed = std::min(needed, kMargin * tol / kept);
+          needed = std::min(needed, kMargin * tol / relative[j]);
         }
-        worst = std::max(worst, kept);
+        worst = std::max(worst, relative[j]);
       }
+      // One pass over the rows (the blocks are row-major): keep or undo each column, and zero the finished
+      // columns' residuals (the inner solve skips them as zero right-hand sides).
+      for (Eigen::Index i = 0; i < n_free; ++i)
+        for (Eigen::Index j = 0; j < m; ++j) {
+          const auto jj = static_cast<std::size_t>(j);
+          if (better[jj]) {
+            previous_X(i, j) = X(i, j);
+            R(i, j) = finished[jj] ? 0.0 : R_new(i, j);
+          } else {
+            X(i, j) = previous_X(i, j);
+            if (finished[jj]) R(i, j) = 0.0;
+          }
+        }
       // kPasses passes, and more while each still halves the worst residual, up to kMaxPasses. Where float stops
       // gaining (a system it cannot resolve, such as one with a tiny triangle), the corrections go on in double
       // on a device with fp64.
@@ -396,21 +416,25 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
       if (which.empty()) return;
       const bool project = warm_start == ArapWarmStart::projection;
       HostBlock Bp(n_free, static_cast<Eigen::Index>(which.size()) * dim), X0(Bp.rows(), Bp.cols());
-      for (std::size_t k = 0; k < which.size(); ++k) {
-        const Eigen::Index to = static_cast<Eigen::Index>(k) * dim;
-        const Eigen::Index at = static_cast<Eigen::Index>(which[k] - first) * dim;
-        Bp.middleCols(to, dim) = B.middleCols(at, dim);
-        X0.middleCols(to, dim) = L.middleCols(at, dim);
-        if (between)
-          X0.middleCols(to, dim) += 0.5 * (X.middleCols(at - dim, dim) - L.middleCols(at - dim, dim) +
-                                           X.middleCols(at + dim, dim) - L.middleCols(at + dim, dim));
-      }
+      // Row by row (the blocks are row-major): a column slice per frame would stride through every row per frame.
+      for (Eigen::Index i = 0; i < n_free; ++i)
+        for (std::size_t k = 0; k < which.size(); ++k) {
+          const Eigen::Index to = static_cast<Eigen::Index>(k) * dim;
+          const Eigen::Index at = static_cast<Eigen::Index>(which[k] - first) * dim;
+          for (int c = 0; c < dim; ++c) {
+            Bp(i, to + c) = B(i, at + c);
+            X0(i, to + c) = L(i, at + c);
+            if (between)
+              X0(i, to + c) += 0.5 * (X(i, at - dim + c) - L(i, at - dim + c) + X(i, at + dim + c) - L(i, at + dim + c));
+          }
+        }
       if (project) X0 = solver.start(Bp, X0);
       const HostBlock Xp = solve(which, Bp, X0, iterations);
       if (project && learn_after) solver.learn(Xp);
-      for (std::size_t k = 0; k < which.size(); ++k)
-        X.middleCols(static_cast<Eigen::Index>(which[k] - first) * dim, dim) =
-            Xp.middleCols(static_cast<Eigen::Index>(k) * dim, dim);
+      for (Eigen::Index i = 0; i < n_free; ++i)
+        for (std::size_t k = 0; k < which.size(); ++k)
+          for (int c = 0; c < dim; ++c)
+            X(i, static_cast<Eigen::Index>(which[k] - first) * dim + c) = Xp(i, static_cast<Eigen::Index>(k) * dim + c);
     };
     if (warm_start == ArapWarmStart::projection) {
       // The first and last frame, then halfway between solved ones, each pass projected onto those before it.

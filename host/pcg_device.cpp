@@ -311,7 +311,9 @@ void run_rows(const Device& device, Precision precision, cl::Kernel& kernel, con
   with_cl_errors(std::string("running ") + name + " on " + device.info().name, [&] {
     auto& queue = device.impl().queue;
     if (partial) kernel.setArg(partial_arg, partial->buffer);
-    queue.enqueueNDRangeKernel(kernel, cl::NullRange, cl::NDRange(plan.items));
+    // One work-item per work-group: each runs its slab as written, with its own vectors. Left to choose, PoCL 3.1
+    // picks larger groups and vectorises across work-items, which made the products 1.8x slower here.
+    queue.enqueueNDRangeKernel(kernel, cl::NullRange, cl::NDRange(plan.items), cl::NDRange(1));
     if (out.empty()) return;
     const std::size_t stride = out.size() * m, count = plan.items * stride;
     const auto add = [&](const auto& values) {
