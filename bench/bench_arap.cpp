@@ -14,6 +14,7 @@
 #include <memory>
 #include <string>
 
+#include "bench_shapes.hpp"
 #include "bench_util.hpp"
 #include "morphcl/affine_frames.hpp"
 #include "morphcl/arap.hpp"
@@ -61,7 +62,7 @@ struct Workload {
   std::vector<double> ts;
 };
 
-// 2: the 2-D grid; 3: the 3-D icosphere.
+// 2: the 2-D grid; 3: the 3-D icosphere; 4: the bent tube (26 000 vertices, one pinned vertex).
 const Workload& workload(int which) {
   static std::map<int, std::unique_ptr<Workload>> cache;
   auto& w = cache[which];
@@ -69,6 +70,8 @@ const Workload& workload(int which) {
     w = std::make_unique<Workload>();
     if (which == 2) {
       std::tie(w->a, w->b) = twisted_grid(224);
+    } else if (which == 4) {
+      std::tie(w->a, w->b) = morphcl::bench::bent_tube();
     } else {
       w->a = morphcl::icosphere(6);
       w->b = morphcl::bumpy_copy(w->a, 2.0);
@@ -189,10 +192,13 @@ BENCHMARK(BM_arap_device)
     ->Args({3, 0, 1, 1})
     ->Args({2, 1, 2, 0})
     ->Args({3, 1, 2, 0})
+    ->Args({4, 0, 2, 0})
+    ->Args({4, 0, 1, 0})
+    ->Args({4, 0, 2, 1})
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
-BENCHMARK(BM_arap_reference_factor_once)->Arg(2)->Arg(3)->UseRealTime()->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_arap_reference_factor_once)->Arg(2)->Arg(3)->Arg(4)->UseRealTime()->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(BM_arap_reference_refactor)->Arg(2)->Arg(3)->UseRealTime()->Unit(benchmark::kMillisecond)->Iterations(1);
 
 int main(int argc, char** argv) { return morphcl::bench::bench_main(argc, argv); }

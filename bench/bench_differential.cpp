@@ -10,7 +10,9 @@
 #include <chrono>
 #include <map>
 #include <memory>
+#include <tuple>
 
+#include "bench_shapes.hpp"
 #include "bench_util.hpp"
 #include "morphcl/amg.hpp"
 #include "morphcl/batched_pcg.hpp"
@@ -29,8 +31,9 @@ constexpr double kTolerance = 1e-5;
 
 double seconds_since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
 
-// The workload: a sphere, a bumpy copy, anchors every 100th vertex, a wave across x; the direct solution (LDLT)
-// to check every solver's positions against.
+// The workload: a sphere, a bumpy copy, anchors every 100th vertex, a wave across x (level 0: the bent tube of
+// bench_shapes.hpp with one anchor, a wave along it); the direct solution (LDLT) to check every solver's positions
+// against.
 struct Workload {
   morphcl::Shape a, b;
   Eigen::MatrixXd state;
@@ -45,13 +48,21 @@ const Workload& workload(int subdivisions) {
   auto& w = cache[subdivisions];
   if (!w) {
     w = std::make_unique<Workload>();
-    w->a = morphcl::icosphere(subdivisions);
-    w->b = morphcl::bumpy_copy(w->a, 0.3);
-    Eigen::VectorXd onset(w->a.n_vertices());
-    for (int i = 0; i < w->a.n_vertices(); ++i) onset(i) = 0.35 * (w->a.V(i, 0) + 1);
-    w->state = morphcl::onset_state(onset, 0.3, kFrames);
     morphcl::DifferentialOptions options;
-    for (int i = 0; i < w->a.n_vertices(); i += 100) options.anchors.push_back(i);
+    if (subdivisions == 0) {
+      // The bent tube, a wave along it, the default anchors (one: no vertex keeps still): near-Neumann.
+      std::tie(w->a, w->b) = morphcl::bench::bent_tube();
+      Eigen::VectorXd onset(w->a.n_vertices());
+      for (int i = 0; i < w->a.n_vertices(); ++i) onset(i) = 0.6 * w->a.V(i, 2) / 4;
+      w->state = morphcl::onset_state(onset, 0.4, kFrames);
+    } else {
+      w->a = morphcl::icosphere(subdivisions);
+      w->b = morphcl::bumpy_copy(w->a, 0.3);
+      Eigen::VectorXd onset(w->a.n_vertices());
+      for (int i = 0; i < w->a.n_vertices(); ++i) onset(i) = 0.35 * (w->a.V(i, 0) + 1);
+      w->state = morphcl::onset_state(onset, 0.3, kFrames);
+      for (int i = 0; i < w->a.n_vertices(); i += 100) options.anchors.push_back(i);
+    }
     w->plan = morphcl::make_differential_plan(w->a, w->b, w->state, options);
     w->B.resize(w->plan.n_free(), 3 * kFrames);
     w->X0.resize(w->plan.n_free(), 3 * kFrames);
@@ -298,11 +309,14 @@ BENCHMARK(BM_differential_device)
     ->Args({7, 3, 0})
     ->Args({7, 4, 0})
     ->Args({7, 3, 1})
+    ->Args({0, 3, 0})
+    ->Args({0, 4, 0})
+    ->Args({0, 3, 1})
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
-BENCHMARK(BM_differential_cholmod)->Arg(6)->Arg(7)->UseRealTime()->Unit(benchmark::kMillisecond)->Iterations(3);
-BENCHMARK(BM_differential_eigen_ldlt)->Arg(6)->Arg(7)->UseRealTime()->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_differential_cholmod)->Arg(0)->Arg(6)->Arg(7)->UseRealTime()->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_differential_eigen_ldlt)->Arg(0)->Arg(6)->Arg(7)->UseRealTime()->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(BM_differential_eigen_cg)->Arg(6)->Arg(7)->UseRealTime()->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(BM_differential_viennacl_cg)->Arg(6)->Arg(7)->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(BM_differential_separable)->Arg(6)->Arg(7)->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(5);

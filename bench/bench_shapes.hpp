@@ -2,10 +2,12 @@
 // Workload meshes and scratch folders shared by the benchmarks.
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <string>
 #include <system_error>
+#include <utility>
 
 #include "morphcl/shape.hpp"
 
@@ -26,6 +28,40 @@ inline Shape grid_mesh(int nx, int ny) {
       s.F.row(t++) << i, i + nx + 1, i + nx;
     }
   return s;
+}
+
+/// A realistic near-Neumann pair: a closed-ring tube of `rings` rings of `around` vertices (radius 0.3, length 4,
+/// along z) and the same tube with its upper half bent by `degrees` about the y axis, arc length kept (an arm at
+/// an elbow): rings * around vertices (26 000 for 130 by 200), 2 (rings - 1) around triangles.
+inline std::pair<Shape, Shape> bent_tube(int rings = 130, int around = 200, double degrees = 100) {
+  const double radius = 0.3, length = 4, half = length / 2, pi = 3.14159265358979323846;
+  const double bend = degrees * pi / 180, bend_radius = half / bend;
+  Shape a, b;
+  a.V.resize(rings * around, 3);
+  b.V.resize(rings * around, 3);
+  for (int r = 0; r < rings; ++r)
+    for (int k = 0; k < around; ++k) {
+      const double z = length * r / (rings - 1), th = 2 * pi * k / around;
+      const double x = radius * std::cos(th), y = radius * std::sin(th);
+      a.V.row(r * around + k) << x, y, z;
+      if (z <= half) {
+        b.V.row(r * around + k) << x, y, z;
+      } else {
+        const double phi = bend * (z - half) / half;
+        b.V.row(r * around + k) << bend_radius - (bend_radius - x) * std::cos(phi), y,
+            half + (bend_radius - x) * std::sin(phi);
+      }
+    }
+  a.F.resize(2 * (rings - 1) * around, 3);
+  int t = 0;
+  for (int r = 0; r + 1 < rings; ++r)
+    for (int k = 0; k < around; ++k) {
+      const int i = r * around + k, j = r * around + (k + 1) % around;
+      a.F.row(t++) << i, j, j + around;
+      a.F.row(t++) << i, j + around, i + around;
+    }
+  b.F = a.F;
+  return {a, b};
 }
 
 /// Where a benchmark writes: "tmpfs" is /dev/shm; anything else is $MORPHCL_BENCH_DIR, else the working directory.
