@@ -438,15 +438,12 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
     };
     if (warm_start == ArapWarmStart::projection) {
       // The first and last frame, then halfway between solved ones, each pass projected onto those before it.
-      const auto passes = bisection_passes(count);
-      for (std::size_t p = 0; p < passes.size(); ++p) {
-        std::vector<int> which;
-        for (const int k : passes[p]) which.push_back(first + k);
-        learn_after = p + 1 < passes.size() || first + count < n_frames;
+      for (const FramePass& p : bisection_schedule(first, count, n_frames)) {
+        learn_after = p.more_follow;
         int iterations = 0;
-        pass(which, false, iterations);
+        pass(p.frames, false, iterations);
         st.iterations += iterations;
-        if (!(p == 0 && first == 0)) st.second_pass_iterations += iterations;
+        if (!p.first_of_run) st.second_pass_iterations += iterations;
       }
     } else if (warm_start == ArapWarmStart::neighbours && count >= 3) {
       // Every other frame (and the block's last) first; then each frame between two solved ones.

@@ -208,13 +208,10 @@ void differential_frames_device(const Device& device, Precision precision, const
     for (int f = first; f < first + count; ++f) all.push_back(f);
     if (warm_start == WarmStart::projection) {
       // The first and last frame, then halfway between solved ones: each pass from the frames solved before it.
-      const auto passes = bisection_passes(count);
-      for (std::size_t p = 0; p < passes.size(); ++p) {
-        std::vector<int> which;
-        for (const int k : passes[p]) which.push_back(first + k);
-        learn_after = p + 1 < passes.size() || first + count < n_frames;
+      for (const FramePass& p : bisection_schedule(first, count, n_frames)) {
+        learn_after = p.more_follow;
         // Only the run's very first pass starts cold; every later one, in later blocks too, projects.
-        pass(which, nullptr, p == 0 && first == 0 ? st.iterations : st.second_pass_iterations);
+        pass(p.frames, nullptr, p.first_of_run ? st.iterations : st.second_pass_iterations);
       }
     } else if (warm_start == WarmStart::neighbours && count >= 3) {
       // Every other frame (and the block's last) first; each frame between two solved ones starts from its

@@ -4,6 +4,7 @@
 #include <Eigen/SparseCholesky>
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
@@ -382,25 +383,36 @@ Eigen::MatrixXd linear_warm_start(const DifferentialPlan& plan, const Eigen::Mat
   return linear_paths(plan, state, frame, plan.free);
 }
 
-std::vector<double> differential_frames_reference(const DifferentialPlan& plan, const Eigen::MatrixXd& state) {
-  const int n_frames = static_cast<int>(state.rows());
-  const int n = plan.n_vertices, dim = plan.dim;
-  std::vector<double> out(static_cast<std::size_t>(n_frames) * n * dim);
+struct DifferentialReference::Factor {
   Eigen::SimplicialLDLT<Sparse> ldlt;
+};
+
+DifferentialReference::DifferentialReference(const DifferentialPlan& plan) : plan_(plan) {
+  auto factor = std::make_shared<Factor>();
   if (plan.n_free() > 0) {
-    ldlt.compute(Sparse(plan.K));
-    if (ldlt.info() != Eigen::Success || (ldlt.vectorD().array() <= 0).any())
+    factor->ldlt.compute(Sparse(plan.K));
+    if (factor->ldlt.info() != Eigen::Success || (factor->ldlt.vectorD().array() <= 0).any())
       throw Error(Exit::software, "the differential system is not positive definite");
   }
-  for (int f = 0; f < n_frames; ++f) {
-    Eigen::MatrixXd x(plan.n_free(), dim);
-    if (plan.n_free() > 0) x = ldlt.solve(differential_rhs(plan, state, f));
-    const Eigen::MatrixXd X = assemble_frame(plan, x, state, f);
-    double* dst = out.data() + static_cast<std::size_t>(f) * n * dim;
+  factor_ = std::move(factor);
+}
+
+std::vector<double> DifferentialReference::frames(const Eigen::MatrixXd& state, int first, int count) const {
+  const int n = plan_.n_vertices, dim = plan_.dim;
+  std::vector<double> out(static_cast<std::size_t>(count) * n * dim);
+  for (int k = 0; k < count; ++k) {
+    Eigen::MatrixXd x(plan_.n_free(), dim);
+    if (plan_.n_free() > 0) x = factor_->ldlt.solve(differential_rhs(plan_, state, first + k));
+    const Eigen::MatrixXd X = assemble_frame(plan_, x, state, first + k);
+    double* dst = out.data() + static_cast<std::size_t>(k) * n * dim;
     for (int i = 0; i < n; ++i)
       for (int c = 0; c < dim; ++c) dst[i * dim + c] = X(i, c);
   }
   return out;
+}
+
+std::vector<double> differential_frames_reference(const DifferentialPlan& plan, const Eigen::MatrixXd& state) {
+  return DifferentialReference(plan).frames(state, 0, static_cast<int>(state.rows()));
 }
 
 }  // namespace morphcl

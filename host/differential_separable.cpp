@@ -1,5 +1,4 @@
 // Separable transition states: K solves, then every frame is a blend of the K solutions and the source.
-#include <Eigen/SparseCholesky>
 #include <algorithm>
 #include <cmath>
 
@@ -88,29 +87,10 @@ void differential(const Backend& backend, const DifferentialPlan& plan, const Ei
     return;
   }
   // The reference: K factored once, every block of frames back-substituted.
-  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt;
-  if (plan.n_free() > 0) {
-    ldlt.compute(Eigen::SparseMatrix<double>(plan.K));
-    if (ldlt.info() != Eigen::Success || (ldlt.vectorD().array() <= 0).any())
-      throw Error(Exit::software, "the differential system is not positive definite");
-  }
-  const std::size_t per_frame_values = static_cast<std::size_t>(plan.n_vertices) * static_cast<std::size_t>(plan.dim);
+  const DifferentialReference reference(plan);
   reference_blocks(
       static_cast<int>(state.rows()), plan.n_vertices, plan.dim,
-      [&](int first, int count) {
-        std::vector<double> values(per_frame_values * static_cast<std::size_t>(count));
-        Eigen::MatrixXd x = Eigen::MatrixXd::Zero(plan.n_free(), plan.dim);
-        for (int f = 0; f < count; ++f) {
-          if (plan.n_free() > 0) x = ldlt.solve(differential_rhs(plan, state, first + f));
-          const Eigen::MatrixXd frame = assemble_frame(plan, x, state, first + f);
-          for (int i = 0; i < plan.n_vertices; ++i)
-            for (int c = 0; c < plan.dim; ++c)
-              values[per_frame_values * static_cast<std::size_t>(f) + static_cast<std::size_t>(i) * plan.dim + c] =
-                  frame(i, c);
-        }
-        return values;
-      },
-      sink);
+      [&](int first, int count) { return reference.frames(state, first, count); }, sink);
 }
 
 }  // namespace morphcl

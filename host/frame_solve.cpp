@@ -21,13 +21,11 @@ FrameSolver::FrameSolver(const Device& device, Precision precision, const HostMa
     : device_(device), host_K_(K) {
   if (equilibrate) {
     scale_ = equilibration(K);
-    A_ = scale_.asDiagonal() * K * scale_.asDiagonal();
-  } else {
-    A_ = K;
+    scaled_ = scale_.asDiagonal() * K * scale_.asDiagonal();
   }
   // S K S has the near-null vector S^-1 1 where K has the constant.
   if (preconditioner == Preconditioner::amg)
-    hierarchy_ = equilibrate ? amg_setup(A_, AmgOptions{}, scale_.cwiseInverse()) : amg_setup(A_);
+    hierarchy_ = equilibrate ? amg_setup(scaled_, AmgOptions{}, scale_.cwiseInverse()) : amg_setup(K);
   upload(precision);
   if (projection_vectors > 0) projection_.emplace(host_K_, projection_vectors);
 }
@@ -35,7 +33,7 @@ FrameSolver::FrameSolver(const Device& device, Precision precision, const HostMa
 void FrameSolver::upload(Precision precision) {
   amg_.reset();
   backend_ = std::make_unique<OpenclPcgBackend>(device_, precision);
-  K_ = backend_->upload_matrix(A_);
+  K_ = backend_->upload_matrix(system());
   if (hierarchy_) amg_ = std::make_unique<AmgPreconditioner<OpenclPcgBackend>>(*backend_, *hierarchy_);
 }
 

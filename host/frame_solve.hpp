@@ -48,7 +48,8 @@ class FrameSolver {
   Device device_;
   std::unique_ptr<OpenclPcgBackend> backend_;
   OpenclPcgBackend::Matrix K_;
-  HostMatrix A_;  // what the device solves: K, or S K S
+  HostMatrix scaled_;  // S K S when equilibrating, else empty (the device solves host_K_ itself)
+  const HostMatrix& system() const { return scale_.size() > 0 ? scaled_ : host_K_; }
   const HostMatrix& host_K_;
   Eigen::VectorXd scale_;  // S's diagonal; empty without equilibration
   std::optional<AmgHierarchy> hierarchy_;

@@ -633,7 +633,6 @@ int run_differential(const DifferentialArgs& args, const Common& common) {
     std::fprintf(stderr, "morphcl: %d free vertices, %d anchors\n", plan.n_free(), plan.n_anchors());
   // On a device, every frame's system is one block for the batched PCG; the reference factors once (LDLT).
   const double tolerance = args.tolerance > 0 ? args.tolerance : backend.precision == Precision::f64 ? 1e-10 : 1e-5;
-  const std::size_t per_frame = static_cast<std::size_t>(n) * static_cast<std::size_t>(shapes[0].dim());
   DifferentialSolveOptions solve;
   solve.tolerance = tolerance;
   solve.max_iterations = args.max_iterations;
@@ -652,8 +651,9 @@ int run_differential(const DifferentialArgs& args, const Common& common) {
     separable->masks = mask;
     separable->curves = pick_rows(two_shape_weights(args.n_frames).rightCols(1), selection);
   }
-  std::vector<double> reference;
-  if (args.out.check) reference = differential_frames_reference(plan, state);
+  // --check: K factored once before the run, each block's reference frames made as the block is compared.
+  std::optional<DifferentialReference> reference;
+  if (args.out.check) reference.emplace(plan);
   return write_frames(
       backend, shapes[0], args.n_frames, args.out, common,
       [&](const FrameSink& sink) {
@@ -688,10 +688,7 @@ int run_differential(const DifferentialArgs& args, const Common& common) {
                                                       : "",
                      stats.products, stats.worst_residual, tolerance);
       },
-      [&](int first, int count) {
-        return std::vector<double>(reference.begin() + static_cast<long>(per_frame * first),
-                                   reference.begin() + static_cast<long>(per_frame * (first + count)));
-      },
+      [&](int first, int count) { return reference->frames(state, first, count); },
       // An iterative solve to a relative residual: positions carry about cond(K) times that; a separable run is
       // one solve in double where the device has fp64, then the blend.
       backend.precision == Precision::f64 ? 1e-6 : 1e-3);

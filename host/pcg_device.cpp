@@ -15,7 +15,7 @@ struct OpenclPcgBackend::Buffer {
 };
 
 struct OpenclPcgBackend::Kernels {
-  cl::Kernel spmm, dot, axpy, xpay, jacobi, copy, zero, update, precondition;
+  cl::Kernel dot, axpy, xpay, jacobi, copy, zero, update, precondition;
   cl::Kernel update_precondition, precondition_xpay;                            // entries layout
   cl::Kernel rows_spmm_dots, rows_update_precondition, rows_precondition_xpay;  // rows layout
   cl::Kernel rows_csr, csr;                                                     // multigrid products
@@ -28,6 +28,8 @@ namespace {
 constexpr std::size_t kDotGroup = 128;
 constexpr std::size_t kDotRows = 16;
 constexpr std::size_t kEntryGroup = 256;
+// Must match CG_CSR_* of kernels/cg_columns.cl.
+constexpr int kCsrProduct = 0, kCsrResidual = 1, kCsrAdd = 2, kCsrSweep = 3;
 
 int checked_int(Eigen::Index value, const char* what) {
   if (value < 0 || value > std::numeric_limits<int>::max())
@@ -62,7 +64,6 @@ OpenclPcgBackend::OpenclPcgBackend(const Device& device, Precision precision, La
   layout_ = layout != Layout::automatic ? layout : device.info().type == "cpu" ? Layout::rows : Layout::entries;
   with_cl_errors("creating the cg_columns kernels on " + device.info().name, [&] {
     cl::Program& program = device_.impl().program("cg_columns.cl", precision_);
-    kernels_->spmm = cl::Kernel(program, "cg_spmm_columns");
     kernels_->dot = cl::Kernel(program, "cg_dot_columns");
     kernels_->axpy = cl::Kernel(program, "cg_axpy_columns");
     kernels_->xpay = cl::Kernel(program, "cg_xpay_columns");
@@ -407,19 +408,12 @@ void OpenclPcgBackend::spmm(const Matrix& A, const Block& X, Block& Y, const Mas
     spmm_dots(A, X, Y, ignored, active);
     return;
   }
-  const auto [n, m] = block_dims(X, Y, "spmm");
-  upload_mask(active);
-  auto& k = kernels_->spmm;
-  set_args(k, "cg_spmm_columns",
-           n, m, A.row_ptr->buffer, A.col_idx->buffer, A.values->buffer, X.data->buffer, Y.data->buffer, mask_->buffer);
-  launch_entries(device_, k, X.rows, X.cols, "cg_spmm_columns");
+  block_dims(X, Y, "spmm");
+  csr_columns(kCsrProduct, A, X, nullptr, nullptr, Y, active, "spmm");
 }
 
 void OpenclPcgBackend::residual(const Matrix& A, const Block& B, const Block& X, Block& R) {
-  const Mask all(static_cast<std::size_t>(X.cols), 1);
-  spmm(A, X, R, all);
-  // R = B + (-1) R is B - A X exactly: negation rounds nothing.
-  xpay_columns(B, Columns(all.size(), -1.0), R, all);
+  residual_columns(A, B, X, R, Mask(static_cast<std::size_t>(X.cols), 1));
 }
 
 void OpenclPcgBackend::dots(const Block& X, const Block& Y, Columns& out, const Mask& active) {
@@ -582,11 +576,6 @@ void OpenclPcgBackend::csr_columns(int mode, const Matrix& A, const Block& X, co
            A.values->buffer, X.data->buffer, b, wv, Y.data->buffer, mask_->buffer);
   run_rows(device_, precision_, k, "cg_rows_csr", plan, Y.cols, 0, nullptr, {}, active);
 }
-
-// Must match CG_CSR_* of kernels/cg_columns.cl.
-namespace {
-constexpr int kCsrProduct = 0, kCsrResidual = 1, kCsrAdd = 2, kCsrSweep = 3;
-}  // namespace
 
 void OpenclPcgBackend::residual_columns(const Matrix& A, const Block& B, const Block& X, Block& R,
                                         const Mask& active) {

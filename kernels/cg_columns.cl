@@ -7,21 +7,6 @@
 // The work-group size of cg_dot_columns; the host launches it with exactly this many work-items per group.
 #define CG_DOT_GROUP 128
 
-// Work-item q = i * m + j computes Y(i, j) = sum_k A(i, k) X(k, j) for CSR A.
-//   row_ptr  n + 1, col_idx and values  nnz, X and Y  n by m, mask  m
-__kernel void cg_spmm_columns(const int n, const int m, __global const int* restrict row_ptr,
-                              __global const int* restrict col_idx, __global const real* restrict values,
-                              __global const real* restrict X, __global real* restrict Y,
-                              __global const uchar* restrict mask) {
-  const int q = (int)get_global_id(0);
-  if (q >= n * m) return;
-  const int i = q / m, j = q - i * m;
-  if (!mask[j]) return;
-  real sum = 0;
-  for (int k = row_ptr[i]; k < row_ptr[i + 1]; ++k) sum += values[k] * X[(size_t)col_idx[k] * m + j];
-  Y[q] = sum;
-}
-
 // Rows each work-item of cg_dot_columns sums before the group reduces: fewer groups, fewer barriers (the barriers,
 // not the arithmetic, dominate on CPU devices).
 #define CG_DOT_ROWS 16

@@ -770,17 +770,34 @@ TEST_CASE("usda: a coordinate beyond float and face counts whose sum overflows a
       Exit::data, {"sum.usda", "adds up to more than the 3 corners"});
 }
 
+namespace {
+// A GLB of 3 frames of a random 4-vertex mesh, written to DIR/whole.glb: what the GLB reader tests edit.
+struct SmallGlb {
+  Shape mesh;
+  std::vector<float> values;
+  std::string bytes;
+};
+SmallGlb small_glb(TempDir& dir, std::mt19937& rng) {
+  SmallGlb g;
+  g.mesh = random_shape(rng, 4, 3);
+  g.values = random_frames<float>(rng, g.mesh, 3);
+  const std::string whole = dir.file("whole.glb");
+  write_all(morphcl::make_output_spec(whole, "", "s", g.mesh, 3), g.mesh, g.values, 3, 3);
+  g.bytes = read_bytes(whole);
+  return g;
+}
+}  // namespace
+
 TEST_CASE("glb: sizes near 2^64, missing buffers or normals, times that miss the targets and folders are errors",
           "[io]") {
   TempDir dir;
   const unsigned seed = test_seed(109);
   INFO("seed " << seed);
   std::mt19937 rng(seed);
-  const Shape mesh = random_shape(rng, 4, 3);
-  const std::vector<float> values = random_frames<float>(rng, mesh, 3);
-  const std::string whole = dir.file("whole.glb");
-  write_all(morphcl::make_output_spec(whole, "", "s", mesh, 3), mesh, values, 3, 3);
-  const std::string glb = read_bytes(whole);
+  const SmallGlb small = small_glb(dir, rng);
+  const Shape& mesh = small.mesh;
+  const std::vector<float>& values = small.values;
+  const std::string& glb = small.bytes;
   REQUIRE(morphcl::read_glb(dir.write("same.glb", edited_glb(glb, [](nlohmann::json&) {}))).n_frames == 3);
   const auto accessor_of = [](const nlohmann::json& json, const std::string& attribute) {
     return json["meshes"][0]["primitives"][0]["attributes"][attribute].get<int>();
@@ -840,11 +857,7 @@ TEST_CASE("glb: malformed accessors, views and primitives name what is wrong", "
   const unsigned seed = test_seed(110);
   INFO("seed " << seed);
   std::mt19937 rng(seed);
-  const Shape mesh = random_shape(rng, 4, 3);
-  const std::vector<float> values = random_frames<float>(rng, mesh, 3);
-  const std::string whole = dir.file("whole.glb");
-  write_all(morphcl::make_output_spec(whole, "", "s", mesh, 3), mesh, values, 3, 3);
-  const std::string glb = read_bytes(whole);
+  const std::string glb = small_glb(dir, rng).bytes;
   const auto primitive = [](nlohmann::json& json) -> nlohmann::json& { return json["meshes"][0]["primitives"][0]; };
   const auto position = [&](nlohmann::json& json) { return primitive(json)["attributes"]["POSITION"].get<int>(); };
   // Each edit of the JSON chunk, and what the error must say besides the file's name.

@@ -4,6 +4,7 @@
 // reconstructed from them with anchored vertices following their linear paths.
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -128,6 +129,20 @@ Eigen::MatrixXd linear_warm_start(const DifferentialPlan& plan, const Eigen::Mat
 /// The reference, in double: K factored once (Eigen::SimplicialLDLT), every frame's dim columns back-substituted;
 /// #frames by #V by dim values, row-major. Throws Error(software) if the factorisation fails.
 std::vector<double> differential_frames_reference(const DifferentialPlan& plan, const Eigen::MatrixXd& state);
+
+/// The same reference a block at a time: K factored once at construction (Error(software) if it is not positive
+/// definite), frames [first, first + count) of `state` back-substituted per call, #count by #V by dim values.
+/// The plan is kept by reference.
+class DifferentialReference {
+ public:
+  explicit DifferentialReference(const DifferentialPlan& plan);
+  std::vector<double> frames(const Eigen::MatrixXd& state, int first, int count) const;
+
+ private:
+  struct Factor;  // Eigen's LDLT, kept out of this header
+  const DifferentialPlan& plan_;
+  std::shared_ptr<const Factor> factor_;
+};
 
 /// Solver statistics of a device solve.
 struct DifferentialSolveStats {

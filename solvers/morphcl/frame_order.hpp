@@ -1,5 +1,6 @@
 #pragma once
 // The order in which a run's frames are solved when each pass starts from the frames solved before it.
+#include <utility>
 #include <vector>
 
 namespace morphcl {
@@ -26,6 +27,27 @@ inline std::vector<std::vector<int>> bisection_passes(int count) {
     if (!pass.empty()) passes.push_back(pass);
   }
   return passes;
+}
+
+/// One pass of a block of frames solved in bisection order, in the run's frame numbers.
+struct FramePass {
+  std::vector<int> frames;
+  bool first_of_run = false;  ///< the run's very first pass (its frames start cold)
+  bool more_follow = false;   ///< frames of the run are solved after this pass (they may start from its solutions)
+};
+
+/// bisection_passes of the block [first, first + count) of a run of n_frames frames.
+inline std::vector<FramePass> bisection_schedule(int first, int count, int n_frames) {
+  std::vector<FramePass> schedule;
+  const auto passes = bisection_passes(count);
+  for (std::size_t p = 0; p < passes.size(); ++p) {
+    FramePass pass;
+    for (const int k : passes[p]) pass.frames.push_back(first + k);
+    pass.first_of_run = p == 0 && first == 0;
+    pass.more_follow = p + 1 < passes.size() || first + count < n_frames;
+    schedule.push_back(std::move(pass));
+  }
+  return schedule;
 }
 
 }  // namespace morphcl
