@@ -60,34 +60,37 @@ add_custom_command(
   VERBATIM)
 
 add_library(morphcl STATIC
-  host/affine_frames.cpp
-  host/affine_math.cpp
-  host/arap_device.cpp
-  host/arap_plan.cpp
-  host/backend.cpp
-  host/blend.cpp
-  host/builtin_shapes.cpp
-  host/check.cpp
-  host/cl_errors.cpp
-  host/demo.cpp
-  host/device_frames.cpp
-  host/device.cpp
-  host/differential_device.cpp
-  host/differential_plan.cpp
-  host/differential_separable.cpp
-  host/frame_solve.cpp
-  host/info.cpp
-  host/intrinsic.cpp
-  host/intrinsic_plan.cpp
-  host/io_anim.cpp
-  host/io_gltf.cpp
-  host/io_async.cpp
-  host/io_read.cpp
-  host/io_write.cpp
-  host/normals.cpp
-  host/pcg_device.cpp
-  host/preview.cpp
-  host/progress.cpp
+  # The vocabulary every layer shares (morphcl/*.hpp): shapes, frames, errors, comparisons.
+  host/core/check.cpp
+  # The OpenCL runtime (morphcl/runtime/): devices, programs, frame buffers, the batched PCG's device backend.
+  host/runtime/backend.cpp
+  host/runtime/cl_errors.cpp
+  host/runtime/device.cpp
+  host/runtime/device_frames.cpp
+  host/runtime/pcg_device.cpp
+  # The methods (morphcl/methods/): each a plan, a device path and an Eigen reference.
+  host/methods/affine_frames.cpp
+  host/methods/affine_math.cpp
+  host/methods/arap_device.cpp
+  host/methods/arap_plan.cpp
+  host/methods/blend.cpp
+  host/methods/differential_device.cpp
+  host/methods/differential_plan.cpp
+  host/methods/differential_separable.cpp
+  host/methods/frame_solve.cpp
+  host/methods/info.cpp
+  host/methods/intrinsic.cpp
+  host/methods/intrinsic_plan.cpp
+  host/methods/normals.cpp
+  # Shapes in, frames out (morphcl/io/): readers, frame writers, previews, the built-in shapes.
+  host/io/builtin_shapes.cpp
+  host/io/io_anim.cpp
+  host/io/io_async.cpp
+  host/io/io_gltf.cpp
+  host/io/io_read.cpp
+  host/io/io_write.cpp
+  host/io/preview.cpp
+  # The solvers (morphcl/solvers/): backend-generic batched PCG, multigrid, projection.
   solvers/amg.cpp
   solvers/projection.cpp
   ${MORPHCL_KERNEL_CPP}
@@ -104,10 +107,26 @@ target_link_libraries(morphcl PUBLIC Eigen3::Eigen PRIVATE OpenCL::OpenCL tinyob
 # cairo draws the figures; only the command line needs it.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
-add_executable(morphcl_cli host/main.cpp host/figure.cpp host/info_cli.cpp host/preview_cli.cpp)
+# The command line (host/cli/): uses every layer of the library; nothing in the library uses it. Its parts other
+# than main() form a library of their own, so that tests can reach them.
+add_library(morphcl_cli_parts STATIC
+  host/cli/frame_command.cpp
+  host/cli/linear_command.cpp
+  host/cli/affine_command.cpp
+  host/cli/intrinsic_command.cpp
+  host/cli/differential_command.cpp
+  host/cli/arap_command.cpp
+  host/cli/demo.cpp
+  host/cli/figure.cpp
+  host/cli/info_cli.cpp
+  host/cli/preview_cli.cpp
+  host/cli/progress.cpp)
+target_compile_options(morphcl_cli_parts PRIVATE ${MORPHCL_WARNINGS})
+target_link_libraries(morphcl_cli_parts PUBLIC morphcl CLI11::CLI11 PRIVATE PkgConfig::CAIRO)
+add_executable(morphcl_cli host/cli/main.cpp)
 set_target_properties(morphcl_cli PROPERTIES OUTPUT_NAME morphcl)
 target_compile_options(morphcl_cli PRIVATE ${MORPHCL_WARNINGS})
-target_link_libraries(morphcl_cli PRIVATE morphcl CLI11::CLI11 PkgConfig::CAIRO)
+target_link_libraries(morphcl_cli PRIVATE morphcl_cli_parts CLI11::CLI11)
 
 # Installation with a package config: find_package(morphcl) gives morphcl::morphcl.
 install(TARGETS morphcl EXPORT morphclTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})

@@ -16,8 +16,8 @@
 #include <Eigen/Geometry>
 
 #include "bench_util.hpp"
-#include "morphcl/affine_frames.hpp"
-#include "morphcl/affine_math.hpp"
+#include "morphcl/methods/affine_frames.hpp"
+#include "morphcl/methods/affine_math.hpp"
 
 namespace {
 

@@ -16,9 +16,9 @@
 
 #include "bench_shapes.hpp"
 #include "bench_util.hpp"
-#include "morphcl/affine_frames.hpp"
-#include "morphcl/arap.hpp"
-#include "morphcl/builtin_shapes.hpp"
+#include "morphcl/methods/affine_frames.hpp"
+#include "morphcl/methods/arap.hpp"
+#include "morphcl/io/builtin_shapes.hpp"
 
 namespace {
 

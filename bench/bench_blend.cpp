@@ -11,7 +11,7 @@
 #include <tuple>
 
 #include "bench_util.hpp"
-#include "morphcl/blend.hpp"
+#include "morphcl/methods/blend.hpp"
 
 namespace {
 

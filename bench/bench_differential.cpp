@@ -14,12 +14,12 @@
 
 #include "bench_shapes.hpp"
 #include "bench_util.hpp"
-#include "morphcl/amg.hpp"
-#include "morphcl/batched_pcg.hpp"
-#include "morphcl/blend.hpp"
-#include "morphcl/builtin_shapes.hpp"
-#include "morphcl/differential.hpp"
-#include "morphcl/eigen_backend.hpp"
+#include "morphcl/solvers/amg.hpp"
+#include "morphcl/solvers/batched_pcg.hpp"
+#include "morphcl/methods/blend.hpp"
+#include "morphcl/io/builtin_shapes.hpp"
+#include "morphcl/methods/differential.hpp"
+#include "morphcl/solvers/eigen_backend.hpp"
 #include "viennacl_peer.hpp"
 
 namespace {

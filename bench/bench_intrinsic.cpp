@@ -12,9 +12,9 @@
 #include <vector>
 
 #include "bench_util.hpp"
-#include "morphcl/affine_frames.hpp"
+#include "morphcl/methods/affine_frames.hpp"
 #include "morphcl/check.hpp"
-#include "morphcl/intrinsic.hpp"
+#include "morphcl/methods/intrinsic.hpp"
 
 namespace {
 

@@ -23,10 +23,10 @@
 
 #include "bench_shapes.hpp"
 #include "bench_util.hpp"
-#include "morphcl/affine_frames.hpp"
-#include "morphcl/affine_math.hpp"
-#include "morphcl/blend.hpp"
-#include "morphcl/io.hpp"
+#include "morphcl/methods/affine_frames.hpp"
+#include "morphcl/methods/affine_math.hpp"
+#include "morphcl/methods/blend.hpp"
+#include "morphcl/io/io.hpp"
 
 namespace fs = std::filesystem;
 using namespace morphcl;

@@ -17,8 +17,8 @@
 #include <emmintrin.h>
 #endif
 
-#include "cl_runtime.hpp"
-#include "morphcl/device.hpp"
+#include "runtime/cl_runtime.hpp"
+#include "morphcl/runtime/device.hpp"
 
 namespace morphcl::bench {
 

@@ -16,7 +16,7 @@
 #include <vector>
 
 #include "bench_shapes.hpp"
-#include "morphcl/io.hpp"
+#include "morphcl/io/io.hpp"
 
 namespace fs = std::filesystem;
 using namespace morphcl;

@@ -12,9 +12,9 @@ endif()
 set(MORPHCL_FUZZ_SANITIZERS -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g)
 
 add_library(morphcl_fuzz_readers STATIC
-  ${PROJECT_SOURCE_DIR}/host/io_anim.cpp
-  ${PROJECT_SOURCE_DIR}/host/io_gltf.cpp
-  ${PROJECT_SOURCE_DIR}/host/io_read.cpp
+  ${PROJECT_SOURCE_DIR}/host/io/io_anim.cpp
+  ${PROJECT_SOURCE_DIR}/host/io/io_gltf.cpp
+  ${PROJECT_SOURCE_DIR}/host/io/io_read.cpp
   tinyobj_impl.cpp)
 target_include_directories(morphcl_fuzz_readers PUBLIC ${PROJECT_SOURCE_DIR}/host)
 target_include_directories(morphcl_fuzz_readers SYSTEM PRIVATE

@@ -19,7 +19,7 @@
 #include <vector>
 
 #include "morphcl/error.hpp"
-#include "morphcl/io.hpp"
+#include "morphcl/io/io.hpp"
 
 /// The reader this executable fuzzes (target_name.cpp).
 extern const char morphcl_fuzz_target[];

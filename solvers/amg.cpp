@@ -1,5 +1,5 @@
 // The host setup of the smoothed-aggregation hierarchy (see morphcl/amg.hpp).
-#include "morphcl/amg.hpp"
+#include "morphcl/solvers/amg.hpp"
 
 #include <Eigen/Cholesky>
 #include <algorithm>

@@ -1,5 +1,5 @@
 // The K-orthonormal basis of solved frames (see morphcl/projection.hpp).
-#include "morphcl/projection.hpp"
+#include "morphcl/solvers/projection.hpp"
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>

@@ -35,7 +35,7 @@ add_executable(morphcl_tests_host
 )
 target_compile_options(morphcl_tests_host PRIVATE ${MORPHCL_WARNINGS})
 target_compile_definitions(morphcl_tests_host PRIVATE MORPHCL_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
-target_link_libraries(morphcl_tests_host PRIVATE morphcl morphcl_catch_main)
+target_link_libraries(morphcl_tests_host PRIVATE morphcl morphcl_cli_parts morphcl_catch_main)
 # Debian's python3-numpy lives in the system interpreter, which another python3 on the PATH may shadow.
 find_program(MORPHCL_NUMPY_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 catch_discover_tests(morphcl_tests_host EXTRA_ARGS ${MORPHCL_CATCH_ARGS}

@@ -1,5 +1,5 @@
 // The per-frame affine kernel against its Eigen reference.
-#include "morphcl/affine_frames.hpp"
+#include "morphcl/methods/affine_frames.hpp"
 
 #include "test_util.hpp"
 

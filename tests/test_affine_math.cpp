@@ -5,7 +5,7 @@
 #include <cmath>
 #include <limits>
 
-#include "morphcl/affine_math.hpp"
+#include "morphcl/methods/affine_math.hpp"
 #include "test_util.hpp"
 
 using namespace morphcl;

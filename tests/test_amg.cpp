@@ -7,10 +7,10 @@
 #include <random>
 #include <vector>
 
-#include "morphcl/amg.hpp"
-#include "morphcl/batched_pcg.hpp"
+#include "morphcl/solvers/amg.hpp"
+#include "morphcl/solvers/batched_pcg.hpp"
 #include "morphcl/check.hpp"
-#include "morphcl/eigen_backend.hpp"
+#include "morphcl/solvers/eigen_backend.hpp"
 #include "test_amg_systems.hpp"
 #include "test_spd.hpp"
 #include "test_util.hpp"

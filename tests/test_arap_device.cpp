@@ -1,8 +1,8 @@
 // As-rigid-as-possible frames on the device (right-hand sides by kernels/arap_rhs.cl, batched PCG) against the
 // factor-once reference.
 #include "arap_test_shapes.hpp"
-#include "morphcl/arap.hpp"
-#include "morphcl/builtin_shapes.hpp"
+#include "morphcl/methods/arap.hpp"
+#include "morphcl/io/builtin_shapes.hpp"
 #include "test_util.hpp"
 
 using namespace morphcl;

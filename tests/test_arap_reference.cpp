@@ -4,8 +4,8 @@
 #include <cmath>
 
 #include "arap_test_shapes.hpp"
-#include "morphcl/arap.hpp"
-#include "morphcl/builtin_shapes.hpp"
+#include "morphcl/methods/arap.hpp"
+#include "morphcl/io/builtin_shapes.hpp"
 #include "test_util.hpp"
 
 using namespace morphcl;

@@ -9,10 +9,10 @@
 #include <string>
 #include <vector>
 
-#include "morphcl/batched_pcg.hpp"
-#include "morphcl/eigen_backend.hpp"
-#include "morphcl/ldlt_solve.hpp"
-#include "morphcl/reorder.hpp"
+#include "morphcl/solvers/batched_pcg.hpp"
+#include "morphcl/solvers/eigen_backend.hpp"
+#include "morphcl/solvers/ldlt_solve.hpp"
+#include "morphcl/solvers/reorder.hpp"
 #include "test_spd.hpp"
 #include "test_util.hpp"
 

@@ -1,5 +1,5 @@
 // The blend kernel against the Eigen reference, and the invariants of eq. 4.1 on the device.
-#include "morphcl/blend.hpp"
+#include "morphcl/methods/blend.hpp"
 
 #include "test_util.hpp"
 

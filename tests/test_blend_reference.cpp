@@ -2,7 +2,7 @@
 #include <Eigen/Geometry>
 #include <map>
 
-#include "morphcl/builtin_shapes.hpp"
+#include "morphcl/io/builtin_shapes.hpp"
 #include "test_util.hpp"
 
 using namespace morphcl;

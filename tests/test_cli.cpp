@@ -10,10 +10,10 @@
 
 #include <nlohmann/json.hpp>
 
-#include "morphcl/builtin_shapes.hpp"
-#include "morphcl/io.hpp"
-#include "morphcl/normals.hpp"
-#include "morphcl/preview.hpp"
+#include "morphcl/io/builtin_shapes.hpp"
+#include "morphcl/io/io.hpp"
+#include "morphcl/methods/normals.hpp"
+#include "morphcl/io/preview.hpp"
 #include "test_util.hpp"
 
 namespace fs = std::filesystem;

@@ -15,8 +15,8 @@
 #include <iterator>
 #include <thread>
 
-#include "morphcl/builtin_shapes.hpp"
-#include "morphcl/io.hpp"
+#include "morphcl/io/builtin_shapes.hpp"
+#include "morphcl/io/io.hpp"
 #include "test_skip.hpp"
 #include "test_util.hpp"
 

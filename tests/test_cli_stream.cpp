@@ -11,8 +11,8 @@
 #include <string>
 #include <vector>
 
-#include "morphcl/builtin_shapes.hpp"
-#include "morphcl/io.hpp"
+#include "morphcl/io/builtin_shapes.hpp"
+#include "morphcl/io/io.hpp"
 #include "test_util.hpp"
 
 namespace fs = std::filesystem;

@@ -1,8 +1,8 @@
 // Device listing and choice, and OpenCL errors by name.
 #include <cstdlib>
 
-#include "cl_runtime.hpp"
-#include "morphcl/backend.hpp"
+#include "runtime/cl_runtime.hpp"
+#include "morphcl/runtime/backend.hpp"
 #include "test_util.hpp"
 
 using namespace morphcl;

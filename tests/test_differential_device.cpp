@@ -1,6 +1,6 @@
 // Differential frames solved on the device by the batched PCG, against the LDLT reference.
-#include "morphcl/builtin_shapes.hpp"
-#include "morphcl/differential.hpp"
+#include "morphcl/io/builtin_shapes.hpp"
+#include "morphcl/methods/differential.hpp"
 #include "test_spd.hpp"
 #include "test_util.hpp"
 

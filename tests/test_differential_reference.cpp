@@ -6,8 +6,8 @@
 #include <cmath>
 #include <set>
 
-#include "morphcl/builtin_shapes.hpp"
-#include "morphcl/differential.hpp"
+#include "morphcl/io/builtin_shapes.hpp"
+#include "morphcl/methods/differential.hpp"
 #include "test_util.hpp"
 
 using namespace morphcl;

@@ -4,9 +4,9 @@
 #include <filesystem>
 #include <fstream>
 
-#include "morphcl/builtin_shapes.hpp"
-#include "morphcl/info.hpp"
-#include "morphcl/io.hpp"
+#include "morphcl/io/builtin_shapes.hpp"
+#include "morphcl/methods/info.hpp"
+#include "morphcl/io/io.hpp"
 #include "test_util.hpp"
 
 using namespace morphcl;

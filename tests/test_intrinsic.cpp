@@ -1,7 +1,7 @@
 // The intrinsic polygon kernel against its Eigen reference, and its frames' closure in float.
-#include "morphcl/affine_frames.hpp"
-#include "morphcl/builtin_shapes.hpp"
-#include "morphcl/intrinsic.hpp"
+#include "morphcl/methods/affine_frames.hpp"
+#include "morphcl/io/builtin_shapes.hpp"
+#include "morphcl/methods/intrinsic.hpp"
 #include "test_util.hpp"
 
 using namespace morphcl;

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "morphcl/intrinsic.hpp"
+#include "morphcl/methods/intrinsic.hpp"
 #include "test_util.hpp"
 
 using namespace morphcl;

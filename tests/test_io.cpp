@@ -26,8 +26,8 @@
 #include <type_traits>
 #include <vector>
 
-#include "morphcl/builtin_shapes.hpp"
-#include "morphcl/io.hpp"
+#include "morphcl/io/builtin_shapes.hpp"
+#include "morphcl/io/io.hpp"
 #include "test_skip.hpp"
 #include "test_tempdir.hpp"
 

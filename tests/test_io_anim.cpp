@@ -25,7 +25,7 @@
 #include <type_traits>
 #include <vector>
 
-#include "morphcl/io.hpp"
+#include "morphcl/io/io.hpp"
 #include "test_tempdir.hpp"
 #include "test_util.hpp"
 

@@ -15,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "morphcl/io.hpp"
+#include "morphcl/io/io.hpp"
 #include "test_tempdir.hpp"
 #include "test_util.hpp"
 

@@ -7,7 +7,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include "cl_runtime.hpp"
+#include "runtime/cl_runtime.hpp"
 #include "test_tempdir.hpp"
 #include "test_util.hpp"
 

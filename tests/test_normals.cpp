@@ -4,9 +4,9 @@
 #include <cmath>
 #include <random>
 
-#include "morphcl/backend.hpp"
-#include "morphcl/builtin_shapes.hpp"
-#include "morphcl/normals.hpp"
+#include "morphcl/runtime/backend.hpp"
+#include "morphcl/io/builtin_shapes.hpp"
+#include "morphcl/methods/normals.hpp"
 #include "test_util.hpp"
 
 using namespace morphcl;

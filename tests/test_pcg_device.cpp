@@ -7,9 +7,9 @@
 #include <random>
 #include <vector>
 
-#include "morphcl/batched_pcg.hpp"
-#include "morphcl/eigen_backend.hpp"
-#include "morphcl/pcg_device.hpp"
+#include "morphcl/solvers/batched_pcg.hpp"
+#include "morphcl/solvers/eigen_backend.hpp"
+#include "morphcl/runtime/pcg_device.hpp"
 #include "test_spd.hpp"
 #include "test_util.hpp"
 

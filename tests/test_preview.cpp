@@ -4,10 +4,10 @@
 #include <limits>
 #include <random>
 
-#include "morphcl/affine_frames.hpp"
-#include "morphcl/blend.hpp"
-#include "morphcl/builtin_shapes.hpp"
-#include "morphcl/preview.hpp"
+#include "morphcl/methods/affine_frames.hpp"
+#include "morphcl/methods/blend.hpp"
+#include "morphcl/io/builtin_shapes.hpp"
+#include "morphcl/io/preview.hpp"
 #include "test_util.hpp"
 
 using namespace morphcl;

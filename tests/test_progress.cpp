@@ -1,7 +1,7 @@
 // Progress reports: their text, and when they are written, on a fake clock.
 #include <nlohmann/json.hpp>
 
-#include "progress.hpp"
+#include "cli/progress.hpp"
 #include "test_util.hpp"
 
 using namespace morphcl;

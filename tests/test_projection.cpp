@@ -5,11 +5,11 @@
 #include <random>
 #include <vector>
 
-#include "morphcl/amg.hpp"
-#include "morphcl/batched_pcg.hpp"
-#include "morphcl/eigen_backend.hpp"
-#include "morphcl/frame_order.hpp"
-#include "morphcl/projection.hpp"
+#include "morphcl/solvers/amg.hpp"
+#include "morphcl/solvers/batched_pcg.hpp"
+#include "morphcl/solvers/eigen_backend.hpp"
+#include "morphcl/solvers/frame_order.hpp"
+#include "morphcl/solvers/projection.hpp"
 #include "test_amg_systems.hpp"
 #include "test_spd.hpp"
 #include "test_util.hpp"

@@ -3,9 +3,9 @@
 #include <catch2/catch.hpp>
 #include <random>
 
-#include "morphcl/blend.hpp"
+#include "morphcl/methods/blend.hpp"
 #include "morphcl/check.hpp"
-#include "morphcl/device.hpp"
+#include "morphcl/runtime/device.hpp"
 #include "morphcl/error.hpp"
 #include "test_skip.hpp"
 

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <string>
 
-#include "frames.hpp"
+#include "morphcl/frames.hpp"
 
 namespace morphcl {
 

@@ -1,6 +1,6 @@
 // Blends two built-in shapes on the reference backend through the installed package.
-#include <morphcl/blend.hpp>
-#include <morphcl/builtin_shapes.hpp>
+#include <morphcl/methods/blend.hpp>
+#include <morphcl/io/builtin_shapes.hpp>
 #include <cmath>
 #include <cstdio>
 

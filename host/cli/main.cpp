@@ -1,0 +1,140 @@
+// The morphcl command line: one command per method (cli/<method>_command.cpp, sharing cli/frame_command.cpp),
+// and the commands that make no frames of a method: devices, info, demo, figure.
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <new>
+#include <string>
+#include <vector>
+
+#include "cli/demo.hpp"
+#include "cli/figure.hpp"
+#include "cli/frame_command.hpp"
+#include "cli/info_cli.hpp"
+#include "cli/preview_cli.hpp"
+#include "morphcl/error.hpp"
+#include "morphcl/runtime/device.hpp"
+
+namespace {
+
+using namespace morphcl;
+using namespace morphcl::cli;
+
+int run_devices() {
+  const auto devices = list_devices();
+  std::printf("%-5s %-12s %-6s %4s %10s %5s  %s\n", "index", "platform", "type", "CUs", "memory", "fp64", "name");
+  for (const auto& d : devices) {
+    std::printf("%-5s %-12.12s %-6s %4u %7.1f GiB %5s  %s\n", d.index().c_str(), d.platform_name.c_str(),
+                d.type.c_str(), d.compute_units, static_cast<double>(d.global_mem_bytes) / (1u << 30),
+                d.fp64 ? "yes" : "no", d.name.c_str());
+  }
+  return 0;
+}
+
+Command add_devices_command(CLI::App& app) {
+  return {app.add_subcommand("devices", "list OpenCL platforms and devices"), [] { return run_devices(); }};
+}
+
+Command add_demo_command(CLI::App& app, Common& common) {
+  auto dir = std::make_shared<std::string>("morphcl-demo");
+  CLI::App* sub = app.add_subcommand("demo", "every method on built-in shapes; writes frames to ./morphcl-demo");
+  sub->add_option("-o,--output", *dir, "folder for the demo's frames");
+  add_common(*sub, common);
+  return {sub, [dir, &common] {
+            const Backend backend = open_backend(common);
+            run_demo(backend, *dir, std::cout, write_cli_preview);
+            const auto figure = write_triangle_figure(*dir + "/figure-4-4");
+            const auto arm = write_arm_figure(*dir + "/figure-arm");
+            std::cout << "  figures          the chapter's Figure 4.4 (one triangle, four interpolations); the arm, "
+                         "intrinsic vs linear\n                   -> "
+                      << figure[0] << ", " << figure[1] << ", " << arm[0] << ", " << arm[1] << "\n";
+            return 0;
+          }};
+}
+
+Command add_info_command(CLI::App& app) {
+  struct InfoArgs {
+    std::vector<std::string> inputs;
+    int n_frames = 100;
+    bool json = false;
+  };
+  auto args = std::make_shared<InfoArgs>();
+  CLI::App* sub =
+      app.add_subcommand("info", "shapes: counts, extent, topology, defects, correspondence, memory of a run");
+  sub->add_option("shapes", args->inputs, "shapes: .obj .off .ply (meshes), .txt .xy (polygons)")
+      ->required()
+      ->expected(1, 1 << 20);
+  sub->add_option("-n,--count", args->n_frames, "frames of the run to size (default 100)")
+      ->check(kDecimal)
+      ->check(CLI::Range(1, 100000000));
+  sub->add_flag("--json", args->json, "one JSON document instead of text");
+  return {sub, [args] { return run_info(args->inputs, args->n_frames, args->json, stdout); }};
+}
+
+Command add_figure_command(CLI::App& app) {
+  auto name = std::make_shared<std::string>();
+  auto stem = std::make_shared<std::string>("figure-4-4");
+  CLI::App* sub = app.add_subcommand("figure", "draw a figure of the chapter as SVG and PNG");
+  sub->add_option("name", *name,
+                  "triangle: Figure 4.4, one triangle by four interpolations; arm: intrinsic vs linear, a bent arm")
+      ->required();
+  sub->add_option("-o,--output", *stem, "output name without extension (writes NAME.svg and NAME.png)");
+  return {sub, [name, stem] {
+            if (*name != "triangle" && *name != "arm")
+              throw Error(Exit::usage, "unknown figure '" + *name + "' (known: triangle, arm)");
+            for (const auto& path : *name == "triangle" ? write_triangle_figure(*stem) : write_arm_figure(*stem))
+              std::printf("%s\n", path.c_str());
+            return 0;
+          }};
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"morphcl: in-between frames of corresponding shapes, on OpenCL devices, checked against an Eigen reference"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "morphcl 0.1.0");
+
+  Common common;
+  // In the order of --help.
+  const std::vector<Command> commands = {
+      add_devices_command(app),        add_demo_command(app, common),
+      add_linear_command(app, common), add_affine_command(app, common),
+      add_intrinsic_command(app, common), add_differential_command(app, common),
+      add_arap_command(app, common),   add_info_command(app),
+      add_figure_command(app),
+  };
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return static_cast<int>(Exit::usage);
+  }
+
+  set_run_key(common, argc, argv);
+  install_stop_handlers();
+  try {
+    for (const Command& command : commands)
+      if (*command.app) return command.run();
+  } catch (const Interrupted& stop) {
+    return 128 + stop.signal;  // what a shell reports for a process ended by the signal: 130, 143
+  } catch (const Error& e) {
+    std::fprintf(stderr, "morphcl: error: %s\n", e.what());
+    return e.exit_code();
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "morphcl: error: out of memory\n");
+    return static_cast<int>(Exit::software);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "morphcl: internal error: %s\n", e.what());
+    return static_cast<int>(Exit::software);
+  }
+  return static_cast<int>(Exit::usage);
+}

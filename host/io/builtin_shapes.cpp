@@ -1,0 +1,149 @@
+// Built-in corresponding shapes.
+#include "morphcl/io/builtin_shapes.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <map>
+#include <utility>
+#include <vector>
+
+#include "morphcl/error.hpp"
+
+namespace morphcl {
+
+Shape icosphere(int subdivisions) {
+  const double p = (1.0 + std::sqrt(5.0)) / 2.0;
+  std::vector<Eigen::Vector3d> v = {{-1, p, 0}, {1, p, 0},  {-1, -p, 0}, {1, -p, 0}, {0, -1, p},  {0, 1, p},
+                                    {0, -1, -p}, {0, 1, -p}, {p, 0, -1},  {p, 0, 1},  {-p, 0, -1}, {-p, 0, 1}};
+  std::vector<std::array<int, 3>> f = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
+                                       {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
+                                       {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
+                                       {4, 9, 5},  {2, 4, 11}, {6, 2, 10},  {8, 6, 7},  {9, 8, 1}};
+  for (auto& x : v) x.normalize();
+  for (int s = 0; s < subdivisions; ++s) {
+    // Each edge's midpoint is made once, so neighbouring faces share it.
+    std::map<std::pair<int, int>, int> midpoint;
+    const auto mid = [&](int a, int b) {
+      const auto key = std::minmax(a, b);
+      auto it = midpoint.find(key);
+      if (it != midpoint.end()) return it->second;
+      v.push_back((v[a] + v[b]).normalized());
+      const int index = static_cast<int>(v.size()) - 1;
+      midpoint.emplace(key, index);
+      return index;
+    };
+    std::vector<std::array<int, 3>> next;
+    next.reserve(f.size() * 4);
+    for (const auto& t : f) {
+      const int ab = mid(t[0], t[1]), bc = mid(t[1], t[2]), ca = mid(t[2], t[0]);
+      next.push_back({t[0], ab, ca});
+      next.push_back({t[1], bc, ab});
+      next.push_back({t[2], ca, bc});
+      next.push_back({ab, bc, ca});
+    }
+    f.swap(next);
+  }
+  Shape shape;
+  shape.V.resize(static_cast<Eigen::Index>(v.size()), 3);
+  for (std::size_t i = 0; i < v.size(); ++i) shape.V.row(static_cast<Eigen::Index>(i)) = v[i].transpose();
+  shape.F.resize(static_cast<Eigen::Index>(f.size()), 3);
+  for (std::size_t i = 0; i < f.size(); ++i)
+    for (int c = 0; c < 3; ++c) shape.F(static_cast<Eigen::Index>(i), c) = f[i][c];
+  shape.source = "<built-in icosphere " + std::to_string(subdivisions) + ">";
+  return shape;
+}
+
+Shape bumpy_copy(const Shape& sphere, double angle) {
+  Shape out = sphere;
+  const Eigen::Matrix3d rotation = Eigen::Matrix3d{{std::cos(angle), -std::sin(angle), 0},
+                                                   {std::sin(angle), std::cos(angle), 0},
+                                                   {0, 0, 1}};
+  for (Eigen::Index i = 0; i < out.V.rows(); ++i) {
+    const Eigen::Vector3d x = sphere.V.row(i).transpose();
+    const double bump = 1.0 + 0.25 * std::sin(4.0 * x.x()) * std::cos(3.0 * x.y()) + 0.15 * x.z() * x.z();
+    const Eigen::Vector3d stretched(1.3 * x.x(), 0.8 * x.y(), 1.1 * x.z());
+    out.V.row(i) = (rotation * (bump * stretched)).transpose();
+  }
+  out.source = "<built-in bumpy copy>";
+  return out;
+}
+
+Shape squashed_copy(const Shape& sphere) {
+  Shape out = sphere;
+  out.V.col(0) *= 1.6;
+  out.V.col(2) *= 0.45;
+  out.source = "<built-in squashed copy>";
+  return out;
+}
+
+Shape bent_arm(double bend, int segments) {
+  const double width = 0.12;
+  // The heading turns smoothly over the middle 40% of the centreline; its radius of curvature, at least
+  // 0.4 / (1.5 bend), stays above half the width for bends up to 180 degrees, so the outline never crosses itself.
+  std::vector<Eigen::Vector2d> centre, normal;
+  Eigen::Vector2d c(0, 0);
+  const double step = 1.0 / segments;
+  for (int k = 0; k <= segments; ++k) {
+    const double s = k * step;
+    const double x = std::min(1.0, std::max(0.0, (s - 0.3) / 0.4));
+    const double heading = bend * x * x * (3 - 2 * x);
+    if (k > 0) {
+      const double s_mid = (k - 0.5) * step;
+      const double x_mid = std::min(1.0, std::max(0.0, (s_mid - 0.3) / 0.4));
+      const double h_mid = bend * x_mid * x_mid * (3 - 2 * x_mid);
+      c += step * Eigen::Vector2d(std::cos(h_mid), std::sin(h_mid));
+    }
+    centre.push_back(c);
+    normal.emplace_back(-std::sin(heading), std::cos(heading));
+  }
+  Shape arm;
+  arm.V.resize(2 * (segments + 1), 2);
+  for (int k = 0; k <= segments; ++k) {
+    arm.V.row(k) = (centre[k] - 0.5 * width * normal[k]).transpose();
+    arm.V.row(2 * segments + 1 - k) = (centre[k] + 0.5 * width * normal[k]).transpose();
+  }
+  arm.F.resize(0, 3);
+  arm.source = "<built-in arm bent by " + std::to_string(bend) + " rad>";
+  return arm;
+}
+
+Shape bending_strip(double bend, int segments, int across) {
+  if (segments < 1 || across < 1)
+    throw Error(Exit::usage, "a bending strip needs at least one segment along and one across");
+  const double width = 0.12;
+  // As bent_arm: the heading turns smoothly over the middle 40% of the unit-length centreline, the radius of
+  // curvature staying above half the width for bends up to 180 degrees, so no triangle turns over.
+  const auto heading_at = [bend](double s) {
+    const double x = std::min(1.0, std::max(0.0, (s - 0.3) / 0.4));
+    return bend * x * x * (3 - 2 * x);
+  };
+  Shape strip;
+  strip.V.resize(static_cast<Eigen::Index>(segments + 1) * (across + 1), 3);
+  Eigen::Vector2d c(0, 0);
+  const double step = 1.0 / segments;
+  for (int k = 0; k <= segments; ++k) {
+    if (k > 0) {
+      const double h_mid = heading_at((k - 0.5) * step);
+      c += step * Eigen::Vector2d(std::cos(h_mid), std::sin(h_mid));
+    }
+    const double heading = heading_at(k * step);
+    const Eigen::Vector2d normal(-std::sin(heading), std::cos(heading));
+    for (int a = 0; a <= across; ++a) {
+      const Eigen::Vector2d p = c + width * (static_cast<double>(a) / across - 0.5) * normal;
+      strip.V.row(static_cast<Eigen::Index>(k) * (across + 1) + a) << p.x(), p.y(), 0.0;
+    }
+  }
+  strip.F.resize(static_cast<Eigen::Index>(2) * segments * across, 3);
+  Eigen::Index f = 0;
+  for (int k = 0; k < segments; ++k)
+    for (int a = 0; a < across; ++a) {
+      const int v00 = k * (across + 1) + a, v10 = v00 + across + 1;
+      strip.F.row(f++) << v00, v10, v10 + 1;
+      strip.F.row(f++) << v00, v10 + 1, v00 + 1;
+    }
+  strip.source = "<built-in strip bent by " + std::to_string(bend) + " rad>";
+  return strip;
+}
+
+}  // namespace morphcl

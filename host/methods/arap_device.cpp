@@ -1,0 +1,472 @@
+// As-rigid-as-possible frames on a device: kernels/arap_rhs.cl assembles every frame's right-hand side and warm
+// start, the batched PCG solves all frames' columns at once; or the factor-once reference.
+#include <Eigen/SparseCholesky>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <morphcl/solvers/batched_pcg.hpp>
+#include <morphcl/solvers/reorder.hpp>
+#include <string>
+#include <vector>
+
+#include "runtime/device_frames.hpp"
+#include "methods/frame_solve.hpp"
+#include "morphcl/solvers/frame_order.hpp"
+#include "morphcl/methods/arap.hpp"
+#include "morphcl/runtime/pcg_device.hpp"
+
+namespace morphcl {
+namespace {
+
+// In float, K applied to positions of size |x| rounds each row by about eps |K| |x|, while b's rows at interior
+// vertices are only O(h^2): on fine meshes float CG stalls above a relative residual of 1e-5 (a 224 by 224 grid near
+// 4.5e-4), and its iterate may drift off again. So a float solve is a sequence of corrections refined in double on
+// the host, starting from the warm start: the true residual R = B - K X is formed in double, K D = R is solved on
+// the device in float, X += D; each pass gains up to three digits (kInnerTolerance) because D is small, and no more
+// than the column furthest from the goal needs (so a good warm start saves iterations), until every column's true
+// relative residual is within tolerance, in at most kPasses passes.
+constexpr int kPasses = 5, kMaxPasses = 20;
+constexpr double kInnerTolerance = 1e-3;
+constexpr double kMargin = 0.3, kCoarsest = 0.1;
+
+// ||X_j|| for every column of a row-major block, in one pass over its rows (a column at a time would stride
+// through the whole block once per column).
+std::vector<double> column_norms(const OpenclPcgBackend::HostBlock& X) {
+  std::vector<double> sums(static_cast<std::size_t>(X.cols()), 0.0);
+  for (Eigen::Index i = 0; i < X.rows(); ++i) {
+    const double* row = X.data() + i * X.cols();
+    for (std::size_t j = 0; j < sums.size(); ++j) sums[j] += row[j] * row[j];
+  }
+  for (double& s : sums) s = std::sqrt(s);
+  return sums;
+}
+
+double seconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+// The inputs of arap_rhs, in the device precision.
+struct RhsInputs {
+  cl::Buffer corner_ptr, corner_face, corner_g, faces, start0, start1;
+};
+
+class RealUploader {
+ public:
+  RealUploader(const Device& device, Precision precision) : device_(device), precision_(precision) {}
+  std::size_t real_size() const { return precision_ == Precision::f64 ? sizeof(double) : sizeof(float); }
+
+  cl::Buffer reals(const std::vector<double>& values, cl_mem_flags flags = CL_MEM_READ_ONLY) const {
+    return with_cl_errors("uploading the ARAP inputs to " + device_.info().name, [&] {
+      cl::Buffer buffer(device_.impl().context, flags, std::max<std::size_t>(1, values.size()) * real_size());
+      if (values.empty()) return buffer;
+      auto& queue = device_.impl().queue;
+      if (precision_ == Precision::f64) {
+        queue.enqueueWriteBuffer(buffer, CL_TRUE, 0, values.size() * sizeof(double), values.data());
+      } else {
+        const std::vector<float> narrow(values.begin(), values.end());
+        queue.enqueueWriteBuffer(buffer, CL_TRUE, 0, narrow.size() * sizeof(float), narrow.data());
+      }
+      return buffer;
+    });
+  }
+  cl::Buffer ints(const std::vector<int>& values) const {
+    return with_cl_errors("uploading the ARAP inputs to " + device_.info().name, [&] {
+      cl::Buffer buffer(device_.impl().context, CL_MEM_READ_ONLY,
+                        std::max<std::size_t>(1, values.size()) * sizeof(int));
+      if (!values.empty())
+        device_.impl().queue.enqueueWriteBuffer(buffer, CL_TRUE, 0, values.size() * sizeof(int), values.data());
+      return buffer;
+    });
+  }
+  cl::Buffer scratch(std::size_t n) const {
+    return with_cl_errors("allocating the ARAP blocks on " + device_.info().name, [&] {
+      return cl::Buffer(device_.impl().context, CL_MEM_READ_WRITE, std::max<std::size_t>(1, n) * real_size());
+    });
+  }
+  /// `count` values of `buffer` as a rows by cols row-major double block.
+  OpenclPcgBackend::HostBlock read_block(const cl::Buffer& buffer, Eigen::Index rows, Eigen::Index cols) const {
+    OpenclPcgBackend::HostBlock block(rows, cols);
+    const std::size_t count = static_cast<std::size_t>(rows * cols);
+    with_cl_errors("reading the ARAP right-hand sides from " + device_.info().name, [&] {
+      auto& queue = device_.impl().queue;
+      if (precision_ == Precision::f64) {
+        queue.enqueueReadBuffer(buffer, CL_TRUE, 0, count * sizeof(double), block.data());
+      } else {
+        std::vector<float> narrow(count);
+        queue.enqueueReadBuffer(buffer, CL_TRUE, 0, count * sizeof(float), narrow.data());
+        std::copy(narrow.begin(), narrow.end(), block.data());
+      }
+    });
+    return block;
+  }
+
+ private:
+  Device device_;
+  Precision precision_;
+};
+
+using HostBlock = OpenclPcgBackend::HostBlock;
+
+// The device's numbering of the free vertices: row r of the solved system is free vertex free[order[r]] (reverse
+// Cuthill–McKee, so that a row's neighbours are nearby rows and the product reads them from cache), and K in it.
+struct Renumbered {
+  std::vector<int> order;  // #free: the plan's free index (row of plan.K) of device row r
+  Eigen::SparseMatrix<double, Eigen::RowMajor> K;
+};
+
+Renumbered renumber(const ArapPlan& plan) {
+  Renumbered r;
+  r.order = reverse_cuthill_mckee(plan.K);
+  Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> to_new(plan.n_free());
+  for (int k = 0; k < plan.n_free(); ++k) to_new.indices()(r.order[static_cast<std::size_t>(k)]) = k;
+  r.K = plan.K.twistedBy(to_new);
+  return r;
+}
+
+// The kernel's inputs with its rows in the device numbering: the corner CSR and the linear blend's end points are
+// laid out by device row, so the kernel writes renumbered rows as it is.
+RhsInputs upload_inputs(const RealUploader& up, const ArapPlan& plan, const Renumbered& rn) {
+  const int dim = plan.dim;
+  RhsInputs in;
+  std::vector<int> corner_ptr{0}, corner_face;
+  std::vector<double> g;
+  corner_face.reserve(plan.corner_face.size());
+  g.reserve(plan.corner_face.size() * static_cast<std::size_t>(dim));
+  for (const int o : rn.order) {
+    for (int k = plan.corner_ptr[static_cast<std::size_t>(o)]; k < plan.corner_ptr[static_cast<std::size_t>(o) + 1];
+         ++k) {
+      const int face = plan.corner_face[static_cast<std::size_t>(k)];
+      corner_face.push_back(face);
+      for (int d = 0; d < dim; ++d) g.push_back(plan.G(face, plan.corner_local[static_cast<std::size_t>(k)] * dim + d));
+    }
+    corner_ptr.push_back(static_cast<int>(corner_face.size()));
+  }
+  in.corner_ptr = up.ints(corner_ptr);
+  in.corner_face = up.ints(corner_face);
+  in.corner_g = up.reals(g);
+  const int stride = dim == 2 ? 4 : 10;
+  std::vector<double> faces(static_cast<std::size_t>(plan.n_faces()) * stride);
+  for (int f = 0; f < plan.n_faces(); ++f) {
+    double* p = faces.data() + static_cast<std::size_t>(f) * stride;
+    *p++ = plan.angle(f);
+    if (dim == 3)
+      for (int c = 0; c < 3; ++c) *p++ = plan.axis(f, c);
+    for (int i = 0; i < dim; ++i)
+      for (int j = i; j < dim; ++j) *p++ = plan.S(f, i * dim + j);
+  }
+  in.faces = up.reals(faces);
+  // The linear blend relative to the component's pin, which the solve holds at 0.
+  std::vector<double> s0(static_cast<std::size_t>(plan.n_free()) * dim), s1(s0.size());
+  for (int r = 0; r < plan.n_free(); ++r) {
+    const int i = plan.free[static_cast<std::size_t>(rn.order[static_cast<std::size_t>(r)])];
+    const int p = plan.pins[static_cast<std::size_t>(plan.component(i))];
+    for (int d = 0; d < dim; ++d) {
+      s0[static_cast<std::size_t>(r) * dim + d] = plan.V0(i, d) - plan.V0(p, d);
+      s1[static_cast<std::size_t>(r) * dim + d] = plan.V1(i, d) - plan.V1(p, d);
+    }
+  }
+  in.start0 = up.reals(s0);
+  in.start1 = up.reals(s1);
+  return in;
+}
+
+// Frames [first, first + count) placed from the block's solution (#free by count * dim, device rows) and handed
+// to sink.
+void deliver(const ArapPlan& plan, const Renumbered& rn, const HostBlock& X, const std::vector<double>& ts, int first,
+             int count, const FrameSink& sink) {
+  const std::size_t per_frame = static_cast<std::size_t>(plan.n_vertices) * static_cast<std::size_t>(plan.output_dim);
+  std::vector<double> values(per_frame * static_cast<std::size_t>(count));
+  Eigen::MatrixXd free_positions(plan.n_free(), plan.dim);
+  for (int f = 0; f < count; ++f) {
+    for (int r = 0; r < plan.n_free(); ++r)
+      for (int d = 0; d < plan.dim; ++d)
+        free_positions(rn.order[static_cast<std::size_t>(r)], d) = X(r, static_cast<Eigen::Index>(f) * plan.dim + d);
+    const Eigen::MatrixXd frame = arap_place(plan, free_positions, ts[static_cast<std::size_t>(first + f)]);
+    double* out = values.data() + per_frame * static_cast<std::size_t>(f);
+    for (int i = 0; i < plan.n_vertices; ++i)
+      for (int c = 0; c < plan.output_dim; ++c) out[static_cast<std::size_t>(i) * plan.output_dim + c] = frame(i, c);
+  }
+  FrameBlock block;
+  block.first_frame = first;
+  block.n_frames = count;
+  block.n_vertices = plan.n_vertices;
+  block.dim = plan.output_dim;
+  block.f64 = values.data();
+  sink(block);
+}
+
+}  // namespace
+
+void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double>& ts, const FrameSink& sink,
+          ArapSolveStats* stats, double tolerance, ArapWarmStart warm_start, Preconditioner preconditioner) {
+  if (ts.empty()) throw Error(Exit::usage, "no frames to compute");
+  for (double t : ts)
+    if (!std::isfinite(t)) throw Error(Exit::data, "a transition parameter is not finite");
+  const int n_frames = static_cast<int>(ts.size());
+  ArapSolveStats local;
+  ArapSolveStats& st = stats ? *stats : local;
+  st = ArapSolveStats{};
+  if (backend.is_reference()) {
+    // As arap_frames_reference, with K factored once for the whole run rather than once per block.
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt;
+    if (plan.n_free() > 0) {
+      ldlt.compute(Eigen::SparseMatrix<double>(plan.K));
+      if (ldlt.info() != Eigen::Success)
+        throw Error(Exit::software,
+                    "the factorisation of the ARAP system (" + std::to_string(plan.n_free()) + " unknowns) failed");
+    }
+    const std::size_t per_frame = static_cast<std::size_t>(plan.n_vertices) * plan.output_dim;
+    reference_blocks(
+        n_frames, plan.n_vertices, plan.output_dim,
+        [&](int first, int count) {
+          std::vector<double> values(per_frame * static_cast<std::size_t>(count));
+          Eigen::MatrixXd x(plan.n_free(), plan.dim);
+          for (int f = 0; f < count; ++f) {
+            const double t = ts[static_cast<std::size_t>(first + f)];
+            if (plan.n_free() > 0) x = ldlt.solve(arap_rhs(plan, t));
+            const Eigen::MatrixXd frame = arap_place(plan, x, t);
+            for (int i = 0; i < plan.n_vertices; ++i)
+              for (int c = 0; c < plan.output_dim; ++c)
+                values[per_frame * f + static_cast<std::size_t>(i) * plan.output_dim + c] = frame(i, c);
+          }
+          return values;
+        },
+        sink);
+    return;
+  }
+  const Device& device = backend.device;
+  device.require(backend.precision);
+  const int dim = plan.dim, n_free = plan.n_free();
+  if (n_free == 0) {
+    for (int first = 0; first < n_frames; ++first) deliver(plan, Renumbered{}, HostBlock(0, dim), ts, first, 1, sink);
+    return;
+  }
+  const double tol = tolerance > 0 ? tolerance : (backend.precision == Precision::f64 ? 1e-10 : 1e-5);
+  const bool refine = backend.precision == Precision::f32 && tolerance <= 0;
+  const RealUploader up(device, backend.precision);
+  // Frames per solve: a block of #free by frames * dim stays within kMaxSolveBlockBytes (the solver keeps six).
+  const std::size_t frame_bytes = static_cast<std::size_t>(n_free) * dim * up.real_size();
+  const int block_frames = std::min(
+      n_frames, static_cast<int>(std::max<std::size_t>(1, kMaxSolveBlockBytes / std::max<std::size_t>(1, frame_bytes))));
+
+  const Renumbered rn = renumber(plan);
+  const RhsInputs in = upload_inputs(up, plan, rn);
+  cl::Kernel kernel = with_cl_errors("preparing the ARAP right-hand sides on " + device.info().name, [&] {
+    return cl::Kernel(device.impl().program("arap_rhs.cl", backend.precision),
+                      dim == 2 ? "arap_rhs_2d" : "arap_rhs_3d");
+  });
+  const std::size_t block_values = static_cast<std::size_t>(n_free) * block_frames * dim;
+  cl::Buffer rhs = up.scratch(block_values), guess = up.scratch(block_values);
+
+  // Float corrections are checked against the true residual in double: the device may solve them equilibrated.
+  FrameSolver solver(device, backend.precision, rn.K, preconditioner,
+                     warm_start == ArapWarmStart::projection ? kProjectionVectors : 0, refine);
+  st.solver = solver.describe();
+  PcgOptions options;
+  options.tolerance = tol;
+  // Jacobi CG on this Laplacian takes about 6 sqrt(#free) iterations (1 406 at 50 625 vertices); the cap leaves room
+  // for meshes worse than that without letting a column that cannot converge run on for 4 #free iterations.
+  options.max_iterations = std::max(2000, static_cast<int>(30 * std::sqrt(static_cast<double>(n_free))));
+  // One pinned vertex per component leaves K with cond ~ #V log #V, and CG's residual norm then plateaus for
+  // hundreds of iterations while the error still falls (a 224 by 224 grid: no 1% gain in 100 iterations at 4.5e-4,
+  // in double as in float): a stagnation test would stop it there. Double runs to the tolerance; float, whose
+  // residual has a floor (see kPasses), stops after a window without gain and is refined.
+  options.stagnation_window = refine ? 600 : 0;
+
+  const auto status_text = [](const PcgColumnResult& c) {
+    return std::string(to_string(c.status)) + (c.reason.empty() ? "" : " (" + c.reason + ")") + " after " +
+           std::to_string(c.iterations) + " iterations at a relative residual of " +
+           pcg_ops::number(c.relative_residual);
+  };
+  // Solves the frames `which` (run indices; column k * dim + c of B and X0 is coordinate c of frame which[k]) from
+  // X0, refined in float; returns the solution in the same layout and adds the passes' iterations to `iterations`.
+  const auto solve = [&](const std::vector<int>& which, const HostBlock& B, const HostBlock& X0, int& iterations) {
+    const Eigen::Index m = B.cols();
+    const auto fail = [&](Eigen::Index j, const std::string& what) {
+      const int frame = which[static_cast<std::size_t>(j / dim)];
+      throw Error(Exit::software, "the ARAP solve of frame " + std::to_string(frame + 1) + " (t = " +
+                                      pcg_ops::number(ts[static_cast<std::size_t>(frame)]) + "), coordinate " +
+                                      std::string(1, "xyz"[j % dim]) + " stopped: " + what);
+    };
+    if (!refine) {
+      HostBlock X = X0;
+      const PcgResult result = solver.solve(B, X, options);
+      iterations += result.iterations;
+      st.products += result.spmm_count;
+      st.column_products += result.spmm_columns;
+      for (std::size_t j = 0; j < result.columns.size(); ++j) {
+        const auto& c = result.columns[j];
+        if (c.status != PcgStatus::converged && c.status != PcgStatus::zero_rhs)
+          fail(static_cast<Eigen::Index>(j), status_text(c));
+        st.worst_residual = std::max(st.worst_residual, c.relative_residual);
+      }
+      return X;
+    }
+    // Float: every pass, the first included, solves for a correction of the current X (the warm start first), so
+    // that float's rounding floor scales with the correction rather than with the positions.
+    HostBlock X = X0;
+    const std::vector<double> b_norm = column_norms(B);
+    std::vector<double> relative(static_cast<std::size_t>(m), HUGE_VAL);
+    HostBlock R(n_free, m), previous_X = X;
+    std::vector<unsigned char> better(static_cast<std::size_t>(m)), finished(static_cast<std::size_t>(m));
+    double previous_worst = HUGE_VAL;
+    int passes = 0;
+    for (int pass = 0;; ++pass) {
+      const HostBlock R_new = B - rn.K * X;
+      const std::vector<double> r_norm = column_norms(R_new);
+      bool done = true;
+      double worst = 0;
+      // The correction's tolerance: what the column furthest from the goal needs (with a margin of kMargin), but
+      // no finer than float reaches (kInnerTolerance) and no coarser than kCoarsest.
+      double needed = kCoarsest;
+      for (std::size_t j = 0; j < static_cast<std::size_t>(m); ++j) {
+        const double r = b_norm[j] > 0 ? r_norm[j] / b_norm[j] : 0.0;
+        // A correction that made a column worse is undone: every pass keeps each column's best.
+        better[j] = r <= relative[j];
+        if (better[j]) relative[j] = r;
+        finished[j] = relative[j] <= tol;
+        if (!finished[j]) {
+          done = false;
+          needed = std::min(needed, kMargin * tol / relative[j]);
+        }
+        worst = std::max(worst, relative[j]);
+      }
+      // One pass over the rows (the blocks are row-major): keep or undo each column, and zero the finished
+      // columns' residuals (the inner solve skips them as zero right-hand sides).
+      for (Eigen::Index i = 0; i < n_free; ++i)
+        for (Eigen::Index j = 0; j < m; ++j) {
+          const auto jj = static_cast<std::size_t>(j);
+          if (better[jj]) {
+            previous_X(i, j) = X(i, j);
+            R(i, j) = finished[jj] ? 0.0 : R_new(i, j);
+          } else {
+            X(i, j) = previous_X(i, j);
+            if (finished[jj]) R(i, j) = 0.0;
+          }
+        }
+      // kPasses passes, and more while each still halves the worst residual, up to kMaxPasses. Where float stops
+      // gaining (a system it cannot resolve, such as one with a tiny triangle), the corrections go on in double
+      // on a device with fp64.
+      const bool progressing = worst <= 0.5 * previous_worst;
+      previous_worst = worst;
+      passes = pass;
+      if (done || pass == kMaxPasses) break;
+      if (!progressing && pass >= 1 && !solver.promoted() && solver.promote()) {
+        ++st.promoted;
+      } else if (pass >= kPasses && !progressing) {
+        break;
+      }
+      HostBlock dx = HostBlock::Zero(n_free, m);
+      PcgOptions inner_options = options;
+      inner_options.tolerance = std::max(solver.promoted() ? 1e-8 : kInnerTolerance, needed);
+      const PcgResult inner = solver.solve(R, dx, inner_options);
+      // A correction is only a step: the true residual in double decides. So a float breakdown of p^T K p (a
+      // direction float can no longer resolve, as next to a tiny triangle) keeps the iterate it reached, and only
+      // a correction that is not finite fails.
+      for (std::size_t j = 0; j < inner.columns.size(); ++j)
+        if (inner.columns[j].status == PcgStatus::breakdown && !dx.col(static_cast<Eigen::Index>(j)).allFinite())
+          fail(static_cast<Eigen::Index>(j),
+               "breakdown in refinement pass " + std::to_string(pass + 1) + ": " + status_text(inner.columns[j]));
+      X += dx;
+      iterations += inner.iterations;
+      st.products += inner.spmm_count;
+      st.column_products += inner.spmm_columns;
+      ++st.refinements;
+    }
+    for (std::size_t j = 0; j < relative.size(); ++j) {
+      if (relative[j] > tol)
+        fail(static_cast<Eigen::Index>(j), "the true relative residual is " + pcg_ops::number(relative[j]) +
+                                               " after " + std::to_string(passes) +
+                                               " passes in float; try --precision double or "
+                                               "--device reference");
+      st.worst_residual = std::max(st.worst_residual, relative[j]);
+    }
+    return X;
+  };
+
+  for (int first = 0; first < n_frames; first += block_frames) {
+    const int count = std::min(block_frames, n_frames - first);
+    const Eigen::Index m = static_cast<Eigen::Index>(count) * dim;
+    const std::vector<double> t(ts.begin() + first, ts.begin() + first + count);
+    const cl::Buffer t_values = up.reals(t);
+    cl::Event event;
+    with_cl_errors("assembling the ARAP right-hand sides on " + device.info().name, [&] {
+      int arg = 0;
+      const std::initializer_list<const cl::Buffer*> buffers{
+          &in.corner_ptr, &in.corner_face, &in.corner_g, &in.faces, &t_values, &in.start0, &in.start1, &rhs, &guess};
+      for (const cl::Buffer* b : buffers) kernel.setArg(arg++, *b);
+      kernel.setArg(arg++, n_free);
+      kernel.setArg(arg++, count);
+      device.impl().queue.enqueueNDRangeKernel(
+          kernel, cl::NullRange, cl::NDRange(static_cast<std::size_t>(count), static_cast<std::size_t>(n_free)),
+          cl::NullRange, nullptr, &event);
+      event.wait();
+    });
+    st.rhs_seconds += event_seconds(event);
+
+    // The blocks go to the solver through the host: OpenclPcgBackend takes host blocks only.
+    const auto solve_start = std::chrono::steady_clock::now();
+    const HostBlock B = up.read_block(rhs, n_free, m);
+    const HostBlock L = up.read_block(guess, n_free, m);  // the linear blends
+    HostBlock X(n_free, m);
+    // Solves the block's frames `which` (run indices) from their linear blends plus, for a frame f of `between`,
+    // the mean of frames f - 1's and f + 1's departures from theirs (both solved already).
+    bool learn_after = true;  // projection: whether frames solved after this pass will use its solutions
+    const auto pass = [&](const std::vector<int>& which, bool between, int& iterations) {
+      if (which.empty()) return;
+      const bool project = warm_start == ArapWarmStart::projection;
+      HostBlock Bp(n_free, static_cast<Eigen::Index>(which.size()) * dim), X0(Bp.rows(), Bp.cols());
+      // Row by row (the blocks are row-major): a column slice per frame would stride through every row per frame.
+      for (Eigen::Index i = 0; i < n_free; ++i)
+        for (std::size_t k = 0; k < which.size(); ++k) {
+          const Eigen::Index to = static_cast<Eigen::Index>(k) * dim;
+          const Eigen::Index at = static_cast<Eigen::Index>(which[k] - first) * dim;
+          for (int c = 0; c < dim; ++c) {
+            Bp(i, to + c) = B(i, at + c);
+            X0(i, to + c) = L(i, at + c);
+            if (between)
+              X0(i, to + c) += 0.5 * (X(i, at - dim + c) - L(i, at - dim + c) + X(i, at + dim + c) - L(i, at + dim + c));
+          }
+        }
+      if (project) X0 = solver.start(Bp, X0);
+      const HostBlock Xp = solve(which, Bp, X0, iterations);
+      if (project && learn_after) solver.learn(Xp);
+      for (Eigen::Index i = 0; i < n_free; ++i)
+        for (std::size_t k = 0; k < which.size(); ++k)
+          for (int c = 0; c < dim; ++c)
+            X(i, static_cast<Eigen::Index>(which[k] - first) * dim + c) = Xp(i, static_cast<Eigen::Index>(k) * dim + c);
+    };
+    if (warm_start == ArapWarmStart::projection) {
+      // The first and last frame, then halfway between solved ones, each pass projected onto those before it.
+      for (const FramePass& p : bisection_schedule(first, count, n_frames)) {
+        learn_after = p.more_follow;
+        int iterations = 0;
+        pass(p.frames, false, iterations);
+        st.iterations += iterations;
+        if (!p.first_of_run) st.second_pass_iterations += iterations;
+      }
+    } else if (warm_start == ArapWarmStart::neighbours && count >= 3) {
+      // Every other frame (and the block's last) first; then each frame between two solved ones.
+      std::vector<int> even, odd;
+      for (int f = first; f < first + count; ++f)
+        ((f - first) % 2 == 0 || f == first + count - 1 ? even : odd).push_back(f);
+      pass(even, false, st.iterations);
+      int second = 0;
+      pass(odd, true, second);
+      st.second_pass_iterations += second;
+      st.iterations += second;
+    } else {
+      std::vector<int> all;
+      for (int f = first; f < first + count; ++f) all.push_back(f);
+      pass(all, false, st.iterations);
+    }
+    st.solve_seconds += seconds_since(solve_start);
+    st.columns += static_cast<int>(m);
+
+    const auto place_start = std::chrono::steady_clock::now();
+    deliver(plan, rn, X, ts, first, count, sink);
+    st.place_seconds += seconds_since(place_start);
+  }
+}
+
+}  // namespace morphcl

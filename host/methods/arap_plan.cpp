@@ -1,0 +1,466 @@
+// As-rigid-as-possible interpolation: the per-triangle maps and their polar factors, rotation angles made
+// consistent over the face adjacency, the system matrix, and the factor-once reference of the frames.
+#include <Eigen/Geometry>
+#include <Eigen/LU>
+#include <Eigen/SparseCholesky>
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "morphcl/methods/affine_math.hpp"
+#include "morphcl/methods/arap.hpp"
+#include "morphcl/methods/differential.hpp"
+#include "morphcl/error.hpp"
+
+namespace morphcl {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+// A triangle with |e1 x e2| at most this fraction of its longest edge squared has no usable map.
+constexpr double kDegenerate = 1e-12;
+// A rotation angle below this (radians) has an axis that is rounding noise: the neighbour's axis is taken.
+constexpr double kTinyAngle = 1e-9;
+// How many offending triangles an error names.
+constexpr int kNamed = 5;
+
+using Triplet = Eigen::Triplet<double>;
+
+std::string list_faces(const std::vector<int>& faces) {
+  std::string text;
+  for (std::size_t k = 0; k < faces.size() && k < static_cast<std::size_t>(kNamed); ++k)
+    text += (k ? ", " : "") + std::to_string(faces[k]);
+  if (faces.size() > static_cast<std::size_t>(kNamed))
+    text += " and " + std::to_string(faces.size() - kNamed) + " more";
+  return text;
+}
+
+// True when both shapes lie in the plane z = 0 exactly (or are 2-D already): the morph is then a 2-D one.
+bool planar(const Shape& A, const Shape& B) {
+  if (A.dim() == 2) return true;
+  return A.V.col(2).cwiseAbs().maxCoeff() == 0 && B.V.col(2).cwiseAbs().maxCoeff() == 0;
+}
+
+void check_inputs(const Shape& A, const Shape& B, const ArapOptions& options) {
+  if (A.V.rows() != B.V.rows() || A.V.cols() != B.V.cols())
+    throw Error(Exit::data, "the shapes do not correspond: " + A.source + " is " + std::to_string(A.V.rows()) + " by " +
+                                std::to_string(A.V.cols()) + ", " + B.source + " is " + std::to_string(B.V.rows()) +
+                                " by " + std::to_string(B.V.cols()) + " (#V by dim)");
+  if (A.dim() != 2 && A.dim() != 3)
+    throw Error(Exit::data,
+                "as-rigid-as-possible interpolation needs 2-D or 3-D vertices, not " + std::to_string(A.dim()) + "-D");
+  if (A.n_faces() == 0)
+    throw Error(Exit::data, A.source +
+                                " has no triangles: as-rigid-as-possible interpolation needs a "
+                                "triangulation (a mesh), not a polygon or a point set");
+  if (A.F.cols() != 3)
+    throw Error(Exit::data, A.source + ": faces must be #F by 3 triangles, not " + std::to_string(A.F.rows()) + " by " +
+                                std::to_string(A.F.cols()));
+  if (A.F.rows() != B.F.rows() || A.F.cols() != B.F.cols() || A.F != B.F)
+    throw Error(Exit::data, "the shapes do not correspond: " + A.source + " and " + B.source +
+                                " have different faces (the same triangles, in the same order, are needed)");
+  for (Eigen::Index f = 0; f < A.F.rows(); ++f)
+    for (int c = 0; c < 3; ++c)
+      if (A.F(f, c) < 0 || A.F(f, c) >= A.n_vertices())
+        throw Error(Exit::data, A.source + ": face " + std::to_string(f) + " names vertex " +
+                                    std::to_string(A.F(f, c)) + ", outside [0, " + std::to_string(A.n_vertices()) +
+                                    ")");
+  if (!A.V.allFinite()) throw Error(Exit::data, A.source + " has NaN or infinite coordinates");
+  if (!B.V.allFinite()) throw Error(Exit::data, B.source + " has NaN or infinite coordinates");
+  if (options.seed_face < -1 || options.seed_face >= A.n_faces())
+    throw Error(Exit::usage, "the seed face " + std::to_string(options.seed_face) + " is outside [0, " +
+                                 std::to_string(A.n_faces()) + ")");
+  if (options.anchor == Anchor::vertex && (options.anchor_vertex < 0 || options.anchor_vertex >= A.n_vertices()))
+    throw Error(Exit::usage, "the anchor vertex " + std::to_string(options.anchor_vertex) + " is outside [0, " +
+                                 std::to_string(A.n_vertices()) + ")");
+}
+
+// The edge matrix [e1 e2] of triangle f (dim by 2).
+Eigen::MatrixXd edges(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, int f) {
+  Eigen::MatrixXd E(V.cols(), 2);
+  E.col(0) = (V.row(F(f, 1)) - V.row(F(f, 0))).transpose();
+  E.col(1) = (V.row(F(f, 2)) - V.row(F(f, 0))).transpose();
+  return E;
+}
+
+// |e1 x e2| (twice the area), 0 for a triangle with a repeated corner or too thin to have a map.
+double doubled_area(const Eigen::MatrixXd& E, bool repeated) {
+  if (repeated) return 0;
+  const Eigen::Vector3d e1(E(0, 0), E(1, 0), E.rows() == 3 ? E(2, 0) : 0.0);
+  const Eigen::Vector3d e2(E(0, 1), E(1, 1), E.rows() == 3 ? E(2, 1) : 0.0);
+  const double longest = std::max({e1.squaredNorm(), e2.squaredNorm(), (e2 - e1).squaredNorm()});
+  const double a = e1.cross(e2).norm();
+  return a > kDegenerate * longest ? a : 0.0;
+}
+
+Eigen::Vector3d unit_normal(const Eigen::MatrixXd& E) {
+  return Eigen::Vector3d(E.col(0)).cross(Eigen::Vector3d(E.col(1))).normalized();
+}
+
+// The branch of an angle (theta + 2 pi m) closest to `near`.
+double closest_branch(double theta, double near) { return theta + 2 * kPi * std::round((near - theta) / (2 * kPi)); }
+
+// 3-D: the rotation vector of R (angle * axis) closest to `near` among all that represent R. With Eigen's axis k and
+// angle theta in [0, pi], those are (theta + 2 pi m) k for every integer m: a negative multiple is the turn about -k
+// (the other axis sign), so one scalar branch choice covers both. For R = I (up to rounding) the axis is noise,
+// and the nearest multiple of 2 pi along near's direction is taken instead.
+std::pair<double, Eigen::Vector3d> closest_rotation_vector(const Eigen::Matrix3d& R, const Eigen::Vector3d& near) {
+  const Eigen::AngleAxisd aa(R);
+  if (aa.angle() < kTinyAngle) {
+    const double length = near.norm();
+    if (length == 0) return {0.0, Eigen::Vector3d::UnitX()};
+    return {2 * kPi * std::round(length / (2 * kPi)), near / length};
+  }
+  const Eigen::Vector3d k = aa.axis();
+  return {closest_branch(aa.angle(), near.dot(k)), k};
+}
+
+// Faces sharing an edge, as CSR: neighbours of f are adj[ptr[f] .. ptr[f + 1]).
+void edge_adjacency(const Eigen::MatrixXi& F, std::vector<int>& ptr, std::vector<int>& adj) {
+  const int n_faces = static_cast<int>(F.rows());
+  std::vector<std::pair<std::pair<int, int>, int>> half;
+  half.reserve(static_cast<std::size_t>(n_faces) * 3);
+  for (int f = 0; f < n_faces; ++f)
+    for (int c = 0; c < 3; ++c) {
+      const int i = F(f, c), j = F(f, (c + 1) % 3);
+      half.push_back({{std::min(i, j), std::max(i, j)}, f});
+    }
+  std::sort(half.begin(), half.end());
+  std::vector<std::pair<int, int>> pairs;
+  for (std::size_t a = 0; a < half.size();) {
+    std::size_t b = a;
+    while (b < half.size() && half[b].first == half[a].first) ++b;
+    for (std::size_t p = a; p < b; ++p)
+      for (std::size_t q = a; q < b; ++q)
+        if (half[p].second != half[q].second) pairs.push_back({half[p].second, half[q].second});
+    a = b;
+  }
+  std::sort(pairs.begin(), pairs.end());
+  pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
+  ptr.assign(static_cast<std::size_t>(n_faces) + 1, 0);
+  for (const auto& p : pairs) ++ptr[static_cast<std::size_t>(p.first) + 1];
+  for (int f = 0; f < n_faces; ++f) ptr[f + 1] += ptr[f];
+  adj.resize(pairs.size());
+  for (std::size_t k = 0; k < pairs.size(); ++k) adj[k] = pairs[k].second;
+}
+
+// Breadth-first over shared edges from each seed, every face taking the branch of its rotation closest to the
+// face it was reached from. A part joined to the visited faces only at a vertex continues from a face at that
+// vertex; a part not joined at all is seeded afresh at its largest-area face, with `turns`.
+void propagate_angles(ArapPlan& plan, const std::vector<Eigen::MatrixXd>& R, int seed_face, int turns) {
+  const int n_faces = plan.n_faces();
+  std::vector<int> ptr, adj;
+  edge_adjacency(plan.F, ptr, adj);
+  plan.angle.resize(n_faces);
+  if (plan.dim == 3) plan.axis.resize(n_faces, 3);
+  std::vector<char> done(static_cast<std::size_t>(n_faces), 0);
+  std::vector<int> vertex_face(static_cast<std::size_t>(plan.n_vertices), -1);
+  std::vector<int> queue;
+  queue.reserve(static_cast<std::size_t>(n_faces));
+
+  // Gives face f the branch closest to face `from` (or a seed's branch when from < 0), and queues it.
+  const auto visit = [&](int f, int from) {
+    if (plan.dim == 2) {
+      const double theta = std::atan2(R[f](1, 0), R[f](0, 0));
+      plan.angle(f) = from < 0 ? theta + 2 * kPi * turns : closest_branch(theta, plan.angle(from));
+    } else if (from < 0) {
+      const Eigen::AngleAxisd aa(Eigen::Matrix3d(R[f]));
+      plan.angle(f) = rotation_angle(R[f], turns);
+      plan.axis.row(f) = aa.axis().transpose();
+    } else {
+      const Eigen::Vector3d near = plan.angle(from) * plan.axis.row(from).transpose();
+      const auto rv = closest_rotation_vector(Eigen::Matrix3d(R[f]), near);
+      plan.angle(f) = rv.first;
+      plan.axis.row(f) = rv.second.transpose();
+    }
+    done[static_cast<std::size_t>(f)] = 1;
+    for (int c = 0; c < 3; ++c)
+      if (vertex_face[static_cast<std::size_t>(plan.F(f, c))] < 0)
+        vertex_face[static_cast<std::size_t>(plan.F(f, c))] = f;
+    queue.push_back(f);
+  };
+  const auto run = [&](std::size_t head) {
+    for (; head < queue.size(); ++head) {
+      const int f = queue[head];
+      for (int k = ptr[f]; k < ptr[f + 1]; ++k)
+        if (!done[static_cast<std::size_t>(adj[k])]) visit(adj[k], f);
+    }
+  };
+
+  int seed = seed_face;
+  while (static_cast<int>(queue.size()) < n_faces) {
+    if (seed < 0) {
+      for (int f = 0; f < n_faces; ++f)
+        if (!done[static_cast<std::size_t>(f)] && (seed < 0 || plan.area(f) > plan.area(seed))) seed = f;
+    }
+    plan.seeds.push_back(seed);
+    std::size_t head = queue.size();
+    visit(seed, -1);
+    run(head);
+    // Faces that touch the visited ones at a vertex only: continue from there until none is left.
+    for (bool joined = true; joined && static_cast<int>(queue.size()) < n_faces;) {
+      joined = false;
+      for (int f = 0; f < n_faces; ++f) {
+        if (done[static_cast<std::size_t>(f)]) continue;
+        int from = -1;
+        for (int c = 0; c < 3 && from < 0; ++c) from = vertex_face[static_cast<std::size_t>(plan.F(f, c))];
+        if (from < 0) continue;
+        head = queue.size();
+        visit(f, from);
+        run(head);
+        joined = true;
+      }
+    }
+    seed = -1;
+  }
+}
+
+}  // namespace
+
+ArapPlan make_arap_plan(const Shape& A, const Shape& B, const ArapOptions& options) {
+  check_inputs(A, B, options);
+  ArapPlan plan;
+  plan.n_vertices = A.n_vertices();
+  plan.output_dim = A.dim();
+  plan.dim = planar(A, B) ? 2 : 3;
+  const int dim = plan.dim, n_faces = A.n_faces();
+  plan.V0 = A.V.leftCols(dim);
+  plan.V1 = B.V.leftCols(dim);
+  plan.F = A.F;
+  plan.anchor = options.anchor;
+  plan.anchor_vertex = options.anchor_vertex;
+
+  // Per triangle: the map, its polar factors, and the hat-function gradients; bad triangles are collected.
+  plan.area.resize(n_faces);
+  plan.A.resize(n_faces, dim * dim);
+  plan.S.resize(n_faces, dim * dim);
+  plan.G.resize(n_faces, 3 * dim);
+  std::vector<Eigen::MatrixXd> R(static_cast<std::size_t>(n_faces));
+  std::vector<int> degenerate_a, degenerate_b, mirrored;
+  Eigen::MatrixXd D(3, 2);
+  D << -1, -1, 1, 0, 0, 1;
+  for (int f = 0; f < n_faces; ++f) {
+    const bool repeated = A.F(f, 0) == A.F(f, 1) || A.F(f, 1) == A.F(f, 2) || A.F(f, 0) == A.F(f, 2);
+    const Eigen::MatrixXd E0 = edges(plan.V0, plan.F, f), E1 = edges(plan.V1, plan.F, f);
+    const double a0 = doubled_area(E0, repeated), a1 = doubled_area(E1, repeated);
+    if (a0 == 0) degenerate_a.push_back(f);
+    if (a1 == 0) degenerate_b.push_back(f);
+    if (a0 == 0 || a1 == 0) continue;
+    Eigen::MatrixXd M, pinv;
+    if (dim == 2) {
+      pinv = E0.inverse();
+      M = E1 * pinv;
+      if (!(M.determinant() > 0)) {
+        mirrored.push_back(f);
+        continue;
+      }
+    } else {
+      Eigen::Matrix3d P, Q;
+      P << E0, unit_normal(E0);
+      Q << E1, unit_normal(E1);
+      M = Q * P.inverse();
+      pinv = (E0.transpose() * E0).inverse() * E0.transpose();
+    }
+    plan.area(f) = 0.5 * a0;
+    const PolarDecomposition polar = polar_svd(M, ReflectionPolicy::refuse);
+    R[static_cast<std::size_t>(f)] = polar.R;
+    const Eigen::MatrixXd g = plan.area(f) * D * pinv;  // 3 by dim
+    for (int i = 0; i < dim; ++i)
+      for (int j = 0; j < dim; ++j) {
+        plan.A(f, i * dim + j) = M(i, j);
+        plan.S(f, i * dim + j) = 0.5 * (polar.S(i, j) + polar.S(j, i));
+      }
+    for (int j = 0; j < 3; ++j)
+      for (int d = 0; d < dim; ++d) plan.G(f, j * dim + d) = g(j, d);
+  }
+  if (!degenerate_a.empty())
+    throw Error(Exit::data, A.source + ": " + std::to_string(degenerate_a.size()) +
+                                " degenerate triangle(s) (zero area or a repeated corner), which have no map: face " +
+                                list_faces(degenerate_a));
+  if (!degenerate_b.empty())
+    throw Error(Exit::data, B.source + ": " + std::to_string(degenerate_b.size()) +
+                                " degenerate triangle(s) (zero area or a repeated corner), whose rotation is "
+                                "undefined: face " +
+                                list_faces(degenerate_b));
+  if (!mirrored.empty())
+    throw Error(Exit::data, B.source + ": " + std::to_string(mirrored.size()) +
+                                " triangle(s) are mirrored (det A_T < 0: " + "turned over in the plane relative to " +
+                                A.source + "), and no rotation takes a triangle to its mirror image: face " +
+                                list_faces(mirrored));
+
+  propagate_angles(plan, R, options.seed_face, options.turns);
+
+  // One pin per connected component: the anchor vertex for its component, else the component's lowest vertex.
+  plan.component = connected_components(plan.F, plan.n_vertices);
+  const int n_components = plan.component.size() ? plan.component.maxCoeff() + 1 : 0;
+  plan.pins.assign(static_cast<std::size_t>(n_components), -1);
+  for (int i = plan.n_vertices - 1; i >= 0; --i) plan.pins[static_cast<std::size_t>(plan.component(i))] = i;
+  if (plan.anchor == Anchor::vertex)
+    plan.pins[static_cast<std::size_t>(plan.component(plan.anchor_vertex))] = plan.anchor_vertex;
+  plan.c0 = Eigen::MatrixXd::Zero(n_components, dim);
+  plan.c1 = Eigen::MatrixXd::Zero(n_components, dim);
+  Eigen::VectorXd count = Eigen::VectorXd::Zero(n_components);
+  for (int i = 0; i < plan.n_vertices; ++i) {
+    plan.c0.row(plan.component(i)) += plan.V0.row(i);
+    plan.c1.row(plan.component(i)) += plan.V1.row(i);
+    count(plan.component(i)) += 1;
+  }
+  for (int k = 0; k < n_components; ++k) {
+    plan.c0.row(k) /= count(k);
+    plan.c1.row(k) /= count(k);
+  }
+  plan.slot = Eigen::VectorXi::Constant(plan.n_vertices, -1);
+  std::vector<char> pinned(static_cast<std::size_t>(plan.n_vertices), 0);
+  for (int p : plan.pins) pinned[static_cast<std::size_t>(p)] = 1;
+  for (int i = 0; i < plan.n_vertices; ++i)
+    if (!pinned[static_cast<std::size_t>(i)]) {
+      plan.slot(i) = plan.n_free();
+      plan.free.push_back(i);
+    }
+
+  // K = sum_T area_T G_T G_T^T = sum_T g_T g_T^T / area_T on the free vertices; a pin's rows and columns go.
+  std::vector<Triplet> triplets;
+  triplets.reserve(static_cast<std::size_t>(n_faces) * 9);
+  for (int f = 0; f < n_faces; ++f)
+    for (int j = 0; j < 3; ++j) {
+      const int r = plan.slot(plan.F(f, j));
+      if (r < 0) continue;
+      for (int k = 0; k < 3; ++k) {
+        const int c = plan.slot(plan.F(f, k));
+        if (c < 0) continue;
+        double w = 0;
+        for (int d = 0; d < dim; ++d) w += plan.G(f, j * dim + d) * plan.G(f, k * dim + d);
+        triplets.emplace_back(r, c, w / plan.area(f));
+      }
+    }
+  plan.K.resize(plan.n_free(), plan.n_free());
+  plan.K.setFromTriplets(triplets.begin(), triplets.end());
+  plan.K.makeCompressed();
+
+  // The corners at each free vertex, in face order.
+  plan.corner_ptr.assign(static_cast<std::size_t>(plan.n_free()) + 1, 0);
+  for (int f = 0; f < n_faces; ++f)
+    for (int j = 0; j < 3; ++j) {
+      const int r = plan.slot(plan.F(f, j));
+      if (r >= 0) ++plan.corner_ptr[static_cast<std::size_t>(r) + 1];
+    }
+  for (int r = 0; r < plan.n_free(); ++r) plan.corner_ptr[r + 1] += plan.corner_ptr[r];
+  plan.corner_face.resize(static_cast<std::size_t>(plan.corner_ptr.back()));
+  plan.corner_local.resize(plan.corner_face.size());
+  std::vector<int> next(plan.corner_ptr.begin(), plan.corner_ptr.end() - 1);
+  for (int f = 0; f < n_faces; ++f)
+    for (int j = 0; j < 3; ++j) {
+      const int r = plan.slot(plan.F(f, j));
+      if (r < 0) continue;
+      const int k = next[static_cast<std::size_t>(r)]++;
+      plan.corner_face[static_cast<std::size_t>(k)] = f;
+      plan.corner_local[static_cast<std::size_t>(k)] = j;
+    }
+  return plan;
+}
+
+namespace {
+
+// A_T(t) in fixed size: R(t angle) ((1 - t) I + t S), R about +z in 2-D, about the face's axis in 3-D.
+template <int Dim>
+Eigen::Matrix<double, Dim, Dim> element_map(const ArapPlan& plan, int face, double t) {
+  using Mat = Eigen::Matrix<double, Dim, Dim>;
+  Mat S;
+  for (int i = 0; i < Dim; ++i)
+    for (int j = 0; j < Dim; ++j) S(i, j) = plan.S(face, i * Dim + j);
+  const double phi = t * plan.angle(face);
+  Mat Rt;
+  if constexpr (Dim == 2) {
+    Rt << std::cos(phi), -std::sin(phi), std::sin(phi), std::cos(phi);
+  } else {
+    Rt = Eigen::AngleAxisd(phi, Eigen::Vector3d(plan.axis.row(face).transpose())).toRotationMatrix();
+  }
+  return Rt * ((1 - t) * Mat::Identity() + t * S);
+}
+
+template <int Dim>
+Eigen::MatrixXd rhs_of(const ArapPlan& plan, double t) {
+  std::vector<Eigen::Matrix<double, Dim, Dim>> maps(static_cast<std::size_t>(plan.n_faces()));
+  for (int f = 0; f < plan.n_faces(); ++f) maps[static_cast<std::size_t>(f)] = element_map<Dim>(plan, f, t);
+  Eigen::MatrixXd b(plan.n_free(), Dim);
+  for (int r = 0; r < plan.n_free(); ++r) {
+    Eigen::Matrix<double, Dim, 1> sum = Eigen::Matrix<double, Dim, 1>::Zero();
+    for (int k = plan.corner_ptr[r]; k < plan.corner_ptr[r + 1]; ++k) {
+      const int f = plan.corner_face[static_cast<std::size_t>(k)], j = plan.corner_local[static_cast<std::size_t>(k)];
+      Eigen::Matrix<double, Dim, 1> g;
+      for (int d = 0; d < Dim; ++d) g(d) = plan.G(f, j * Dim + d);
+      sum += maps[static_cast<std::size_t>(f)] * g;
+    }
+    b.row(r) = sum.transpose();
+  }
+  return b;
+}
+
+}  // namespace
+
+Eigen::MatrixXd arap_element_map(const ArapPlan& plan, int face, double t) {
+  if (face < 0 || face >= plan.n_faces())
+    throw Error(Exit::usage,
+                "face " + std::to_string(face) + " is outside [0, " + std::to_string(plan.n_faces()) + ")");
+  if (plan.dim == 2) return element_map<2>(plan, face, t);
+  return element_map<3>(plan, face, t);
+}
+
+Eigen::MatrixXd arap_rhs(const ArapPlan& plan, double t) {
+  if (!std::isfinite(t)) throw Error(Exit::data, "a transition parameter is not finite");
+  return plan.dim == 2 ? rhs_of<2>(plan, t) : rhs_of<3>(plan, t);
+}
+
+Eigen::MatrixXd arap_place(const ArapPlan& plan, const Eigen::MatrixXd& free_positions, double t) {
+  const int dim = plan.dim;
+  if (free_positions.rows() != plan.n_free() || free_positions.cols() != dim)
+    throw Error(Exit::software, "arap_place: expected #free by dim = " + std::to_string(plan.n_free()) + " by " +
+                                    std::to_string(dim) + " positions");
+  Eigen::MatrixXd X = Eigen::MatrixXd::Zero(plan.n_vertices, dim);
+  for (int r = 0; r < plan.n_free(); ++r) X.row(plan.free[static_cast<std::size_t>(r)]) = free_positions.row(r);
+  // Each component's translation: its centroid onto the centroid path, or the anchor onto its path.
+  const int n_components = plan.n_components();
+  Eigen::MatrixXd mean = Eigen::MatrixXd::Zero(n_components, dim);
+  Eigen::VectorXd count = Eigen::VectorXd::Zero(n_components);
+  for (int i = 0; i < plan.n_vertices; ++i) {
+    mean.row(plan.component(i)) += X.row(i);
+    count(plan.component(i)) += 1;
+  }
+  Eigen::MatrixXd shift(n_components, dim);
+  for (int k = 0; k < n_components; ++k)
+    shift.row(k) = (1 - t) * plan.c0.row(k) + t * plan.c1.row(k) - mean.row(k) / count(k);
+  if (plan.anchor == Anchor::vertex) {
+    const int a = plan.anchor_vertex;
+    shift.row(plan.component(a)) = (1 - t) * plan.V0.row(a) + t * plan.V1.row(a) - X.row(a);
+  }
+  Eigen::MatrixXd out = Eigen::MatrixXd::Zero(plan.n_vertices, plan.output_dim);
+  for (int i = 0; i < plan.n_vertices; ++i) out.row(i).head(dim) = X.row(i) + shift.row(plan.component(i));
+  return out;
+}
+
+std::vector<double> arap_frames_reference(const ArapPlan& plan, const std::vector<double>& ts) {
+  for (double t : ts)
+    if (!std::isfinite(t)) throw Error(Exit::data, "a transition parameter is not finite");
+  const std::size_t per_frame = static_cast<std::size_t>(plan.n_vertices) * static_cast<std::size_t>(plan.output_dim);
+  std::vector<double> frames(per_frame * ts.size());
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt;
+  if (plan.n_free() > 0) {
+    ldlt.compute(Eigen::SparseMatrix<double>(plan.K));
+    if (ldlt.info() != Eigen::Success)
+      throw Error(Exit::software,
+                  "the factorisation of the ARAP system (" + std::to_string(plan.n_free()) + " unknowns) failed");
+  }
+  for (std::size_t f = 0; f < ts.size(); ++f) {
+    Eigen::MatrixXd x(plan.n_free(), plan.dim);
+    if (plan.n_free() > 0) x = ldlt.solve(arap_rhs(plan, ts[f]));
+    const Eigen::MatrixXd frame = arap_place(plan, x, ts[f]);
+    for (int i = 0; i < plan.n_vertices; ++i)
+      for (int c = 0; c < plan.output_dim; ++c)
+        frames[per_frame * f + static_cast<std::size_t>(i) * plan.output_dim + c] = frame(i, c);
+  }
+  return frames;
+}
+
+}  // namespace morphcl

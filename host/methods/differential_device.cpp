@@ -1,0 +1,289 @@
+// Differential frames on a device: every frame's Poisson system in one block for the batched PCG.
+#include <morphcl/solvers/batched_pcg.hpp>
+#include <morphcl/solvers/reorder.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <optional>
+
+#include "methods/frame_solve.hpp"
+#include "morphcl/methods/differential.hpp"
+#include "morphcl/solvers/frame_order.hpp"
+#include "morphcl/runtime/pcg_device.hpp"
+
+namespace morphcl {
+
+namespace {
+
+// Solves the frames `which` (their right-hand sides and starts as columns f * dim + c of one block) on the
+// device; returns the free vertices' positions in the same layout and adds to the statistics.
+OpenclPcgBackend::HostBlock solve_block(FrameSolver& solver, const DifferentialPlan& plan,
+                                        const std::vector<int>& which, const OpenclPcgBackend::HostBlock& B,
+                                        const OpenclPcgBackend::HostBlock& X0, const DifferentialSolveOptions& solve,
+                                        DifferentialSolveStats& stats, int& iterations) {
+  const int dim = plan.dim;
+  const bool allow_unconverged = solve.allow_unconverged;
+  OpenclPcgBackend::HostBlock X = X0;
+  PcgOptions options;
+  options.tolerance = solve.tolerance;
+  options.max_iterations = solve.max_iterations > 0 ? solve.max_iterations : std::max(1000, 4 * plan.n_free());
+  // CG's residual norm is not monotone: on large meshes it plateaus for hundreds of iterations on its way down
+  // (seen at 163k vertices in double), so only a window of several times the expected count calls it stagnant.
+  options.stagnation_window = std::max(200, static_cast<int>(8 * std::sqrt(static_cast<double>(plan.n_free()))));
+  const PcgResult result = solver.solve(B, X, options);
+  for (std::size_t j = 0; j < result.columns.size(); ++j) {
+    const auto& c = result.columns[j];
+    const bool short_of_tolerance = c.status == PcgStatus::stagnated || c.status == PcgStatus::max_iterations;
+    if (short_of_tolerance && allow_unconverged) {
+      // Finite, just not as close as asked: kept, and the frame named in the statistics.
+      const int frame = which[j / dim];
+      if (std::find(stats.unconverged.begin(), stats.unconverged.end(), frame) == stats.unconverged.end())
+        stats.unconverged.push_back(frame);
+    } else if (c.status != PcgStatus::converged && c.status != PcgStatus::zero_rhs) {
+      throw Error(Exit::software, "the differential solve of frame " + std::to_string(which[j / dim] + 1) +
+                                      ", coordinate " + std::string(1, "xyz"[j % dim]) + " stopped: " +
+                                      to_string(c.status) + (c.reason.empty() ? "" : " (" + c.reason + ")") +
+                                      (short_of_tolerance ? "; --allow-unconverged keeps such frames" : ""));
+    }
+    stats.worst_residual = std::max(stats.worst_residual, c.relative_residual);
+  }
+  stats.columns += static_cast<int>(result.columns.size());
+  stats.products += result.spmm_count;
+  stats.column_iterations += result.spmm_columns;
+  iterations = result.iterations;
+  return X;
+}
+
+}  // namespace
+
+int differential_block_frames(const Device& device, Precision precision, const DifferentialPlan& plan) {
+  // The solver holds five blocks (B, X, R, P, Q) of #free by 3 * frames; a quarter of the device's memory (at
+  // most 2 GiB) for them, and no buffer past the device's allocation limit.
+  const std::size_t real = precision == Precision::f64 ? sizeof(double) : sizeof(float);
+  const std::size_t per_frame = std::max<std::size_t>(1, static_cast<std::size_t>(plan.n_free()) *
+                                                             static_cast<std::size_t>(plan.dim) * real);
+  const std::size_t budget = std::min<std::size_t>(device.info().global_mem_bytes / 4, std::size_t(2) << 30);
+  const std::size_t by_total = budget / (5 * per_frame);
+  const std::size_t by_buffer = device.info().max_alloc_bytes / per_frame;
+  return static_cast<int>(std::clamp<std::size_t>(std::min(by_total, by_buffer), 1, 1 << 20));
+}
+
+namespace {
+
+using HostBlock = OpenclPcgBackend::HostBlock;
+
+// The device's numbering of the free vertices: row r of the solved system is free vertex order[r] (reverse
+// Cuthill–McKee, so that a row's neighbours are nearby rows and the product reads them from cache: 2.4x per
+// product at 163k vertices on PoCL), and the pieces of the Dirichlet right-hand side in that numbering.
+struct Renumbered {
+  std::vector<int> vertex;  // #free: the mesh vertex of row r
+  Eigen::SparseMatrix<double, Eigen::RowMajor> K, K_fa;
+};
+
+Renumbered renumber(const DifferentialPlan& plan) {
+  Renumbered r;
+  const std::vector<int> order = reverse_cuthill_mckee(plan.K);
+  Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> to_new(plan.n_free());
+  for (int k = 0; k < plan.n_free(); ++k) to_new.indices()(order[static_cast<std::size_t>(k)]) = k;
+  r.K = plan.K.twistedBy(to_new);
+  if (plan.solve == Solve::dirichlet) r.K_fa = to_new * plan.K_fa;
+  for (const int k : order) r.vertex.push_back(plan.free[static_cast<std::size_t>(k)]);
+  return r;
+}
+
+// Column k * dim + c of a pass holds coordinate c of frame which[k]. Fills row r of B (the right-hand sides) and
+// of L (the frames' linear blends at the free vertices), in the renumbered rows, straight from the state: the
+// same sums as differential_rhs and linear_warm_start, without a #V by dim temporary per frame.
+void fill_rows(const DifferentialPlan& plan, const Renumbered& rn, const Eigen::MatrixXd& state,
+               const std::vector<int>& which, HostBlock& B, HostBlock& L) {
+  const int dim = plan.dim, n_free = plan.n_free();
+  const auto m = static_cast<Eigen::Index>(which.size()) * dim;
+  B.resize(n_free, m);
+  L.resize(n_free, m);
+  if (plan.solve == Solve::least_squares) {
+    // Every vertex is free and the right-hand side is L^T delta + w^2 P^T a: the plan's own functions.
+    for (std::size_t k = 0; k < which.size(); ++k) {
+      const Eigen::MatrixXd rhs = differential_rhs(plan, state, which[k]);
+      const Eigen::MatrixXd lin = linear_warm_start(plan, state, which[k]);
+      for (int r = 0; r < n_free; ++r)
+        for (int c = 0; c < dim; ++c) {
+          const int k_free = rn.vertex[static_cast<std::size_t>(r)];  // free == every vertex, in order
+          B(r, static_cast<Eigen::Index>(k) * dim + c) = rhs(k_free, c);
+          L(r, static_cast<Eigen::Index>(k) * dim + c) = lin(k_free, c);
+        }
+    }
+    return;
+  }
+  for (int r = 0; r < n_free; ++r) {
+    const int i = rn.vertex[static_cast<std::size_t>(r)];
+    const double d = plan.degree(i);
+    for (std::size_t k = 0; k < which.size(); ++k) {
+      const double t = state(which[k], i);
+      for (int c = 0; c < dim; ++c) {
+        const auto col = static_cast<Eigen::Index>(k) * dim + c;
+        B(r, col) = d * (plan.delta0(i, c) + (plan.delta1(i, c) - plan.delta0(i, c)) * t);
+        L(r, col) = (1 - t) * plan.V0(i, c) + t * plan.V1(i, c);
+      }
+    }
+    for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(rn.K_fa, r); it; ++it) {
+      const int a = plan.anchors[static_cast<std::size_t>(it.col())];
+      for (std::size_t k = 0; k < which.size(); ++k) {
+        const double t = state(which[k], a);
+        for (int c = 0; c < dim; ++c)
+          B(r, static_cast<Eigen::Index>(k) * dim + c) -= it.value() * ((1 - t) * plan.V0(a, c) + t * plan.V1(a, c));
+      }
+    }
+  }
+}
+
+}  // namespace
+
+void differential_frames_device(const Device& device, Precision precision, const DifferentialPlan& plan,
+                                const Eigen::MatrixXd& state, double tolerance, const FrameSink& sink,
+                                DifferentialSolveStats* stats, WarmStart warm_start, int max_block_frames) {
+  DifferentialSolveOptions options;
+  options.tolerance = tolerance;
+  options.warm_start = warm_start;
+  options.max_block_frames = max_block_frames;
+  differential_frames_device(device, precision, plan, state, options, sink, stats);
+}
+
+void differential_frames_device(const Device& device, Precision precision, const DifferentialPlan& plan,
+                                const Eigen::MatrixXd& state, const DifferentialSolveOptions& solve,
+                                const FrameSink& sink, DifferentialSolveStats* stats) {
+  const WarmStart warm_start = solve.warm_start;
+  const int max_block_frames = solve.max_block_frames;
+  const int n_frames = static_cast<int>(state.rows());
+  const int dim = plan.dim, n_free = plan.n_free();
+  const std::size_t per_frame = static_cast<std::size_t>(plan.n_vertices) * static_cast<std::size_t>(dim);
+  DifferentialSolveStats local;
+  DifferentialSolveStats& st = stats ? *stats : local;
+  st = DifferentialSolveStats{};
+  const int block = max_block_frames > 0 ? max_block_frames : differential_block_frames(device, precision, plan);
+  std::optional<FrameSolver> solver;
+  Renumbered rn;
+  if (n_free > 0) {
+    rn = renumber(plan);
+    solver.emplace(device, precision, rn.K, solve.preconditioner,
+                   warm_start == WarmStart::projection ? kProjectionVectors : 0);
+    st.solver = solver->describe();
+  }
+  std::vector<double> out;
+  for (int first = 0; first < n_frames; first += block) {
+    const int count = std::min(block, n_frames - first);
+    // Per frame of the block, once solved: the free vertices (renumbered rows, dim columns) and their linear blend.
+    std::vector<HostBlock> solved(static_cast<std::size_t>(count)), linear(static_cast<std::size_t>(count));
+    // Solves frames `which`; a frame starts from zero, its linear blend, or its linear blend plus the weighted
+    // departures of solved frames from theirs (`from`: per frame, the (frame, weight) pairs).
+    using Sources = std::vector<std::pair<int, double>>;
+    bool learn_after = true;  // projection: whether frames solved after this pass will use its solutions
+    const auto pass = [&](const std::vector<int>& which, const std::function<Sources(int)>& from, int& iterations) {
+      if (which.empty() || n_free == 0) return;
+      HostBlock B, X0;
+      fill_rows(plan, rn, state, which, B, X0);
+      for (std::size_t k = 0; k < which.size(); ++k) {
+        const auto cols = static_cast<Eigen::Index>(k) * dim;
+        linear[static_cast<std::size_t>(which[k] - first)] = X0.middleCols(cols, dim);
+        if (warm_start == WarmStart::zero) {
+          X0.middleCols(cols, dim).setZero();
+          continue;
+        }
+        if (warm_start == WarmStart::projection) continue;
+        for (const auto& [g, w] : from ? from(which[k]) : Sources{}) {
+          const auto at = static_cast<std::size_t>(g - first);
+          X0.middleCols(cols, dim) += w * (solved[at] - linear[at]);
+        }
+      }
+      if (warm_start == WarmStart::projection) X0 = solver->start(B, X0);
+      int pass_iterations = 0;
+      const HostBlock X = solve_block(*solver, plan, which, B, X0, solve, st, pass_iterations);
+      // The run's last frame needs no basis after it.
+      if (warm_start == WarmStart::projection && learn_after) solver->learn(X);
+      iterations = std::max(iterations, pass_iterations);
+      for (std::size_t k = 0; k < which.size(); ++k)
+        solved[static_cast<std::size_t>(which[k] - first)] = X.middleCols(static_cast<Eigen::Index>(k) * dim, dim);
+    };
+    std::vector<int> all;
+    for (int f = first; f < first + count; ++f) all.push_back(f);
+    if (warm_start == WarmStart::projection) {
+      // The first and last frame, then halfway between solved ones: each pass from the frames solved before it.
+      for (const FramePass& p : bisection_schedule(first, count, n_frames)) {
+        learn_after = p.more_follow;
+        // Only the run's very first pass starts cold; every later one, in later blocks too, projects.
+        pass(p.frames, nullptr, p.first_of_run ? st.iterations : st.second_pass_iterations);
+      }
+    } else if (warm_start == WarmStart::neighbours && count >= 3) {
+      // Every other frame (and the block's last) first; each frame between two solved ones starts from its
+      // linear blend plus the mean of its neighbours' departures from theirs.
+      std::vector<int> even, odd;
+      for (int f = first; f < first + count; ++f)
+        ((f - first) % 2 == 0 || f == first + count - 1 ? even : odd).push_back(f);
+      pass(even, nullptr, st.iterations);
+      pass(odd, [](int f) { return Sources{{f - 1, 0.5}, {f + 1, 0.5}}; }, st.second_pass_iterations);
+    } else if (warm_start == WarmStart::bisection && count >= 3) {
+      // Frames every `stride` apart (and the block's last) first, from their linear blends; then, halving the
+      // stride, each new frame from its linear blend plus its solved neighbours' departures, weighted by distance.
+      int stride = 1;
+      while (stride * 16 <= count) stride *= 2;
+      std::vector<char> done(static_cast<std::size_t>(count), 0);
+      std::vector<int> coarse;
+      for (int k = 0; k < count; k += stride) coarse.push_back(first + k);
+      if (coarse.back() != first + count - 1) coarse.push_back(first + count - 1);
+      pass(coarse, nullptr, st.iterations);
+      for (const int f : coarse) done[static_cast<std::size_t>(f - first)] = 1;
+      const auto from_neighbours = [&](int f) {
+        int below = f - first, above = f - first;
+        while (!done[static_cast<std::size_t>(below)]) --below;
+        while (!done[static_cast<std::size_t>(above)]) ++above;
+        const double w = static_cast<double>(f - first - below) / (above - below);
+        return Sources{{first + below, 1 - w}, {first + above, w}};
+      };
+      for (stride /= 2; stride >= 1; stride /= 2) {
+        std::vector<int> level;
+        for (int k = stride; k < count; k += 2 * stride)
+          if (!done[static_cast<std::size_t>(k)]) level.push_back(first + k);
+        pass(level, from_neighbours, st.second_pass_iterations);
+        for (const int f : level) done[static_cast<std::size_t>(f - first)] = 1;
+      }
+    } else {
+      pass(all, nullptr, st.iterations);
+    }
+    // The frames: anchors on their linear paths (Dirichlet), free vertices from the solve.
+    out.assign(per_frame * static_cast<std::size_t>(count), 0.0);
+    for (int k = 0; k < count; ++k) {
+      double* frame = out.data() + per_frame * static_cast<std::size_t>(k);
+      for (const int a : plan.solve == Solve::dirichlet ? plan.anchors : std::vector<int>{}) {
+        const double t = state(first + k, a);
+        for (int c = 0; c < dim; ++c)
+          frame[static_cast<std::size_t>(a) * dim + c] = (1 - t) * plan.V0(a, c) + t * plan.V1(a, c);
+      }
+      const HostBlock& X = solved[static_cast<std::size_t>(k)];
+      for (int r = 0; r < n_free; ++r)
+        for (int c = 0; c < dim; ++c) frame[static_cast<std::size_t>(rn.vertex[static_cast<std::size_t>(r)]) * dim + c] = X(r, c);
+    }
+    st.basis = solver ? solver->basis_size() : 0;
+    FrameBlock b;
+    b.first_frame = first;
+    b.n_frames = count;
+    b.n_vertices = plan.n_vertices;
+    b.dim = dim;
+    b.f64 = out.data();
+    sink(b);
+  }
+}
+
+std::vector<double> differential_frames_device(const Device& device, Precision precision, const DifferentialPlan& plan,
+                                               const Eigen::MatrixXd& state, double tolerance,
+                                               DifferentialSolveStats* stats, WarmStart warm_start) {
+  std::vector<double> frames;
+  frames.reserve(static_cast<std::size_t>(plan.n_vertices) * static_cast<std::size_t>(plan.dim) *
+                 static_cast<std::size_t>(state.rows()));
+  differential_frames_device(
+      device, precision, plan, state, tolerance,
+      [&](const FrameBlock& b) { frames.insert(frames.end(), b.f64, b.f64 + b.values_per_frame() * b.n_frames); },
+      stats, warm_start);
+  return frames;
+}
+
+}  // namespace morphcl

@@ -1,0 +1,70 @@
+// The shared frame solver of the differential and ARAP device solves (see frame_solve.hpp).
+#include "methods/frame_solve.hpp"
+
+#include <cmath>
+
+namespace morphcl {
+
+namespace {
+
+// S = diag(K)^-1/2 (1 where a diagonal entry is not positive: batched_pcg reports that matrix as not SPD).
+Eigen::VectorXd equilibration(const FrameSolver::HostMatrix& K) {
+  Eigen::VectorXd s = K.diagonal();
+  for (Eigen::Index i = 0; i < s.size(); ++i) s(i) = s(i) > 0 && std::isfinite(s(i)) ? 1 / std::sqrt(s(i)) : 1.0;
+  return s;
+}
+
+}  // namespace
+
+FrameSolver::FrameSolver(const Device& device, Precision precision, const HostMatrix& K,
+                         Preconditioner preconditioner, int projection_vectors, bool equilibrate)
+    : device_(device), host_K_(K) {
+  if (equilibrate) {
+    scale_ = equilibration(K);
+    scaled_ = scale_.asDiagonal() * K * scale_.asDiagonal();
+  }
+  // S K S has the near-null vector S^-1 1 where K has the constant.
+  if (preconditioner == Preconditioner::amg)
+    hierarchy_ = equilibrate ? amg_setup(scaled_, AmgOptions{}, scale_.cwiseInverse()) : amg_setup(K);
+  upload(precision);
+  if (projection_vectors > 0) projection_.emplace(host_K_, projection_vectors);
+}
+
+void FrameSolver::upload(Precision precision) {
+  amg_.reset();
+  backend_ = std::make_unique<OpenclPcgBackend>(device_, precision);
+  K_ = backend_->upload_matrix(system());
+  if (hierarchy_) amg_ = std::make_unique<AmgPreconditioner<OpenclPcgBackend>>(*backend_, *hierarchy_);
+}
+
+bool FrameSolver::promote() {
+  if (promoted_ || backend_->precision() == Precision::f64 || !device_.info().fp64) return false;
+  upload(Precision::f64);
+  promoted_ = true;
+  return true;
+}
+
+PcgResult FrameSolver::solve(const HostBlock& B, HostBlock& X, const PcgOptions& options) {
+  const bool scaled = scale_.size() > 0;
+  const auto b = backend_->upload_block(scaled ? HostBlock(scale_.asDiagonal() * B) : B);
+  auto x = backend_->upload_block(scaled ? HostBlock(scale_.cwiseInverse().asDiagonal() * X) : X);
+  const PcgResult result =
+      amg_ ? batched_pcg(*backend_, K_, b, x, options, amg_.get()) : batched_pcg(*backend_, K_, b, x, options);
+  X = backend_->download_block(x);
+  if (scaled) X = scale_.asDiagonal() * X;
+  return result;
+}
+
+FrameSolver::HostBlock FrameSolver::start(const HostBlock& B, const HostBlock& L) const {
+  return projection_ ? projection_->guess(B, L) : L;
+}
+
+void FrameSolver::learn(const HostBlock& X) {
+  if (projection_ && projection_->size() < projection_->capacity()) projection_->add(X);
+}
+
+std::string FrameSolver::describe() const {
+  return hierarchy_ ? "AMG: " + hierarchy_->describe() : std::string("Jacobi");
+}
+
+}  // namespace morphcl

@@ -1,0 +1,61 @@
+#pragma once
+// The solver that the differential and ARAP device solves share: K (renumbered) on the device, the preconditioner
+// (smoothed-aggregation AMG by default, or Jacobi), and the K-orthonormal basis of the frames solved so far whose
+// projection starts every later frame (solvers/morphcl/projection.hpp).
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "morphcl/solvers/amg.hpp"
+#include "morphcl/solvers/batched_pcg.hpp"
+#include "morphcl/runtime/pcg_device.hpp"
+#include "morphcl/solvers/projection.hpp"
+#include "morphcl/solvers/solve_options.hpp"
+
+namespace morphcl {
+
+class FrameSolver {
+ public:
+  using HostBlock = OpenclPcgBackend::HostBlock;
+  using HostMatrix = OpenclPcgBackend::HostMatrix;
+
+  /// K: #n by #n SPD in the device numbering, kept by reference. projection_vectors = 0: no projection.
+  /// equilibrate: the device solves S K S Y = S B with S = diag(K)^-1/2 and X = S Y, so that rows of very
+  /// different scale (the cotangent weights of a tiny triangle) round alike in float; the tolerance then holds
+  /// for ||S (B - K X)|| / ||S B||, which is for callers that check the true residual themselves.
+  FrameSolver(const Device& device, Precision precision, const HostMatrix& K, Preconditioner preconditioner,
+              int projection_vectors, bool equilibrate = false);
+
+  /// K X = B on the device from X (the start), to options; X becomes the solution.
+  PcgResult solve(const HostBlock& B, HostBlock& X, const PcgOptions& options);
+  /// The start of frames with right-hand sides B and linear blends L: L + W W^T (B - K L) once frames are known.
+  HostBlock start(const HostBlock& B, const HostBlock& L) const;
+  /// Adds solved frames to the projection's basis.
+  void learn(const HostBlock& X);
+  bool projects() const { return projection_.has_value(); }
+  /// Goes on in double (a new backend, K and hierarchy on the same device) where the device has fp64 and the
+  /// solver works in float; false otherwise.
+  bool promote();
+  bool promoted() const { return promoted_; }
+  int basis_size() const { return projection_ ? projection_->size() : 0; }
+  /// "AMG: 3 levels (...)" or "Jacobi".
+  std::string describe() const;
+  OpenclPcgBackend& backend() { return *backend_; }
+
+ private:
+  void upload(Precision precision);
+
+  Device device_;
+  std::unique_ptr<OpenclPcgBackend> backend_;
+  OpenclPcgBackend::Matrix K_;
+  HostMatrix scaled_;  // S K S when equilibrating, else empty (the device solves host_K_ itself)
+  const HostMatrix& system() const { return scale_.size() > 0 ? scaled_ : host_K_; }
+  const HostMatrix& host_K_;
+  Eigen::VectorXd scale_;  // S's diagonal; empty without equilibration
+  std::optional<AmgHierarchy> hierarchy_;
+  std::unique_ptr<AmgPreconditioner<OpenclPcgBackend>> amg_;
+  std::optional<KProjection> projection_;
+  bool promoted_ = false;
+};
+
+}  // namespace morphcl

@@ -1,0 +1,214 @@
+// `morphcl info`: counts, extent, topology and defects of shapes; correspondence; what a run will need.
+#include "morphcl/methods/info.hpp"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <array>
+#include <map>
+
+#include "runtime/device_frames.hpp"
+#include "morphcl/methods/differential.hpp"
+
+namespace morphcl {
+namespace {
+
+using Edge = std::pair<int, int>;  // a < b
+
+Edge undirected(int a, int b) { return a < b ? Edge{a, b} : Edge{b, a}; }
+
+// Chains boundary half-edges (a -> b of a face whose edge has no other face) into loops.
+std::vector<int> chain_loops(std::vector<Edge> half_edges) {
+  std::sort(half_edges.begin(), half_edges.end());
+  std::vector<bool> used(half_edges.size(), false);
+  // The first unused half-edge leaving v, found by binary search over the sorted list.
+  auto next_from = [&](int v) -> long {
+    auto it = std::lower_bound(half_edges.begin(), half_edges.end(), Edge{v, -1});
+    for (; it != half_edges.end() && it->first == v; ++it) {
+      const long k = it - half_edges.begin();
+      if (!used[static_cast<std::size_t>(k)]) return k;
+    }
+    return -1;
+  };
+  std::vector<int> loops;
+  for (std::size_t start = 0; start < half_edges.size(); ++start) {
+    if (used[start]) continue;
+    used[start] = true;
+    int length = 1;
+    const int origin = half_edges[start].first;
+    int at = half_edges[start].second;
+    while (at != origin) {
+      const long k = next_from(at);
+      if (k < 0) break;  // an open chain: orientations disagree
+      used[static_cast<std::size_t>(k)] = true;
+      ++length;
+      at = half_edges[static_cast<std::size_t>(k)].second;
+    }
+    loops.push_back(length);
+  }
+  return loops;
+}
+
+std::string count(long n, const char* what) { return std::to_string(n) + " " + what; }
+
+// At most 15 characters for a %.9g number ("-1.23456789e-38"), 24 for %.17g.
+constexpr std::uint64_t kNumberChars = 15;
+
+std::uint64_t decimal_digits(std::uint64_t n) {
+  std::uint64_t d = 1;
+  while (n >= 10) {
+    n /= 10;
+    ++d;
+  }
+  return d;
+}
+
+std::uint64_t npy_bytes(std::uint64_t frames, std::uint64_t vertices, std::uint64_t dim, std::uint64_t real) {
+  const std::string dict = "{'descr': '<f4', 'fortran_order': False, 'shape': (" + std::to_string(frames) + ", " +
+                           std::to_string(vertices) + ", " + std::to_string(dim) + "), }";
+  const std::uint64_t header = (10 + dict.size() + 1 + 63) / 64 * 64;
+  return header + frames * vertices * dim * real;
+}
+
+}  // namespace
+
+ShapeInfo analyze_shape(const Shape& shape) {
+  ShapeInfo info;
+  info.source = shape.source;
+  info.n_vertices = shape.n_vertices();
+  info.n_faces = shape.n_faces();
+  info.dim = shape.dim();
+  if (info.n_vertices > 0) {
+    info.lo = shape.V.colwise().minCoeff().transpose();
+    info.hi = shape.V.colwise().maxCoeff().transpose();
+  }
+  const int n = info.n_vertices;
+
+  if (shape.is_polygon()) {
+    info.components = n > 0 ? 1 : 0;
+    info.n_edges = n;
+    if (n > 0) info.boundary_loops = {n};
+    for (int i = 0; i < n; ++i)
+      if (shape.V.row(i) == shape.V.row((i + 1) % n) && n > 1) info.degenerate_faces.push_back(i);
+    return info;
+  }
+
+  // Faces whose indices are out of range are degenerate and take no part in the topology.
+  std::vector<int> valid;
+  for (int f = 0; f < info.n_faces; ++f) {
+    const int a = shape.F(f, 0), b = shape.F(f, 1), c = shape.F(f, 2);
+    if (std::min({a, b, c}) < 0 || std::max({a, b, c}) >= n || a == b || b == c || a == c) {
+      info.degenerate_faces.push_back(f);
+      if (std::min({a, b, c}) < 0 || std::max({a, b, c}) >= n) continue;
+    } else {
+      const Eigen::Vector3d p = shape.V.row(a).transpose(), q = shape.V.row(b).transpose(),
+                            r = shape.V.row(c).transpose();
+      const Eigen::Vector3d e1 = q - p, e2 = r - p;
+      if (!(e1.cross(e2).norm() > 1e-12 * e1.norm() * e2.norm())) info.degenerate_faces.push_back(f);
+    }
+    valid.push_back(f);
+  }
+
+  Eigen::MatrixXi F(static_cast<Eigen::Index>(valid.size()), 3);
+  for (std::size_t k = 0; k < valid.size(); ++k) F.row(static_cast<Eigen::Index>(k)) = shape.F.row(valid[k]);
+  if (n > 0) info.components = connected_components(F, n).maxCoeff() + 1;
+
+  std::vector<bool> referenced(static_cast<std::size_t>(n), false);
+  std::map<std::array<int, 3>, int> first_with;
+  std::map<Edge, std::vector<Edge>> edge_faces;  // undirected edge -> its directed uses
+  for (const int f : valid) {
+    std::array<int, 3> key = {shape.F(f, 0), shape.F(f, 1), shape.F(f, 2)};
+    for (const int v : key) referenced[static_cast<std::size_t>(v)] = true;
+    for (int c = 0; c < 3; ++c) {
+      const int a = key[static_cast<std::size_t>(c)], b = key[static_cast<std::size_t>((c + 1) % 3)];
+      if (a != b) edge_faces[undirected(a, b)].push_back({a, b});
+    }
+    std::sort(key.begin(), key.end());
+    const auto [it, inserted] = first_with.emplace(key, f);
+    if (!inserted) info.duplicate_faces.push_back({it->second, f});
+  }
+  info.isolated_vertices = static_cast<int>(std::count(referenced.begin(), referenced.end(), false));
+  info.n_edges = static_cast<int>(edge_faces.size());
+  std::vector<Edge> boundary;
+  for (const auto& [e, uses] : edge_faces) {
+    if (uses.size() == 1) boundary.push_back(uses.front());
+    if (uses.size() > 2) info.non_manifold_edges.push_back(e);
+  }
+  info.boundary_loops = chain_loops(boundary);
+  return info;
+}
+
+std::vector<std::string> correspondence_differences(const std::vector<Shape>& shapes) {
+  std::vector<std::string> out;
+  if (shapes.empty()) return out;
+  const Shape& a = shapes[0];
+  for (std::size_t k = 1; k < shapes.size(); ++k) {
+    const Shape& b = shapes[k];
+    const std::string prefix = b.source + " vs " + a.source + ": ";
+    if (b.dim() != a.dim())
+      out.push_back(prefix + (b.is_polygon() ? "a 2-D polygon" : "a 3-D mesh") + ", not " +
+                    (a.is_polygon() ? "a 2-D polygon" : "a 3-D mesh"));
+    if (b.n_vertices() != a.n_vertices())
+      out.push_back(prefix + count(b.n_vertices(), "vertices") + ", not " + std::to_string(a.n_vertices()));
+    if (b.n_faces() != a.n_faces()) {
+      out.push_back(prefix + count(b.n_faces(), "faces") + ", not " + std::to_string(a.n_faces()));
+    } else {
+      int first = -1, differ = 0;
+      for (int f = 0; f < a.n_faces(); ++f)
+        if (a.F.row(f) != b.F.row(f)) {
+          if (first < 0) first = f;
+          ++differ;
+        }
+      if (differ > 0) {
+        out.push_back(prefix + count(differ, differ == 1 ? "face differs" : "faces differ") + ", the first is face " +
+                      std::to_string(first) + ": (" + std::to_string(b.F(first, 0)) + " " +
+                      std::to_string(b.F(first, 1)) + " " + std::to_string(b.F(first, 2)) + "), not (" +
+                      std::to_string(a.F(first, 0)) + " " + std::to_string(a.F(first, 1)) + " " +
+                      std::to_string(a.F(first, 2)) + ")");
+      }
+    }
+  }
+  return out;
+}
+
+RunEstimate estimate_run(const Shape& topology, int n_shapes, int n_frames) {
+  RunEstimate r;
+  r.n_frames = n_frames;
+  const std::uint64_t N = static_cast<std::uint64_t>(std::max(0, n_frames));
+  const std::uint64_t V = static_cast<std::uint64_t>(topology.n_vertices());
+  const std::uint64_t F = static_cast<std::uint64_t>(topology.n_faces());
+  const std::uint64_t dim = static_cast<std::uint64_t>(topology.dim());
+  // A face line "f a b c\n" with 1-based indices of at most digits(V) characters each.
+  const std::uint64_t index_chars = decimal_digits(std::max<std::uint64_t>(V, 1));
+  const std::uint64_t vertex_line = 2 + dim * (kNumberChars + 1);
+  if (topology.is_polygon()) {
+    r.output_bytes.push_back({"txt", N * V * (dim * (kNumberChars + 1))});
+  } else {
+    r.output_bytes.push_back({"obj", N * (V * vertex_line + F * (2 + 3 * (index_chars + 1)))});
+    const std::string counts = std::to_string(V) + " " + std::to_string(F) + " 0\n";
+    r.output_bytes.push_back(
+        {"off", N * (4 + counts.size() + V * dim * (kNumberChars + 1) + F * (2 + 3 * (index_chars + 1)))});
+    const std::string ply_header = "ply\nformat binary_little_endian 1.0\ncomment written by morphcl\nelement vertex " +
+                                   std::to_string(V) +
+                                   "\nproperty float x\nproperty float y\nproperty float z\nelement face " +
+                                   std::to_string(F) + "\nproperty list uchar int vertex_indices\nend_header\n";
+    r.output_bytes.push_back({"ply", N * (ply_header.size() + V * 3 * 4 + F * 13)});
+    r.output_bytes.push_back({"pc2", 32 + N * V * 12});
+    r.output_bytes.push_back({"mdd", 8 + N * 4 + N * V * 12});
+  }
+  r.output_bytes.push_back({"npy", npy_bytes(N, V, dim, 4)});
+
+  for (const std::uint64_t real : {std::uint64_t(4), std::uint64_t(8)}) {
+    RunEstimate::Device d;
+    d.precision = real == 4 ? "float" : "double";
+    const std::uint64_t frame_bytes = std::max<std::uint64_t>(1, V * dim * real);
+    d.block_frames =
+        static_cast<int>(std::max<std::uint64_t>(1, std::min<std::uint64_t>(N, kMaxBlockBytes / frame_bytes)));
+    d.block_bytes = static_cast<std::uint64_t>(d.block_frames) * V * dim * real;
+    d.input_bytes = static_cast<std::uint64_t>(std::max(1, n_shapes)) *
+                    (V * dim * real + static_cast<std::uint64_t>(d.block_frames) * real);
+    r.device.push_back(d);
+  }
+  return r;
+}
+
+}  // namespace morphcl

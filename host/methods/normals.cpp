@@ -1,0 +1,186 @@
+// Per-frame vertex normals: the wrapper of kernels/vertex_normals.cl and its Eigen reference.
+#include "morphcl/methods/normals.hpp"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+
+#include "runtime/cl_runtime.hpp"
+
+namespace morphcl {
+namespace {
+
+/// The vertex -> face lists, as a CSR: the faces of vertex i are list[start[i] .. start[i + 1]), increasing.
+struct VertexFaces {
+  std::vector<int> start, list;
+};
+
+VertexFaces vertex_faces(const Eigen::MatrixXi& F, int n_vertices) {
+  VertexFaces csr;
+  csr.start.assign(static_cast<std::size_t>(n_vertices) + 1, 0);
+  for (Eigen::Index t = 0; t < F.rows(); ++t)
+    for (int c = 0; c < 3; ++c) {
+      const int v = F(t, c);
+      if (v < 0 || v >= n_vertices)
+        throw Error(Exit::data, "face " + std::to_string(t) + " has vertex " + std::to_string(v) + ", outside [0, " +
+                                    std::to_string(n_vertices) + ")");
+      ++csr.start[static_cast<std::size_t>(v) + 1];
+    }
+  for (std::size_t i = 1; i < csr.start.size(); ++i) csr.start[i] += csr.start[i - 1];
+  csr.list.resize(static_cast<std::size_t>(csr.start.back()));
+  std::vector<int> fill(csr.start.begin(), csr.start.end() - 1);
+  for (Eigen::Index t = 0; t < F.rows(); ++t)
+    for (int c = 0; c < 3; ++c)
+      csr.list[static_cast<std::size_t>(fill[static_cast<std::size_t>(F(t, c))]++)] = static_cast<int>(t);
+  return csr;
+}
+
+}  // namespace
+
+Eigen::MatrixXd vertex_normals_reference(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F) {
+  const int n = static_cast<int>(V.rows());
+  const VertexFaces csr = vertex_faces(F, n);
+  Eigen::MatrixXd N(n, 3);
+  for (int i = 0; i < n; ++i) {
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    for (int k = csr.start[static_cast<std::size_t>(i)]; k < csr.start[static_cast<std::size_t>(i) + 1]; ++k) {
+      const int t = csr.list[static_cast<std::size_t>(k)];
+      const Eigen::Vector3d a = V.row(F(t, 0)).transpose(), b = V.row(F(t, 1)).transpose(),
+                            c = V.row(F(t, 2)).transpose();
+      sum += (b - a).cross(c - a);
+    }
+    const double norm = std::sqrt(sum.dot(sum));
+    const Eigen::Vector3d unit = norm > 0 ? Eigen::Vector3d(sum / norm) : Eigen::Vector3d::Zero();
+    N.row(i) = unit.transpose();
+  }
+  return N;
+}
+
+std::vector<double> vertex_normals_reference(const FrameBlock& block, const Eigen::MatrixXi& F) {
+  if (block.dim != 3) throw Error(Exit::usage, "vertex normals need 3-D frames");
+  std::vector<double> out;
+  out.reserve(static_cast<std::size_t>(block.n_frames) * block.n_vertices * 3);
+  Eigen::MatrixXd V(block.n_vertices, 3);
+  for (int f = 0; f < block.n_frames; ++f) {
+    for (int i = 0; i < block.n_vertices; ++i)
+      for (int c = 0; c < 3; ++c) V(i, c) = block.at(f, i, c);
+    const Eigen::MatrixXd N = vertex_normals_reference(V, F);
+    for (int i = 0; i < block.n_vertices; ++i)
+      for (int c = 0; c < 3; ++c) out.push_back(N(i, c));
+  }
+  return out;
+}
+
+struct FrameNormals::Impl {
+  Backend backend;
+  Eigen::MatrixXi F;
+  int n_vertices = 0;
+  cl::Kernel kernel;
+  cl::Buffer faces, start, list, positions, normals;
+  std::size_t capacity_frames = 0;
+  std::vector<float> out32;
+  std::vector<double> out64;
+
+  std::size_t real_size() const { return backend.precision == Precision::f32 ? sizeof(float) : sizeof(double); }
+};
+
+FrameNormals::FrameNormals(const Backend& backend, const Eigen::MatrixXi& F, int n_vertices)
+    : impl_(std::make_unique<Impl>()) {
+  Impl& s = *impl_;
+  s.backend = backend;
+  s.F = F;
+  s.n_vertices = n_vertices;
+  const VertexFaces csr = vertex_faces(F, n_vertices);  // checks the indices on every backend
+  if (backend.is_reference()) return;
+  const Device& device = backend.device;
+  device.require(backend.precision);
+  with_cl_errors("preparing the vertex normals on " + device.info().name, [&] {
+    auto& context = device.impl().context;
+    s.kernel = cl::Kernel(device.impl().program("vertex_normals.cl", backend.precision), "vertex_normals");
+    std::vector<int> corners(static_cast<std::size_t>(F.rows()) * 3);
+    for (Eigen::Index t = 0; t < F.rows(); ++t)
+      for (int c = 0; c < 3; ++c) corners[static_cast<std::size_t>(t) * 3 + c] = F(t, c);
+    const auto buffer = [&](std::vector<int>& values) {
+      if (values.empty()) values.push_back(0);  // OpenCL buffers cannot be empty
+      return cl::Buffer(context, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, values.size() * sizeof(int), values.data());
+    };
+    std::vector<int> start = csr.start, list = csr.list;
+    s.faces = buffer(corners);
+    s.start = buffer(start);
+    s.list = buffer(list);
+  });
+}
+
+FrameNormals::~FrameNormals() = default;
+
+FrameBlock FrameNormals::add_normals(const FrameBlock& block) {
+  Impl& s = *impl_;
+  if (block.dim != 3 || block.n_vertices != s.n_vertices)
+    throw Error(Exit::software, "FrameNormals: a block of " + std::to_string(block.n_vertices) + " vertices in " +
+                                    std::to_string(block.dim) + "-D, expected " + std::to_string(s.n_vertices) +
+                                    " in 3-D");
+  const std::size_t n = static_cast<std::size_t>(block.n_frames) * block.n_vertices * 3;
+  FrameBlock out = block;
+  out.normals_f32 = nullptr;
+  out.normals_f64 = nullptr;
+  const auto deliver = [&](const auto& values) {
+    if (block.f32) {
+      s.out32.assign(values.begin(), values.end());
+      out.normals_f32 = s.out32.data();
+    } else {
+      s.out64.assign(values.begin(), values.end());
+      out.normals_f64 = s.out64.data();
+    }
+  };
+  if (s.backend.is_reference()) {
+    deliver(vertex_normals_reference(block, s.F));
+    return out;
+  }
+  if (n == 0) {
+    deliver(std::vector<double>());
+    return out;
+  }
+  const Device& device = s.backend.device;
+  with_cl_errors("computing vertex normals on " + device.info().name, [&] {
+    auto& queue = device.impl().queue;
+    auto& context = device.impl().context;
+    if (static_cast<std::size_t>(block.n_frames) > s.capacity_frames) {
+      s.capacity_frames = static_cast<std::size_t>(block.n_frames);
+      s.positions = cl::Buffer(context, CL_MEM_READ_ONLY, n * s.real_size());
+      s.normals = cl::Buffer(context, CL_MEM_WRITE_ONLY, n * s.real_size());
+    }
+    // Positions go up in the device's precision (a differential block is double whatever the device's).
+    const bool same = (s.backend.precision == Precision::f32) == (block.f32 != nullptr);
+    if (same) {
+      queue.enqueueWriteBuffer(s.positions, CL_TRUE, 0, n * s.real_size(),
+                               block.f32 ? static_cast<const void*>(block.f32) : static_cast<const void*>(block.f64));
+    } else if (s.backend.precision == Precision::f32) {
+      const std::vector<float> narrow(block.f64, block.f64 + n);
+      queue.enqueueWriteBuffer(s.positions, CL_TRUE, 0, n * sizeof(float), narrow.data());
+    } else {
+      const std::vector<double> wide(block.f32, block.f32 + n);
+      queue.enqueueWriteBuffer(s.positions, CL_TRUE, 0, n * sizeof(double), wide.data());
+    }
+    s.kernel.setArg(0, s.positions);
+    s.kernel.setArg(1, s.faces);
+    s.kernel.setArg(2, s.start);
+    s.kernel.setArg(3, s.list);
+    s.kernel.setArg(4, s.normals);
+    s.kernel.setArg(5, static_cast<cl_uint>(block.n_vertices));
+    s.kernel.setArg(6, static_cast<cl_uint>(block.n_frames));
+    const std::size_t items = static_cast<std::size_t>(block.n_frames) * block.n_vertices;
+    queue.enqueueNDRangeKernel(s.kernel, cl::NullRange, cl::NDRange((items + 255) / 256 * 256), cl::NullRange);
+    if (s.backend.precision == Precision::f32) {
+      std::vector<float> values(n);
+      queue.enqueueReadBuffer(s.normals, CL_TRUE, 0, n * sizeof(float), values.data());
+      deliver(values);
+    } else {
+      std::vector<double> values(n);
+      queue.enqueueReadBuffer(s.normals, CL_TRUE, 0, n * sizeof(double), values.data());
+      deliver(values);
+    }
+  });
+  return out;
+}
+
+}  // namespace morphcl

@@ -1,0 +1,27 @@
+#pragma once
+// Shapes the program makes itself: for the demo, the tests and the benchmarks.
+#include "morphcl/shape.hpp"
+
+namespace morphcl {
+
+/// The unit icosphere: an icosahedron whose faces are split in four `subdivisions` times, vertices projected
+/// onto the sphere: 10 * 4^s + 2 vertices, 20 * 4^s faces, counter-clockwise seen from outside.
+Shape icosphere(int subdivisions);
+
+/// A corresponding copy of `sphere`, deformed by smooth bumps, stretched, and rotated by `angle` radians about z.
+Shape bumpy_copy(const Shape& sphere, double angle);
+
+/// A corresponding copy squashed along z and widened along x.
+Shape squashed_copy(const Shape& sphere);
+
+/// A closed 2-D polygon: the outline of an arm (a strip of width 0.12 along a unit-length centreline) bent at its
+/// middle by `bend` radians, over `segments` centreline segments: 2 (segments + 1) vertices, counter-clockwise.
+/// Every bend gives the same vertex count, so arms with different bends correspond.
+Shape bent_arm(double bend, int segments);
+
+/// A triangulated strip in the plane z = 0 (#V by 3, z = 0): width 0.12 along a unit-length centreline from the
+/// origin, bent like bent_arm's centreline by `bend` radians about a joint over its middle 40%; (segments + 1) by
+/// (across + 1) vertices, 2 segments across triangles, counter-clockwise. Strips with different bends correspond.
+Shape bending_strip(double bend, int segments, int across);
+
+}  // namespace morphcl

@@ -1,0 +1,60 @@
+#pragma once
+// Intrinsic interpolation of closed 2-D polygons (section 4.2, after Sederberg et al. 1993): edge lengths and
+// edge headings are interpolated, and the polygon is closed by the smallest weighted change of the edge lengths.
+#include <Eigen/Core>
+#include <memory>
+#include <vector>
+
+#include "morphcl/runtime/backend.hpp"
+#include "morphcl/frames.hpp"
+
+namespace morphcl {
+
+/// Where each frame is placed: the interpolation fixes the shape up to a translation.
+enum class Anchor {
+  centroid,  ///< the frame's vertex centroid follows (1 - t) c_P + t c_Q (the default: no vertex is special)
+  vertex,    ///< vertex anchor_vertex follows (1 - t) p_K + t q_K (Sederberg's choice, with K = 0)
+};
+
+struct IntrinsicOptions {
+  Anchor anchor = Anchor::centroid;
+  int anchor_vertex = 0;
+};
+
+/// Everything a frame needs, computed once in double. Edge i runs from vertex i to vertex i + 1 (mod n).
+struct IntrinsicPlan {
+  int n = 0;                   ///< vertices = edges, >= 3
+  Eigen::VectorXd LP, LQ;      ///< n edge lengths of P and Q
+  Eigen::VectorXd alphaP;      ///< n headings of P's edges: atan2 of edge 0, then accumulated signed exterior angles
+  Eigen::VectorXd alphaQ;      ///< n headings of Q's edges, likewise, edge 0's taken within pi of P's
+  Eigen::VectorXd w;           ///< n closure weights w_i = max(|LP_i - LQ_i|, L_tol)^2
+  Eigen::RowVector2d anchorP, anchorQ;  ///< P's and Q's anchor points (centroid or vertex K)
+  Anchor anchor = Anchor::centroid;
+  int anchor_vertex = 0;
+};
+
+/// Builds the plan. P, Q: #V by 2 closed polygons (the last vertex connects to the first), same #V >= 3.
+/// Throws Error(Exit::data) naming the problem for: sizes that differ, fewer than 3 vertices, NaN/Inf, a repeated
+/// vertex (a zero-length edge: names it), a self-intersecting polygon (names two crossing edges), and polygons of
+/// opposite orientation (one clockwise, one counter-clockwise: mirror images whose correspondence would turn
+/// inside out; reverse one of them and its correspondence).
+IntrinsicPlan make_intrinsic_plan(const Eigen::MatrixXd& P, const Eigen::MatrixXd& Q, const IntrinsicOptions& options = {});
+
+/// The length changes S (n) that close the polygon of lengths L(t) and headings alpha(t), by eq. 4.15:
+/// S_i = -1/2 w_i (lambda1 cos alpha_i + lambda2 sin alpha_i), (lambda1, lambda2) from the 2 by 2 system of the two
+/// closure conditions; a singular system (all headings parallel) takes its least-squares (pseudo-inverse) solution.
+Eigen::VectorXd closing_length_changes(const IntrinsicPlan& plan, double t);
+
+/// The reference, in double: #ts by n by 2 values, row-major. Every sum along the polygon (the closure sums, the
+/// vertex walk, the centroid) is compensated, so the frames are exact to double rounding at any vertex count.
+std::vector<double> intrinsic_frames_reference(const IntrinsicPlan& plan, const std::vector<double>& ts);
+
+/// Every frame on `backend`, block by block, in order (kernels/intrinsic_frames.cl on a device, where the sums along
+/// the polygon are compensated too and add no error that grows with the vertex count; what remains is each edge's
+/// own rounding, see walk_tolerance in check.hpp).
+/// work_group: work-items per frame on a device, a power of two; 0 chooses (1 on CPU devices, where one
+/// work-group runs on one core, else up to 256 with at least 8 edges per work-item).
+void intrinsic(const Backend& backend, const IntrinsicPlan& plan, const std::vector<double>& ts, const FrameSink& sink,
+               int work_group = 0);
+
+}  // namespace morphcl

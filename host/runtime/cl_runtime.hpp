@@ -1,0 +1,53 @@
+#pragma once
+// Private to the library: the OpenCL C++ wrapper and the helpers that turn its failures into morphcl::Error.
+// The bindings target OpenCL 1.2: Debian's opencl.hpp does not compile with target 3.0 and minimum 1.2.
+#define CL_HPP_TARGET_OPENCL_VERSION 120
+#define CL_HPP_MINIMUM_OPENCL_VERSION 120
+#define CL_HPP_ENABLE_EXCEPTIONS
+#include <CL/opencl.hpp>
+#include <map>
+#include <string>
+
+#include "morphcl/runtime/device.hpp"
+#include "morphcl/error.hpp"
+
+namespace morphcl {
+
+/// "CL_OUT_OF_RESOURCES" for -5, and so on; "CL error N" for codes no header names.
+const char* cl_error_name(cl_int code);
+
+/// Error(software or unavailable) that carries the failed call and the error's name.
+[[noreturn]] void throw_cl_error(const cl::Error& e, const std::string& context);
+
+struct Device::Impl {
+  DeviceInfo info;
+  cl::Device device;
+  cl::Context context;
+  cl::CommandQueue queue;
+  std::map<std::string, cl::Program> programs;
+
+  /// The program of kernels/<file> built for `precision` (cached); build failures throw with the whole log.
+  /// vector_bytes: the realv width to build with (0: info.vector_bytes, the device's own).
+  cl::Program& program(const std::string& file, Precision precision, const std::string& extra_options = "",
+                       int vector_bytes = 0);
+};
+
+/// Builds `sources` (named `name` in messages) for impl's device with `options`; a failed build throws
+/// Error(software) with the device's name, the options and the whole build log.
+cl::Program build_program(const Device::Impl& impl, const std::string& name, const cl::Program::Sources& sources,
+                          const std::string& options);
+
+/// Runs `body`, turning a cl::Error it throws into a morphcl::Error that names `context`.
+template <class F>
+auto with_cl_errors(const std::string& context, F&& body) -> decltype(body()) {
+  try {
+    return body();
+  } catch (const cl::Error& e) {
+    throw_cl_error(e, context);
+  }
+}
+
+/// Seconds between an event's start and end, from the queue's profiling.
+double event_seconds(const cl::Event& event);
+
+}  // namespace morphcl

@@ -1,0 +1,599 @@
+// The OpenCL backend of batched_pcg: one kernel of kernels/cg_columns.cl per operation, on one in-order queue.
+#include "morphcl/runtime/pcg_device.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <utility>
+
+#include "runtime/cl_runtime.hpp"
+
+namespace morphcl {
+
+struct OpenclPcgBackend::Buffer {
+  cl::Buffer buffer;
+};
+
+struct OpenclPcgBackend::Kernels {
+  cl::Kernel dot, axpy, xpay, jacobi, copy, zero, update, precondition;
+  cl::Kernel update_precondition, precondition_xpay;                            // entries layout
+  cl::Kernel rows_spmm_dots, rows_update_precondition, rows_precondition_xpay;  // rows layout
+  cl::Kernel rows_csr, csr;                                                     // multigrid products
+  cl::Kernel rows_update, rows_dots, rows_scale;                                // rows layout, unfused
+};
+
+namespace {
+
+// Must match CG_DOT_GROUP and CG_DOT_ROWS of kernels/cg_columns.cl.
+constexpr std::size_t kDotGroup = 128;
+constexpr std::size_t kDotRows = 16;
+constexpr std::size_t kEntryGroup = 256;
+// Must match CG_CSR_* of kernels/cg_columns.cl.
+constexpr int kCsrProduct = 0, kCsrResidual = 1, kCsrAdd = 2, kCsrSweep = 3;
+
+int checked_int(Eigen::Index value, const char* what) {
+  if (value < 0 || value > std::numeric_limits<int>::max())
+    throw Error(Exit::data, std::string("OpenclPcgBackend: ") + what + " " + std::to_string(value) +
+                                " does not fit the kernels' int indices");
+  return static_cast<int>(value);
+}
+
+void check_same_shape(const OpenclPcgBackend::Block& X, const OpenclPcgBackend::Block& Y, const char* op) {
+  if (X.rows != Y.rows || X.cols != Y.cols)
+    throw Error(Exit::software, std::string("OpenclPcgBackend::") + op + ": blocks are " + std::to_string(X.rows) +
+                                    " by " + std::to_string(X.cols) + " and " + std::to_string(Y.rows) + " by " +
+                                    std::to_string(Y.cols));
+}
+
+// Checks that X and Y have the same shape and that its sizes fit the kernels' int indices; returns (rows, cols).
+std::pair<int, int> block_dims(const OpenclPcgBackend::Block& X, const OpenclPcgBackend::Block& Y, const char* op) {
+  check_same_shape(X, Y, op);
+  const int n = checked_int(X.rows, "rows"), m = checked_int(X.cols, "columns");
+  checked_int(X.rows * X.cols, "entries");
+  return {n, m};
+}
+
+}  // namespace
+
+OpenclPcgBackend::OpenclPcgBackend(const Device& device)
+    : OpenclPcgBackend(device, device.info().fp64 ? Precision::f64 : Precision::f32) {}
+
+OpenclPcgBackend::OpenclPcgBackend(const Device& device, Precision precision, Layout layout)
+    : device_(device), precision_(precision), kernels_(std::make_shared<Kernels>()) {
+  device.require(precision);
+  layout_ = layout != Layout::automatic ? layout : device.info().type == "cpu" ? Layout::rows : Layout::entries;
+  with_cl_errors("creating the cg_columns kernels on " + device.info().name, [&] {
+    cl::Program& program = device_.impl().program("cg_columns.cl", precision_);
+    kernels_->dot = cl::Kernel(program, "cg_dot_columns");
+    kernels_->axpy = cl::Kernel(program, "cg_axpy_columns");
+    kernels_->xpay = cl::Kernel(program, "cg_xpay_columns");
+    kernels_->jacobi = cl::Kernel(program, "cg_jacobi_columns");
+    kernels_->copy = cl::Kernel(program, "cg_copy_columns");
+    kernels_->zero = cl::Kernel(program, "cg_zero_columns");
+    kernels_->update = cl::Kernel(program, "cg_update_columns");
+    kernels_->precondition = cl::Kernel(program, "cg_precondition_columns");
+    kernels_->update_precondition = cl::Kernel(program, "cg_update_precondition_columns");
+    kernels_->precondition_xpay = cl::Kernel(program, "cg_precondition_xpay_columns");
+    kernels_->rows_spmm_dots = cl::Kernel(program, "cg_rows_spmm_dots");
+    kernels_->rows_update_precondition = cl::Kernel(program, "cg_rows_update_precondition");
+    kernels_->rows_precondition_xpay = cl::Kernel(program, "cg_rows_precondition_xpay");
+    kernels_->rows_csr = cl::Kernel(program, "cg_rows_csr");
+    kernels_->csr = cl::Kernel(program, "cg_csr_columns");
+    kernels_->rows_update = cl::Kernel(program, "cg_rows_update");
+    kernels_->rows_dots = cl::Kernel(program, "cg_rows_dots");
+    kernels_->rows_scale = cl::Kernel(program, "cg_rows_scale");
+  });
+}
+
+std::shared_ptr<OpenclPcgBackend::Buffer> OpenclPcgBackend::allocate(std::size_t bytes) const {
+  return with_cl_errors("allocating a PCG buffer on " + device_.info().name, [&] {
+    auto b = std::make_shared<Buffer>();
+    b->buffer = cl::Buffer(device_.impl().context, CL_MEM_READ_WRITE, std::max<std::size_t>(1, bytes));
+    return b;
+  });
+}
+
+void OpenclPcgBackend::write_reals(Buffer& buffer, const double* values, std::size_t count) const {
+  if (count == 0) return;
+  with_cl_errors("uploading to " + device_.info().name, [&] {
+    auto& queue = device_.impl().queue;
+    if (precision_ == Precision::f64) {
+      queue.enqueueWriteBuffer(buffer.buffer, CL_TRUE, 0, count * sizeof(double), values);
+    } else {
+      const std::vector<float> narrow(values, values + count);
+      queue.enqueueWriteBuffer(buffer.buffer, CL_TRUE, 0, count * sizeof(float), narrow.data());
+    }
+  });
+}
+
+std::shared_ptr<OpenclPcgBackend::Buffer> OpenclPcgBackend::upload_reals(const std::vector<double>& values) const {
+  auto b = allocate(values.size() * real_size());
+  write_reals(*b, values.data(), values.size());
+  return b;
+}
+
+void OpenclPcgBackend::upload_mask(const Mask& mask) {
+  // The writes are blocking on an in-order queue, so reusing one buffer never races an earlier kernel.
+  if (mask.size() > mask_bytes_ || !mask_) {
+    mask_bytes_ = std::max<std::size_t>(1, mask.size());
+    mask_ = allocate(mask_bytes_);
+    last_mask_.clear();
+  }
+  // The mask changes only when a column stops: most calls find it on the device already.
+  if (mask.empty() || mask == last_mask_) return;
+  with_cl_errors("uploading a mask to " + device_.info().name, [&] {
+    device_.impl().queue.enqueueWriteBuffer(mask_->buffer, CL_TRUE, 0, mask.size(), mask.data());
+  });
+  last_mask_ = mask;
+}
+
+void OpenclPcgBackend::upload_scalars(const Columns& values) {
+  const std::size_t bytes = values.size() * real_size();
+  if (bytes > scalars_bytes_ || !scalars_) {
+    scalars_bytes_ = std::max<std::size_t>(1, bytes);
+    scalars_ = allocate(scalars_bytes_);
+  }
+  write_reals(*scalars_, values.data(), values.size());
+}
+
+OpenclPcgBackend::Matrix OpenclPcgBackend::upload_matrix(const HostMatrix& A) const {
+  HostMatrix compressed = A;
+  compressed.makeCompressed();
+  Matrix M;
+  M.rows = compressed.rows();
+  M.cols = compressed.cols();
+  const auto n = static_cast<std::size_t>(M.rows);
+  const auto nnz = static_cast<std::size_t>(compressed.nonZeros());
+  checked_int(compressed.nonZeros(), "the number of nonzeros");
+  M.row_ptr = allocate((n + 1) * sizeof(int));
+  M.col_idx = allocate(nnz * sizeof(int));
+  with_cl_errors("uploading a matrix to " + device_.info().name, [&] {
+    auto& queue = device_.impl().queue;
+    queue.enqueueWriteBuffer(M.row_ptr->buffer, CL_TRUE, 0, (n + 1) * sizeof(int), compressed.outerIndexPtr());
+    if (nnz > 0) queue.enqueueWriteBuffer(M.col_idx->buffer, CL_TRUE, 0, nnz * sizeof(int), compressed.innerIndexPtr());
+  });
+  M.values = upload_reals(std::vector<double>(compressed.valuePtr(), compressed.valuePtr() + nnz));
+  M.diagonal.assign(static_cast<std::size_t>(std::min(M.rows, M.cols)), 0.0);
+  const Eigen::VectorXd d = compressed.diagonal();
+  for (Index i = 0; i < d.size(); ++i) M.diagonal[static_cast<std::size_t>(i)] = d(i);
+  return M;
+}
+
+OpenclPcgBackend::Block OpenclPcgBackend::upload_block(const HostBlock& X) const {
+  Block B;
+  B.rows = X.rows();
+  B.cols = X.cols();
+  B.data = allocate(static_cast<std::size_t>(X.size()) * real_size());
+  write_reals(*B.data, X.data(), static_cast<std::size_t>(X.size()));
+  return B;
+}
+
+OpenclPcgBackend::HostBlock OpenclPcgBackend::download_block(const Block& X) const {
+  HostBlock out(X.rows, X.cols);
+  const auto count = static_cast<std::size_t>(out.size());
+  if (count == 0) return out;
+  with_cl_errors("downloading a block from " + device_.info().name, [&] {
+    auto& queue = device_.impl().queue;
+    if (precision_ == Precision::f64) {
+      queue.enqueueReadBuffer(X.data->buffer, CL_TRUE, 0, count * sizeof(double), out.data());
+    } else {
+      std::vector<float> narrow(count);
+      queue.enqueueReadBuffer(X.data->buffer, CL_TRUE, 0, count * sizeof(float), narrow.data());
+      std::copy(narrow.begin(), narrow.end(), out.data());
+    }
+  });
+  return out;
+}
+
+OpenclPcgBackend::Index OpenclPcgBackend::rows(const Matrix& A) const {
+  if (A.rows != A.cols)
+    throw Error(Exit::data,
+                "batched_pcg: A is " + std::to_string(A.rows) + " by " + std::to_string(A.cols) + ", not square");
+  return A.rows;
+}
+
+OpenclPcgBackend::Block OpenclPcgBackend::make_block(Index n, Index m) const {
+  Block B;
+  B.rows = n;
+  B.cols = m;
+  const std::size_t bytes = static_cast<std::size_t>(n * m) * real_size();
+  B.data = allocate(bytes);
+  if (n * m > 0)
+    with_cl_errors("zeroing a block on " + device_.info().name, [&] {
+      // Filling a byte pattern of zeros gives 0.0 in float and in double alike.
+      const cl_uchar zero = 0;
+      device_.impl().queue.enqueueFillBuffer(B.data->buffer, zero, 0, bytes);
+    });
+  return B;
+}
+
+OpenclPcgBackend::Vector OpenclPcgBackend::inverse_diagonal(const Matrix& A) const {
+  Vector v;
+  v.host.resize(A.diagonal.size());
+  for (std::size_t i = 0; i < A.diagonal.size(); ++i) {
+    const double d = A.diagonal[i];
+    v.host[i] = d > 0 ? 1.0 / d : (d == 0 ? std::numeric_limits<double>::infinity() : -1.0);
+  }
+  v.data = upload_reals(v.host);
+  return v;
+}
+
+OpenclPcgBackend::Index OpenclPcgBackend::first_bad_diagonal(const Vector& dinv) const {
+  for (std::size_t i = 0; i < dinv.host.size(); ++i) {
+    // In float a tiny diagonal's inverse overflows to inf on the device: judge the value the kernels will use.
+    const double d = dinv.host[i];
+    const double used = precision_ == Precision::f64 ? d : static_cast<double>(static_cast<float>(d));
+    if (!(used > 0) || !std::isfinite(used)) return static_cast<Index>(i);
+  }
+  return -1;
+}
+
+namespace {
+
+// One work-item per entry, in whole groups of kEntryGroup: prime #n still gets large work-groups.
+void launch_entries(const Device& device, cl::Kernel& kernel, Eigen::Index n, Eigen::Index m, const char* name) {
+  const auto entries = static_cast<std::size_t>(n * m);
+  if (entries == 0) return;
+  with_cl_errors(std::string("running ") + name + " on " + device.info().name, [&] {
+    device.impl().queue.enqueueNDRangeKernel(kernel, cl::NullRange,
+                                             cl::NDRange((entries + kEntryGroup - 1) / kEntryGroup * kEntryGroup));
+  });
+}
+
+// Groups of kDotGroup work-items, each work-item summing kDotRows rows: how many groups cover `rows`.
+std::size_t reduction_groups(Eigen::Index rows) {
+  return (static_cast<std::size_t>(rows) + kDotGroup * kDotRows - 1) / (kDotGroup * kDotRows);
+}
+
+// Launches `kernel` (its other arguments set) over reduction_groups(rows) groups with `partial` (at least groups by
+// cols reals) as argument `partial_arg`, and adds the groups' sums into out: #cols, 0 for the inactive columns.
+void reduce_columns(const Device& device, Precision precision, cl::Kernel& kernel, cl_uint partial_arg,
+                    OpenclPcgBackend::Buffer& partial, Eigen::Index rows, Eigen::Index cols,
+                    const OpenclPcgBackend::Mask& active, OpenclPcgBackend::Columns& out) {
+  const auto m = static_cast<std::size_t>(cols);
+  out.assign(m, 0.0);
+  if (rows == 0 || cols == 0) return;
+  const std::size_t groups = reduction_groups(rows);
+  const std::size_t n_partial = groups * m;
+  with_cl_errors("running a column reduction on " + device.info().name, [&] {
+    kernel.setArg(partial_arg, partial.buffer);
+    auto& queue = device.impl().queue;
+    queue.enqueueNDRangeKernel(kernel, cl::NullRange, cl::NDRange(groups * kDotGroup), cl::NDRange(kDotGroup));
+    // The groups' sums are added on the host in double, in group order: the same result on every run.
+    const auto add = [&](const auto& sums) {
+      for (std::size_t g = 0; g < groups; ++g)
+        for (std::size_t j = 0; j < m; ++j)
+          if (active[j]) out[j] += static_cast<double>(sums[g * m + j]);
+    };
+    if (precision == Precision::f64) {
+      std::vector<double> sums(n_partial);
+      queue.enqueueReadBuffer(partial.buffer, CL_TRUE, 0, n_partial * sizeof(double), sums.data());
+      add(sums);
+    } else {
+      std::vector<float> sums(n_partial);
+      queue.enqueueReadBuffer(partial.buffer, CL_TRUE, 0, n_partial * sizeof(float), sums.data());
+      add(sums);
+    }
+  });
+}
+
+// Sets a kernel's arguments in order; a failure names the kernel.
+template <class... Args>
+void set_args(cl::Kernel& kernel, const char* name, const Args&... args) {
+  with_cl_errors(std::string("setting ") + name + "' arguments", [&] {
+    cl_uint index = 0;
+    (kernel.setArg(index++, args), ...);
+  });
+}
+
+// The rows layout's slabs: enough work-items for every core several times over, at least 16 rows each.
+struct Slabs {
+  std::size_t items = 0;
+  int rows_per_item = 0;
+};
+
+Slabs slabs(const Device& device, Eigen::Index rows) {
+  const auto n = static_cast<std::size_t>(rows);
+  const std::size_t wanted = std::max<std::size_t>(1, 16 * std::max(1u, device.info().compute_units));
+  const std::size_t items = std::max<std::size_t>(1, std::min(wanted, (n + 15) / 16));
+  const auto per = static_cast<int>((n + items - 1) / items);
+  return {per > 0 ? (n + per - 1) / per : 1, std::max(per, 1)};
+}
+
+// Launches a rows-layout kernel whose arguments are set but the partial sums' (argument `partial_arg`, when
+// `sums` > 0), then adds the slabs' sums into out[s][j] for the active columns (the kernel writes `sums` rows of
+// #cols per slab), in slab order, in double: the same result on every run.
+void run_rows(const Device& device, Precision precision, cl::Kernel& kernel, const char* name, const Slabs& plan,
+              Eigen::Index cols, cl_uint partial_arg, OpenclPcgBackend::Buffer* partial,
+              const std::vector<OpenclPcgBackend::Columns*>& out, const OpenclPcgBackend::Mask& active) {
+  const auto m = static_cast<std::size_t>(cols);
+  for (auto* o : out) o->assign(m, 0.0);
+  if (plan.rows_per_item == 0 || cols == 0) return;
+  with_cl_errors(std::string("running ") + name + " on " + device.info().name, [&] {
+    auto& queue = device.impl().queue;
+    if (partial) kernel.setArg(partial_arg, partial->buffer);
+    // One work-item per work-group: each runs its slab as written, with its own vectors. Left to choose, PoCL 3.1
+    // picks larger groups and vectorises across work-items, which made the products 1.8x slower here.
+    queue.enqueueNDRangeKernel(kernel, cl::NullRange, cl::NDRange(plan.items), cl::NDRange(1));
+    if (out.empty()) return;
+    const std::size_t stride = out.size() * m, count = plan.items * stride;
+    const auto add = [&](const auto& values) {
+      for (std::size_t g = 0; g < plan.items; ++g)
+        for (std::size_t s = 0; s < out.size(); ++s)
+          for (std::size_t j = 0; j < m; ++j)
+            if (active[j]) (*out[s])[j] += static_cast<double>(values[g * stride + s * m + j]);
+    };
+    if (precision == Precision::f64) {
+      std::vector<double> values(count);
+      queue.enqueueReadBuffer(partial->buffer, CL_TRUE, 0, count * sizeof(double), values.data());
+      add(values);
+    } else {
+      std::vector<float> values(count);
+      queue.enqueueReadBuffer(partial->buffer, CL_TRUE, 0, count * sizeof(float), values.data());
+      add(values);
+    }
+  });
+}
+
+}  // namespace
+
+void OpenclPcgBackend::spmm_dots(const Matrix& A, const Block& P, Block& Q, Columns& pq, const Mask& active) {
+  if (layout_ == Layout::entries) {
+    spmm(A, P, Q, active);
+    dots(P, Q, pq, active);
+    return;
+  }
+  const auto [n, m] = block_dims(P, Q, "spmm_dots");
+  upload_mask(active);
+  const Slabs plan = slabs(device_, P.rows);
+  auto& partial = partial_buffer(plan.items * static_cast<std::size_t>(m) * real_size());
+  auto& k = kernels_->rows_spmm_dots;
+  set_args(k, "cg_rows_spmm_dots", n, m, plan.rows_per_item, A.row_ptr->buffer, A.col_idx->buffer, A.values->buffer,
+           P.data->buffer, Q.data->buffer, mask_->buffer);
+  run_rows(device_, precision_, k, "cg_rows_spmm_dots", plan, P.cols, 9, &partial, {&pq}, active);
+}
+
+void OpenclPcgBackend::update_precondition(const Columns& alpha, const Block& P, const Block& Q, Block& X, Block& R,
+                                           const Vector& dinv, Columns& rr, Columns& rz, const Mask& active) {
+  check_same_shape(P, Q, "update_precondition");
+  check_same_shape(P, X, "update_precondition");
+  const auto [n, m] = block_dims(P, R, "update_precondition");
+  upload_mask(active);
+  upload_scalars(alpha);
+  if (layout_ == Layout::entries) {
+    auto& k = kernels_->update_precondition;
+    set_args(k, "cg_update_precondition_columns", n, m, scalars_->buffer, P.data->buffer, Q.data->buffer,
+             X.data->buffer, R.data->buffer, dinv.data->buffer, mask_->buffer);
+    const std::size_t groups = reduction_groups(P.rows);
+    auto& partial = partial_buffer(groups * 2 * static_cast<std::size_t>(m) * real_size());
+    // The kernel interleaves rr and rz per group: reduce 2m columns with both halves' masks, then split.
+    Mask both(active);
+    both.insert(both.end(), active.begin(), active.end());
+    Columns sums;
+    reduce_columns(device_, precision_, k, 9, partial, P.rows, 2 * P.cols, both, sums);
+    rr.assign(sums.begin(), sums.begin() + m);
+    rz.assign(sums.begin() + m, sums.end());
+    return;
+  }
+  const Slabs plan = slabs(device_, P.rows);
+  auto& partial = partial_buffer(plan.items * 2 * static_cast<std::size_t>(m) * real_size());
+  auto& k = kernels_->rows_update_precondition;
+  set_args(k, "cg_rows_update_precondition", n, m, plan.rows_per_item, scalars_->buffer, P.data->buffer,
+           Q.data->buffer, X.data->buffer, R.data->buffer, dinv.data->buffer, mask_->buffer);
+  run_rows(device_, precision_, k, "cg_rows_update_precondition", plan, P.cols, 10, &partial, {&rr, &rz}, active);
+}
+
+void OpenclPcgBackend::precondition_xpay(const Vector& dinv, const Block& R, const Columns& beta, Block& P,
+                                         const Mask& active) {
+  const auto [n, m] = block_dims(R, P, "precondition_xpay");
+  upload_mask(active);
+  upload_scalars(beta);
+  if (layout_ == Layout::entries) {
+    auto& k = kernels_->precondition_xpay;
+    set_args(k, "cg_precondition_xpay_columns", n, m, dinv.data->buffer, R.data->buffer, scalars_->buffer,
+             P.data->buffer, mask_->buffer);
+    launch_entries(device_, k, R.rows, R.cols, "cg_precondition_xpay_columns");
+    return;
+  }
+  const Slabs plan = slabs(device_, R.rows);
+  auto& k = kernels_->rows_precondition_xpay;
+  set_args(k, "cg_rows_precondition_xpay", n, m, plan.rows_per_item, dinv.data->buffer, R.data->buffer,
+           scalars_->buffer, P.data->buffer, mask_->buffer);
+  run_rows(device_, precision_, k, "cg_rows_precondition_xpay", plan, R.cols, 0, nullptr, {}, active);
+}
+
+void OpenclPcgBackend::spmm(const Matrix& A, const Block& X, Block& Y, const Mask& active) {
+  if (layout_ == Layout::rows) {
+    Columns ignored;
+    spmm_dots(A, X, Y, ignored, active);
+    return;
+  }
+  block_dims(X, Y, "spmm");
+  csr_columns(kCsrProduct, A, X, nullptr, nullptr, Y, active, "spmm");
+}
+
+void OpenclPcgBackend::residual(const Matrix& A, const Block& B, const Block& X, Block& R) {
+  residual_columns(A, B, X, R, Mask(static_cast<std::size_t>(X.cols), 1));
+}
+
+void OpenclPcgBackend::dots(const Block& X, const Block& Y, Columns& out, const Mask& active) {
+  const auto [n, m] = block_dims(X, Y, "dots");
+  upload_mask(active);
+  if (layout_ == Layout::rows) {
+    const Slabs plan = slabs(device_, X.rows);
+    auto& partial = partial_buffer(plan.items * static_cast<std::size_t>(m) * real_size());
+    auto& k = kernels_->rows_dots;
+    set_args(k, "cg_rows_dots", n, m, plan.rows_per_item, X.data->buffer, Y.data->buffer, mask_->buffer);
+    run_rows(device_, precision_, k, "cg_rows_dots", plan, X.cols, 6, &partial, {&out}, active);
+    return;
+  }
+  auto& k = kernels_->dot;
+  set_args(k, "cg_dot_columns", n, m, X.data->buffer, Y.data->buffer, mask_->buffer);
+  auto& partial = partial_buffer(reduction_groups(X.rows) * static_cast<std::size_t>(X.cols) * real_size());
+  reduce_columns(device_, precision_, k, 5, partial, X.rows, X.cols, active, out);
+}
+
+void OpenclPcgBackend::update_solution(const Columns& alpha, const Block& P, const Block& Q, Block& X, Block& R,
+                                       Columns& rr, const Mask& active) {
+  check_same_shape(P, Q, "update_solution");
+  check_same_shape(P, X, "update_solution");
+  const auto [n, m] = block_dims(P, R, "update_solution");
+  upload_mask(active);
+  upload_scalars(alpha);
+  if (layout_ == Layout::rows) {
+    const Slabs plan = slabs(device_, P.rows);
+    auto& partial = partial_buffer(plan.items * static_cast<std::size_t>(m) * real_size());
+    auto& k = kernels_->rows_update;
+    set_args(k, "cg_rows_update", n, m, plan.rows_per_item, scalars_->buffer, P.data->buffer, Q.data->buffer,
+             X.data->buffer, R.data->buffer, mask_->buffer);
+    run_rows(device_, precision_, k, "cg_rows_update", plan, P.cols, 9, &partial, {&rr}, active);
+    return;
+  }
+  auto& k = kernels_->update;
+  set_args(k, "cg_update_columns",
+           n, m, scalars_->buffer, P.data->buffer, Q.data->buffer, X.data->buffer, R.data->buffer, mask_->buffer);
+  auto& partial = partial_buffer(reduction_groups(P.rows) * static_cast<std::size_t>(P.cols) * real_size());
+  reduce_columns(device_, precision_, k, 8, partial, P.rows, P.cols, active, rr);
+}
+
+void OpenclPcgBackend::precondition_dots(const Vector& dinv, const Block& R, Block& Z, Columns& rz,
+                                         const Mask& active) {
+  const auto [n, m] = block_dims(R, Z, "precondition_dots");
+  upload_mask(active);
+  auto& k = kernels_->precondition;
+  set_args(k, "cg_precondition_columns", n, m, dinv.data->buffer, R.data->buffer, Z.data->buffer, mask_->buffer);
+  auto& partial = partial_buffer(reduction_groups(R.rows) * static_cast<std::size_t>(R.cols) * real_size());
+  reduce_columns(device_, precision_, k, 6, partial, R.rows, R.cols, active, rz);
+}
+
+OpenclPcgBackend::Buffer& OpenclPcgBackend::partial_buffer(std::size_t bytes) {
+  if (bytes > partial_bytes_ || !partial_) {
+    partial_bytes_ = std::max<std::size_t>(1, bytes);
+    partial_ = allocate(partial_bytes_);
+  }
+  return *partial_;
+}
+
+void OpenclPcgBackend::axpy_columns(const Columns& alpha, const Block& X, Block& Y, const Mask& active) {
+  const auto [n, m] = block_dims(X, Y, "axpy_columns");
+  upload_mask(active);
+  upload_scalars(alpha);
+  auto& k = kernels_->axpy;
+  set_args(k, "cg_axpy_columns", n, m, scalars_->buffer, X.data->buffer, Y.data->buffer, mask_->buffer);
+  launch_entries(device_, k, X.rows, X.cols, "cg_axpy_columns");
+}
+
+void OpenclPcgBackend::xpay_columns(const Block& X, const Columns& beta, Block& Y, const Mask& active) {
+  const auto [n, m] = block_dims(X, Y, "xpay_columns");
+  upload_mask(active);
+  upload_scalars(beta);
+  if (layout_ == Layout::rows) {
+    const Slabs plan = slabs(device_, X.rows);
+    auto& k = kernels_->rows_scale;
+    set_args(k, "cg_rows_scale", n, m, plan.rows_per_item, 0, X.data->buffer, scalars_->buffer, scalars_->buffer,
+             Y.data->buffer, mask_->buffer);
+    run_rows(device_, precision_, k, "cg_rows_scale", plan, X.cols, 0, nullptr, {}, active);
+    return;
+  }
+  auto& k = kernels_->xpay;
+  set_args(k, "cg_xpay_columns", n, m, X.data->buffer, scalars_->buffer, Y.data->buffer, mask_->buffer);
+  launch_entries(device_, k, X.rows, X.cols, "cg_xpay_columns");
+}
+
+void OpenclPcgBackend::apply_jacobi(const Vector& dinv, const Block& R, Block& Z, const Mask& active) {
+  const auto [n, m] = block_dims(R, Z, "apply_jacobi");
+  upload_mask(active);
+  if (layout_ == Layout::rows) {
+    const Slabs plan = slabs(device_, R.rows);
+    auto& k = kernels_->rows_scale;
+    set_args(k, "cg_rows_scale", n, m, plan.rows_per_item, 1, R.data->buffer, dinv.data->buffer, dinv.data->buffer,
+             Z.data->buffer, mask_->buffer);
+    run_rows(device_, precision_, k, "cg_rows_scale", plan, R.cols, 0, nullptr, {}, active);
+    return;
+  }
+  auto& k = kernels_->jacobi;
+  set_args(k, "cg_jacobi_columns", n, m, dinv.data->buffer, R.data->buffer, Z.data->buffer, mask_->buffer);
+  launch_entries(device_, k, R.rows, R.cols, "cg_jacobi_columns");
+}
+
+void OpenclPcgBackend::copy_columns(const Block& X, Block& Y, const Mask& active) {
+  const auto [n, m] = block_dims(X, Y, "copy_columns");
+  upload_mask(active);
+  auto& k = kernels_->copy;
+  set_args(k, "cg_copy_columns", n, m, X.data->buffer, Y.data->buffer, mask_->buffer);
+  launch_entries(device_, k, X.rows, X.cols, "cg_copy_columns");
+}
+
+void OpenclPcgBackend::zero_columns(Block& X, const Mask& which) {
+  const int n = checked_int(X.rows, "rows"), m = checked_int(X.cols, "columns");
+  checked_int(X.rows * X.cols, "entries");
+  upload_mask(which);
+  auto& k = kernels_->zero;
+  set_args(k, "cg_zero_columns", n, m, X.data->buffer, mask_->buffer);
+  launch_entries(device_, k, X.rows, X.cols, "cg_zero_columns");
+}
+
+OpenclPcgBackend::Vector OpenclPcgBackend::upload_vector(const std::vector<double>& v) const {
+  Vector out;
+  out.host = v;
+  out.data = upload_reals(v);
+  return out;
+}
+
+void OpenclPcgBackend::write_block(const HostBlock& X, Block& Y) const {
+  if (X.rows() != Y.rows || X.cols() != Y.cols)
+    throw Error(Exit::software, "OpenclPcgBackend::write_block: " + std::to_string(X.rows()) + " by " +
+                                    std::to_string(X.cols()) + " into " + std::to_string(Y.rows) + " by " +
+                                    std::to_string(Y.cols));
+  write_reals(*Y.data, X.data(), static_cast<std::size_t>(X.size()));
+}
+
+void OpenclPcgBackend::csr_columns(int mode, const Matrix& A, const Block& X, const Block* B, const Vector* w,
+                                   Block& Y, const Mask& active, const char* op) {
+  if (X.rows != A.cols || Y.rows != A.rows || X.cols != Y.cols || (B && (B->rows != Y.rows || B->cols != Y.cols)))
+    throw Error(Exit::software, std::string("OpenclPcgBackend::") + op + ": A is " + std::to_string(A.rows) +
+                                    " by " + std::to_string(A.cols) + ", X " + std::to_string(X.rows) + " by " +
+                                    std::to_string(X.cols) + ", Y " + std::to_string(Y.rows) + " by " +
+                                    std::to_string(Y.cols));
+  const int n = checked_int(Y.rows, "rows"), m = checked_int(Y.cols, "columns");
+  checked_int(Y.rows * Y.cols, "entries");
+  checked_int(X.rows * X.cols, "entries");
+  if (n == 0 || m == 0) return;
+  upload_mask(active);
+  // Modes that do not read B or w get another buffer in their place: the kernel never touches it.
+  const cl::Buffer& b = B ? B->data->buffer : X.data->buffer;
+  const cl::Buffer& wv = w ? w->data->buffer : A.values->buffer;
+  if (layout_ == Layout::entries) {
+    auto& k = kernels_->csr;
+    set_args(k, "cg_csr_columns", n, m, mode, A.row_ptr->buffer, A.col_idx->buffer, A.values->buffer,
+             X.data->buffer, b, wv, Y.data->buffer, mask_->buffer);
+    launch_entries(device_, k, Y.rows, Y.cols, "cg_csr_columns");
+    return;
+  }
+  const Slabs plan = slabs(device_, Y.rows);
+  auto& k = kernels_->rows_csr;
+  set_args(k, "cg_rows_csr", n, m, plan.rows_per_item, mode, A.row_ptr->buffer, A.col_idx->buffer,
+           A.values->buffer, X.data->buffer, b, wv, Y.data->buffer, mask_->buffer);
+  run_rows(device_, precision_, k, "cg_rows_csr", plan, Y.cols, 0, nullptr, {}, active);
+}
+
+void OpenclPcgBackend::residual_columns(const Matrix& A, const Block& B, const Block& X, Block& R,
+                                        const Mask& active) {
+  csr_columns(kCsrResidual, A, X, &B, nullptr, R, active, "residual_columns");
+}
+
+void OpenclPcgBackend::jacobi_sweep(const Matrix& A, const Vector& w, const Block& B, const Block& X, Block& Y,
+                                    const Mask& active) {
+  if (X.data == Y.data) throw Error(Exit::software, "OpenclPcgBackend::jacobi_sweep: X and Y are the same block");
+  csr_columns(kCsrSweep, A, X, &B, &w, Y, active, "jacobi_sweep");
+}
+
+void OpenclPcgBackend::restrict_columns(const Matrix& R, const Block& X, Block& Y, const Mask& active) {
+  csr_columns(kCsrProduct, R, X, nullptr, nullptr, Y, active, "restrict_columns");
+}
+
+void OpenclPcgBackend::prolong_add(const Matrix& P, const Block& Xc, Block& X, const Mask& active) {
+  csr_columns(kCsrAdd, P, Xc, nullptr, nullptr, X, active, "prolong_add");
+}
+
+}  // namespace morphcl
