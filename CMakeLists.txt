@@ -40,13 +40,13 @@ set(MORPHCL_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-co
 # Kernels are pure OpenCL C files, embedded at build time with #line so build logs name the real files.
 set(MORPHCL_KERNELS
   kernels/common.clh
-  kernels/apply_affine_frames.cl
-  kernels/arap_rhs.cl
-  kernels/blend_frames.cl
-  kernels/cg_columns.cl
+  kernels/affine_frames.cl
+  kernels/arap.cl
+  kernels/blend.cl
+  kernels/pcg.cl
   kernels/fill_values.cl
-  kernels/intrinsic_frames.cl
-  kernels/vertex_normals.cl
+  kernels/intrinsic.cl
+  kernels/normals.cl
 )
 set(MORPHCL_KERNEL_CPP ${CMAKE_CURRENT_BINARY_DIR}/generated/kernel_sources.cpp)
 string(REPLACE ";" "|" MORPHCL_KERNEL_LIST "${MORPHCL_KERNELS}")

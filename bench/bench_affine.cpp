@@ -16,6 +16,7 @@
 #include <Eigen/Geometry>
 
 #include "bench_util.hpp"
+#include "morphcl/frames.hpp"
 #include "morphcl/methods/affine_frames.hpp"
 #include "morphcl/methods/affine_math.hpp"
 
@@ -99,7 +100,7 @@ const AffineProblem& problem(int n_vertices, int n_frames, int dim) {
     slot = std::make_unique<AffineProblem>();
     slot->shapes = &shape_pair(n_vertices, dim);
     slot->plan = morphcl::make_affine_plan(slot->shapes->V0, slot->shapes->V1);
-    slot->ts = morphcl::uniform_ts(n_frames);
+    slot->ts = morphcl::frame_times(n_frames);
     for (const double t : slot->ts) slot->matrices.push_back(morphcl::affine_frame_matrix(slot->plan, t));
   }
   return *slot;

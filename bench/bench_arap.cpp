@@ -1,4 +1,4 @@
-// As-rigid-as-possible frames, F = 64: the device (right-hand sides by kernels/arap_rhs.cl, the frames' columns
+// As-rigid-as-possible frames, F = 64: the device (right-hand sides by kernels/arap.cl, the frames' columns
 // by the batched PCG over the reverse Cuthill–McKee renumbering, float relative residual 1e-5 refined or double
 // 1e-10, warm-started from the linear blend or by the two-pass neighbours scheme) against the Eigen reference that
 // factors K once and back-substitutes every frame, and against refactoring K every frame (as published
@@ -16,6 +16,7 @@
 
 #include "bench_shapes.hpp"
 #include "bench_util.hpp"
+#include "morphcl/frames.hpp"
 #include "morphcl/methods/affine_frames.hpp"
 #include "morphcl/methods/arap.hpp"
 #include "morphcl/io/builtin_shapes.hpp"
@@ -79,7 +80,7 @@ const Workload& workload(int which) {
     const auto start = Clock::now();
     w->plan = morphcl::make_arap_plan(w->a, w->b);
     w->plan_seconds = seconds_since(start);
-    w->ts = morphcl::uniform_ts(kFrames);
+    w->ts = morphcl::frame_times(kFrames);
   }
   return *w;
 }

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "bench_util.hpp"
+#include "morphcl/frames.hpp"
 #include "morphcl/methods/affine_frames.hpp"
 #include "morphcl/check.hpp"
 #include "morphcl/methods/intrinsic.hpp"
@@ -109,7 +110,7 @@ void BM_intrinsic_device(benchmark::State& state) {
   }
   const int n = static_cast<int>(state.range(0)), n_frames = static_cast<int>(state.range(1));
   const morphcl::IntrinsicPlan& plan = plan_of(n, static_cast<int>(state.range(2)));
-  const std::vector<double> ts = morphcl::uniform_ts(n_frames);
+  const std::vector<double> ts = morphcl::frame_times(n_frames);
   const morphcl::Backend backend{*device, morphcl::Precision::f32};
   int blocks = 0;
   const morphcl::FrameSink sink = [&blocks](const morphcl::FrameBlock& block) {
@@ -142,7 +143,7 @@ void BM_intrinsic_device(benchmark::State& state) {
 void BM_intrinsic_reference(benchmark::State& state) {
   const int n = static_cast<int>(state.range(0)), n_frames = static_cast<int>(state.range(1));
   const morphcl::IntrinsicPlan& plan = plan_of(n, static_cast<int>(state.range(2)));
-  const std::vector<double> ts = morphcl::uniform_ts(n_frames);
+  const std::vector<double> ts = morphcl::frame_times(n_frames);
   double total = 0;
   for (auto _ : state) {
     const auto start = Clock::now();

@@ -9,6 +9,7 @@
 #include <system_error>
 #include <utility>
 
+#include "morphcl/frames.hpp"
 #include "morphcl/shape.hpp"
 
 namespace morphcl::bench {
@@ -34,7 +35,7 @@ inline Shape grid_mesh(int nx, int ny) {
 /// along z) and the same tube with its upper half bent by `degrees` about the y axis, arc length kept (an arm at
 /// an elbow): rings * around vertices (26 000 for 130 by 200), 2 (rings - 1) around triangles.
 inline std::pair<Shape, Shape> bent_tube(int rings = 130, int around = 200, double degrees = 100) {
-  const double radius = 0.3, length = 4, half = length / 2, pi = 3.14159265358979323846;
+  const double radius = 0.3, length = 4, half = length / 2, pi = kPi;
   const double bend = degrees * pi / 180, bend_radius = half / bend;
   Shape a, b;
   a.V.resize(rings * around, 3);

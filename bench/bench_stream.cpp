@@ -23,6 +23,7 @@
 
 #include "bench_shapes.hpp"
 #include "bench_util.hpp"
+#include "morphcl/frames.hpp"
 #include "morphcl/methods/affine_frames.hpp"
 #include "morphcl/methods/affine_math.hpp"
 #include "morphcl/methods/blend.hpp"
@@ -76,7 +77,7 @@ void produce(Method method, int n_frames, const FrameSink& sink) {
     blend(backend(), p, sink);
   } else {
     static const AffinePlan plan = make_affine_plan(w.a.V, w.b.V);
-    affine(backend(), plan, w.a.V, uniform_ts(n_frames), sink);
+    affine(backend(), plan, w.a.V, frame_times(n_frames), sink);
   }
 }
 

@@ -6,6 +6,7 @@
 #include <random>
 #include <vector>
 
+#include "morphcl/frames.hpp"
 #include "morphcl/shape.hpp"
 
 namespace morphcl_test {
@@ -170,7 +171,7 @@ inline morphcl::Shape bent_tube(double bend, int rings, int around) {
     const double h = heading(k * step);
     const Eigen::Vector3d n(-std::sin(h), std::cos(h), 0), z(0, 0, 1);
     for (int a = 0; a < around; ++a) {
-      const double phi = 2 * 3.14159265358979323846 * a / around;
+      const double phi = 2 * morphcl::kPi * a / around;
       const Eigen::Vector3d p = Eigen::Vector3d(c.x(), c.y(), 0) + radius * (std::cos(phi) * n + std::sin(phi) * z);
       s.V.row(k * around + a) = p.transpose();
     }

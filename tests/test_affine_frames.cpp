@@ -1,4 +1,5 @@
 // The per-frame affine kernel against its Eigen reference.
+#include "morphcl/frames.hpp"
 #include "morphcl/methods/affine_frames.hpp"
 
 #include "test_util.hpp"
@@ -88,7 +89,7 @@ TEST_CASE("affine frames: the method on the device matches the plan's reference"
         AffineOptions options;
         options.reflections = ReflectionPolicy::flip_smallest;
         const AffinePlan plan = make_affine_plan(V0, V1, options);
-        const auto ts = uniform_ts(n_frames);
+        const auto ts = frame_times(n_frames);
         const auto reference = affine_frames_reference(plan, V0, ts);
         Discrepancy d;
         affine(Backend{test_device(), Precision::f32}, plan, V0, ts, [&](const FrameBlock& block) {

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 
+#include "morphcl/frames.hpp"
 #include "morphcl/methods/affine_math.hpp"
 #include "test_util.hpp"
 
@@ -13,7 +14,6 @@ using namespace morphcl_test;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 // Exact up to rounding: a few hundred ulps of the quantities involved.
 constexpr double kExact = 1e-12;
 // The normal equations square the condition number, so they agree with the SVD to fewer digits.

@@ -1,6 +1,7 @@
-// As-rigid-as-possible frames on the device (right-hand sides by kernels/arap_rhs.cl, batched PCG) against the
+// As-rigid-as-possible frames on the device (right-hand sides by kernels/arap.cl, batched PCG) against the
 // factor-once reference.
 #include "arap_test_shapes.hpp"
+#include "morphcl/frames.hpp"
 #include "morphcl/methods/arap.hpp"
 #include "morphcl/io/builtin_shapes.hpp"
 #include "test_util.hpp"
@@ -10,12 +11,11 @@ using namespace morphcl_test;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 // A solve to a relative residual of 1e-5 (float) or 1e-10 (double) leaves positions within cond(K) times that,
 // and float right-hand sides carry rounding of the sum of corner terms that cancel; measured errors are below a
 // tenth of these on the shapes here.
-double solve_tolerance(Precision precision) { return precision == Precision::f64 ? 1e-9 : 5e-4; }
+double arap_frames_tolerance(Precision precision) { return precision == Precision::f64 ? 1e-9 : 5e-4; }
 
 std::vector<double> collect(const Backend& backend, const ArapPlan& plan, const std::vector<double>& ts,
                             ArapSolveStats* stats = nullptr, ArapWarmStart warm_start = ArapWarmStart::neighbours) {
@@ -94,7 +94,7 @@ TEST_CASE("arap: device frames match the reference on random triangulations, 2-D
         INFO(a.source << " (" << a.n_vertices() << " vertices, dim " << plan.dim << "), " << n_frames << " frames, "
                       << (precision == Precision::f64 ? "double" : "float") << ": " << stats.iterations
                       << " iterations, difference " << difference);
-        CHECK(difference <= solve_tolerance(precision));
+        CHECK(difference <= arap_frames_tolerance(precision));
         CHECK(stats.worst_residual <= (precision == Precision::f64 ? 1e-10 : 1e-5) * 1.0001);
         CHECK(stats.columns == n_frames * plan.dim);
       }
@@ -143,7 +143,7 @@ TEST_CASE("arap: every warm start gives the reference's frames, in float and dou
                         << ": " << stats.iterations
                         << " iterations (" << stats.second_pass_iterations << " in the second pass), difference "
                         << difference);
-          CHECK(difference <= solve_tolerance(precision));
+          CHECK(difference <= arap_frames_tolerance(precision));
           CHECK(stats.worst_residual <= (precision == Precision::f64 ? 1e-10 : 1e-5) * 1.0001);
           CHECK(stats.columns == n_frames * plan.dim);
           // The linear start has no second pass; the neighbours scheme has one with a frame between two others
@@ -215,7 +215,7 @@ TEST_CASE("arap: float converges where the reference does, a tiny triangle inclu
     const double difference = relative_difference(frames, reference);
     INFO(n_frames << " frames: " << stats.iterations << " iterations, " << stats.refinements << " refinements, "
                   << stats.promoted << " promoted to double, difference " << difference << ", " << stats.solver);
-    CHECK(difference <= solve_tolerance(Precision::f32));
+    CHECK(difference <= arap_frames_tolerance(Precision::f32));
     CHECK(stats.worst_residual <= 1e-5 * 1.0001);
   }
 }

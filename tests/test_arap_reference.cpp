@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "arap_test_shapes.hpp"
+#include "morphcl/frames.hpp"
 #include "morphcl/methods/arap.hpp"
 #include "morphcl/io/builtin_shapes.hpp"
 #include "test_util.hpp"
@@ -13,7 +14,6 @@ using namespace morphcl_test;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 
 std::vector<double> ts_of(int n) {
   std::vector<double> ts;

@@ -56,7 +56,7 @@ TEST_CASE("device: OpenCL errors carry the call and the error's name", "[device]
   CHECK(std::string(cl_error_name(-1001)) == "CL_PLATFORM_NOT_FOUND_KHR");
   CHECK(std::string(cl_error_name(CL_INVALID_KERNEL_NAME)) == "CL_INVALID_KERNEL_NAME");
   // A real failing call: a kernel name the program does not have.
-  cl::Program& program = test_device().impl().program("blend_frames.cl", Precision::f32);
+  cl::Program& program = test_device().impl().program("blend.cl", Precision::f32);
   require_error([&] { with_cl_errors("making a kernel", [&] { return cl::Kernel(program, "no_such_kernel"); }); },
                 Exit::software, {"making a kernel", "clCreateKernel", "CL_INVALID_KERNEL_NAME"});
 }

@@ -1,4 +1,5 @@
 // The intrinsic polygon kernel against its Eigen reference, and its frames' closure in float.
+#include "morphcl/frames.hpp"
 #include "morphcl/methods/affine_frames.hpp"
 #include "morphcl/io/builtin_shapes.hpp"
 #include "morphcl/methods/intrinsic.hpp"
@@ -14,7 +15,7 @@ Eigen::MatrixXd star_polygon(std::mt19937& rng, int n, Eigen::RowVector2d centre
   std::uniform_real_distribution<double> radius(0.6, 1.4), jitter(-0.3, 0.3);
   Eigen::MatrixXd P(n, 2);
   for (int i = 0; i < n; ++i) {
-    const double a = 2 * 3.14159265358979323846 * (i + jitter(rng)) / n;
+    const double a = 2 * kPi * (i + jitter(rng)) / n;
     const double r = radius(rng);
     P.row(i) = centre + r * Eigen::RowVector2d(std::cos(a), std::sin(a));
   }
@@ -24,7 +25,7 @@ Eigen::MatrixXd star_polygon(std::mt19937& rng, int n, Eigen::RowVector2d centre
 // An ellipse (semi-axes 1 and 0.6) whose radius ripples by 10% in 7 lobes of random phase, sampled at n
 // increasing parameters jittered by up to a quarter step: a smooth curve, star-shaped about the origin, so simple.
 Eigen::MatrixXd ripple_ellipse(std::mt19937& rng, int n) {
-  constexpr double kTwoPi = 2 * 3.14159265358979323846;
+  constexpr double kTwoPi = 2 * kPi;
   std::uniform_real_distribution<double> jitter(-0.25, 0.25), phase(0, kTwoPi);
   const double lobes_at = phase(rng);
   Eigen::MatrixXd V(n, 2);
@@ -129,7 +130,7 @@ TEST_CASE("intrinsic: device frames match reference for odd vertex and frame cou
           if (precision == Precision::f64 && !test_device().info().fp64) continue;
           // The automatic group (1 work-item per frame on a CPU) and the reductions and scans of larger groups.
           for (int group : {0, 4, 64, 256}) {
-            const DeviceRun run = device_vs_reference(plan, uniform_ts(n_frames), precision, group);
+            const DeviceRun run = device_vs_reference(plan, frame_times(n_frames), precision, group);
             INFO("group " << group << ", n " << n << ", F " << n_frames << ", anchor "
                           << (anchor == Anchor::centroid ? "centroid" : "vertex") << ", "
                           << (precision == Precision::f32 ? "float" : "double") << ": " << run.d.describe()
@@ -147,9 +148,9 @@ TEST_CASE("intrinsic: device frames match reference for odd vertex and frame cou
 
 TEST_CASE("intrinsic: the arm straightens on the device keeping its length", "[kernel][intrinsic]") {
   constexpr int kSegments = 40;
-  const Shape bent = bent_arm(150.0 * 3.14159265358979323846 / 180.0, kSegments), straight = bent_arm(0.0, kSegments);
+  const Shape bent = bent_arm(150.0 * kPi / 180.0, kSegments), straight = bent_arm(0.0, kSegments);
   const IntrinsicPlan plan = make_intrinsic_plan(bent.V, straight.V);
-  const std::vector<double> ts = uniform_ts(17);
+  const std::vector<double> ts = frame_times(17);
   const DeviceRun run = device_vs_reference(plan, ts, Precision::f32);
   INFO(run.d.describe());
   CHECK(run.d.within(kFloatTolerance));
@@ -198,7 +199,7 @@ TEST_CASE("intrinsic: a smooth curve of 10^5 vertices is as accurate on the devi
   Eigen::Matrix2d turn;
   turn << std::cos(2.5), -std::sin(2.5), std::sin(2.5), std::cos(2.5);
   const Eigen::MatrixXd Q = P * Eigen::Vector2d(1.3, 0.8).asDiagonal() * turn.transpose();
-  const std::vector<double> ts = uniform_ts(9);
+  const std::vector<double> ts = frame_times(9);
   for (Anchor anchor : {Anchor::centroid, Anchor::vertex}) {
     IntrinsicOptions options;
     options.anchor = anchor;

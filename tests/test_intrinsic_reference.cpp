@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "morphcl/frames.hpp"
 #include "morphcl/methods/intrinsic.hpp"
 #include "test_util.hpp"
 
@@ -15,7 +16,6 @@ using namespace morphcl_test;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 // Exact up to rounding: the walk along n edges and the unwrapped headings stay within a few hundred ulps.
 constexpr double kExact = 1e-12;
 // The reference's own rounding, against the same frames in long double: a few dozen ulps of the frame's size.

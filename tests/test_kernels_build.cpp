@@ -137,7 +137,7 @@ TEST_CASE("kernels: every program builds with -Werror for SSE2, AVX2 and AVX-512
 TEST_CASE("kernels: the offline x86 build fails on a vector wider than the target's registers", "[kernel][build][x86]") {
   // A 64-byte realv on an AVX2 target is what the device build used to meet there: the check must catch it.
   morphcl_test::TempDir dir;
-  const Compiled c = compile_offline(dir.file(""), "blend_frames.cl", "haswell", false, 64);
+  const Compiled c = compile_offline(dir.file(""), "blend.cl", "haswell", false, 64);
   INFO(c.output);
   CHECK(c.status != 0);
   CHECK(c.output.find("changes the ABI") != std::string::npos);

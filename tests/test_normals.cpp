@@ -1,4 +1,4 @@
-// Per-frame vertex normals: the device (kernels/vertex_normals.cl) against the Eigen reference on random meshes, and
+// Per-frame vertex normals: the device (kernels/normals.cl) against the Eigen reference on random meshes, and
 // the reference's own invariants.
 #include <Eigen/Geometry>
 #include <cmath>

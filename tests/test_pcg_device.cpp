@@ -22,9 +22,9 @@ using HostMatrix = OpenclPcgBackend::HostMatrix;
 using HostBlock = OpenclPcgBackend::HostBlock;
 
 // Solver tolerance per precision: float cannot reach a residual of 1e-10.
-double solve_tolerance(Precision p) { return p == Precision::f64 ? 1e-10 : 1e-4; }
+double pcg_tolerance(Precision p) { return p == Precision::f64 ? 1e-10 : 1e-4; }
 // The recurrence's residual drifts from the true one by rounding (check.hpp's kTrueResidualMargin covers it).
-double true_residual_tolerance(Precision p) { return kTrueResidualMargin * solve_tolerance(p); }
+double true_residual_tolerance(Precision p) { return kTrueResidualMargin * pcg_tolerance(p); }
 // Summing in another order changes the iteration at which a column crosses the tolerance by a step or two.
 constexpr int kIterationSlack = 2;
 // One pass of a kernel rounds once per entry (a CSR row sums a handful of products).
@@ -210,7 +210,7 @@ TEST_CASE("pcg_device: manufactured solutions, and agreement with the Eigen back
       const HostBlock X_true = random_block(rng, n, m);
       const HostBlock B = A * Eigen::MatrixXd(X_true);
       PcgOptions options;
-      options.tolerance = solve_tolerance(p);
+      options.tolerance = pcg_tolerance(p);
       options.max_iterations = 5000;
 
       auto dX = device.make_block(n, m);
@@ -262,7 +262,7 @@ TEST_CASE("pcg_device: a zero right-hand side gives exactly zero, and a bad diag
   HostBlock B = A * Eigen::MatrixXd(random_block(rng, n, m));
   B.col(1).setZero();
   PcgOptions options;
-  options.tolerance = solve_tolerance(device.precision());
+  options.tolerance = pcg_tolerance(device.precision());
   auto dX = device.upload_block(random_block(rng, n, m));
   const PcgResult r = batched_pcg(device, device.upload_matrix(A), device.upload_block(B), dX, options);
   CHECK(r.columns[0].status == PcgStatus::converged);
@@ -297,7 +297,7 @@ TEST_CASE("pcg_device: the float backend solves to a float tolerance", "[kernel]
       const HostBlock X_true = random_block(rng, n, m);
       const HostBlock B = A * Eigen::MatrixXd(X_true);
       PcgOptions options;
-      options.tolerance = solve_tolerance(Precision::f32);
+      options.tolerance = pcg_tolerance(Precision::f32);
       auto dX = device.make_block(n, m);
       const PcgResult r = batched_pcg(device, device.upload_matrix(A), device.upload_block(B), dX, options);
       INFO("iterations " << r.iterations);

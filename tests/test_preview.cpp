@@ -4,6 +4,7 @@
 #include <limits>
 #include <random>
 
+#include "morphcl/frames.hpp"
 #include "morphcl/methods/affine_frames.hpp"
 #include "morphcl/methods/blend.hpp"
 #include "morphcl/io/builtin_shapes.hpp"
@@ -188,7 +189,7 @@ TEST_CASE("preview: triangles sharing edges cover each pixel exactly once", "[pr
   Eigen::MatrixXd S(n + 1, 3);
   S.row(0) << 64.5, 64.5, 0.0;
   for (int k = 0; k < n; ++k) {
-    const double a = 2 * 3.14159265358979323846 * k / n + jitter(rng);
+    const double a = 2 * kPi * k / n + jitter(rng);
     S.row(k + 1) << 64.5 + 50 * std::cos(a), 64.5 + 50 * std::sin(a), 0.0;
   }
   std::vector<int> owner(128 * 128, 0);
@@ -367,9 +368,9 @@ TEST_CASE("preview: contact sheets match the golden images", "[preview][golden]"
     check_golden(sheet, "linear-sphere-bumpy.png");
   }
   SECTION("affine, a bumpy copy turned by 150 degrees, 3 frames") {
-    const Shape turned = bumpy_copy(sphere, 150.0 * 3.14159265358979323846 / 180.0);
+    const Shape turned = bumpy_copy(sphere, 150.0 * kPi / 180.0);
     const AffinePlan plan = make_affine_plan(sphere.V, turned.V, AffineOptions{});
-    const auto values = affine_frames_reference(plan, sphere.V, uniform_ts(3));
+    const auto values = affine_frames_reference(plan, sphere.V, frame_times(3));
     std::vector<Eigen::MatrixXd> frames;
     for (int f = 0; f < 3; ++f) {
       Eigen::MatrixXd m(sphere.n_vertices(), 3);

@@ -6,6 +6,7 @@
 #include <optional>
 
 #include "cli/frame_command.hpp"
+#include "morphcl/frames.hpp"
 #include "morphcl/methods/affine_frames.hpp"
 
 namespace morphcl::cli {
@@ -31,13 +32,13 @@ int run_affine(const AffineArgs& args, const Common& common) {
   const FrameRun frames = select_frames(args.out, shapes[0], args.n_frames, common, args.inputs);
   if (frames.compute.empty()) return nothing_to_write(common);
   const AffinePlan plan = make_affine_plan(shapes[0].V, shapes[1].V, options);
-  const auto ts = pick(uniform_ts(args.n_frames), frames.compute);
+  const auto ts = pick(frame_times(args.n_frames), frames.compute);
   const Backend backend = open_backend(common);
   check_precision_range(shapes, backend);
   if (!common.quiet) {
     std::fprintf(stderr, "morphcl: affine map of rank %d, rotation %.6g degrees%s\n", plan.rank,
                  rotation_angle(plan.decomposition == Decomposition::svd ? plan.Ra : plan.R, plan.turns) * 180 /
-                     3.14159265358979323846,
+                     kPi,
                  plan.flipped ? " (a reflection, flipped along the smallest singular direction)" : "");
   }
   return write_frames(

@@ -6,6 +6,8 @@
 #include <optional>
 
 #include "cli/frame_command.hpp"
+#include "morphcl/frames.hpp"
+#include "morphcl/check.hpp"
 #include "morphcl/methods/arap.hpp"
 
 namespace morphcl::cli {
@@ -27,7 +29,7 @@ int run_arap(const ArapArgs& args, const Common& common) {
   const FrameRun frames = select_frames(args.out, shapes[0], args.n_frames, common, args.inputs);
   if (frames.compute.empty()) return nothing_to_write(common);
   const ArapPlan plan = make_arap_plan(shapes[0], shapes[1], options);
-  const auto ts = pick(uniform_ts(args.n_frames), frames.compute);
+  const auto ts = pick(frame_times(args.n_frames), frames.compute);
   const Backend backend = open_backend(common);
   check_precision_range(shapes, backend);
   if (!common.quiet)
@@ -35,8 +37,8 @@ int run_arap(const ArapArgs& args, const Common& common) {
                  "morphcl: as-rigid-as-possible: %d triangles in %d-D, %d part%s, %d free vertices; rotations from "
                  "%.6g to %.6g degrees (seed face %d)\n",
                  plan.n_faces(), plan.dim, plan.n_components(), plan.n_components() == 1 ? "" : "s", plan.n_free(),
-                 plan.angle.minCoeff() * 180 / 3.14159265358979323846,
-                 plan.angle.maxCoeff() * 180 / 3.14159265358979323846, plan.seeds.front());
+                 plan.angle.minCoeff() * 180 / kPi,
+                 plan.angle.maxCoeff() * 180 / kPi, plan.seeds.front());
   return write_frames(
       backend, shapes[0], frames, args.out, common,
       [&](const FrameSink& sink) {
@@ -60,7 +62,7 @@ int run_arap(const ArapArgs& args, const Common& common) {
         return arap_frames_reference(plan, std::vector<double>(ts.begin() + first, ts.begin() + first + count));
       },
       // An iterative solve to a relative residual: positions carry about cond(K) times that.
-      backend.precision == Precision::f64 ? 1e-6 : 1e-3);
+      solved_frame_tolerance(backend.precision));
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include <optional>
 
 #include "cli/frame_command.hpp"
+#include "morphcl/check.hpp"
 #include "morphcl/methods/differential.hpp"
 
 namespace morphcl::cli {
@@ -47,7 +48,7 @@ int run_differential(const DifferentialArgs& args, const Common& common) {
   check_precision_range(shapes, backend);
   if (!common.quiet) std::fprintf(stderr, "morphcl: %d free vertices, %d anchors\n", plan.n_free(), plan.n_anchors());
   // On a device, every frame's system is one block for the batched PCG; the reference factors once (LDLT).
-  const double tolerance = args.tolerance > 0 ? args.tolerance : backend.precision == Precision::f64 ? 1e-10 : 1e-5;
+  const double tolerance = args.tolerance > 0 ? args.tolerance : solve_tolerance(backend.precision);
   DifferentialSolveOptions solve;
   solve.tolerance = tolerance;
   solve.max_iterations = args.max_iterations;
@@ -86,14 +87,14 @@ int run_differential(const DifferentialArgs& args, const Common& common) {
         }
         if (backend.is_reference()) return;
         if (!stats.unconverged.empty()) {
-          std::string frames;
+          std::string named;
           for (std::size_t k = 0; k < stats.unconverged.size() && k < 20; ++k)
-            frames +=
+            named +=
                 (k ? ", " : "") + std::to_string(frames.compute[static_cast<std::size_t>(stats.unconverged[k])] + 1);
-          if (stats.unconverged.size() > 20) frames += ", ...";
+          if (stats.unconverged.size() > 20) named += ", ...";
           std::fprintf(stderr,
                        "morphcl: warning: %zu frame%s kept short of the tolerance %.0e (--allow-unconverged): %s\n",
-                       stats.unconverged.size(), stats.unconverged.size() == 1 ? "" : "s", tolerance, frames.c_str());
+                       stats.unconverged.size(), stats.unconverged.size() == 1 ? "" : "s", tolerance, named.c_str());
         }
         std::fprintf(
             stderr,
@@ -106,7 +107,7 @@ int run_differential(const DifferentialArgs& args, const Common& common) {
       [&](int first, int count) { return reference->frames(state, first, count); },
       // An iterative solve to a relative residual: positions carry about cond(K) times that; a separable run is
       // one solve in double where the device has fp64, then the blend.
-      backend.precision == Precision::f64 ? 1e-6 : 1e-3);
+      solved_frame_tolerance(backend.precision));
 }
 
 }  // namespace

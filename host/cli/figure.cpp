@@ -11,6 +11,7 @@
 
 #include <functional>
 
+#include "morphcl/frames.hpp"
 #include "morphcl/methods/affine_frames.hpp"
 #include "morphcl/methods/blend.hpp"
 #include "morphcl/io/builtin_shapes.hpp"
@@ -44,7 +45,7 @@ Eigen::MatrixXd source_triangle() {
 }
 
 Eigen::MatrixXd target_triangle(const Eigen::MatrixXd& source) {
-  const double a = 150.0 * 3.14159265358979323846 / 180.0;
+  const double a = 150.0 * kPi / 180.0;
   Eigen::Matrix2d rotation;
   rotation << std::cos(a), -std::sin(a), std::sin(a), std::cos(a);
   Eigen::Matrix2d stretch;
@@ -60,7 +61,7 @@ std::vector<Eigen::MatrixXd> frames_of(const Row& row, const Eigen::MatrixXd& so
   options.decomposition = row.decomposition;
   options.turns = row.turns;
   const AffinePlan plan = make_affine_plan(source, target, options);
-  const auto values = affine_frames_reference(plan, source, uniform_ts(n));
+  const auto values = affine_frames_reference(plan, source, frame_times(n));
   std::vector<Eigen::MatrixXd> frames;
   for (int f = 0; f < n; ++f) {
     Eigen::MatrixXd frame(3, 2);
@@ -246,9 +247,9 @@ std::vector<std::string> write_triangle_figure(const std::string& stem) {
 
 std::vector<std::string> write_arm_figure(const std::string& stem) {
   constexpr int kArmFrames = 9;
-  const Shape bent = bent_arm(150.0 * 3.14159265358979323846 / 180.0, 40), straight = bent_arm(0.0, 40);
+  const Shape bent = bent_arm(150.0 * kPi / 180.0, 40), straight = bent_arm(0.0, 40);
   const IntrinsicPlan plan = make_intrinsic_plan(bent.V, straight.V, IntrinsicOptions{Anchor::vertex, 0});
-  const auto ts = uniform_ts(kArmFrames);
+  const auto ts = frame_times(kArmFrames);
   BlendProblem linear;
   linear.shapes = {bent.V, straight.V};
   linear.weights = two_shape_weights(kArmFrames);

@@ -6,6 +6,7 @@
 #include <optional>
 
 #include "cli/frame_command.hpp"
+#include "morphcl/frames.hpp"
 #include "morphcl/methods/intrinsic.hpp"
 
 namespace morphcl::cli {
@@ -27,7 +28,7 @@ int run_intrinsic(const IntrinsicArgs& args, const Common& common) {
   const FrameRun frames = select_frames(args.out, shapes[0], args.n_frames, common, args.inputs);
   if (frames.compute.empty()) return nothing_to_write(common);
   const IntrinsicPlan plan = make_intrinsic_plan(shapes[0].V, shapes[1].V, options);
-  const auto ts = pick(uniform_ts(args.n_frames), frames.compute);
+  const auto ts = pick(frame_times(args.n_frames), frames.compute);
   const Backend backend = open_backend(common);
   check_precision_range(shapes, backend);
   return write_frames(

@@ -1,4 +1,4 @@
-// Per-frame affine application: the Eigen reference and the OpenCL wrapper of kernels/apply_affine_frames.cl.
+// Per-frame affine application: the Eigen reference and the OpenCL wrapper of kernels/affine_frames.cl.
 #include "morphcl/methods/affine_frames.hpp"
 
 #include <algorithm>
@@ -59,7 +59,7 @@ DeviceAffine::DeviceAffine(const Device& device, Precision precision, const Eige
   impl_ = std::make_unique<Impl>(device, precision, source, n_frames, max_block_frames);
   Impl& m = *impl_;
   with_cl_errors("preparing the affine frames on " + device.info().name, [&] {
-    m.kernel = cl::Kernel(device.impl().program("apply_affine_frames.cl", precision,
+    m.kernel = cl::Kernel(device.impl().program("affine_frames.cl", precision,
                                                 "-DAFFINE_FRAMES_PER_ITEM=" + std::to_string(kFramesPerItem) +
                                                     " -DAFFINE_DIM=" + std::to_string(m.dim)),
                           "apply_affine_frames");
@@ -123,12 +123,6 @@ double DeviceAffine::compute(int first, const std::vector<Eigen::MatrixXd>& matr
 }
 
 void DeviceAffine::deliver(const FrameSink& sink) { impl_->frames.deliver(sink); }
-
-std::vector<double> uniform_ts(int n_frames) {
-  std::vector<double> ts(static_cast<std::size_t>(std::max(0, n_frames)));
-  for (int f = 0; f < n_frames; ++f) ts[f] = n_frames > 1 ? static_cast<double>(f) / (n_frames - 1) : 0.0;
-  return ts;
-}
 
 void affine(const Backend& backend, const AffinePlan& plan, const Eigen::MatrixXd& V0, const std::vector<double>& ts,
             const FrameSink& sink) {

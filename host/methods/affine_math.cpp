@@ -1,4 +1,5 @@
 // Orientation-aware interpolation (chapter 4.1.1): the affine fit, polar decompositions, A(t), the frame reference.
+#include "morphcl/frames.hpp"
 #include "morphcl/methods/affine_math.hpp"
 
 #include <Eigen/Cholesky>
@@ -17,7 +18,6 @@
 namespace morphcl {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kEps = std::numeric_limits<double>::epsilon();
 // Below this sigma_min / sigma_max the sign of det A is rounding noise: such an A is singular, not a reflection.
 constexpr double kSingular = 1e-10;

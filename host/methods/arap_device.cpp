@@ -1,4 +1,4 @@
-// As-rigid-as-possible frames on a device: kernels/arap_rhs.cl assembles every frame's right-hand side and warm
+// As-rigid-as-possible frames on a device: kernels/arap.cl assembles every frame's right-hand side and warm
 // start, the batched PCG solves all frames' columns at once; or the factor-once reference.
 #include <Eigen/SparseCholesky>
 #include <algorithm>
@@ -11,6 +11,7 @@
 
 #include "runtime/device_frames.hpp"
 #include "methods/frame_solve.hpp"
+#include "morphcl/check.hpp"
 #include "morphcl/solvers/frame_order.hpp"
 #include "morphcl/methods/arap.hpp"
 #include "morphcl/runtime/pcg_device.hpp"
@@ -58,14 +59,7 @@ class RealUploader {
   cl::Buffer reals(const std::vector<double>& values, cl_mem_flags flags = CL_MEM_READ_ONLY) const {
     return with_cl_errors("uploading the ARAP inputs to " + device_.info().name, [&] {
       cl::Buffer buffer(device_.impl().context, flags, std::max<std::size_t>(1, values.size()) * real_size());
-      if (values.empty()) return buffer;
-      auto& queue = device_.impl().queue;
-      if (precision_ == Precision::f64) {
-        queue.enqueueWriteBuffer(buffer, CL_TRUE, 0, values.size() * sizeof(double), values.data());
-      } else {
-        const std::vector<float> narrow(values.begin(), values.end());
-        queue.enqueueWriteBuffer(buffer, CL_TRUE, 0, narrow.size() * sizeof(float), narrow.data());
-      }
+      write_reals(device_.impl().queue, buffer, precision_, values.data(), values.size());
       return buffer;
     });
   }
@@ -87,16 +81,8 @@ class RealUploader {
   OpenclPcgBackend::HostBlock read_block(const cl::Buffer& buffer, Eigen::Index rows, Eigen::Index cols) const {
     OpenclPcgBackend::HostBlock block(rows, cols);
     const std::size_t count = static_cast<std::size_t>(rows * cols);
-    with_cl_errors("reading the ARAP right-hand sides from " + device_.info().name, [&] {
-      auto& queue = device_.impl().queue;
-      if (precision_ == Precision::f64) {
-        queue.enqueueReadBuffer(buffer, CL_TRUE, 0, count * sizeof(double), block.data());
-      } else {
-        std::vector<float> narrow(count);
-        queue.enqueueReadBuffer(buffer, CL_TRUE, 0, count * sizeof(float), narrow.data());
-        std::copy(narrow.begin(), narrow.end(), block.data());
-      }
-    });
+    with_cl_errors("reading the ARAP right-hand sides from " + device_.info().name,
+                   [&] { read_reals(device_.impl().queue, buffer, precision_, block.data(), count); });
     return block;
   }
 
@@ -241,7 +227,7 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
     for (int first = 0; first < n_frames; ++first) deliver(plan, Renumbered{}, HostBlock(0, dim), ts, first, 1, sink);
     return;
   }
-  const double tol = tolerance > 0 ? tolerance : (backend.precision == Precision::f64 ? 1e-10 : 1e-5);
+  const double tol = tolerance > 0 ? tolerance : solve_tolerance(backend.precision);
   const bool refine = backend.precision == Precision::f32 && tolerance <= 0;
   const RealUploader up(device, backend.precision);
   // Frames per solve: a block of #free by frames * dim stays within kMaxSolveBlockBytes (the solver keeps six).
@@ -252,7 +238,7 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
   const Renumbered rn = renumber(plan);
   const RhsInputs in = upload_inputs(up, plan, rn);
   cl::Kernel kernel = with_cl_errors("preparing the ARAP right-hand sides on " + device.info().name, [&] {
-    return cl::Kernel(device.impl().program("arap_rhs.cl", backend.precision),
+    return cl::Kernel(device.impl().program("arap.cl", backend.precision),
                       dim == 2 ? "arap_rhs_2d" : "arap_rhs_3d");
   });
   const std::size_t block_values = static_cast<std::size_t>(n_free) * block_frames * dim;

@@ -10,6 +10,7 @@
 #include <utility>
 #include <vector>
 
+#include "morphcl/frames.hpp"
 #include "morphcl/methods/affine_math.hpp"
 #include "morphcl/methods/arap.hpp"
 #include "morphcl/methods/differential.hpp"
@@ -18,7 +19,6 @@
 namespace morphcl {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 // A triangle with |e1 x e2| at most this fraction of its longest edge squared has no usable map.
 constexpr double kDegenerate = 1e-12;
 // A rotation angle below this (radians) has an axis that is rounding noise: the neighbour's axis is taken.

@@ -1,4 +1,5 @@
-// Linear blending: the Eigen reference and the OpenCL wrapper of kernels/blend_frames.cl.
+// Linear blending: the Eigen reference and the OpenCL wrapper of kernels/blend.cl.
+#include "morphcl/frames.hpp"
 #include "morphcl/methods/blend.hpp"
 
 #include <algorithm>
@@ -24,7 +25,7 @@ int BlendProblem::n_frames() const {
 Eigen::MatrixXd two_shape_weights(int n_frames) {
   Eigen::MatrixXd w(n_frames, 2);
   for (int f = 0; f < n_frames; ++f) {
-    const double t = n_frames > 1 ? static_cast<double>(f) / (n_frames - 1) : 0.0;
+    const double t = frame_time(f, n_frames);
     w(f, 0) = 1.0 - t;
     w(f, 1) = t;
   }
@@ -106,7 +107,7 @@ DeviceBlend::DeviceBlend(const Device& device, Precision precision, const BlendP
   impl_ = std::make_unique<Impl>(device, precision, problem, max_block_frames);
   Impl& m = *impl_;
   with_cl_errors("preparing the blend on " + device.info().name, [&] {
-    m.kernel = cl::Kernel(device.impl().program("blend_frames.cl", precision,
+    m.kernel = cl::Kernel(device.impl().program("blend.cl", precision,
                                                 "-DBLEND_FRAMES_PER_ITEM=" + std::to_string(kFramesPerItem) +
                                                     " -DBLEND_N_SHAPES=" + std::to_string(problem.n_shapes()) +
                                                     " -DBLEND_MASKED=" + (problem.mask.size() != 0 ? "1" : "0")),

@@ -9,6 +9,7 @@
 #include <utility>
 #include <vector>
 
+#include "morphcl/frames.hpp"
 #include "morphcl/methods/differential.hpp"
 #include "morphcl/error.hpp"
 
@@ -136,7 +137,6 @@ Eigen::VectorXi components_of(const Sparse& A) {
   return id;
 }
 
-double frame_ts(int f, int n_frames) { return n_frames > 1 ? static_cast<double>(f) / (n_frames - 1) : 0.0; }
 
 void check_state_columns(const Eigen::MatrixXd& state, int n_vertices) {
   if (state.cols() != n_vertices)
@@ -182,7 +182,7 @@ Eigen::MatrixXd mask_state(const Eigen::VectorXd& mask, int n_frames) {
     if (!(mask(i) >= 0 && mask(i) <= 1))
       throw Error(Exit::data, "mask value " + std::to_string(i) + " is outside [0, 1]");
   Eigen::MatrixXd state(n_frames, mask.size());
-  for (int f = 0; f < n_frames; ++f) state.row(f) = frame_ts(f, n_frames) * mask.transpose();
+  for (int f = 0; f < n_frames; ++f) state.row(f) = frame_time(f, n_frames) * mask.transpose();
   return state;
 }
 
@@ -193,7 +193,7 @@ Eigen::MatrixXd onset_state(const Eigen::VectorXd& onset, double duration, int n
     if (!std::isfinite(onset(i))) throw Error(Exit::data, "onset " + std::to_string(i) + " is NaN or infinite");
   Eigen::MatrixXd state(n_frames, onset.size());
   for (int f = 0; f < n_frames; ++f) {
-    const double ts = frame_ts(f, n_frames);
+    const double ts = frame_time(f, n_frames);
     for (Eigen::Index i = 0; i < onset.size(); ++i)
       state(f, i) = smoothstep(std::clamp((ts - onset(i)) / duration, 0.0, 1.0));
   }

@@ -4,6 +4,7 @@
 
 #include "runtime/device_frames.hpp"
 
+#include "morphcl/check.hpp"
 #include "morphcl/methods/differential.hpp"
 #include "morphcl/error.hpp"
 
@@ -39,7 +40,7 @@ std::vector<Eigen::MatrixXd> separable_basis(const Backend& backend, const Diffe
       backend.is_reference()
           ? differential_frames_reference(plan, basis_state)
           : differential_frames_device(backend.device, fp64 ? Precision::f64 : backend.precision, plan, basis_state,
-                                       fp64 ? std::min(tolerance, 1e-10) : tolerance, stats);
+                                       fp64 ? std::min(tolerance, kDoubleSolveTolerance) : tolerance, stats);
   if (backend.is_reference() && stats) *stats = DifferentialSolveStats{};
   std::vector<Eigen::MatrixXd> basis;
   const std::size_t per_frame = static_cast<std::size_t>(plan.n_vertices) * static_cast<std::size_t>(plan.dim);

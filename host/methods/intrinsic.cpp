@@ -1,4 +1,4 @@
-// Intrinsic polygon frames on a device: the wrapper of kernels/intrinsic_frames.cl.
+// Intrinsic polygon frames on a device: the wrapper of kernels/intrinsic.cl.
 #include "morphcl/methods/intrinsic.hpp"
 
 #include <algorithm>
@@ -47,7 +47,7 @@ void intrinsic(const Backend& backend, const IntrinsicPlan& plan, const std::vec
   DeviceFrames frames(backend.device, backend.precision, plan.n, 2, n_frames, 0);
   const auto& device = backend.device;
   cl::Kernel kernel = with_cl_errors("preparing the intrinsic frames on " + device.info().name, [&] {
-    return cl::Kernel(device.impl().program("intrinsic_frames.cl", backend.precision), "intrinsic_frames");
+    return cl::Kernel(device.impl().program("intrinsic.cl", backend.precision), "intrinsic_frames");
   });
   const std::size_t kernel_limit = with_cl_errors("querying the intrinsic kernel", [&] {
     return kernel.getWorkGroupInfo<CL_KERNEL_WORK_GROUP_SIZE>(device.impl().device);

@@ -11,13 +11,13 @@
 #include <utility>
 #include <vector>
 
+#include "morphcl/frames.hpp"
 #include "morphcl/error.hpp"
 #include "morphcl/methods/intrinsic.hpp"
 
 namespace morphcl {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kTwoPi = 2 * kPi;
 // 2 pi as a double and the rest: 2 pi - kTwoPi, so whole turns can be added without rounding 2 pi first.
 constexpr double kTwoPiRest = 2.4492935982947064e-16;

@@ -1,4 +1,4 @@
-// Per-frame vertex normals: the wrapper of kernels/vertex_normals.cl and its Eigen reference.
+// Per-frame vertex normals: the wrapper of kernels/normals.cl and its Eigen reference.
 #include "morphcl/methods/normals.hpp"
 
 #include <Eigen/Geometry>
@@ -96,7 +96,7 @@ FrameNormals::FrameNormals(const Backend& backend, const Eigen::MatrixXi& F, int
   device.require(backend.precision);
   with_cl_errors("preparing the vertex normals on " + device.info().name, [&] {
     auto& context = device.impl().context;
-    s.kernel = cl::Kernel(device.impl().program("vertex_normals.cl", backend.precision), "vertex_normals");
+    s.kernel = cl::Kernel(device.impl().program("normals.cl", backend.precision), "vertex_normals");
     std::vector<int> corners(static_cast<std::size_t>(F.rows()) * 3);
     for (Eigen::Index t = 0; t < F.rows(); ++t)
       for (int c = 0; c < 3; ++c) corners[static_cast<std::size_t>(t) * 3 + c] = F(t, c);
@@ -150,16 +150,10 @@ FrameBlock FrameNormals::add_normals(const FrameBlock& block) {
       s.normals = cl::Buffer(context, CL_MEM_WRITE_ONLY, n * s.real_size());
     }
     // Positions go up in the device's precision (a differential block is double whatever the device's).
-    const bool same = (s.backend.precision == Precision::f32) == (block.f32 != nullptr);
-    if (same) {
-      queue.enqueueWriteBuffer(s.positions, CL_TRUE, 0, n * s.real_size(),
-                               block.f32 ? static_cast<const void*>(block.f32) : static_cast<const void*>(block.f64));
-    } else if (s.backend.precision == Precision::f32) {
-      const std::vector<float> narrow(block.f64, block.f64 + n);
-      queue.enqueueWriteBuffer(s.positions, CL_TRUE, 0, n * sizeof(float), narrow.data());
+    if (block.f32) {
+      write_reals(queue, s.positions, s.backend.precision, block.f32, n);
     } else {
-      const std::vector<double> wide(block.f32, block.f32 + n);
-      queue.enqueueWriteBuffer(s.positions, CL_TRUE, 0, n * sizeof(double), wide.data());
+      write_reals(queue, s.positions, s.backend.precision, block.f64, n);
     }
     s.kernel.setArg(0, s.positions);
     s.kernel.setArg(1, s.faces);

@@ -34,6 +34,22 @@ inline double walk_tolerance(Precision precision, double walk, double size) {
   return std::max(tolerance(precision), size > 0 ? kWalkRounding * unit_roundoff * walk / size : 0.0);
 }
 
+/// The relative residual every frame's iterative solve reaches by default (differential and ARAP frames on a
+/// device): float carries about 7 digits and its CG stalls not far below 1e-5 on fine meshes; double goes to 1e-10.
+constexpr double kFloatSolveTolerance = 1e-5;
+constexpr double kDoubleSolveTolerance = 1e-10;
+inline double solve_tolerance(Precision precision) {
+  return precision == Precision::f32 ? kFloatSolveTolerance : kDoubleSolveTolerance;
+}
+
+/// --check's tolerance for frames made by an iterative solve to solve_tolerance: positions carry about cond(K)
+/// times the relative residual (see solution_difference_bound); these allow cond(K) up to 100 at solve_tolerance.
+constexpr double kFloatSolvedFrameTolerance = 1e-3;
+constexpr double kDoubleSolvedFrameTolerance = 1e-6;
+inline double solved_frame_tolerance(Precision precision) {
+  return precision == Precision::f32 ? kFloatSolvedFrameTolerance : kDoubleSolvedFrameTolerance;
+}
+
 /// Iterative solves stop on their recurrence's residual, which drifts from the true residual ‖b − K x‖ by
 /// rounding; the true relative residual is held to this multiple of the solver's tolerance.
 constexpr double kTrueResidualMargin = 10;

@@ -1,11 +1,31 @@
 #pragma once
 // A view of a block of consecutive frames as computed on a device or by the reference.
+#include <algorithm>
 #include <cstddef>
 #include <functional>
+#include <vector>
 
 namespace morphcl {
 
 enum class Precision { f32, f64 };
+
+/// pi, to double precision (C++17 has no std::numbers).
+constexpr double kPi = 3.14159265358979323846;
+
+/// The transition parameter of frame f of a run of n_frames: t_f = f / (n_frames - 1); a single frame has t = 0.
+inline double frame_time(int f, int n_frames) { return n_frames > 1 ? static_cast<double>(f) / (n_frames - 1) : 0.0; }
+/// t_f of every frame of a run of n_frames.
+inline std::vector<double> frame_times(int n_frames) {
+  std::vector<double> ts(static_cast<std::size_t>(std::max(0, n_frames)));
+  for (int f = 0; f < n_frames; ++f) ts[static_cast<std::size_t>(f)] = frame_time(f, n_frames);
+  return ts;
+}
+
+/// Where each frame is placed, where a method fixes the shape only up to a translation (intrinsic, ARAP).
+enum class Anchor {
+  centroid,  ///< the frame's vertex centroid follows (1 - t) c_P + t c_Q (the default: no vertex is special)
+  vertex,    ///< vertex anchor_vertex follows (1 - t) p_K + t q_K (Sederberg's choice, with K = 0)
+};
 
 struct FrameBlock {
   int first_frame = 0;  ///< index of the block's first frame in the whole run

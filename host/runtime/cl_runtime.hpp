@@ -7,6 +7,8 @@
 #include <CL/opencl.hpp>
 #include <map>
 #include <string>
+#include <type_traits>
+#include <vector>
 
 #include "morphcl/runtime/device.hpp"
 #include "morphcl/error.hpp"
@@ -44,6 +46,38 @@ auto with_cl_errors(const std::string& context, F&& body) -> decltype(body()) {
     return body();
   } catch (const cl::Error& e) {
     throw_cl_error(e, context);
+  }
+}
+
+/// Blocking write of `count` values (float or double) to the start of `buffer`, whose elements are of `precision`:
+/// written as they are when the types agree, converted on the host otherwise. Every upload of reals goes through
+/// here, so the device precision is decided in one place.
+template <typename Real>
+void write_reals(cl::CommandQueue& queue, const cl::Buffer& buffer, Precision precision, const Real* values,
+                 std::size_t count) {
+  static_assert(std::is_same_v<Real, float> || std::is_same_v<Real, double>, "float or double values");
+  if (count == 0) return;
+  if ((precision == Precision::f32) == std::is_same_v<Real, float>) {
+    queue.enqueueWriteBuffer(buffer, CL_TRUE, 0, count * sizeof(Real), values);
+  } else if (precision == Precision::f32) {
+    const std::vector<float> narrow(values, values + count);
+    queue.enqueueWriteBuffer(buffer, CL_TRUE, 0, count * sizeof(float), narrow.data());
+  } else {
+    const std::vector<double> wide(values, values + count);
+    queue.enqueueWriteBuffer(buffer, CL_TRUE, 0, count * sizeof(double), wide.data());
+  }
+}
+
+/// Blocking read of `count` values of `precision` from the start of `buffer`, widened to double.
+inline void read_reals(cl::CommandQueue& queue, const cl::Buffer& buffer, Precision precision, double* values,
+                       std::size_t count) {
+  if (count == 0) return;
+  if (precision == Precision::f64) {
+    queue.enqueueReadBuffer(buffer, CL_TRUE, 0, count * sizeof(double), values);
+  } else {
+    std::vector<float> narrow(count);
+    queue.enqueueReadBuffer(buffer, CL_TRUE, 0, count * sizeof(float), narrow.data());
+    std::copy(narrow.begin(), narrow.end(), values);
   }
 }
 

@@ -70,15 +70,8 @@ cl::Buffer DeviceFrames::allocate(std::size_t n) const {
 }
 
 void DeviceFrames::write(cl::Buffer& buffer, const std::vector<double>& values) const {
-  with_cl_errors("uploading inputs to " + device_.info().name, [&] {
-    auto& queue = device_.impl().queue;
-    if (precision_ == Precision::f64) {
-      queue.enqueueWriteBuffer(buffer, CL_TRUE, 0, values.size() * sizeof(double), values.data());
-    } else {
-      const std::vector<float> narrow(values.begin(), values.end());
-      queue.enqueueWriteBuffer(buffer, CL_TRUE, 0, narrow.size() * sizeof(float), narrow.data());
-    }
-  });
+  with_cl_errors("uploading inputs to " + device_.info().name,
+                 [&] { write_reals(device_.impl().queue, buffer, precision_, values.data(), values.size()); });
 }
 
 void DeviceFrames::check_block(int first, int count) const {

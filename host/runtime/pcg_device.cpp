@@ -1,4 +1,4 @@
-// The OpenCL backend of batched_pcg: one kernel of kernels/cg_columns.cl per operation, on one in-order queue.
+// The OpenCL backend of batched_pcg: one kernel of kernels/pcg.cl per operation, on one in-order queue.
 #include "morphcl/runtime/pcg_device.hpp"
 
 #include <algorithm>
@@ -24,11 +24,11 @@ struct OpenclPcgBackend::Kernels {
 
 namespace {
 
-// Must match CG_DOT_GROUP and CG_DOT_ROWS of kernels/cg_columns.cl.
+// Must match CG_DOT_GROUP and CG_DOT_ROWS of kernels/pcg.cl.
 constexpr std::size_t kDotGroup = 128;
 constexpr std::size_t kDotRows = 16;
 constexpr std::size_t kEntryGroup = 256;
-// Must match CG_CSR_* of kernels/cg_columns.cl.
+// Must match CG_CSR_* of kernels/pcg.cl.
 constexpr int kCsrProduct = 0, kCsrResidual = 1, kCsrAdd = 2, kCsrSweep = 3;
 
 int checked_int(Eigen::Index value, const char* what) {
@@ -63,7 +63,7 @@ OpenclPcgBackend::OpenclPcgBackend(const Device& device, Precision precision, La
   device.require(precision);
   layout_ = layout != Layout::automatic ? layout : device.info().type == "cpu" ? Layout::rows : Layout::entries;
   with_cl_errors("creating the cg_columns kernels on " + device.info().name, [&] {
-    cl::Program& program = device_.impl().program("cg_columns.cl", precision_);
+    cl::Program& program = device_.impl().program("pcg.cl", precision_);
     kernels_->dot = cl::Kernel(program, "cg_dot_columns");
     kernels_->axpy = cl::Kernel(program, "cg_axpy_columns");
     kernels_->xpay = cl::Kernel(program, "cg_xpay_columns");
@@ -95,15 +95,8 @@ std::shared_ptr<OpenclPcgBackend::Buffer> OpenclPcgBackend::allocate(std::size_t
 
 void OpenclPcgBackend::write_reals(Buffer& buffer, const double* values, std::size_t count) const {
   if (count == 0) return;
-  with_cl_errors("uploading to " + device_.info().name, [&] {
-    auto& queue = device_.impl().queue;
-    if (precision_ == Precision::f64) {
-      queue.enqueueWriteBuffer(buffer.buffer, CL_TRUE, 0, count * sizeof(double), values);
-    } else {
-      const std::vector<float> narrow(values, values + count);
-      queue.enqueueWriteBuffer(buffer.buffer, CL_TRUE, 0, count * sizeof(float), narrow.data());
-    }
-  });
+  with_cl_errors("uploading to " + device_.info().name,
+                 [&] { morphcl::write_reals(device_.impl().queue, buffer.buffer, precision_, values, count); });
 }
 
 std::shared_ptr<OpenclPcgBackend::Buffer> OpenclPcgBackend::upload_reals(const std::vector<double>& values) const {
@@ -173,14 +166,7 @@ OpenclPcgBackend::HostBlock OpenclPcgBackend::download_block(const Block& X) con
   const auto count = static_cast<std::size_t>(out.size());
   if (count == 0) return out;
   with_cl_errors("downloading a block from " + device_.info().name, [&] {
-    auto& queue = device_.impl().queue;
-    if (precision_ == Precision::f64) {
-      queue.enqueueReadBuffer(X.data->buffer, CL_TRUE, 0, count * sizeof(double), out.data());
-    } else {
-      std::vector<float> narrow(count);
-      queue.enqueueReadBuffer(X.data->buffer, CL_TRUE, 0, count * sizeof(float), narrow.data());
-      std::copy(narrow.begin(), narrow.end(), out.data());
-    }
+    read_reals(device_.impl().queue, X.data->buffer, precision_, out.data(), count);
   });
   return out;
 }

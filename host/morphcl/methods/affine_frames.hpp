@@ -38,8 +38,6 @@ class DeviceAffine {
   std::unique_ptr<Impl> impl_;
 };
 
-/// n_frames transition parameters t_f = f / (n_frames - 1); one frame has t = 0.
-std::vector<double> uniform_ts(int n_frames);
 
 /// Every frame of an affine morph (one per t in ts) on `backend`, block by block, in order: the host makes
 /// affine_frame_matrix(plan, t) per frame, the device (or apply_affine_reference) applies it to every vertex.

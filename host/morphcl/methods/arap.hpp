@@ -27,7 +27,6 @@
 
 #include "morphcl/runtime/backend.hpp"
 #include "morphcl/frames.hpp"
-#include "morphcl/methods/intrinsic.hpp"
 #include "morphcl/shape.hpp"
 #include "morphcl/solvers/solve_options.hpp"
 
@@ -132,7 +131,7 @@ struct ArapSolveStats {
   int promoted = 0;          ///< float solves whose corrections went on in double (float stopped gaining)
 };
 
-/// Every frame (one per t in ts) on `backend`, in order. On a device, kernels/arap_rhs.cl assembles every frame's
+/// Every frame (one per t in ts) on `backend`, in order. On a device, kernels/arap.cl assembles every frame's
 /// right-hand side and its linear blend by a gather over the corners, with the free vertices renumbered by reverse
 /// Cuthill–McKee (solvers/morphcl/reorder.hpp, so that the sparse product reads neighbours from cache), and the
 /// batched PCG (solvers/; AMG-preconditioned unless `preconditioner` is jacobi) solves the frames' columns from

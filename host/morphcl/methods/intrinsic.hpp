@@ -10,12 +10,6 @@
 
 namespace morphcl {
 
-/// Where each frame is placed: the interpolation fixes the shape up to a translation.
-enum class Anchor {
-  centroid,  ///< the frame's vertex centroid follows (1 - t) c_P + t c_Q (the default: no vertex is special)
-  vertex,    ///< vertex anchor_vertex follows (1 - t) p_K + t q_K (Sederberg's choice, with K = 0)
-};
-
 struct IntrinsicOptions {
   Anchor anchor = Anchor::centroid;
   int anchor_vertex = 0;
@@ -49,7 +43,7 @@ Eigen::VectorXd closing_length_changes(const IntrinsicPlan& plan, double t);
 /// vertex walk, the centroid) is compensated, so the frames are exact to double rounding at any vertex count.
 std::vector<double> intrinsic_frames_reference(const IntrinsicPlan& plan, const std::vector<double>& ts);
 
-/// Every frame on `backend`, block by block, in order (kernels/intrinsic_frames.cl on a device, where the sums along
+/// Every frame on `backend`, block by block, in order (kernels/intrinsic.cl on a device, where the sums along
 /// the polygon are compensated too and add no error that grows with the vertex count; what remains is each edge's
 /// own rounding, see walk_tolerance in check.hpp).
 /// work_group: work-items per frame on a device, a power of two; 0 chooses (1 on CPU devices, where one

@@ -1,5 +1,5 @@
 #pragma once
-// Per-frame area-weighted vertex normals, recomputed for every frame on a device (kernels/vertex_normals.cl) or by
+// Per-frame area-weighted vertex normals, recomputed for every frame on a device (kernels/normals.cl) or by
 // the Eigen reference.
 #include <Eigen/Core>
 #include <memory>

@@ -111,7 +111,7 @@ class OpenclPcgBackend {
 
  private:
   struct Kernels;
-  /// One launch of kernels/cg_columns.cl's cg_rows_csr or cg_csr_columns (mode as there).
+  /// One launch of kernels/pcg.cl's cg_rows_csr or cg_csr_columns (mode as there).
   void csr_columns(int mode, const Matrix& A, const Block& X, const Block* B, const Vector* w, Block& Y,
                    const Mask& active, const char* op);
 
