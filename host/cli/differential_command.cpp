@@ -86,14 +86,14 @@ int run_differential(const DifferentialArgs& args, const Common& common) {
         }
         if (backend.is_reference()) return;
         if (!stats.unconverged.empty()) {
-          std::string frames;
+          std::string list;
           for (std::size_t k = 0; k < stats.unconverged.size() && k < 20; ++k)
-            frames +=
+            list +=
                 (k ? ", " : "") + std::to_string(frames.compute[static_cast<std::size_t>(stats.unconverged[k])] + 1);
-          if (stats.unconverged.size() > 20) frames += ", ...";
+          if (stats.unconverged.size() > 20) list += ", ...";
           std::fprintf(stderr,
                        "morphcl: warning: %zu frame%s kept short of the tolerance %.0e (--allow-unconverged): %s\n",
-                       stats.unconverged.size(), stats.unconverged.size() == 1 ? "" : "s", tolerance, frames.c_str());
+                       stats.unconverged.size(), stats.unconverged.size() == 1 ? "" : "s", tolerance, list.c_str());
         }
         std::fprintf(
             stderr,

@@ -6,6 +6,7 @@
 #include <optional>
 
 #include "cli/frame_command.hpp"
+#include "morphcl/methods/affine_frames.hpp"
 #include "morphcl/methods/intrinsic.hpp"
 
 namespace morphcl::cli {
