@@ -22,7 +22,7 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenCL REQUIRED)
 find_package(tinyobjloader REQUIRED)
 find_package(CLI11 REQUIRED)
-# GLB frames: tinygltf is used header-only (its implementation is compiled into the library, io_gltf.cpp), with
+# GLB frames: tinygltf is used header-only (its implementation is compiled into the library, glb.cpp), with
 # nlohmann json; neither is needed by a program that links the installed library.
 find_path(MORPHCL_TINYGLTF_INCLUDE tiny_gltf.h)
 find_path(MORPHCL_NLOHMANN_JSON_INCLUDE nlohmann/json.hpp)
@@ -82,13 +82,26 @@ add_library(morphcl STATIC
   host/methods/intrinsic.cpp
   host/methods/intrinsic_plan.cpp
   host/methods/normals.cpp
-  # Shapes in, frames out (morphcl/io/): readers, frame writers, previews, the built-in shapes.
+  # Shapes in, frames out (morphcl/io/): one file per format with its shape reader, frame writer and frame reader;
+  # what the formats share; FrameWriter, which dispatches to them; previews, the built-in shapes.
+  host/io/glb.cpp
+  host/io/mdd.cpp
+  host/io/npy.cpp
+  host/io/obj.cpp
+  host/io/off.cpp
+  host/io/pc2.cpp
+  host/io/ply.cpp
+  host/io/polygon.cpp
+  host/io/svg.cpp
+  host/io/usda.cpp
+  host/io/async_writer.cpp
   host/io/builtin_shapes.cpp
-  host/io/io_anim.cpp
-  host/io/io_async.cpp
-  host/io/io_gltf.cpp
-  host/io/io_read.cpp
-  host/io/io_write.cpp
+  host/io/frame_writer.cpp
+  host/io/inputs.cpp
+  host/io/output.cpp
+  host/io/output_file.cpp
+  host/io/parse.cpp
+  host/io/point_cache.cpp
   host/io/preview.cpp
   # The solvers (morphcl/solvers/): backend-generic batched PCG, multigrid, projection.
   solvers/amg.cpp

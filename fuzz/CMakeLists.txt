@@ -11,10 +11,22 @@ endif()
 
 set(MORPHCL_FUZZ_SANITIZERS -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g)
 
+# Each format's file holds its frame writer beside its readers: output_file.cpp, which those writers write through,
+# comes along (FrameWriter itself does not).
 add_library(morphcl_fuzz_readers STATIC
-  ${PROJECT_SOURCE_DIR}/host/io/io_anim.cpp
-  ${PROJECT_SOURCE_DIR}/host/io/io_gltf.cpp
-  ${PROJECT_SOURCE_DIR}/host/io/io_read.cpp
+  ${PROJECT_SOURCE_DIR}/host/io/glb.cpp
+  ${PROJECT_SOURCE_DIR}/host/io/mdd.cpp
+  ${PROJECT_SOURCE_DIR}/host/io/npy.cpp
+  ${PROJECT_SOURCE_DIR}/host/io/obj.cpp
+  ${PROJECT_SOURCE_DIR}/host/io/off.cpp
+  ${PROJECT_SOURCE_DIR}/host/io/pc2.cpp
+  ${PROJECT_SOURCE_DIR}/host/io/ply.cpp
+  ${PROJECT_SOURCE_DIR}/host/io/polygon.cpp
+  ${PROJECT_SOURCE_DIR}/host/io/usda.cpp
+  ${PROJECT_SOURCE_DIR}/host/io/inputs.cpp
+  ${PROJECT_SOURCE_DIR}/host/io/output_file.cpp
+  ${PROJECT_SOURCE_DIR}/host/io/parse.cpp
+  ${PROJECT_SOURCE_DIR}/host/io/point_cache.cpp
   tinyobj_impl.cpp)
 target_include_directories(morphcl_fuzz_readers PUBLIC ${PROJECT_SOURCE_DIR}/host)
 target_include_directories(morphcl_fuzz_readers SYSTEM PRIVATE

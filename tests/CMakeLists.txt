@@ -20,9 +20,19 @@ set(MORPHCL_SKIP_RETURN_CODE 77)
 add_executable(morphcl_tests_host
   test_affine_math.cpp
   test_arap_reference.cpp
-  test_io.cpp
-  test_io_anim.cpp
   test_io_async.cpp
+  test_io_frame_writer.cpp
+  test_io_glb.cpp
+  test_io_inputs.cpp
+  test_io_npy.cpp
+  test_io_obj.cpp
+  test_io_off.cpp
+  test_io_output.cpp
+  test_io_pc2.cpp
+  test_io_ply.cpp
+  test_io_polygon.cpp
+  test_io_svg.cpp
+  test_io_usda.cpp
   test_blend_reference.cpp
   test_differential_reference.cpp
   test_intrinsic_reference.cpp

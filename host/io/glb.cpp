@@ -1,5 +1,7 @@
 // GLB (glTF 2.0 binary) frames through tinygltf: frame 0 is the mesh, frame k is morph target k (P_k - P_0), and
-// an animation of the mesh's weights turns one target fully on at each keyframe, LINEAR in between.
+// an animation of the mesh's weights turns one target fully on at each keyframe, LINEAR in between. The frame
+// writer keeps every frame until finish(); the reader reads such files back. tinygltf's implementation is compiled
+// here.
 #define TINYGLTF_IMPLEMENTATION
 #define TINYGLTF_NO_STB_IMAGE
 #define TINYGLTF_NO_STB_IMAGE_WRITE
@@ -8,13 +10,15 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <memory>
 #include <sstream>
 #include <string>
 #include <vector>
 
-#include "io/io_anim.hpp"
+#include "io/format_writer.hpp"
 #include "morphcl/io/io.hpp"
 
 namespace morphcl {
@@ -60,7 +64,21 @@ int add_float_accessor(tinygltf::Model& model, const std::vector<float>& values,
   return static_cast<int>(model.accessors.size() - 1);
 }
 
-}  // namespace
+/// Keeps every frame (float32) and makes the whole glTF 2.0 binary at the end.
+class GlbBuilder {
+ public:
+  GlbBuilder(const Eigen::MatrixXi& faces, int n_vertices, bool normals);
+  ~GlbBuilder();
+  GlbBuilder(const GlbBuilder&) = delete;
+  GlbBuilder& operator=(const GlbBuilder&) = delete;
+  void add_frame(const FrameBlock& block, int f, double seconds);
+  /// The .glb file's bytes.
+  std::string bytes() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 struct GlbBuilder::Impl {
   Eigen::MatrixXi faces;
@@ -78,8 +96,6 @@ GlbBuilder::GlbBuilder(const Eigen::MatrixXi& faces, int n_vertices, bool normal
 }
 
 GlbBuilder::~GlbBuilder() = default;
-
-int GlbBuilder::n_frames() const { return static_cast<int>(impl_->positions.size()); }
 
 void GlbBuilder::add_frame(const FrameBlock& block, int f, double seconds) {
   std::vector<float> p(static_cast<std::size_t>(impl_->n_vertices) * 3);
@@ -195,6 +211,37 @@ std::string GlbBuilder::bytes() const {
     throw Error(Exit::software, "tinygltf could not serialise the GLB file");
   return out.str();
 }
+
+class GlbWriter : public FormatWriter {
+ public:
+  using FormatWriter::FormatWriter;
+
+  void start(OutFile&, bool) override {
+    const FrameOutput& o = output_;
+    glb_ = std::make_unique<GlbBuilder>(o.faces, o.n_vertices, o.spec.normals);
+    if (o.n_frames > kGlbFrameWarning)
+      std::fprintf(stderr,
+                   "morphcl: warning: %s: %d frames become %d morph targets; many viewers handle only a few "
+                   "hundred: PC2 or NPY suit long sequences\n",
+                   o.spec.pattern.c_str(), o.n_frames, o.n_frames);
+  }
+
+  void append(OutFile&, const FrameBlock& block) override {
+    for (int f = 0; f < block.n_frames; ++f) {
+      const int frame = output_.global(block.first_frame + f);
+      glb_->add_frame(block, f, frame / output_.spec.fps);
+    }
+  }
+
+  void finish(OutFile& file) override { file.write(glb_->bytes()); }
+
+ private:
+  std::unique_ptr<GlbBuilder> glb_;
+};
+
+}  // namespace
+
+std::unique_ptr<FormatWriter> make_glb_writer(const FrameOutput& output) { return std::make_unique<GlbWriter>(output); }
 
 }  // namespace detail
 

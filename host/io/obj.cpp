@@ -1,0 +1,220 @@
+// OBJ: the shape reader (a strict pass of our own, then tinyobjloader, which must agree with it) and the frame
+// writer ("v" lines, "vn" lines with normals, and triangles).
+#include <tiny_obj_loader.h>
+
+#include <algorithm>
+#include <cstddef>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "io/format_writer.hpp"
+#include "io/parse.hpp"
+#include "morphcl/io/io.hpp"
+
+namespace morphcl {
+namespace {
+
+using detail::append_fan;
+using detail::fail_at;
+using detail::fail_in;
+using detail::LineCursor;
+using detail::make_shape;
+using detail::number_at;
+using detail::parse_integer;
+using detail::quote_token;
+using detail::read_file;
+using detail::split;
+
+/// One "f" corner: "v", "v/vt", "v//vn" or "v/vt/vn", every given index a non-zero integer.
+bool parse_obj_corner(std::string_view token, long long& vertex) {
+  std::string_view parts[3];
+  std::size_t n_parts = 0;
+  std::size_t start = 0;
+  for (;;) {
+    if (n_parts == 3) return false;
+    const std::size_t slash = token.find('/', start);
+    parts[n_parts++] = token.substr(start, slash == std::string_view::npos ? std::string_view::npos : slash - start);
+    if (slash == std::string_view::npos) break;
+    start = slash + 1;
+  }
+  long long index = 0;
+  for (std::size_t k = 0; k < n_parts; ++k) {
+    const bool may_be_empty = (k == 1 && n_parts == 3);
+    if (parts[k].empty() && may_be_empty) continue;
+    if (!parse_integer(parts[k], index) || index == 0) return false;
+    if (k == 0) vertex = index;
+  }
+  return true;
+}
+
+std::string face_text(const int* corners, std::size_t n) {
+  std::string out = "(";
+  for (std::size_t k = 0; k < n; ++k) out += (k ? " " : "") + std::to_string(corners[k]);
+  return out + ")";
+}
+
+}  // namespace
+
+Shape read_obj(const std::string& path) {
+  std::string text = read_file(path);
+  std::vector<std::string_view> tokens;
+  std::string_view line;
+
+  // Positive indices may refer to vertices defined further down, so the vertex count is needed first.
+  // Vertex weights ('vw' lines, not used here) are blanked out, in place: tinyobjloader converts a joint id to int
+  // without a range check, undefined behaviour for an id beyond int's range.
+  long long total_vertices = 0;
+  for (LineCursor lines(text); lines.next(line);) {
+    split(line, tokens);
+    if (!tokens.empty() && tokens[0] == "v") ++total_vertices;
+    if (!tokens.empty() && tokens[0] == "vw")
+      std::fill_n(&text[static_cast<std::size_t>(line.data() - text.data())], line.size(), ' ');
+  }
+
+  std::vector<double> coords;
+  std::vector<int> corners;        // every face's corners, 0-based, in file order
+  std::vector<int> corner_counts;  // corners of each face
+  long long defined = 0;
+  LineCursor lines(text);
+  while (lines.next(line)) {
+    split(line, tokens);
+    if (tokens.empty()) continue;
+    if (tokens[0] == "v") {
+      const std::size_t n = tokens.size() - 1;
+      if (n != 3 && n != 4 && n != 6 && n != 7) {
+        fail_at(path, lines.number(),
+                "expected 3 numbers after 'v' (x y z, optionally w or r g b), found " + std::to_string(n));
+      }
+      for (std::size_t k = 1; k <= n; ++k) {
+        static const char* const names[] = {"x", "y", "z"};
+        const std::string what = k <= 3 ? std::string("vertex ") + names[k - 1] : "a vertex's w or colour";
+        const double value = number_at(path, lines.number(), tokens[k], what);
+        if (k <= 3) coords.push_back(value);
+      }
+      ++defined;
+    } else if (tokens[0] == "f") {
+      const std::size_t n = tokens.size() - 1;
+      if (n < 3) fail_at(path, lines.number(), "expected at least 3 corners after 'f', found " + std::to_string(n));
+      for (std::size_t k = 1; k <= n; ++k) {
+        long long index = 0;
+        if (!parse_obj_corner(tokens[k], index)) {
+          fail_at(
+              path, lines.number(),
+              "expected a face corner like 7, 7/2, 7//3 or 7/2/3 (non-zero indices), found " + quote_token(tokens[k]));
+        }
+        const long long resolved = index > 0 ? index - 1 : defined + index;
+        if (index > 0 && resolved >= total_vertices) {
+          fail_at(path, lines.number(),
+                  "vertex index " + std::to_string(index) + " is out of range: the file has " +
+                      std::to_string(total_vertices) + " vertices");
+        }
+        if (index < 0 && resolved < 0) {
+          fail_at(path, lines.number(),
+                  "relative vertex index " + std::to_string(index) + " is out of range: " + std::to_string(defined) +
+                      " vertices are defined before this line");
+        }
+        corners.push_back(static_cast<int>(resolved));
+      }
+      corner_counts.push_back(static_cast<int>(n));
+    }
+  }
+  if (defined == 0) detail::fail_no_vertices(path, text, "expected 'v x y z' lines");
+  if (defined > detail::max_count) fail_in(path, "too many vertices");
+  if (corner_counts.empty()) detail::fail_no_faces(path, "'f' lines");
+
+  tinyobj::attrib_t attrib;
+  std::vector<tinyobj::shape_t> shapes;
+  std::vector<tinyobj::material_t> materials;
+  std::string warnings;
+  std::string errors;
+  std::istringstream stream(text);
+  if (!tinyobj::LoadObj(&attrib, &shapes, &materials, &warnings, &errors, &stream, nullptr, false, false)) {
+    while (!errors.empty() && (errors.back() == '\n' || errors.back() == '.')) errors.pop_back();
+    fail_in(path, errors.empty() ? std::string("tinyobjloader failed") : errors);
+  }
+
+  // tinyobjloader gives the faces; they must be exactly those our pass found, or one of the two misread the file.
+  const auto mismatch = [&](const std::string& what) {
+    throw Error(Exit::software, path + ": tinyobjloader and the validation pass disagree: " + what);
+  };
+  if (attrib.vertices.size() != coords.size()) {
+    mismatch(std::to_string(attrib.vertices.size() / 3) + " vertices, expected " + std::to_string(defined));
+  }
+  std::vector<int> triangles;
+  std::size_t face = 0;
+  std::size_t corner = 0;
+  std::vector<int> loaded;
+  for (const tinyobj::shape_t& shape : shapes) {
+    std::size_t offset = 0;
+    for (const unsigned int count : shape.mesh.num_face_vertices) {
+      if (offset + count > shape.mesh.indices.size()) mismatch("face " + std::to_string(face) + " is cut short");
+      loaded.clear();
+      for (std::size_t k = 0; k < count; ++k) loaded.push_back(shape.mesh.indices[offset + k].vertex_index);
+      offset += count;
+      if (face >= corner_counts.size() || count != static_cast<unsigned>(corner_counts[face]) ||
+          !std::equal(loaded.begin(), loaded.end(), corners.begin() + static_cast<std::ptrdiff_t>(corner))) {
+        mismatch("face " + std::to_string(face) + " read as " + face_text(loaded.data(), loaded.size()));
+      }
+      append_fan(triangles, loaded.data(), loaded.size());
+      corner += count;
+      ++face;
+    }
+  }
+  if (face != corner_counts.size())
+    mismatch(std::to_string(face) + " faces, expected " + std::to_string(corner_counts.size()));
+
+  // tinyobjloader's number parser is not correctly rounded, so coordinates come from our from_chars pass.
+  return make_shape(path, coords, 3, triangles);
+}
+
+namespace detail {
+namespace {
+
+class ObjWriter : public FormatWriter {
+ public:
+  using FormatWriter::FormatWriter;
+
+  void write_frame(FrameFile& file, const FrameBlock& block, int f) override {
+    const FrameOutput& o = output_;
+    const Precision precision = block.precision();
+    const auto normal_line = [&](int i) {
+      file.buffer += "vn ";
+      for (int c = 0; c < 3; ++c) {
+        if (c) file.buffer += ' ';
+        append_number(file.buffer, block.normal_at(f, i, c), precision);
+      }
+      file.buffer += '\n';
+      file.flush(false);
+    };
+    // With normals, every corner names its vertex's normal, which has the vertex's index.
+    const auto face_line_with_normals = [&](int t) {
+      file.buffer += "f ";
+      for (int c = 0; c < 3; ++c) {
+        if (c) file.buffer += ' ';
+        const std::string index = std::to_string(o.faces(t, c) + 1);
+        file.buffer += index + "//" + index;
+      }
+      file.buffer += '\n';
+      file.flush(false);
+    };
+
+    const int n_faces = static_cast<int>(o.faces.rows());
+    for (int i = 0; i < o.n_vertices; ++i) vertex_line(file, "v ", block, f, i, o.dim);
+    if (o.spec.normals) {
+      for (int i = 0; i < o.n_vertices; ++i) normal_line(i);
+      for (int t = 0; t < n_faces; ++t) face_line_with_normals(t);
+    } else {
+      for (int t = 0; t < n_faces; ++t) face_line(file, "f ", o.faces, t, 1);
+    }
+  }
+};
+
+}  // namespace
+
+std::unique_ptr<FormatWriter> make_obj_writer(const FrameOutput& output) { return std::make_unique<ObjWriter>(output); }
+
+}  // namespace detail
+}  // namespace morphcl

@@ -1,0 +1,143 @@
+// OBJ shapes: vertex order, faces in any order and fan-split, malformed lines reported with the line.
+#include "test_io_support.hpp"
+
+TEST_CASE("obj: vertex order is kept exactly", "[io]") {
+  TempDir dir;
+  // Faces use the vertices out of order, with texture coordinates and normals, in several groups.
+  const std::string path = dir.write("order.obj",
+                                     "# a comment\n"
+                                     "mtllib missing.mtl\n"
+                                     "o first\n"
+                                     "v 0.30000000000000004 -1 2\n"
+                                     "v 1e-3 2.5 -0\n"
+                                     "vt 0 0\n"
+                                     "vt 1 0\n"
+                                     "vt 1 1\n"
+                                     "vn 0 0 1\n"
+                                     "v 3 4 5 1.0\n"
+                                     "v 6 7 8 0.1 0.2 0.3\n"
+                                     "g side\n"
+                                     "usemtl red\n"
+                                     "s 1\n"
+                                     "f 4/1/1 2/2/1 1/3/1\n"
+                                     "f 3//1 1//1 4//1\n"
+                                     "l 1 2\n"
+                                     "o second\n"
+                                     "usemtl blue\n"
+                                     "f -1 -3 -2 -4\n"
+                                     "f 2/3 3/2 1/1\n");
+  const Shape shape = morphcl::read_obj(path);
+  REQUIRE(shape.source == path);
+  REQUIRE(shape.V.rows() == 4);
+  REQUIRE(shape.V.cols() == 3);
+  CHECK(shape.V(0, 0) == 0.30000000000000004);
+  CHECK(shape.V(0, 1) == -1.0);
+  CHECK(shape.V(1, 0) == 1e-3);
+  CHECK(std::signbit(shape.V(1, 2)));
+  CHECK(shape.V.row(2) == Eigen::RowVector3d(3, 4, 5));
+  CHECK(shape.V.row(3) == Eigen::RowVector3d(6, 7, 8));
+  Eigen::MatrixXi expected(5, 3);
+  expected << 3, 1, 0,  //
+      2, 0, 3,          //
+      3, 1, 2,          // the quad "-1 -3 -2 -4" is corners (3 1 2 0), split into a fan
+      3, 2, 0,          //
+      1, 2, 0;
+  CHECK(shape.F == expected);
+}
+
+TEST_CASE("obj: faces may come before their vertices, and CRLF and CR line ends count as lines", "[io]") {
+  TempDir dir;
+  const std::string path = dir.write("crlf.obj", "f 1 2 3\r\nv 0 0 0\r\nv 1 0 0\rv 0 1 0\r\nv 0 0 nan\r\n");
+  REQUIRE_ERROR(morphcl::read_obj(path), Exit::data, at(path, 5), "finite");
+  const std::string good = dir.write("good.obj", "f 1 2 3\r\nv 0 0 0\r\nv 1 0 0\rv 0 1 0\r\n");
+  const Shape shape = morphcl::read_obj(good);
+  REQUIRE(shape.n_vertices() == 3);
+  REQUIRE(shape.F == Eigen::RowVector3i(0, 1, 2));
+}
+
+TEST_CASE("obj: faces with more than three corners are split into a fan", "[io]") {
+  TempDir dir;
+  const Mesh mesh;
+  require_same_mesh(morphcl::read_obj(dir.write("m.obj", mesh.obj())), mesh);
+}
+
+TEST_CASE("obj: malformed numbers, NaN and Inf are rejected with the line", "[io]") {
+  TempDir dir;
+  const auto bad_vertex = [&](const std::string& line) {
+    return dir.write("bad.obj", "v 0 0 0\nv 1 0 0\n" + line + "\nf 1 2 3\n");
+  };
+  const std::string path = dir.file("bad.obj");
+  SECTION("not a number") {
+    REQUIRE_ERROR(morphcl::read_obj(bad_vertex("v 0 abc 0")), Exit::data, at(path, 3), "expected a number", "'abc'");
+  }
+  SECTION("trailing garbage") {
+    REQUIRE_ERROR(morphcl::read_obj(bad_vertex("v 0 1e5x 0")), Exit::data, at(path, 3), "'1e5x'");
+  }
+  SECTION("comma decimal") {
+    REQUIRE_ERROR(morphcl::read_obj(bad_vertex("v 0,5 1 0")), Exit::data, at(path, 3), "'0,5'");
+  }
+  SECTION("nan") {
+    REQUIRE_ERROR(morphcl::read_obj(bad_vertex("v nan 1 0")), Exit::data, at(path, 3), "expected a finite number");
+  }
+  SECTION("inf") {
+    REQUIRE_ERROR(morphcl::read_obj(bad_vertex("v 0 1 -inf")), Exit::data, at(path, 3), "expected a finite number");
+  }
+  SECTION("overflow") {
+    REQUIRE_ERROR(morphcl::read_obj(bad_vertex("v 0 1e999 0")), Exit::data, at(path, 3), "finite");
+  }
+  SECTION("too few") { REQUIRE_ERROR(morphcl::read_obj(bad_vertex("v 0 1")), Exit::data, at(path, 3), "found 2"); }
+  SECTION("five numbers") {
+    REQUIRE_ERROR(morphcl::read_obj(bad_vertex("v 0 1 2 3 4")), Exit::data, at(path, 3), "found 5");
+  }
+  SECTION("colour") { REQUIRE_ERROR(morphcl::read_obj(bad_vertex("v 0 1 2 0.5 x 1")), Exit::data, at(path, 3), "'x'"); }
+}
+
+TEST_CASE("obj: face indices out of range are reported with the line", "[io]") {
+  TempDir dir;
+  const auto bad_face = [&](const std::string& line) {
+    return dir.write("face.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n" + line + "\n");
+  };
+  const std::string path = dir.file("face.obj");
+  SECTION("too large") {
+    REQUIRE_ERROR(morphcl::read_obj(bad_face("f 1 2 4")), Exit::data, at(path, 5), "out of range", "3 vertices");
+  }
+  SECTION("huge") { REQUIRE_ERROR(morphcl::read_obj(bad_face("f 1 2 99999999999999999999")), Exit::data, at(path, 5)); }
+  SECTION("zero") { REQUIRE_ERROR(morphcl::read_obj(bad_face("f 0 1 2")), Exit::data, at(path, 5), "'0'"); }
+  SECTION("relative") {
+    REQUIRE_ERROR(morphcl::read_obj(bad_face("f -1 -2 -4")), Exit::data, at(path, 5), "-4", "out of range");
+  }
+  SECTION("two corners") { REQUIRE_ERROR(morphcl::read_obj(bad_face("f 1 2")), Exit::data, at(path, 5), "at least 3"); }
+  SECTION("malformed") { REQUIRE_ERROR(morphcl::read_obj(bad_face("f 1 2 3x")), Exit::data, at(path, 5), "'3x'"); }
+  SECTION("zero texture index") {
+    REQUIRE_ERROR(morphcl::read_obj(bad_face("f 1/0 2 3")), Exit::data, at(path, 5), "'1/0'");
+  }
+  SECTION("too many slashes") { REQUIRE_ERROR(morphcl::read_obj(bad_face("f 1/1/1/1 2 3")), Exit::data, at(path, 5)); }
+  SECTION("trailing comment") {
+    REQUIRE_ERROR(morphcl::read_obj(bad_face("f 1 2 3 # c")), Exit::data, at(path, 5), "'#'");
+  }
+}
+
+TEST_CASE("obj: empty files, files without vertices and files without faces are data errors", "[io]") {
+  TempDir dir;
+  REQUIRE_ERROR(morphcl::read_obj(dir.write("empty.obj", "")), Exit::data, "empty.obj", "empty");
+  REQUIRE_ERROR(morphcl::read_obj(dir.write("blank.obj", "\n \n")), Exit::data, "blank.obj", "empty");
+  REQUIRE_ERROR(morphcl::read_obj(dir.write("none.obj", "# nothing\no thing\n")), Exit::data, "none.obj",
+                "no vertices");
+  REQUIRE_ERROR(morphcl::read_obj(dir.write("points.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n")), Exit::data, "points.obj",
+                "no faces");
+}
+
+TEST_CASE("obj: vertex weight lines are ignored, even with a joint id beyond int's range", "[io]") {
+  TempDir dir;
+  // tinyobjloader converts the joint id to int unchecked (undefined behaviour past int's range); read_obj never
+  // hands it vw lines, and the error lines after them keep their numbers.
+  const std::string path = dir.write(
+      "vw.obj", "v 0 0 0\nvw 0 888888888888888888888888888888888888888888888888888888888888888 1\nv 1 0 0\n"
+                "vw 1 0 0.5 1 0.5\nv 0 1 0\nf 1 2 3\n");
+  const Shape shape = morphcl::read_obj(path);
+  REQUIRE(shape.n_vertices() == 3);
+  REQUIRE(shape.V.row(1) == Eigen::RowVector3d(1, 0, 0));
+  REQUIRE(shape.F == Eigen::RowVector3i(0, 1, 2));
+  const std::string bad = dir.write("bad.obj", "vw 0 1e300 1\nv 0 0 0\nv 1 0 0\nv 0 1 x\nf 1 2 3\n");
+  REQUIRE_ERROR(morphcl::read_obj(bad), Exit::data, at(bad, 4), "'x'");
+}
