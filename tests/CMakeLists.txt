@@ -97,9 +97,12 @@ if(MORPHCL_OPENCL_TESTS)
                        PROPERTIES LABELS opencl SKIP_RETURN_CODE ${MORPHCL_SKIP_RETURN_CODE})
 
   # The command line end to end: exit codes, messages, files.
-  add_executable(morphcl_tests_cli test_cli.cpp test_cli_outputs.cpp test_cli_stream.cpp)
+  add_executable(morphcl_tests_cli test_cli.cpp test_cli_clients.cpp test_cli_outputs.cpp test_cli_stream.cpp)
   target_compile_options(morphcl_tests_cli PRIVATE ${MORPHCL_WARNINGS})
+  # The real clients' scripts, and the virtual environment scripts/setup.sh fills with usd-core and pygltflib.
   target_compile_definitions(morphcl_tests_cli PRIVATE MORPHCL_EXE="$<TARGET_FILE:morphcl_cli>"
+                                                       MORPHCL_CLIENT_SCRIPTS="${CMAKE_CURRENT_SOURCE_DIR}/clients"
+                                                       MORPHCL_CLIENTS_VENV="${CMAKE_BINARY_DIR}/clients-venv"
                                                        MORPHCL_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
                                                        MORPHCL_PROJECT_VERSION="${PROJECT_VERSION}")
   target_link_libraries(morphcl_tests_cli PRIVATE morphcl morphcl_catch_main)

@@ -14,49 +14,16 @@
 #include "morphcl/io/io.hpp"
 #include "morphcl/methods/normals.hpp"
 #include "morphcl/io/preview.hpp"
+#include "test_cli_util.hpp"
 #include "test_util.hpp"
 
 namespace fs = std::filesystem;
 using namespace morphcl;
-
-namespace {
-
-struct Run {
-  int code = -1;
-  std::string output;  // stdout and stderr together
-};
-
-Run run(const std::string& arguments, const std::string& environment = "") {
-  const std::string command = environment + " \"" MORPHCL_EXE "\" " + arguments + " 2>&1";
-  Run r;
-  FILE* pipe = popen(command.c_str(), "r");
-  REQUIRE(pipe != nullptr);
-  char buffer[4096];
-  std::size_t n;
-  while ((n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) r.output.append(buffer, n);
-  const int status = pclose(pipe);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
-
-fs::path fresh_dir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("morphcl-cli-" + name + "-" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
-
-void write_obj(const fs::path& path, const Shape& shape) {
-  std::ofstream out(path);
-  out.precision(17);
-  for (int i = 0; i < shape.n_vertices(); ++i) out << "v " << shape.V(i, 0) << ' ' << shape.V(i, 1) << ' ' << shape.V(i, 2) << '\n';
-  for (int f = 0; f < shape.n_faces(); ++f)
-    out << "f " << shape.F(f, 0) + 1 << ' ' << shape.F(f, 1) + 1 << ' ' << shape.F(f, 2) + 1 << '\n';
-}
-
-std::string q(const fs::path& p) { return "\"" + p.string() + "\""; }
-
-}  // namespace
+using morphcl_test::fresh_dir;
+using morphcl_test::q;
+using morphcl_test::Run;
+using morphcl_test::run;
+using morphcl_test::write_obj;
 
 TEST_CASE("cli: devices lists the device index and name", "[cli]") {
   const Run r = run("devices");

@@ -236,8 +236,10 @@ TEST_CASE("frames: sequence files are named by their global frame, single files 
   write_all(mdd, mesh, values, 3, 1);
   const morphcl::FrameData times = morphcl::read_mdd(dir.file("a.mdd"));
   REQUIRE(times.times.size() == 3);
-  CHECK(times.times[1] == Approx(0.5));
-  CHECK(times.times[2] == Approx(0.9));
+  // Frame numbers 3, 6 and 10 at 10 frames per second.
+  CHECK(times.times[0] == Approx(0.3));
+  CHECK(times.times[1] == Approx(0.6));
+  CHECK(times.times[2] == Approx(1.0));
 
   morphcl::OutputSpec usda = morphcl::make_output_spec(dir.file("a.usda"), "", "s", mesh, 10);
   usda.frames = selection;

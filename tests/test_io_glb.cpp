@@ -93,7 +93,8 @@ TEST_CASE("glb: tinygltf reads a mesh, morph targets with min/max, and a one-hot
   // The indices are the faces.
   const tinygltf::Accessor& indices = model.accessors.at(static_cast<std::size_t>(p.indices));
   REQUIRE(indices.count == static_cast<std::size_t>(mesh.n_faces()) * 3);
-  // The animation: keyframe k at k / fps turns target k fully on.
+  // The animation: keyframe k (0-based) at (k + 1) / fps turns target k fully on, so that frame number k + 1 lands
+  // on scene frame k + 1 of a tool whose timeline starts at 1.
   REQUIRE(model.animations.size() == 1);
   const tinygltf::Animation& animation = model.animations[0];
   REQUIRE(animation.channels.size() == 1);
@@ -106,9 +107,9 @@ TEST_CASE("glb: tinygltf reads a mesh, morph targets with min/max, and a one-hot
   REQUIRE(times.size() == static_cast<std::size_t>(n_frames));
   const tinygltf::Accessor& input = model.accessors.at(static_cast<std::size_t>(sampler.input));
   REQUIRE(input.minValues.size() == 1);
-  CHECK(input.minValues[0] == 0.0);
-  CHECK(input.maxValues[0] == Approx((n_frames - 1) / 30.0));
-  for (int k = 0; k < n_frames; ++k) CHECK(times[static_cast<std::size_t>(k)] == Approx(k / 30.0));
+  CHECK(input.minValues[0] == Approx(1 / 30.0));
+  CHECK(input.maxValues[0] == Approx(n_frames / 30.0));
+  for (int k = 0; k < n_frames; ++k) CHECK(times[static_cast<std::size_t>(k)] == Approx((k + 1) / 30.0));
   const std::vector<float> weights = accessor_floats(model, sampler.output);
   REQUIRE(weights.size() == static_cast<std::size_t>(n_frames) * n_frames);
   for (int k = 0; k < n_frames; ++k)

@@ -149,7 +149,7 @@ TEST_CASE("pc2, mdd and npy: numpy reads the layouts independently", "[io]") {
                     "import sys, numpy\n"
                     "frames, points = (int(x) for x in numpy.fromfile(sys.argv[1], dtype='>i4', count=2))\n"
                     "times = numpy.fromfile(sys.argv[1], dtype='>f4', count=frames, offset=8)\n"
-                    "assert abs(times[-1] - (frames - 1) / 24.0) < 1e-6\n"
+                    "assert abs(times[0] - 1 / 24.0) < 1e-6 and abs(times[-1] - frames / 24.0) < 1e-6\n"
                     "a = numpy.fromfile(sys.argv[1], dtype='>f4', offset=8 + 4 * frames).reshape(frames, points, 3)\n"
                     "with open(sys.argv[2], 'w') as out:\n" +
                         print,

@@ -453,8 +453,9 @@ void check_read_back(const std::string& format, const Shape& shape, int n_frames
   for (int f = 0; f < n_frames; ++f) {
     INFO("frame " << f);
     if (format == "pc2") CHECK(back.times[static_cast<std::size_t>(f)] == f + 1);
+    // Every format puts frame number f + 1 at time code f + 1, or (f + 1) / fps seconds.
     if (format == "mdd" || format == "glb")
-      CHECK(back.times[static_cast<std::size_t>(f)] == Approx(f / 24.0).margin(1e-7));
+      CHECK(back.times[static_cast<std::size_t>(f)] == Approx((f + 1) / 24.0).margin(1e-7));
     if (format == "usda") CHECK(back.times[static_cast<std::size_t>(f)] == f + 1);
   }
   if (format == "glb" || (format == "usda" && !shape.is_polygon())) CHECK(back.faces == shape.F);

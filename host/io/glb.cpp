@@ -229,7 +229,8 @@ class GlbWriter : public FormatWriter {
   void append(OutFile&, const FrameBlock& block) override {
     for (int f = 0; f < block.n_frames; ++f) {
       const int frame = output_.global(block.first_frame + f);
-      glb_->add_frame(block, f, frame / output_.spec.fps);
+      // Frame number k (1-based) at k / fps: scene frame k of a tool that starts at frame 1 shows frame k.
+      glb_->add_frame(block, f, (frame + 1) / output_.spec.fps);
     }
   }
 

@@ -33,7 +33,8 @@ class MddWriter : public FormatWriter {
     if (header_present) return;
     const FrameOutput& o = output_;
     std::vector<double> times;
-    for (int k = 0; k < o.n_frames; ++k) times.push_back(o.global(k) / o.spec.fps);
+    // Frame number k (1-based) at k / fps, as GLB times and USDA time codes.
+    for (int k = 0; k < o.n_frames; ++k) times.push_back((o.global(k) + 1) / o.spec.fps);
     file.write(mdd_header(o.n_vertices, times));
   }
 

@@ -29,8 +29,10 @@ void append_double_text(std::string& out, double value) {
   out.append(buffer, result.ptr);
 }
 
-/// A layer with startTimeCode/endTimeCode/timeCodesPerSecond and one Mesh prim; its faces (a polygon is one face of
-/// #V corners) and `point3f[] points.timeSamples = { code: [(x, y, z), ...], ... }`.
+/// A layer with startTimeCode/endTimeCode/timeCodesPerSecond, its up axis and its linear unit (metersPerUnit = 1: a
+/// shape's units are taken as metres, as Blender's and most DCC tools' are; UsdGeom's validators ask for both), and
+/// one Mesh prim: its faces (a polygon is one face of #V corners) and `point3f[] points.timeSamples = { code: [(x, y,
+/// z), ...], ... }`, followed by `float3[] extent.timeSamples`, each frame's bounding box (usda_extents).
 std::string usda_header(const Eigen::MatrixXi& faces, int n_vertices, bool polygon, double start_code, double end_code,
                         double fps) {
   std::string out = "#usda 1.0\n(\n    defaultPrim = \"morph\"\n    startTimeCode = ";
@@ -39,7 +41,7 @@ std::string usda_header(const Eigen::MatrixXi& faces, int n_vertices, bool polyg
   append_double_text(out, end_code);
   out += "\n    timeCodesPerSecond = ";
   append_double_text(out, fps);
-  out += "\n    upAxis = \"Y\"\n)\n\ndef Mesh \"morph\"\n{\n    int[] faceVertexCounts = [";
+  out += "\n    upAxis = \"Y\"\n    metersPerUnit = 1\n)\n\ndef Mesh \"morph\"\n{\n    int[] faceVertexCounts = [";
   // A 2-D polygon is one face of every vertex, in order.
   const Eigen::Index n_faces = polygon ? (n_vertices > 0 ? 1 : 0) : faces.rows();
   for (Eigen::Index t = 0; t < n_faces; ++t) {
@@ -72,7 +74,34 @@ void append_usda_frame(std::string& out, const FrameBlock& block, int f, double 
   out += "],\n";
 }
 
-std::string usda_footer() { return "    }\n}\n"; }
+/// Appends frame f's extent sample, `code: [(lo), (hi)],`: the bounds of its points as point3f holds them.
+void append_usda_extent(std::string& out, const FrameBlock& block, int f, double time_code) {
+  float lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
+  for (int i = 0; i < block.n_vertices; ++i)
+    for (int c = 0; c < 3; ++c) {
+      const float v = c < block.dim ? static_cast<float>(block.at(f, i, c)) : 0.0f;
+      lo[c] = i ? std::min(lo[c], v) : v;
+      hi[c] = i ? std::max(hi[c], v) : v;
+    }
+  out += "        ";
+  append_double_text(out, time_code);
+  out += ": [(";
+  for (int c = 0; c < 3; ++c) {
+    if (c) out += ", ";
+    append_float_text(out, lo[c]);
+  }
+  out += "), (";
+  for (int c = 0; c < 3; ++c) {
+    if (c) out += ", ";
+    append_float_text(out, hi[c]);
+  }
+  out += ")],\n";
+}
+
+/// Closes points.timeSamples, writes the extent samples (collected while the points were written) and closes the prim.
+std::string usda_footer(const std::string& extents) {
+  return "    }\n    float3[] extent.timeSamples = {\n" + extents + "    }\n}\n";
+}
 
 class UsdaWriter : public FormatWriter {
  public:
@@ -92,10 +121,14 @@ class UsdaWriter : public FormatWriter {
       bytes.clear();
       append_usda_frame(bytes, block, f, frame + 1);
       file.write(bytes);
+      append_usda_extent(extents_, block, f, frame + 1);
     }
   }
 
-  void finish(OutFile& file) override { file.write(usda_footer()); }
+  void finish(OutFile& file) override { file.write(usda_footer(extents_)); }
+
+ private:
+  std::string extents_;  ///< 2 points a frame, written after the points
 };
 
 }  // namespace

@@ -1,0 +1,58 @@
+#pragma once
+// What the command-line tests share: running the morphcl executable (MORPHCL_EXE), fresh folders, OBJ inputs.
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <catch2/catch.hpp>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "morphcl/shape.hpp"
+
+namespace morphcl_test {
+
+namespace fs = std::filesystem;
+
+struct Run {
+  int code = -1;
+  std::string output;  // stdout and stderr together
+};
+
+inline Run run_command(const std::string& shell_command) {
+  const std::string command = shell_command + " 2>&1";
+  Run r;
+  FILE* pipe = popen(command.c_str(), "r");
+  REQUIRE(pipe != nullptr);
+  char buffer[4096];
+  std::size_t n;
+  while ((n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) r.output.append(buffer, n);
+  const int status = pclose(pipe);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+/// Runs `morphcl ARGUMENTS` through the shell (with `environment` assignments before it).
+inline Run run(const std::string& arguments, const std::string& environment = "") {
+  return run_command(environment + " \"" MORPHCL_EXE "\" " + arguments);
+}
+
+inline fs::path fresh_dir(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("morphcl-cli-" + name + "-" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+inline void write_obj(const fs::path& path, const morphcl::Shape& shape) {
+  std::ofstream out(path);
+  out.precision(17);
+  for (int i = 0; i < shape.n_vertices(); ++i) out << "v " << shape.V(i, 0) << ' ' << shape.V(i, 1) << ' ' << shape.V(i, 2) << '\n';
+  for (int f = 0; f < shape.n_faces(); ++f)
+    out << "f " << shape.F(f, 0) + 1 << ' ' << shape.F(f, 1) + 1 << ' ' << shape.F(f, 2) + 1 << '\n';
+}
+
+inline std::string q(const fs::path& p) { return "\"" + p.string() + "\""; }
+
+}  // namespace morphcl_test
