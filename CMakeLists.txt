@@ -103,6 +103,7 @@ add_library(morphcl STATIC
   host/io/parse.cpp
   host/io/point_cache.cpp
   host/io/preview.cpp
+  host/io/shard.cpp
   # The solvers (morphcl/solvers/): backend-generic batched PCG, multigrid, projection.
   solvers/amg.cpp
   solvers/projection.cpp
@@ -129,6 +130,7 @@ add_library(morphcl_cli_parts STATIC
   host/cli/intrinsic_command.cpp
   host/cli/differential_command.cpp
   host/cli/arap_command.cpp
+  host/cli/merge_command.cpp
   host/cli/demo.cpp
   host/cli/figure.cpp
   host/cli/info_cli.cpp

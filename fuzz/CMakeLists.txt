@@ -12,7 +12,7 @@ endif()
 set(MORPHCL_FUZZ_SANITIZERS -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g)
 
 # Each format's file holds its frame writer beside its readers: output_file.cpp, which those writers write through,
-# comes along (FrameWriter itself does not).
+# comes along, and the shard reader's file brings FrameWriter (frame_writer.cpp, output.cpp) for its merge.
 add_library(morphcl_fuzz_readers STATIC
   ${PROJECT_SOURCE_DIR}/host/io/glb.cpp
   ${PROJECT_SOURCE_DIR}/host/io/mdd.cpp
@@ -27,6 +27,10 @@ add_library(morphcl_fuzz_readers STATIC
   ${PROJECT_SOURCE_DIR}/host/io/output_file.cpp
   ${PROJECT_SOURCE_DIR}/host/io/parse.cpp
   ${PROJECT_SOURCE_DIR}/host/io/point_cache.cpp
+  ${PROJECT_SOURCE_DIR}/host/io/shard.cpp
+  ${PROJECT_SOURCE_DIR}/host/io/frame_writer.cpp
+  ${PROJECT_SOURCE_DIR}/host/io/output.cpp
+  ${PROJECT_SOURCE_DIR}/host/io/svg.cpp
   tinyobj_impl.cpp)
 target_include_directories(morphcl_fuzz_readers PUBLIC ${PROJECT_SOURCE_DIR}/host)
 target_include_directories(morphcl_fuzz_readers SYSTEM PRIVATE
@@ -42,7 +46,8 @@ target_compile_options(morphcl_fuzz_driver PRIVATE -fsanitize=fuzzer-no-link ${M
                                                    ${MORPHCL_WARNINGS})
 target_link_libraries(morphcl_fuzz_driver PRIVATE morphcl_fuzz_readers)
 
-set(MORPHCL_FUZZ_TARGETS obj off ply_ascii ply_binary polygon mask onset anchors weights pc2 mdd npy usda glb)
+set(MORPHCL_FUZZ_TARGETS obj off ply_ascii ply_binary polygon mask onset anchors weights pc2 mdd npy usda glb
+    shard)
 add_custom_target(morphcl_fuzz)
 foreach(name IN LISTS MORPHCL_FUZZ_TARGETS)
   add_executable(fuzz_${name} target_name.cpp $<TARGET_OBJECTS:morphcl_fuzz_driver>)

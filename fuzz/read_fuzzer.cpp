@@ -20,6 +20,7 @@
 
 #include "morphcl/error.hpp"
 #include "morphcl/io/io.hpp"
+#include "morphcl/io/shard.hpp"
 
 /// The reader this executable fuzzes (target_name.cpp).
 extern const char morphcl_fuzz_target[];
@@ -90,6 +91,24 @@ void check_mask(const Eigen::VectorXd& mask) {
     expect(mask(i) >= 0.0 && mask(i) <= 1.0, "a mask value outside [0, 1]");
 }
 
+/// A shard's header as shard.hpp promises it: its range inside the run's selection, which increases within the run.
+void check_shard(const morphcl::ShardInfo& s) {
+  expect(s.index >= 1 && s.index <= s.count, "an index outside 1..count");
+  expect(s.dim == 2 || s.dim == 3, "a dimension other than 2 or 3");
+  expect(s.n_vertices >= 1 && s.fps > 0 && std::isfinite(s.fps), "a bad vertex count or frame rate");
+  expect(s.first >= 0 && s.n_frames >= 1 && s.first + s.n_frames <= static_cast<int>(s.run_frames.size()),
+         "a range outside the selection");
+  for (std::size_t k = 0; k < s.run_frames.size(); ++k)
+    expect(s.run_frames[k] >= 0 && s.run_frames[k] < s.n_total && (k == 0 || s.run_frames[k] > s.run_frames[k - 1]),
+           "a selection that does not increase within the run");
+  for (Eigen::Index k = 0; k < s.faces.size(); ++k)
+    expect(s.faces.data()[k] >= 0 && s.faces.data()[k] < s.n_vertices, "a face index out of range");
+  expect(s.frame_bytes ==
+             static_cast<std::uint64_t>(s.n_vertices) * static_cast<std::uint64_t>(s.dim + (s.normals ? 3 : 0)) *
+                 (s.precision == morphcl::Precision::f64 ? 8u : 4u),
+         "a frame size that does not match the header");
+}
+
 struct Target {
   const char* name;
   const char* extension;
@@ -123,6 +142,7 @@ const Target kTargets[] = {
     {"npy", "npy", [](const std::string& p) { check_frames(morphcl::read_frames(p), false); }},
     {"usda", "usda", [](const std::string& p) { check_frames(morphcl::read_frames(p), true); }},
     {"glb", "glb", [](const std::string& p) { check_frames(morphcl::read_frames(p), true, false); }},
+    {"shard", "shard-1-of-1", [](const std::string& p) { check_shard(morphcl::read_shard_info(p)); }},
 };
 
 const Target& target() {

@@ -31,6 +31,7 @@ add_executable(morphcl_tests_host
   test_io_pc2.cpp
   test_io_ply.cpp
   test_io_polygon.cpp
+  test_io_shard.cpp
   test_io_svg.cpp
   test_io_usda.cpp
   test_blend_reference.cpp
@@ -97,7 +98,7 @@ if(MORPHCL_OPENCL_TESTS)
                        PROPERTIES LABELS opencl SKIP_RETURN_CODE ${MORPHCL_SKIP_RETURN_CODE})
 
   # The command line end to end: exit codes, messages, files.
-  add_executable(morphcl_tests_cli test_cli.cpp test_cli_clients.cpp test_cli_outputs.cpp test_cli_stream.cpp)
+  add_executable(morphcl_tests_cli test_cli.cpp test_cli_clients.cpp test_cli_outputs.cpp test_cli_shard.cpp test_cli_stream.cpp)
   target_compile_options(morphcl_tests_cli PRIVATE ${MORPHCL_WARNINGS})
   # The real clients' scripts, and the virtual environment scripts/setup.sh fills with usd-core and pygltflib.
   target_compile_definitions(morphcl_tests_cli PRIVATE MORPHCL_EXE="$<TARGET_FILE:morphcl_cli>"

@@ -19,7 +19,9 @@
 
 namespace fs = std::filesystem;
 using namespace morphcl;
+using morphcl_test::file_bytes;
 using morphcl_test::fresh_dir;
+using morphcl_test::names_in;
 using morphcl_test::q;
 using morphcl_test::Run;
 using morphcl_test::run;
@@ -587,21 +589,6 @@ TEST_CASE("cli: info reports counts, topology, correspondence and the memory of 
 // ============================================================== animation formats, normals, frame selection
 
 namespace {
-
-std::string file_bytes(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream out;
-  out << in.rdbuf();
-  return out.str();
-}
-
-/// The sorted file names in a directory.
-std::vector<std::string> names_in(const fs::path& dir) {
-  std::vector<std::string> names;
-  for (const auto& entry : fs::directory_iterator(dir)) names.push_back(entry.path().filename().string());
-  std::sort(names.begin(), names.end());
-  return names;
-}
 
 /// GLB frames come back within one float32 rounding of the frames' largest coordinate (frame 0 + a float difference).
 constexpr double kGlbReadTolerance = 2.5e-7;

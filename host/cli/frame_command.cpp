@@ -22,6 +22,7 @@
 #include "cli/progress.hpp"
 #include "morphcl/check.hpp"
 #include "morphcl/io/preview.hpp"
+#include "morphcl/io/shard.hpp"
 #include "morphcl/methods/normals.hpp"
 
 namespace morphcl::cli {
@@ -54,6 +55,19 @@ std::set<std::pair<dev_t, ino_t>> file_ids(const std::vector<std::string>& paths
     if (!path.empty() && stat(path.c_str(), &info) == 0) ids.insert({info.st_dev, info.st_ino});
   }
   return ids;
+}
+
+/// The key of this run: its options, its device, and every input's bytes, as 16 hex digits.
+std::string run_key(const Common& common, const std::vector<std::string>& inputs) {
+  std::uint64_t key = fnv1a(common.run_key);
+  for (const auto& path : inputs) {
+    if (path.empty()) continue;
+    std::ifstream in(path, std::ios::binary);
+    key = fnv1a(path + "\n" + std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()), key);
+  }
+  char text[32];
+  std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(key));
+  return text;
 }
 
 // Usage errors found before any work: an output that is an input, "-o -", an empty --frames.
@@ -175,6 +189,9 @@ const CLI::Validator kNonNegative(
     },
     "UINT", "non-negative");
 
+bool stop_requested() { return g_signal != 0; }
+int stop_signal() { return g_signal ? static_cast<int>(g_signal) : SIGINT; }
+
 void install_stop_handlers() {
   std::signal(SIGINT, on_stop_signal);
   std::signal(SIGTERM, on_stop_signal);
@@ -199,7 +216,9 @@ void set_run_key(Common& common, int argc, char** argv) {
     const std::string a = argv[k];
     if (a == "-q" || a == "--quiet" || a == "--resume" || a == "--no-overwrite" || a.rfind("--progress=", 0) == 0)
       continue;
-    if (a == "--progress") {
+    // The shard is not part of the run: every shard of one command has the run's key.
+    if (a.rfind("--shard=", 0) == 0) continue;
+    if (a == "--progress" || a == "--shard") {
       ++k;
       continue;
     }
@@ -219,6 +238,9 @@ void add_output(CLI::App& app, OutputArgs& out) {
       app.add_option("--frames", out.frames,
                      "frames to write, 1-based: comma-separated N, A-B or A-B:S (every S-th), e.g. 1-100,120-200:2 "
                      "(default: all)");
+  app.add_option("--shard", out.shard,
+                 "I/N: only the I-th of N contiguous parts of the frames (render-farm tasks, job arrays); a sequence "
+                 "gets them under their numbers, a single file goes to FILE.shard-I-of-N for `morphcl merge FILE`");
   app.add_flag("--normals", out.normals, "also write per-frame vertex normals (obj, ply, glb)");
   app.add_flag("--no-overwrite", out.no_overwrite, "skip frames whose file is already complete");
   app.add_flag("--resume", out.resume,
@@ -249,19 +271,40 @@ FrameRun select_frames(const OutputArgs& out, const Shape& topology, int n_total
   run.n_total = n_total;
   run.spec = make_output_spec(out.output, out.format, "frame", topology, n_total, false);
   OutputSpec& spec = run.spec;
-  check_outputs(out, spec, selection, inputs);
-  if (is_single_file(spec.format) && is_resumable(spec.format)) {
-    // The key of this run: its options, its device, and every input's bytes.
-    std::uint64_t key = fnv1a(common.run_key);
-    for (const auto& path : inputs) {
-      if (path.empty()) continue;
-      std::ifstream in(path, std::ios::binary);
-      key = fnv1a(path + "\n" + std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()), key);
+  const bool f64 = common.precision == "double" || is_reference(device_spec(common.device));
+  if (!out.shard.empty()) {
+    int index = 0, count = 0;
+    parse_shard(out.shard, index, count);
+    if (!out.preview.empty())
+      throw Error(Exit::usage, "--shard with --preview: each shard would draw only its own frames into " +
+                                   out.preview + "; make the preview in a run of its own");
+    if (is_single_file(spec.format)) {
+      spec.frames = selection;
+      spec = shard_spec(spec, n_total, index, count, run_key(common, inputs));
+      selection = spec.frames;
+    } else {
+      const ShardRange range = shard_range(static_cast<int>(selection.size()), index, count);
+      selection = std::vector<int>(selection.begin() + range.first, selection.begin() + range.first + range.n_frames);
     }
-    char text[32];
-    std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(key));
-    spec.resume_key = text;
-    const bool f64 = common.precision == "double" || is_reference(device_spec(common.device));
+  }
+  check_outputs(out, spec, selection, inputs);
+  if (spec.shard.count > 0) {
+    // A shard file is written whole or not at all: with --no-overwrite or --resume, one of this run that is there
+    // already is kept; another run's is replaced.
+    struct stat info {};
+    if ((out.no_overwrite || out.resume) && stat(spec.pattern.c_str(), &info) == 0) {
+      std::string why;
+      try {
+        if (read_shard_info(spec.pattern).key == spec.shard.key) selection.clear();
+        else why = "it is a shard of another run";
+      } catch (const Error& e) {
+        why = e.what();
+      }
+      if (!common.quiet && !why.empty())
+        std::fprintf(stderr, "morphcl: note: %s is replaced: %s\n", spec.pattern.c_str(), why.c_str());
+    }
+  } else if (is_single_file(spec.format) && is_resumable(spec.format)) {
+    spec.resume_key = run_key(common, inputs);
     const ResumeState found =
         find_resumable(spec, topology, static_cast<int>(selection.size()), f64 ? Precision::f64 : Precision::f32);
     if (out.resume) {
@@ -291,7 +334,7 @@ FrameRun select_frames(const OutputArgs& out, const Shape& topology, int n_total
                                  " files are assembled whole at the end and cannot be continued; pc2, npy and mdd "
                                  "can");
   }
-  if (out.no_overwrite || out.resume) {
+  if ((out.no_overwrite || out.resume) && spec.shard.count == 0) {
     const std::size_t before = selection.size();
     selection = frames_not_written(spec, selection);
     if (!common.quiet && selection.size() < before)

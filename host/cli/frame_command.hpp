@@ -27,6 +27,10 @@ extern const CLI::Validator kNonNegative;
 /// SIGINT and SIGTERM ask the run to stop at the next block boundary; a second one ends it at once.
 void install_stop_handlers();
 
+/// Whether SIGINT or SIGTERM has arrived since install_stop_handlers(), and which (SIGINT when none).
+bool stop_requested();
+int stop_signal();
+
 /// Thrown at a block boundary after SIGINT or SIGTERM; main() exits with 128 + signal.
 struct Interrupted {
   int signal;
@@ -51,6 +55,7 @@ struct OutputArgs {
   std::string output = "morphcl-out", format;
   bool check = false;
   std::string frames;  ///< --frames selection ("" = every frame)
+  std::string shard;   ///< --shard I/N ("" = the whole selection)
   bool normals = false, no_overwrite = false, resume = false;
   double fps = 24.0;
   std::string preview, progress = "auto";
@@ -70,7 +75,8 @@ struct FrameRun {
   OutputSpec spec;
 };
 
-/// The frames to compute, out of a run of n_total: --frames (all by default), less those already written with
+/// The frames to compute, out of a run of n_total: --frames (all by default), with --shard I/N its I-th part (a
+/// single file then writes its shard file), less those already written with
 /// --no-overwrite or in a .partial file with --resume. Refuses, before any work, an output that is one of `inputs`,
 /// "-o -" and an empty --frames. Every frame is a function of the inputs and its own t alone, so runs can fill a
 /// sequence apart.
@@ -113,5 +119,7 @@ Command add_affine_command(CLI::App& app, Common& common);
 Command add_intrinsic_command(CLI::App& app, Common& common);
 Command add_differential_command(CLI::App& app, Common& common);
 Command add_arap_command(CLI::App& app, Common& common);
+/// morphcl merge OUT [SHARDS...]: joins the shard files of a single-file output (merge_command.cpp).
+Command add_merge_command(CLI::App& app, Common& common);
 
 }  // namespace morphcl::cli

@@ -1,5 +1,5 @@
 // The morphcl command line: one command per method (cli/<method>_command.cpp, sharing cli/frame_command.cpp),
-// and the commands that make no frames of a method: devices, info, demo, figure.
+// and the commands that make no frames of a method: devices, merge (cli/merge_command.cpp), info, demo, figure.
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <iostream>
@@ -102,7 +102,8 @@ int main(int argc, char** argv) {
       add_devices_command(app),        add_demo_command(app, common),
       add_linear_command(app, common), add_affine_command(app, common),
       add_intrinsic_command(app, common), add_differential_command(app, common),
-      add_arap_command(app, common),   add_info_command(app),
+      add_arap_command(app, common),   add_merge_command(app, common),
+      add_info_command(app),
       add_figure_command(app),
   };
 

@@ -116,6 +116,8 @@ std::unique_ptr<FormatWriter> make_pc2_writer(const FrameOutput& output);
 std::unique_ptr<FormatWriter> make_mdd_writer(const FrameOutput& output);
 std::unique_ptr<FormatWriter> make_glb_writer(const FrameOutput& output);
 std::unique_ptr<FormatWriter> make_usda_writer(const FrameOutput& output);
+/// A shard file of any single-file format (shard.cpp), used when spec.shard.count > 0.
+std::unique_ptr<FormatWriter> make_shard_writer(const FrameOutput& output);
 
 /// NPY version 1.0: magic, version, header length, and the header dict padded to a multiple of 64 bytes; the
 /// values follow. find_resumable compares a .partial file's header with it.

@@ -103,10 +103,12 @@ FrameWriter::FrameWriter(OutputSpec spec, const Shape& topology, int n_frames) {
   state->n_vertices = topology.n_vertices();
   state->dim = topology.dim();
   state->n_frames = n_frames;
-  state->format = make_format_writer(*state);
+  const bool shard = state->spec.shard.count > 0 && is_single_file(state->spec.format);
+  state->format = shard ? detail::make_shard_writer(*state) : make_format_writer(*state);
   // One run per output at a time: a second run stops here, before writing anything.
   state->remove_stale_parts(state->claim.take(state->spec.pattern));
-  if (is_single_file(state->spec.format) && is_resumable(state->spec.format) && !state->spec.resume_key.empty()) {
+  if (!shard && is_single_file(state->spec.format) && is_resumable(state->spec.format) &&
+      !state->spec.resume_key.empty()) {
     State& st = *state;
     const int keep = st.spec.resume_frames;
     if (keep < 0 || keep > n_frames) State::misuse("resume_frames outside the run");

@@ -88,6 +88,15 @@ struct OutputSpec {
   Precision resume_precision = Precision::f32;  ///< of the blocks (NPY's header records it)
   /// The folder that holds the frames when the output named one (created by create_output_folder), else "".
   std::string folder;
+  /// Set by shard_spec (shard.hpp): a single-file format's writer then writes a shard file at `pattern` that
+  /// merge_shards joins with the others. count 0: not a shard.
+  struct Shard {
+    int index = 0, count = 0;     ///< 1-based index of count
+    std::string key;              ///< names the run: merge_shards joins only shards of one key
+    int n_total = 0;              ///< frames of the whole run
+    std::vector<int> run_frames;  ///< the run's selection (global, 0-based, increasing)
+    int first = 0;                ///< where the shard's frames start in run_frames
+  } shard;
 };
 
 /// Whether `format` can be resumed from a .partial file (frames at fixed offsets after a fixed header).
