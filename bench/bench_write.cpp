@@ -3,6 +3,8 @@
 // V = 100 000 (a 400 by 250 grid, 198 702 triangles), F = 64, written in blocks of 16 frames as the methods deliver
 // them. Neither the writer nor the baseline calls fsync: "disk" rates include the page cache, as a user sees them.
 // The disk is $MORPHCL_BENCH_DIR, else the working directory (run it from the build directory).
+// merge/FORMAT/PLACE joins 4 shard files of the same frames into the format's file (morphcl merge), against
+// copy/PLACE, a plain read and fwrite of the shards' bytes into one file in the same place.
 #include <benchmark/benchmark.h>
 #include <unistd.h>
 
@@ -17,6 +19,7 @@
 
 #include "bench_shapes.hpp"
 #include "morphcl/io/io.hpp"
+#include "morphcl/io/shard.hpp"
 
 namespace fs = std::filesystem;
 using namespace morphcl;
@@ -124,6 +127,83 @@ void plain_fwrite(benchmark::State& state, const std::string& place) {
       benchmark::Counter(static_cast<double>(bytes), benchmark::Counter::kIsIterationInvariantRate);
 }
 
+constexpr int kShards = 4;
+
+/// Writes the workload as kShards shard files of `output` (a single-file format) in blocks of kBlock frames.
+std::vector<std::string> write_shards(const std::string& output, const std::string& format) {
+  const Workload& w = Workload::instance();
+  const std::size_t per_frame = static_cast<std::size_t>(w.mesh.n_vertices()) * 3;
+  const OutputSpec whole = make_output_spec(output, format, "frame", w.mesh, kFrames);
+  std::vector<std::string> shards;
+  for (int index = 1; index <= kShards; ++index) {
+    const ShardRange range = shard_range(kFrames, index, kShards);
+    const OutputSpec spec = shard_spec(whole, kFrames, index, kShards, "bench");
+    FrameWriter writer(spec, w.mesh, range.n_frames);
+    for (int first = range.first; first < range.first + range.n_frames; first += kBlock) {
+      FrameBlock block;
+      block.first_frame = first;
+      block.n_frames = std::min(kBlock, range.first + range.n_frames - first);
+      block.n_vertices = w.mesh.n_vertices();
+      block.f32 = w.frames.data() + static_cast<std::size_t>(first) * per_frame;
+      writer.write(block);
+    }
+    writer.finish();
+    shards.push_back(shard_path(output, index, kShards));
+  }
+  return shards;
+}
+
+void merge_format(benchmark::State& state, const std::string& format, const std::string& place) {
+  Scratch scratch(place);
+  const std::string output = (scratch.path / ("out." + format)).string();
+  const std::vector<std::string> shards = write_shards(output, format);
+  std::uint64_t read = 0;
+  for (auto _ : state) {
+    const auto start = std::chrono::steady_clock::now();
+    read = merge_shards(output, shards);
+    state.SetIterationTime(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    state.PauseTiming();
+    std::remove(output.c_str());
+    state.ResumeTiming();
+  }
+  using benchmark::Counter;
+  state.counters["bytes_per_second"] = Counter(static_cast<double>(read), Counter::kIsIterationInvariantRate);
+  state.counters["frames_per_second"] = Counter(kFrames, Counter::kIsIterationInvariantRate);
+}
+
+/// The place's own rate of a merge's traffic: the shards' bytes read in 1 MiB pieces and fwritten into one file.
+void plain_copy(benchmark::State& state, const std::string& place) {
+  Scratch scratch(place);
+  const std::string output = (scratch.path / "out.npy").string();
+  const std::vector<std::string> shards = write_shards(output, "npy");
+  const std::string copy = (scratch.path / "copy.bin").string();
+  std::vector<char> buffer(1 << 20);
+  double bytes = 0;
+  for (auto _ : state) {
+    bytes = 0;
+    const auto start = std::chrono::steady_clock::now();
+    std::FILE* out = std::fopen(copy.c_str(), "wb");
+    for (const auto& shard : shards) {
+      std::FILE* in = std::fopen(shard.c_str(), "rb");
+      if (!in || !out) {
+        state.SkipWithError("cannot open the files");
+        return;
+      }
+      for (std::size_t got; (got = std::fread(buffer.data(), 1, buffer.size(), in)) > 0;) {
+        std::fwrite(buffer.data(), 1, got, out);
+        bytes += static_cast<double>(got);
+      }
+      std::fclose(in);
+    }
+    std::fclose(out);
+    state.SetIterationTime(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    state.PauseTiming();
+    std::remove(copy.c_str());
+    state.ResumeTiming();
+  }
+  state.counters["bytes_per_second"] = benchmark::Counter(bytes, benchmark::Counter::kIsIterationInvariantRate);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -138,6 +218,17 @@ int main(int argc, char** argv) {
           ->UseManualTime()
           ->Unit(benchmark::kMillisecond)
           ->Iterations(format == "obj" || format == "usda" ? 1 : 3);
+    }
+    benchmark::RegisterBenchmark(("copy/" + place).c_str(), [place](benchmark::State& s) { plain_copy(s, place); })
+        ->UseManualTime()
+        ->Unit(benchmark::kMillisecond)
+        ->Iterations(3);
+    for (const std::string format : {"npy", "pc2", "mdd", "glb", "usda"}) {
+      benchmark::RegisterBenchmark(("merge/" + format + "/" + place).c_str(),
+                                   [format, place](benchmark::State& s) { merge_format(s, format, place); })
+          ->UseManualTime()
+          ->Unit(benchmark::kMillisecond)
+          ->Iterations(format == "usda" ? 1 : 3);
     }
     for (const std::string format : {"ply", "glb", "obj"}) {
       benchmark::RegisterBenchmark(("write_normals/" + format + "/" + place).c_str(),

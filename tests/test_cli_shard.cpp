@@ -176,7 +176,7 @@ TEST_CASE("cli shard: merge refuses a missing, duplicated, foreign or truncated 
   fs::remove_all(dir);
 }
 
-TEST_CASE("cli shard: --shard is I/N with 1 <= I <= N <= frames; a complete shard is kept by --no-overwrite",
+TEST_CASE("cli shard: --shard is I/N with 1 <= I <= N <= frames, and a complete shard is kept by --no-overwrite",
           "[cli][shard]") {
   const fs::path dir = fresh_dir("shard-options");
   const morphcl::Shape sphere = morphcl::icosphere(1);
