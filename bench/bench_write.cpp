@@ -141,7 +141,7 @@ std::vector<std::string> write_shards(const std::string& output, const std::stri
     FrameWriter writer(spec, w.mesh, range.n_frames);
     for (int first = range.first; first < range.first + range.n_frames; first += kBlock) {
       FrameBlock block;
-      block.first_frame = first;
+      block.first_frame = first - range.first;  // the shard writer counts its own frames from 0
       block.n_frames = std::min(kBlock, range.first + range.n_frames - first);
       block.n_vertices = w.mesh.n_vertices();
       block.f32 = w.frames.data() + static_cast<std::size_t>(first) * per_frame;

@@ -19,6 +19,7 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <future>
 #include <memory>
 #include <string>
 #include <utility>
@@ -147,6 +148,17 @@ class HeaderReader {
       detail::fail_at_byte(path_, at, what + " is " + std::to_string(value) + ", expected " + std::to_string(low) +
                                           " to " + std::to_string(high));
     return value;
+  }
+  /// n words, each in [0, high], into out: the faces' corners, read at memcpy speed.
+  void u32s(const std::string& what, std::uint64_t high, std::uint32_t* out, std::size_t n) {
+    const std::size_t at = pos_;
+    take(out, 4 * n, what);
+    if (!detail::host_is_little_endian())
+      for (std::size_t k = 0; k < n; ++k) out[k] = __builtin_bswap32(out[k]);
+    for (std::size_t k = 0; k < n; ++k)
+      if (out[k] > high)
+        detail::fail_at_byte(path_, at + 4 * k, what + " is " + std::to_string(out[k]) + ", expected 0 to " +
+                                                    std::to_string(high));
   }
   double f64(const std::string& what) {
     std::uint64_t bits = 0;
@@ -328,10 +340,11 @@ ShardInfo read_shard_info(const std::string& path) {
   info.n_frames =
       static_cast<int>(r.u32("the shard's frame count", 1, n_selected - static_cast<std::uint64_t>(info.first)));
   const auto n_faces = r.u32("the face count", 0, r.remaining() / 12);
+  std::vector<std::uint32_t> corners(static_cast<std::size_t>(n_faces) * 3);
+  r.u32s("a corner", static_cast<std::uint64_t>(info.n_vertices - 1), corners.data(), corners.size());
   info.faces.resize(static_cast<Eigen::Index>(n_faces), 3);
   for (Eigen::Index t = 0; t < info.faces.rows(); ++t)
-    for (int c = 0; c < 3; ++c)
-      info.faces(t, c) = static_cast<int>(r.u32("a corner", 0, static_cast<std::uint64_t>(info.n_vertices - 1)));
+    for (int c = 0; c < 3; ++c) info.faces(t, c) = static_cast<int>(corners[static_cast<std::size_t>(t) * 3 + c]);
   if (r.position() != header.size())
     detail::fail_at_byte(path, r.position(), "the header says it ends at byte " + std::to_string(header.size()));
   info.data_offset = header_bytes;
@@ -448,54 +461,82 @@ std::uint64_t merge_shards(const std::string& output, const std::vector<std::str
   const std::size_t normals = a.normals ? static_cast<std::size_t>(a.n_vertices) * 3 : 0;
   const std::size_t frames_per_read =
       std::max<std::size_t>(1, (std::size_t(16) << 20) / static_cast<std::size_t>(a.frame_bytes));
-  std::vector<unsigned char> raw, split_positions, split_normals;
-  std::uint64_t bytes_read = 0;
+  // The pieces to read, in the output's order: shard by shard, at most 16 MiB of frames each.
+  struct Piece {
+    const ShardInfo* shard;
+    int done, n;
+  };
+  std::vector<Piece> pieces;
   for (int k = 1; k <= a.count; ++k) {
-    const ShardInfo& s = *by_index[static_cast<std::size_t>(k)];
-    const File file = open_for_reading(s.path);
-    if (fseeko(file.get(), static_cast<off_t>(s.data_offset), SEEK_SET) != 0)
-      throw Error(Exit::io, "cannot seek in " + s.path + ": " + std::strerror(errno));
-    for (int done = 0; done < s.n_frames;) {
-      const int n = static_cast<int>(std::min<std::size_t>(frames_per_read, static_cast<std::size_t>(s.n_frames - done)));
-      const std::size_t bytes = static_cast<std::size_t>(n) * static_cast<std::size_t>(s.frame_bytes);
-      raw.resize(bytes);
-      read_exactly(file.get(), s.path, raw.data(), bytes, s.data_offset + done * s.frame_bytes,
-                   "frame " + std::to_string(done + 1) + " of its " + std::to_string(s.n_frames));
-      if (!detail::host_is_little_endian()) {
-        for (std::size_t v = 0; v < bytes; v += value_bytes) std::reverse(raw.begin() + v, raw.begin() + v + value_bytes);
-      }
-      const unsigned char* pos = raw.data();
-      const unsigned char* nor = nullptr;
-      if (normals) {
-        // Positions, then normals, per frame in the file; a block holds all positions, then all normals.
-        split_positions.resize(static_cast<std::size_t>(n) * positions * value_bytes);
-        split_normals.resize(static_cast<std::size_t>(n) * normals * value_bytes);
-        for (int f = 0; f < n; ++f) {
-          const unsigned char* frame = raw.data() + static_cast<std::size_t>(f) * s.frame_bytes;
-          std::memcpy(split_positions.data() + static_cast<std::size_t>(f) * positions * value_bytes, frame,
-                      positions * value_bytes);
-          std::memcpy(split_normals.data() + static_cast<std::size_t>(f) * normals * value_bytes,
-                      frame + positions * value_bytes, normals * value_bytes);
-        }
-        pos = split_positions.data();
-        nor = split_normals.data();
-      }
-      FrameBlock block;
-      block.first_frame = s.first + done;
-      block.n_frames = n;
-      block.n_vertices = a.n_vertices;
-      block.dim = a.dim;
-      if (f64) {
-        block.f64 = reinterpret_cast<const double*>(pos);
-        block.normals_f64 = reinterpret_cast<const double*>(nor);
-      } else {
-        block.f32 = reinterpret_cast<const float*>(pos);
-        block.normals_f32 = reinterpret_cast<const float*>(nor);
-      }
-      writer.write(block);
+    const ShardInfo* s = by_index[static_cast<std::size_t>(k)];
+    for (int done = 0; done < s->n_frames;) {
+      const int n = static_cast<int>(std::min<std::size_t>(frames_per_read, static_cast<std::size_t>(s->n_frames - done)));
+      pieces.push_back({s, done, n});
       done += n;
-      bytes_read += bytes;
     }
+  }
+  // A piece's values as a block wants them: positions of every frame, then normals of every frame.
+  struct Buffer {
+    std::vector<unsigned char> raw, split_positions, split_normals;
+    const unsigned char* positions = nullptr;
+    const unsigned char* normals = nullptr;
+  };
+  const auto load = [&](const Piece& piece, Buffer& buffer) {
+    const ShardInfo& s = *piece.shard;
+    const File file = open_for_reading(s.path);
+    const std::uint64_t at = s.data_offset + static_cast<std::uint64_t>(piece.done) * s.frame_bytes;
+    if (fseeko(file.get(), static_cast<off_t>(at), SEEK_SET) != 0)
+      throw Error(Exit::io, "cannot seek in " + s.path + ": " + std::strerror(errno));
+    const std::size_t bytes = static_cast<std::size_t>(piece.n) * static_cast<std::size_t>(s.frame_bytes);
+    buffer.raw.resize(bytes);
+    read_exactly(file.get(), s.path, buffer.raw.data(), bytes, at,
+                 "frame " + std::to_string(piece.done + 1) + " of its " + std::to_string(s.n_frames));
+    if (!detail::host_is_little_endian())
+      for (std::size_t v = 0; v < bytes; v += value_bytes)
+        std::reverse(buffer.raw.begin() + v, buffer.raw.begin() + v + value_bytes);
+    buffer.positions = buffer.raw.data();
+    buffer.normals = nullptr;
+    if (normals) {
+      // Positions, then normals, per frame in the file; a block holds all positions, then all normals.
+      buffer.split_positions.resize(static_cast<std::size_t>(piece.n) * positions * value_bytes);
+      buffer.split_normals.resize(static_cast<std::size_t>(piece.n) * normals * value_bytes);
+      for (int f = 0; f < piece.n; ++f) {
+        const unsigned char* frame = buffer.raw.data() + static_cast<std::size_t>(f) * s.frame_bytes;
+        std::memcpy(buffer.split_positions.data() + static_cast<std::size_t>(f) * positions * value_bytes, frame,
+                    positions * value_bytes);
+        std::memcpy(buffer.split_normals.data() + static_cast<std::size_t>(f) * normals * value_bytes,
+                    frame + positions * value_bytes, normals * value_bytes);
+      }
+      buffer.positions = buffer.split_positions.data();
+      buffer.normals = buffer.split_normals.data();
+    }
+  };
+  // Double buffering: the next piece is read on a thread of its own while this one is written, so a merge takes
+  // about as long as the slower of reading and writing, not their sum. The buffers outlive the pending read.
+  Buffer buffers[2];
+  std::future<void> next;
+  std::uint64_t bytes_read = 0;
+  if (!pieces.empty()) next = std::async(std::launch::async, load, std::cref(pieces[0]), std::ref(buffers[0]));
+  for (std::size_t p = 0; p < pieces.size(); ++p) {
+    next.get();
+    if (p + 1 < pieces.size())
+      next = std::async(std::launch::async, load, std::cref(pieces[p + 1]), std::ref(buffers[(p + 1) % 2]));
+    const Piece& piece = pieces[p];
+    const Buffer& buffer = buffers[p % 2];
+    FrameBlock block;
+    block.first_frame = piece.shard->first + piece.done;
+    block.n_frames = piece.n;
+    block.n_vertices = a.n_vertices;
+    block.dim = a.dim;
+    if (f64) {
+      block.f64 = reinterpret_cast<const double*>(buffer.positions);
+      block.normals_f64 = reinterpret_cast<const double*>(buffer.normals);
+    } else {
+      block.f32 = reinterpret_cast<const float*>(buffer.positions);
+      block.normals_f32 = reinterpret_cast<const float*>(buffer.normals);
+    }
+    writer.write(block);
+    bytes_read += static_cast<std::uint64_t>(piece.n) * piece.shard->frame_bytes;
   }
   writer.finish();
   return bytes_read;
