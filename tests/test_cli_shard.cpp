@@ -223,3 +223,34 @@ TEST_CASE("cli shard: --shard is I/N with 1 <= I <= N <= frames, and a complete 
   CHECK(names_in(dir / "seq") == std::vector<std::string>{"frame.0003.obj", "frame.0004.obj", "frame.0005.obj"});
   fs::remove_all(dir);
 }
+
+TEST_CASE("cli shard: the shards of a sequence run at once into one folder, and two runs of one shard do not",
+          "[cli][shard]") {
+  const fs::path dir = fresh_dir("shard-concurrent");
+  const morphcl::Shape sphere = morphcl::icosphere(4);
+  write_obj(dir / "a.obj", sphere);
+  write_obj(dir / "b.obj", morphcl::bumpy_copy(sphere, 1.0));
+  const std::string command = "\"" MORPHCL_EXE "\" linear " + q(dir / "a.obj") + " " + q(dir / "b.obj") + " -n 300 -q";
+  REQUIRE(run_command(command + " -o " + q(dir / "whole") + " > /dev/null").code == 0);
+  // Both shards hold their claims for the whole run (300 frames), so they overlap in time.
+  const auto at_once = [&](const std::string& first, const std::string& second) {
+    run_command("( " + command + " --shard " + first + " -o " + q(dir / "seq") + " > /dev/null 2> " + q(dir / "e1") +
+                "; echo $? > " + q(dir / "c1") + " ) & ( " + command + " --shard " + second + " -o " +
+                q(dir / "seq") + " > /dev/null 2> " + q(dir / "e2") + "; echo $? > " + q(dir / "c2") + " ) & wait");
+    return std::vector<int>{std::stoi(file_bytes(dir / "c1")), std::stoi(file_bytes(dir / "c2"))};
+  };
+  const std::vector<int> codes = at_once("1/2", "2/2");
+  INFO(file_bytes(dir / "e1") << file_bytes(dir / "e2"));
+  CHECK(codes == std::vector<int>{0, 0});
+  const std::vector<std::string> whole = names_in(dir / "whole");
+  REQUIRE(whole.size() == 300);
+  CHECK(names_in(dir / "seq") == whole);
+  for (const std::string& name : whole) CHECK(file_bytes(dir / "seq" / name) == file_bytes(dir / "whole" / name));
+  // The same shard twice at once: one finds the other's claim (73) or they ran one after the other.
+  fs::remove_all(dir / "seq");
+  const std::vector<int> twice = at_once("1/2", "1/2");
+  INFO(file_bytes(dir / "e1") << file_bytes(dir / "e2"));
+  CHECK(((twice[0] == 0 && twice[1] == 0) || (twice[0] == 0 && twice[1] == 73) || (twice[0] == 73 && twice[1] == 0)));
+  CHECK(names_in(dir / "seq").size() == 150);
+  fs::remove_all(dir);
+}

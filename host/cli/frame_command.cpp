@@ -285,10 +285,13 @@ FrameRun select_frames(const OutputArgs& out, const Shape& topology, int n_total
     } else {
       const ShardRange range = shard_range(static_cast<int>(selection.size()), index, count);
       selection = std::vector<int>(selection.begin() + range.first, selection.begin() + range.first + range.n_frames);
+      spec.shard.index = index;  // the writer claims only this shard's part of the folder
+      spec.shard.count = count;
     }
   }
   check_outputs(out, spec, selection, inputs);
-  if (spec.shard.count > 0) {
+  const bool shard_file = spec.shard.count > 0 && is_single_file(spec.format);
+  if (shard_file) {
     // A shard file is written whole or not at all: with --no-overwrite or --resume, one of this run that is there
     // already is kept; another run's is replaced.
     struct stat info {};
@@ -334,7 +337,7 @@ FrameRun select_frames(const OutputArgs& out, const Shape& topology, int n_total
                                  " files are assembled whole at the end and cannot be continued; pc2, npy and mdd "
                                  "can");
   }
-  if ((out.no_overwrite || out.resume) && spec.shard.count == 0) {
+  if ((out.no_overwrite || out.resume) && !shard_file) {
     const std::size_t before = selection.size();
     selection = frames_not_written(spec, selection);
     if (!common.quiet && selection.size() < before)

@@ -14,6 +14,7 @@
 #include "io/format_writer.hpp"
 #include "io/output_file.hpp"
 #include "morphcl/io/io.hpp"
+#include "morphcl/io/shard.hpp"
 
 namespace morphcl {
 namespace {
@@ -106,7 +107,12 @@ FrameWriter::FrameWriter(OutputSpec spec, const Shape& topology, int n_frames) {
   const bool shard = state->spec.shard.count > 0 && is_single_file(state->spec.format);
   state->format = shard ? detail::make_shard_writer(*state) : make_format_writer(*state);
   // One run per output at a time: a second run stops here, before writing anything.
-  state->remove_stale_parts(state->claim.take(state->spec.pattern));
+  // A sequence's shards share its folder and write different frames: each claims its own part, so that the shards
+  // of a job array run at once; two runs of one shard still exclude each other.
+  const std::string claimed = state->spec.shard.count > 0 && !shard
+                                  ? shard_path(state->spec.pattern, state->spec.shard.index, state->spec.shard.count)
+                                  : state->spec.pattern;
+  state->remove_stale_parts(state->claim.take(claimed));
   if (!shard && is_single_file(state->spec.format) && is_resumable(state->spec.format) &&
       !state->spec.resume_key.empty()) {
     State& st = *state;

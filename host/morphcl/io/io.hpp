@@ -89,7 +89,8 @@ struct OutputSpec {
   /// The folder that holds the frames when the output named one (created by create_output_folder), else "".
   std::string folder;
   /// Set by shard_spec (shard.hpp): a single-file format's writer then writes a shard file at `pattern` that
-  /// merge_shards joins with the others. count 0: not a shard.
+  /// merge_shards joins with the others; a sequence's shard (index and count only) writes its frames as usual and
+  /// claims only its part of the folder. count 0: not a shard.
   struct Shard {
     int index = 0, count = 0;     ///< 1-based index of count
     std::string key;              ///< names the run: merge_shards joins only shards of one key
