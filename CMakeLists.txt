@@ -14,6 +14,10 @@ option(MORPHCL_BUILD_TESTS "Build the Catch2 tests" ON)
 option(MORPHCL_BUILD_BENCH "Build the Google Benchmark benchmarks" ON)
 option(MORPHCL_OPENCL_TESTS "Build the tests that need an OpenCL device (off in the sanitizer build)" ON)
 option(MORPHCL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+# MPI for the command line (mpirun -n R morphcl METHOD ...): AUTO builds it when MPI is found, ON requires it, OFF
+# leaves it out. The library never uses MPI.
+set(MORPHCL_MPI AUTO CACHE STRING "Build the command line with MPI: AUTO, ON or OFF")
+set_property(CACHE MORPHCL_MPI PROPERTY STRINGS AUTO ON OFF)
 option(MORPHCL_FUZZ "Build the libFuzzer targets of fuzz/ (clang only; scripts/fuzz.sh builds them in build-fuzz/)" OFF)
 
 include(GNUInstallDirs)
@@ -135,9 +139,25 @@ add_library(morphcl_cli_parts STATIC
   host/cli/figure.cpp
   host/cli/info_cli.cpp
   host/cli/preview_cli.cpp
-  host/cli/progress.cpp)
+  host/cli/progress.cpp
+  host/cli/ranks.cpp)
 target_compile_options(morphcl_cli_parts PRIVATE ${MORPHCL_WARNINGS})
 target_link_libraries(morphcl_cli_parts PUBLIC morphcl CLI11::CLI11 PRIVATE PkgConfig::CAIRO)
+set(MORPHCL_WITH_MPI OFF)
+if(NOT MORPHCL_MPI STREQUAL "OFF")
+  set(MPI_CXX_SKIP_MPICXX ON)  # the C API from C++; not the deprecated C++ bindings
+  if(MORPHCL_MPI STREQUAL "ON")
+    find_package(MPI REQUIRED COMPONENTS CXX)
+  else()
+    find_package(MPI QUIET COMPONENTS CXX)
+  endif()
+  if(MPI_CXX_FOUND)
+    set(MORPHCL_WITH_MPI ON)
+    target_compile_definitions(morphcl_cli_parts PRIVATE MORPHCL_WITH_MPI)
+    target_link_libraries(morphcl_cli_parts PRIVATE MPI::MPI_CXX)
+  endif()
+endif()
+message(STATUS "morphcl: command line with MPI: ${MORPHCL_WITH_MPI}")
 add_executable(morphcl_cli host/cli/main.cpp)
 set_target_properties(morphcl_cli PROPERTIES OUTPUT_NAME morphcl)
 target_compile_options(morphcl_cli PRIVATE ${MORPHCL_WARNINGS})

@@ -98,7 +98,8 @@ if(MORPHCL_OPENCL_TESTS)
                        PROPERTIES LABELS opencl SKIP_RETURN_CODE ${MORPHCL_SKIP_RETURN_CODE})
 
   # The command line end to end: exit codes, messages, files.
-  add_executable(morphcl_tests_cli test_cli.cpp test_cli_clients.cpp test_cli_outputs.cpp test_cli_shard.cpp test_cli_stream.cpp)
+  add_executable(morphcl_tests_cli test_cli.cpp test_cli_clients.cpp test_cli_outputs.cpp test_cli_shard.cpp test_cli_stream.cpp
+                                   test_cli_mpi.cpp)
   target_compile_options(morphcl_tests_cli PRIVATE ${MORPHCL_WARNINGS})
   # The real clients' scripts, and the virtual environment scripts/setup.sh fills with usd-core and pygltflib.
   target_compile_definitions(morphcl_tests_cli PRIVATE MORPHCL_EXE="$<TARGET_FILE:morphcl_cli>"
@@ -106,6 +107,12 @@ if(MORPHCL_OPENCL_TESTS)
                                                        MORPHCL_CLIENTS_VENV="${CMAKE_BINARY_DIR}/clients-venv"
                                                        MORPHCL_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
                                                        MORPHCL_PROJECT_VERSION="${PROJECT_VERSION}")
+  # The MPI tests run the binary under the launcher that built it ("" when the command line has no MPI).
+  if(MORPHCL_WITH_MPI)
+    target_compile_definitions(morphcl_tests_cli PRIVATE MORPHCL_MPIEXEC="${MPIEXEC_EXECUTABLE}")
+  else()
+    target_compile_definitions(morphcl_tests_cli PRIVATE MORPHCL_MPIEXEC="")
+  endif()
   target_link_libraries(morphcl_tests_cli PRIVATE morphcl morphcl_catch_main)
   add_dependencies(morphcl_tests_cli morphcl_cli)
   catch_discover_tests(morphcl_tests_cli EXTRA_ARGS ${MORPHCL_CATCH_ARGS}

@@ -20,9 +20,11 @@
 
 #include "cli/preview_cli.hpp"
 #include "cli/progress.hpp"
+#include "cli/ranks.hpp"
 #include "morphcl/check.hpp"
 #include "morphcl/io/preview.hpp"
 #include "morphcl/io/shard.hpp"
+#include "morphcl/runtime/device.hpp"
 #include "morphcl/methods/normals.hpp"
 
 namespace morphcl::cli {
@@ -189,6 +191,8 @@ const CLI::Validator kNonNegative(
     },
     "UINT", "non-negative");
 
+static RankRun g_rank_run;  // what this rank of an MPI run writes (one rank per process)
+
 bool stop_requested() { return g_signal != 0; }
 int stop_signal() { return g_signal ? static_cast<int>(g_signal) : SIGINT; }
 
@@ -208,7 +212,15 @@ void add_common(CLI::App& app, Common& common) {
 
 Backend open_backend(const Common& common) {
   const Precision precision = common.precision == "double" ? Precision::f64 : Precision::f32;
-  return Backend::open(device_spec(common.device), precision);
+  std::string spec = device_spec(common.device);
+  // The ranks of a node take its GPUs in turn.
+  if (ranks().local_size > 1 && (spec.empty() || spec == "gpu")) {
+    std::vector<std::string> gpus;
+    for (const auto& d : list_devices())
+      if (d.type == "gpu") gpus.push_back(d.index());
+    if (!gpus.empty()) spec = gpus[static_cast<std::size_t>(ranks().local_rank) % gpus.size()];
+  }
+  return Backend::open(spec, precision);
 }
 
 void set_run_key(Common& common, int argc, char** argv) {
@@ -272,12 +284,21 @@ FrameRun select_frames(const OutputArgs& out, const Shape& topology, int n_total
   run.spec = make_output_spec(out.output, out.format, "frame", topology, n_total, false);
   OutputSpec& spec = run.spec;
   const bool f64 = common.precision == "double" || is_reference(device_spec(common.device));
-  if (!out.shard.empty()) {
+  const bool mpi = !common.rank_shard.empty();
+  if (mpi && !out.shard.empty())
+    throw Error(Exit::usage, "--shard " + out.shard + " under mpirun: the ranks are the shards; leave --shard out");
+  const std::string shard = mpi ? common.rank_shard : out.shard;
+  if (mpi) {
+    g_rank_run.single_file = is_single_file(spec.format) ? spec.pattern : "";
+    g_rank_run.n_frames = static_cast<int>(selection.size());
+  }
+  if (!shard.empty()) {
     int index = 0, count = 0;
-    parse_shard(out.shard, index, count);
+    parse_shard(shard, index, count);
     if (!out.preview.empty())
-      throw Error(Exit::usage, "--shard with --preview: each shard would draw only its own frames into " +
-                                   out.preview + "; make the preview in a run of its own");
+      throw Error(Exit::usage, std::string(mpi ? "--preview under mpirun" : "--shard with --preview") +
+                                   ": each shard would draw only its own frames into " + out.preview +
+                                   "; make the preview in a run of its own");
     if (is_single_file(spec.format)) {
       spec.frames = selection;
       spec = shard_spec(spec, n_total, index, count, run_key(common, inputs));
@@ -348,6 +369,8 @@ FrameRun select_frames(const OutputArgs& out, const Shape& topology, int n_total
   run.selected = std::move(selection);
   return run;
 }
+
+const RankRun& rank_run() { return g_rank_run; }
 
 int nothing_to_write(const Common& common) {
   if (!common.quiet) std::fprintf(stderr, "morphcl: every selected frame is already written; nothing to do\n");
@@ -421,6 +444,7 @@ int write_frames(const Backend& backend, const Shape& topology, const FrameRun& 
       if (args.check) discrepancy.merge(compare(computed, reference(computed.first_frame, computed.n_frames).data()));
       progress.update(block.first_frame + block.n_frames);
       if (g_signal) throw Interrupted{g_signal};
+      if (peer_failed()) throw PeerFailed{};  // the writer's temporaries go with it
     });
     paths = writer.finish();
   } catch (const Interrupted&) {
@@ -437,7 +461,9 @@ int write_frames(const Backend& backend, const Shape& topology, const FrameRun& 
     paths.push_back(args.preview);
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  for (const auto& p : paths) std::printf("%s\n", p.c_str());
+  // A rank's shard file is not an output: rank 0 names the merged file.
+  if (common.rank_shard.empty() || !is_single_file(spec.format))
+    for (const auto& p : paths) std::printf("%s\n", p.c_str());
   if (!common.quiet)
     std::fprintf(stderr, "morphcl: %d frames of %d vertices on %s in %.3f s, peak RSS %.0f MiB\n", n_frames,
                  topology.n_vertices(), backend.describe().c_str(), seconds, peak_rss_mib());

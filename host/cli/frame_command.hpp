@@ -44,6 +44,8 @@ struct Common {
   /// The command line less what does not change the frames (-q, --progress, --resume, --no-overwrite), and the
   /// device in force: with the inputs' bytes, the key of a resumable output (set by set_run_key).
   std::string run_key;
+  /// "I/N" in a rank of an MPI run of N ranks (I = rank + 1), which then makes shard I of N; "" otherwise.
+  std::string rank_shard;
 };
 void add_common(CLI::App& app, Common& common);
 /// Sets common.run_key from the command line and $MORPHCL_DEVICE.
@@ -83,6 +85,14 @@ struct FrameRun {
 FrameRun select_frames(const OutputArgs& out, const Shape& topology, int n_total, const Common& common,
                        const std::vector<std::string>& inputs);
 
+/// What a rank of an MPI run is writing, for rank 0's closing step (set by select_frames): the single file its
+/// ranks' shard files are merged into ("" for a sequence) and the frames of the whole selection.
+struct RankRun {
+  std::string single_file;
+  int n_frames = 0;
+};
+const RankRun& rank_run();
+
 /// Says that every selected frame is already written; the exit code (0).
 int nothing_to_write(const Common& common);
 
@@ -112,6 +122,7 @@ std::vector<double> pick(const std::vector<double>& v, const std::vector<int>& s
 struct Command {
   CLI::App* app = nullptr;
   std::function<int()> run;
+  bool makes_frames = false;  ///< a method's command: under mpirun, each rank makes its part of the frames
 };
 
 Command add_linear_command(CLI::App& app, Common& common);
