@@ -503,7 +503,9 @@ TEST_CASE("cli: --help lists the commands, --version names the release, and both
   const Run version = run("--version");
   INFO(version.output);
   CHECK(version.code == 0);
-  CHECK(version.output == std::string("morphcl ") + MORPHCL_PROJECT_VERSION + "\n");
+  // A command line built with MPI says so.
+  const std::string mpi = std::string(MORPHCL_MPIEXEC).empty() ? "" : " (MPI)";
+  CHECK(version.output == std::string("morphcl ") + MORPHCL_PROJECT_VERSION + mpi + "\n");
   const Run linear_help = run("linear --help");
   INFO(linear_help.output);
   CHECK(linear_help.code == 0);

@@ -376,7 +376,7 @@ TEST_CASE("intrinsic: t = 0 and t = 1 reproduce P and Q", "[intrinsic]") {
 
 TEST_CASE("intrinsic: the reference is exact to double rounding however many vertices", "[intrinsic]") {
   if (std::numeric_limits<long double>::digits <= std::numeric_limits<double>::digits) {
-    WARN("long double is no wider than double here: no yardstick for the reference");
+    skip("long double is no wider than double here: no yardstick for the reference");
     return;
   }
   const unsigned seed = test_seed(610);

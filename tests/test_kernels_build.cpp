@@ -21,7 +21,7 @@ TEST_CASE("kernels: every program builds with -Werror in float", "[kernel][build
 
 TEST_CASE("kernels: every program builds with -Werror in double", "[kernel][build]") {
   if (!test_device().info().fp64) {
-    WARN("device has no fp64: skipped");
+    skip("device " + test_device().info().name + " has no fp64: the double programs are not built");
     return;
   }
   CHECK_NOTHROW(build_all_programs(test_device(), Precision::f64, "-Werror"));
