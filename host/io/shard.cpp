@@ -180,7 +180,7 @@ class HeaderReader {
  private:
   void take(void* out, std::size_t n, const std::string& what) {
     if (bytes_.size() - pos_ < n) detail::fail_at_byte(path_, pos_, "the header ends before " + what);
-    std::memcpy(out, bytes_.data() + pos_, n);
+    if (n > 0) std::memcpy(out, bytes_.data() + pos_, n);  // out may be null for nothing (no faces)
     pos_ += n;
   }
 
