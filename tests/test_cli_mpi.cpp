@@ -36,17 +36,6 @@ Run mpirun(int ranks, const std::string& program) {
 }
 std::string exe() { return "\"" MORPHCL_EXE "\" "; }
 
-double frames_difference(const fs::path& a, const fs::path& b) {
-  const morphcl::FrameData x = morphcl::read_frames(a.string()), y = morphcl::read_frames(b.string());
-  REQUIRE(x.positions.size() == y.positions.size());
-  double worst = 0, scale = 0;
-  for (std::size_t k = 0; k < x.positions.size(); ++k) {
-    worst = std::max(worst, std::abs(x.positions[k] - y.positions[k]));
-    scale = std::max(scale, std::abs(x.positions[k]));
-  }
-  return worst / scale;
-}
-
 /// The names in `dir` that are not `keep`: what a run left beside its output.
 std::vector<std::string> others_in(const fs::path& dir, const std::vector<std::string>& keep) {
   std::vector<std::string> out;

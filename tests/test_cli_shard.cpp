@@ -37,18 +37,6 @@ Run run_sharded(const std::string& command, const fs::path& output, int count, b
   return merged;
 }
 
-/// The largest difference between two files' frames, relative to the largest coordinate of the first.
-double frames_difference(const fs::path& a, const fs::path& b) {
-  const morphcl::FrameData x = morphcl::read_frames(a.string()), y = morphcl::read_frames(b.string());
-  REQUIRE(x.positions.size() == y.positions.size());
-  double worst = 0, scale = 0;
-  for (std::size_t k = 0; k < x.positions.size(); ++k) {
-    worst = std::max(worst, std::abs(x.positions[k] - y.positions[k]));
-    scale = std::max(scale, std::abs(x.positions[k]));
-  }
-  return worst / scale;
-}
-
 }  // namespace
 
 TEST_CASE("cli shard: shards then merge are the bytes of one process for linear, affine and intrinsic",

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <catch2/catch.hpp>
 #include <cstdio>
 #include <filesystem>
@@ -12,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "morphcl/io/io.hpp"
 #include "morphcl/shape.hpp"
 
 namespace morphcl_test {
@@ -67,6 +69,18 @@ inline std::vector<std::string> names_in(const fs::path& dir) {
   for (const auto& entry : fs::directory_iterator(dir)) names.push_back(entry.path().filename().string());
   std::sort(names.begin(), names.end());
   return names;
+}
+
+/// The largest difference between two files' frames (read_frames), relative to the largest coordinate of the first.
+inline double frames_difference(const fs::path& a, const fs::path& b) {
+  const morphcl::FrameData x = morphcl::read_frames(a.string()), y = morphcl::read_frames(b.string());
+  REQUIRE(x.positions.size() == y.positions.size());
+  double worst = 0, scale = 0;
+  for (std::size_t k = 0; k < x.positions.size(); ++k) {
+    worst = std::max(worst, std::abs(x.positions[k] - y.positions[k]));
+    scale = std::max(scale, std::abs(x.positions[k]));
+  }
+  return worst / scale;
 }
 
 inline std::string q(const fs::path& p) { return "\"" + p.string() + "\""; }
