@@ -18,6 +18,10 @@ option(MORPHCL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSaniti
 # leaves it out. The library never uses MPI.
 set(MORPHCL_MPI AUTO CACHE STRING "Build the command line with MPI: AUTO, ON or OFF")
 set_property(CACHE MORPHCL_MPI PROPERTY STRINGS AUTO ON OFF)
+# The Python module (python/): AUTO builds it when python3-dev and pybind11-dev are found, ON requires them, OFF
+# leaves it out (the sanitizer and fuzz builds).
+set(MORPHCL_PYTHON AUTO CACHE STRING "Build the Python module: AUTO, ON or OFF")
+set_property(CACHE MORPHCL_PYTHON PROPERTY STRINGS AUTO ON OFF)
 option(MORPHCL_FUZZ "Build the libFuzzer targets of fuzz/ (clang only; scripts/fuzz.sh builds them in build-fuzz/)" OFF)
 
 include(GNUInstallDirs)
@@ -176,6 +180,11 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/morphclConfigVersio
   COMPATIBILITY SameMinorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/morphclConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/morphclConfigVersion.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/morphcl)
+
+set(MORPHCL_WITH_PYTHON OFF)
+if(NOT MORPHCL_PYTHON STREQUAL "OFF")
+  add_subdirectory(python)
+endif()
 
 if(MORPHCL_BUILD_TESTS)
   enable_testing()

@@ -20,7 +20,7 @@ if ! command -v gcovr > /dev/null || ! gcovr --help | grep -q -- --merge-mode-fu
 fi
 
 # Atomic counters: tests run several threads (the writer, PoCL's), whose plain counter updates race.
-cmake -S . -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE=Debug -DMORPHCL_BUILD_BENCH=OFF \
+cmake -S . -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE=Debug -DMORPHCL_BUILD_BENCH=OFF -DMORPHCL_PYTHON=OFF \
   -DCMAKE_CXX_FLAGS="--coverage -fprofile-update=atomic" -DCMAKE_EXE_LINKER_FLAGS="--coverage"
 cmake --build "$build_dir" --parallel "$(nproc)"
 find "$build_dir" -name '*.gcda' -delete

@@ -27,7 +27,7 @@ read -r -a targets <<<"${FUZZ_TARGETS:-${all_targets[*]}}"
 start=$(date +%s)
 # The library's tests and benchmarks are not built here; -O2 with assertions kept (no NDEBUG), so Eigen checks too.
 CXX=${FUZZ_CXX:-clang++-14} cmake -S . -B "$build_dir" -G Ninja -DMORPHCL_FUZZ=ON -DMORPHCL_BUILD_TESTS=OFF \
-  -DMORPHCL_BUILD_BENCH=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g" >/dev/null
+  -DMORPHCL_BUILD_BENCH=OFF -DMORPHCL_PYTHON=OFF -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g" >/dev/null
 # shellcheck disable=SC2046
 cmake --build "$build_dir" --parallel "$(nproc)" --target $(printf 'fuzz_%s ' "${targets[@]}")
 echo "fuzz: built in $(($(date +%s) - start)) s"

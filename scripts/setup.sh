@@ -13,6 +13,7 @@ packages=(
   libsuitesparse-dev libopenblas-dev libviennacl-dev
   clang-14 libclang-rt-14-dev llvm-14
   python3 python3-numpy python3-venv libxml2-utils
+  python3-dev pybind11-dev python3-pytest python3-matplotlib
   openmpi-bin libopenmpi-dev
 )
 # MORPHCL_BLENDER=1 adds Debian's Blender, which the real-client tests open the frames in (CI sets it; without it

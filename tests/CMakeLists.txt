@@ -128,3 +128,25 @@ add_test(NAME package_downstream
           -DGENERATOR=${CMAKE_GENERATOR} -P ${CMAKE_CURRENT_SOURCE_DIR}/downstream/run.cmake)
 set_tests_properties(package_install PROPERTIES FIXTURES_SETUP morphcl_package LABELS package)
 set_tests_properties(package_downstream PROPERTIES FIXTURES_REQUIRED morphcl_package LABELS package)
+
+# The Python module (python/): pytest over each of its test files, with the package from this build and the command
+# line it is compared with.
+if(MORPHCL_WITH_PYTHON)
+  execute_process(COMMAND ${MORPHCL_PYTHON_EXECUTABLE} -c "import pytest, numpy, matplotlib"
+                  RESULT_VARIABLE missing_python_modules OUTPUT_QUIET ERROR_QUIET)
+  file(GLOB python_tests RELATIVE ${CMAKE_SOURCE_DIR}/python/tests ${CMAKE_SOURCE_DIR}/python/tests/test_*.py)
+  foreach(file ${python_tests})
+    string(REGEX REPLACE "^test_(.*)\\.py$" "\\1" stem ${file})
+    if(missing_python_modules)
+      # Listed as skipped, and a failure where every prerequisite is required (CI).
+      add_test(NAME "python: ${stem}" COMMAND sh -c
+               "echo 'needs pytest, numpy and matplotlib: apt-get install python3-pytest python3-numpy python3-matplotlib'; test \"$MORPHCL_REQUIRE_ALL\" = 1 && exit 1; exit ${MORPHCL_SKIP_RETURN_CODE}")
+    else()
+      add_test(NAME "python: ${stem}"
+               COMMAND ${MORPHCL_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider
+                       ${CMAKE_SOURCE_DIR}/python/tests/${file})
+    endif()
+    set_tests_properties("python: ${stem}" PROPERTIES LABELS python SKIP_RETURN_CODE ${MORPHCL_SKIP_RETURN_CODE}
+                         ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;MORPHCL_EXE=$<TARGET_FILE:morphcl_cli>")
+  endforeach()
+endif()
