@@ -3,7 +3,9 @@
 Shapes are numpy arrays whose rows correspond: ``V`` of shape ``(V, dim)`` (``dim`` 3 for meshes, 2 for polygons)
 and, for meshes, ``F`` of shape ``(F, 3)`` with 0-based vertex indices. Every method returns the frames as one array
 of shape ``(frames, V, dim)``: float32 on a device in float32 (the default), float64 in float64 or on
-``device="reference"`` (the Eigen path, double). Frame ``k`` of a run of ``n`` has ``t = k / (n - 1)``.
+``device="reference"`` (the Eigen path, double). Frame ``k`` of a run of ``n`` has ``t = k / (n - 1)``. (The solving
+methods, ``differential`` and ``arap``, place their frames on the host in double even in float32: a float32 result
+holds them rounded, a float64 ``out=`` unrounded, as the command line's NPY does.)
 
 Arguments every method takes (keywords):
 

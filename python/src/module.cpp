@@ -290,7 +290,11 @@ struct Cancelled {};
 // the host), valid until the next call of __next__ or close().
 class BlockStream {
  public:
-  BlockStream(BackendPool::Lease lease, Produce produce) : lease_(std::move(lease)), produce_(std::move(produce)) {}
+  /// double_out: the blocks Python sees are float64 (else float32), as the array call's result would be; a method
+  /// whose blocks come in the other precision (ARAP and differential place frames in double) is converted into a
+  /// buffer of the stream's.
+  BlockStream(BackendPool::Lease lease, Produce produce, bool double_out)
+      : lease_(std::move(lease)), produce_(std::move(produce)), double_out_(double_out) {}
   ~BlockStream() { stop(); }
 
   py::object next(py::object self) {
@@ -331,8 +335,18 @@ class BlockStream {
     }
     const FrameBlock& b = block_;
     const std::vector<py::ssize_t> shape{b.n_frames, b.n_vertices, b.dim};
-    py::array view = b.f32 ? py::array(py::dtype::of<float>(), shape, {}, b.f32, self)
-                           : py::array(py::dtype::of<double>(), shape, {}, b.f64, self);
+    const std::size_t n = static_cast<std::size_t>(b.n_frames) * b.values_per_frame();
+    const void* data = b.f32 ? static_cast<const void*>(b.f32) : static_cast<const void*>(b.f64);
+    if (double_out_ && b.f32) {
+      converted64_.assign(b.f32, b.f32 + n);
+      data = converted64_.data();
+    } else if (!double_out_ && b.f64) {
+      converted32_.resize(n);
+      for (std::size_t k = 0; k < n; ++k) converted32_[k] = static_cast<float>(b.f64[k]);
+      data = converted32_.data();
+    }
+    py::array view = double_out_ ? py::array(py::dtype::of<double>(), shape, {}, static_cast<const double*>(data), self)
+                                 : py::array(py::dtype::of<float>(), shape, {}, static_cast<const float*>(data), self);
     view.attr("setflags")(py::arg("write") = false);
     return py::make_tuple(b.first_frame, view);
   }
@@ -385,6 +399,9 @@ class BlockStream {
 
   BackendPool::Lease lease_;
   Produce produce_;
+  bool double_out_;
+  std::vector<float> converted32_;
+  std::vector<double> converted64_;
   std::thread worker_;
   std::mutex mutex_;
   std::condition_variable changed_;
@@ -405,7 +422,8 @@ struct Run {
 py::object finish(const Run& run, const Produce& produce, const Reference& reference, double check_tolerance = 0) {
   if (run.out.is_none()) {
     auto lease = pool().take(run.device, run.precision);
-    return py::cast(std::make_unique<BlockStream>(std::move(lease), produce));
+    const bool double_out = lease.backend().is_reference() || lease.backend().precision == Precision::f64;
+    return py::cast(std::make_unique<BlockStream>(std::move(lease), produce, double_out));
   }
   return run_into(run.device, run.precision, produce, run.out.cast<py::array>(), run.check ? &reference : nullptr,
                   check_tolerance);
@@ -689,5 +707,8 @@ PYBIND11_MODULE(_morphcl, m) {
   });
   m.def("icosphere", [](int s) { return builtin_mesh(morphcl::icosphere(s)); });
   m.def("bumpy_sphere", [](int s, double angle) { return builtin_mesh(morphcl::bumpy_copy(morphcl::icosphere(s), angle)); });
-  m.def("bent_arm", [](double bend, int segments) { return builtin_mesh(morphcl::bent_arm(bend, segments))[0]; });
+  m.def("bent_arm", [](double bend, int segments) {
+    py::tuple mesh = builtin_mesh(morphcl::bent_arm(bend, segments));
+    return py::object(mesh[0]);
+  });
 }

@@ -46,7 +46,9 @@ def test_every_method_streams_what_it_returns(spheres, method):
     kwargs = {"onset": np.linspace(0, 0.6, len(a))} if method == "differential" else {}
     firsts, blocks = collect(make[1](*args, **kwargs))
     check_cover(firsts, blocks, 17)
-    np.testing.assert_array_equal(np.concatenate(blocks), make[0](*args, **kwargs))
+    whole = make[0](*args, **kwargs)
+    assert all(block.dtype == whole.dtype for block in blocks)
+    np.testing.assert_array_equal(np.concatenate(blocks), whole)
 
 
 def test_a_selection_streams_its_frames_in_its_order(spheres):

@@ -20,6 +20,16 @@ def mesh_files(tmp_path, spheres):
     return tmp_path, va, vb, fa
 
 
+def assert_same_frames(want, call):
+    """call(out) makes the frames the command line wrote (want). The solving methods place their frames on the host
+    in double, which the command line's NPY keeps ('<f8'); the module rounds them to the precision asked for, or
+    fills a float64 out= with them unrounded."""
+    got = call(None)
+    np.testing.assert_array_equal(got, want.astype(got.dtype))
+    exact = call(np.empty(want.shape, dtype=want.dtype))
+    np.testing.assert_array_equal(exact, want)
+
+
 def cli_frames(exe, tmp_path, *args):
     out = tmp_path / "cli.npy"
     run_cli(exe, *args, "-o", out)
@@ -73,7 +83,8 @@ def test_differential_with_onsets_solved_per_frame(morphcl_exe, mesh_files):
     write_values(tmp / "onset.txt", onset)
     want = cli_frames(morphcl_exe, tmp, "differential", tmp / "a.obj", tmp / "b.obj", "-n", 17, "--onset",
                       tmp / "onset.txt", "--duration", 0.4)
-    np.testing.assert_array_equal(morphcl.differential(a, b, faces, 17, onset=onset, duration=0.4), want)
+    assert want.dtype == np.float64
+    assert_same_frames(want, lambda out: morphcl.differential(a, b, faces, 17, onset=onset, duration=0.4, out=out))
 
 
 def test_differential_with_a_mask_and_anchors(morphcl_exe, mesh_files):
@@ -84,17 +95,17 @@ def test_differential_with_a_mask_and_anchors(morphcl_exe, mesh_files):
     write_values(tmp / "anchors.txt", anchors, "{:d}")
     want = cli_frames(morphcl_exe, tmp, "differential", tmp / "a.obj", tmp / "b.obj", "-n", 7, "--mask",
                       tmp / "mask.txt", "--anchors", tmp / "anchors.txt", "--laplacian", "cotangent")
-    got = morphcl.differential(a, b, faces, 7, mask=mask, anchors=anchors, laplacian="cotangent")
-    np.testing.assert_array_equal(got, want)
+    assert_same_frames(want, lambda out: morphcl.differential(a, b, faces, 7, mask=mask, anchors=anchors,
+                                                              laplacian="cotangent", out=out))
 
 
 def test_arap(morphcl_exe, mesh_files):
     tmp, a, b, faces = mesh_files
     want = cli_frames(morphcl_exe, tmp, "arap", tmp / "a.obj", tmp / "b.obj", "-n", 17)
-    np.testing.assert_array_equal(morphcl.arap(a, b, faces, 17), want)
+    assert_same_frames(want, lambda out: morphcl.arap(a, b, faces, 17, out=out))
     want = cli_frames(morphcl_exe, tmp, "arap", tmp / "a.obj", tmp / "b.obj", "-n", 3, "--device", "reference",
                       "--anchor", "vertex:7")
-    np.testing.assert_array_equal(morphcl.arap(a, b, faces, 3, device="reference", anchor=7), want)
+    assert_same_frames(want, lambda out: morphcl.arap(a, b, faces, 3, device="reference", anchor=7, out=out))
 
 
 @pytest.mark.parametrize("extension", ["npy", "pc2", "mdd", "usda", "glb"])

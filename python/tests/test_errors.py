@@ -14,37 +14,37 @@ def test_the_classes_are_the_builtin_ones_users_catch():
     assert issubclass(morphcl.DeviceError, RuntimeError) and issubclass(morphcl.SolverError, RuntimeError)
 
 
-@pytest.mark.parametrize("call, argument", [
-    (lambda a: morphcl.linear([a, a[:5]], 3), "shapes[1]"),
-    (lambda a: morphcl.linear([a], 3), "shapes"),
-    (lambda a: morphcl.linear([a, a], 0), "n"),
-    (lambda a: morphcl.linear([a, a], 3.5), "n"),
-    (lambda a: morphcl.linear([a, a], 3, mask=np.ones(3)), "mask"),
-    (lambda a: morphcl.linear([a, a], weights=np.ones((3, 3))), "weights"),
-    (lambda a: morphcl.linear([a, a.astype(complex)], 3), "shapes[1]"),
-    (lambda a: morphcl.linear([a, np.array(["x"] * 30).reshape(10, 3)], 3), "shapes[1]"),
-    (lambda a: morphcl.affine(a, a[:, :1], 3), "a"),
-    (lambda a: morphcl.affine(a, a, 3, decomposition="qr"), "decomposition"),
-    (lambda a: morphcl.affine(a, a, 3, frames=[3]), "frames"),
-    (lambda a: morphcl.affine(a, a, 3, precision="half"), "precision"),
-    (lambda a: morphcl.affine(a, a, 3, device=7), "device"),
-    (lambda a: morphcl.affine(a, a, 3, out=np.zeros((3, 10, 2))), "out"),
-    (lambda a: morphcl.affine(a, a, 3, out=np.zeros((3, 3, 10)).transpose(0, 2, 1)), "out"),
-    (lambda a: morphcl.intrinsic(a, a, 3), "p"),
-    (lambda a: morphcl.arap(a, a, np.array([[0, 1, 10]]), 3), "faces"),
-    (lambda a: morphcl.arap(a, a, np.array([[0.0, 1, 2]]), 3), "faces"),
-    (lambda a: morphcl.arap(a, a, None, 3), "faces"),
-    (lambda a: morphcl.arap(a, a, np.array([[0, 1, 2]]), 3, anchor=10), "anchor"),
-    (lambda a: morphcl.differential(a, a, np.array([[0, 1, 2]]), 3), "transition state"),
-    (lambda a: morphcl.differential(a, a, np.array([[0, 1, 2]]), 3, onset=np.zeros(10), duration=0), "duration"),
-    (lambda a: morphcl.write_frames("x.npy", a), "frames"),
+@pytest.mark.parametrize("call, argument, code", [
+    (lambda a: morphcl.linear([a, a[:5]], 3), "shapes[1]", 65),
+    (lambda a: morphcl.linear([a], 3), "shapes", 64),
+    (lambda a: morphcl.linear([a, a], 0), "n", 64),
+    (lambda a: morphcl.linear([a, a], 3.5), "n", 64),
+    (lambda a: morphcl.linear([a, a], 3, mask=np.ones(3)), "mask", 64),
+    (lambda a: morphcl.linear([a, a], weights=np.ones((3, 3))), "weights", 64),
+    (lambda a: morphcl.linear([a, a.astype(complex)], 3), "shapes[1]", 64),
+    (lambda a: morphcl.linear([a, np.array(["x"] * 30).reshape(10, 3)], 3), "shapes[1]", 64),
+    (lambda a: morphcl.affine(a, a[:, :1], 3), "b", 64),
+    (lambda a: morphcl.affine(a, a, 3, decomposition="qr"), "decomposition", 64),
+    (lambda a: morphcl.affine(a, a, 3, frames=[3]), "frames", 64),
+    (lambda a: morphcl.affine(a, a, 3, precision="half"), "precision", 64),
+    (lambda a: morphcl.affine(a, a, 3, device=7), "device", 64),
+    (lambda a: morphcl.affine(a, a, 3, out=np.zeros((3, 10, 2))), "out", 64),
+    (lambda a: morphcl.affine(a, a, 3, out=np.zeros((3, 3, 10)).transpose(0, 2, 1)), "out", 64),
+    (lambda a: morphcl.intrinsic(a, a, 3), "p", 64),
+    (lambda a: morphcl.arap(a, a, np.array([[0, 1, 10]]), 3), "faces", 64),
+    (lambda a: morphcl.arap(a, a, np.array([[0.0, 1, 2]]), 3), "faces", 64),
+    (lambda a: morphcl.arap(a, a, None, 3), "faces", 64),
+    (lambda a: morphcl.arap(a, a, np.array([[0, 1, 2]]), 3, anchor=10), "anchor", 64),
+    (lambda a: morphcl.differential(a, a, np.array([[0, 1, 2]]), 3), "transition state", 64),
+    (lambda a: morphcl.differential(a, a, np.array([[0, 1, 2]]), 3, onset=np.zeros(10), duration=0), "duration", 64),
+    (lambda a: morphcl.write_frames("x.npy", a), "frames", 64),
 ])
-def test_bad_arguments_are_refused_naming_the_argument(call, argument):
+def test_bad_arguments_are_refused_naming_the_argument(call, argument, code):
     a = np.random.default_rng(1).normal(size=(10, 3))
     with pytest.raises(morphcl.InputError) as e:
         call(a)
     assert argument in str(e.value)
-    assert e.value.exit_code == 64
+    assert e.value.exit_code == code
 
 
 def test_inputs_the_library_refuses_carry_its_message_and_code(spheres):

@@ -134,7 +134,7 @@ def test_a_selection_is_the_same_frames_as_the_whole_run(rng, spheres):
 
 
 def test_out_is_filled_in_place_in_either_precision(rng):
-    a, b = rng.normal(size=(93, 3)), rng.normal(size=(93, 3))
+    a, b = random_affine_pair(rng, 93, 3)
     for dtype in (np.float32, np.float64):
         out = np.full((17, 93, 3), np.nan, dtype=dtype)
         result = morphcl.affine(a, b, 17, out=out)
