@@ -9,6 +9,7 @@
 #include <random>
 #include <string>
 #include <tuple>
+#include <vector>
 
 #include "bench_util.hpp"
 #include "morphcl/methods/blend.hpp"
@@ -152,6 +153,33 @@ void BM_blend_device_deliver(benchmark::State& state) {
   state.counters["deliver_ms"] = benchmark::Counter(deliver * 1e3, benchmark::Counter::kAvgIterations);
 }
 
+// The library's whole call, as an application (or the Python module) makes it: blend(backend, problem, sink) with
+// the inputs uploaded, every block computed and copied by the sink into the caller's array of all the frames.
+// python/bench/overhead.py makes the same call from Python (morphcl.linear with out=): their ratio is the module's
+// overhead.
+void BM_blend_api_into_array(benchmark::State& state) {
+  const morphcl::Device* device = device_or_skip(state);
+  if (!device) return;
+  const BlendProblem& p = problem_of(state, false);
+  morphcl::Backend backend;
+  backend.device = *device;
+  backend.precision = morphcl::Precision::f32;
+  std::vector<float> frames(static_cast<std::size_t>(p.n_frames()) * p.n_vertices() * kDim);
+  const morphcl::FrameSink sink = [&](const morphcl::FrameBlock& block) {
+    std::copy_n(block.f32, block.values_per_frame() * static_cast<std::size_t>(block.n_frames),
+                frames.data() + static_cast<std::size_t>(block.first_frame) * block.values_per_frame());
+  };
+  morphcl::blend(backend, p, sink);  // the first launch of a local size builds the work-group function
+  double total = 0;
+  for (auto _ : state) {
+    const auto start = Clock::now();
+    morphcl::blend(backend, p, sink);
+    total += std::chrono::duration<double>(Clock::now() - start).count();
+    benchmark::DoNotOptimize(frames.data());
+  }
+  set_counters(state, p, sizeof(float), total);
+}
+
 // Wall-clock compute + deliver of 256 frames of 100k vertices in blocks of at most range(0) MiB: where the frame
 // rate stops rising with the block is the block size the library uses (kMaxBlockBytes), since a larger block
 // only costs memory.
@@ -243,6 +271,7 @@ BENCHMARK(BM_fill_bandwidth_streaming)->Arg(1)->Arg(2)->UseRealTime()->Unit(benc
 BENCHMARK(BM_blend_device)->Apply(blend_sizes)->UseManualTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_blend_device_per_vertex)->Args({100'000, 64, 2})->UseManualTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_blend_device_deliver)->Args({100'000, 64, 2})->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_blend_api_into_array)->Args({100'000, 64, 2})->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_blend_block_size)
     ->ArgsProduct({{100'000}, {256}, {2}, {1, 2, 4, 8, 16, 32, 64, 128, 256}})
     ->ArgNames({"V", "F", "n", "block_MiB"})

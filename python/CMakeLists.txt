@@ -1,8 +1,8 @@
 # The Python module morphcl (python/morphcl/__init__.py over the native part _morphcl, python/src/module.cpp).
 # Built two ways: by the main build (MORPHCL_PYTHON=AUTO|ON), into <build>/python/morphcl/ where the tests import it;
 # and by `pip install ./python` (scikit-build-core), where this file is the top level and builds the library too.
+cmake_minimum_required(VERSION 3.16)
 if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
-  cmake_minimum_required(VERSION 3.16)
   project(morphcl_python LANGUAGES CXX)
   set(MORPHCL_BUILD_TESTS OFF CACHE BOOL "" FORCE)
   set(MORPHCL_BUILD_BENCH OFF CACHE BOOL "" FORCE)
@@ -24,6 +24,13 @@ if(NOT DEFINED Python_EXECUTABLE AND NOT DEFINED SKBUILD)
   if(MORPHCL_SYSTEM_PYTHON)
     set(Python_EXECUTABLE ${MORPHCL_SYSTEM_PYTHON})
   endif()
+endif()
+if(DEFINED SKBUILD)
+  # pip's build environment has pybind11 from PyPI (pyproject.toml): take it over a system one, which may predate
+  # numpy 2.
+  find_package(Python 3.8 REQUIRED COMPONENTS Interpreter Development.Module)
+  execute_process(COMMAND ${Python_EXECUTABLE} -m pybind11 --cmakedir OUTPUT_VARIABLE pybind11_DIR
+                  OUTPUT_STRIP_TRAILING_WHITESPACE)
 endif()
 if(MORPHCL_PYTHON_REQUIRED)
   find_package(Python 3.8 REQUIRED COMPONENTS Interpreter Development.Module)
