@@ -180,6 +180,31 @@ void BM_blend_api_into_array(benchmark::State& state) {
   set_counters(state, p, sizeof(float), total);
 }
 
+// The same into an array allocated by each call (uninitialised, like numpy.empty): the cost of first touching new
+// memory, which a Python call without out= pays too.
+void BM_blend_api_into_new_array(benchmark::State& state) {
+  const morphcl::Device* device = device_or_skip(state);
+  if (!device) return;
+  const BlendProblem& p = problem_of(state, false);
+  morphcl::Backend backend;
+  backend.device = *device;
+  backend.precision = morphcl::Precision::f32;
+  const std::size_t n = static_cast<std::size_t>(p.n_frames()) * p.n_vertices() * kDim;
+  double total = 0;
+  for (auto _ : state) {
+    const auto start = Clock::now();
+    std::unique_ptr<float[]> frames(new float[n]);
+    morphcl::blend(backend, p, [&](const morphcl::FrameBlock& block) {
+      std::copy_n(block.f32, block.values_per_frame() * static_cast<std::size_t>(block.n_frames),
+                  frames.get() + static_cast<std::size_t>(block.first_frame) * block.values_per_frame());
+    });
+    benchmark::DoNotOptimize(frames.get());
+    frames.reset();
+    total += std::chrono::duration<double>(Clock::now() - start).count();
+  }
+  set_counters(state, p, sizeof(float), total);
+}
+
 // Wall-clock compute + deliver of 256 frames of 100k vertices in blocks of at most range(0) MiB: where the frame
 // rate stops rising with the block is the block size the library uses (kMaxBlockBytes), since a larger block
 // only costs memory.
@@ -272,6 +297,7 @@ BENCHMARK(BM_blend_device)->Apply(blend_sizes)->UseManualTime()->Unit(benchmark:
 BENCHMARK(BM_blend_device_per_vertex)->Args({100'000, 64, 2})->UseManualTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_blend_device_deliver)->Args({100'000, 64, 2})->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_blend_api_into_array)->Args({100'000, 64, 2})->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_blend_api_into_new_array)->Args({100'000, 64, 2})->UseRealTime()->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_blend_block_size)
     ->ArgsProduct({{100'000}, {256}, {2}, {1, 2, 4, 8, 16, 32, 64, 128, 256}})
     ->ArgNames({"V", "F", "n", "block_MiB"})

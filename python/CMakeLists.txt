@@ -28,15 +28,15 @@ endif()
 if(DEFINED SKBUILD)
   # pip's build environment has pybind11 from PyPI (pyproject.toml): take it over a system one, which may predate
   # numpy 2.
-  find_package(Python 3.8 REQUIRED COMPONENTS Interpreter Development.Module)
+  find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
   execute_process(COMMAND ${Python_EXECUTABLE} -m pybind11 --cmakedir OUTPUT_VARIABLE pybind11_DIR
                   OUTPUT_STRIP_TRAILING_WHITESPACE)
 endif()
 if(MORPHCL_PYTHON_REQUIRED)
-  find_package(Python 3.8 REQUIRED COMPONENTS Interpreter Development.Module)
+  find_package(Python 3.9 REQUIRED COMPONENTS Interpreter Development.Module)
   find_package(pybind11 2.6 CONFIG REQUIRED)
 else()
-  find_package(Python 3.8 QUIET COMPONENTS Interpreter Development.Module)
+  find_package(Python 3.9 QUIET COMPONENTS Interpreter Development.Module)
   find_package(pybind11 2.6 CONFIG QUIET)
 endif()
 if(NOT Python_FOUND OR NOT pybind11_FOUND)

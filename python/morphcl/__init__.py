@@ -190,6 +190,9 @@ def _range_check(name, points, device, precision):
     """float32 on a device holds coordinates up to about 3.4e38; refuse larger ones before any work."""
     if _morphcl.makes_float64(device, precision) or points.size == 0:
         return
+    largest = float(_np.finfo(_np.float32).max)
+    if -largest <= points.min() and points.max() <= largest:  # two reductions, no temporary array
+        return
     k = int(_np.argmax(_np.abs(points)))
     value = points.flat[k]
     if abs(value) > _np.finfo(_np.float32).max:

@@ -8,7 +8,9 @@
 #include <Eigen/Core>
 #include <cmath>
 #include <condition_variable>
+#include <cstdint>
 #include <cstring>
+#include <type_traits>
 #include <exception>
 #include <functional>
 #include <map>
@@ -70,7 +72,12 @@ PyObject* class_for(Exit code) {
 // Raises the class of `error`'s code with its message, and its exit code as `exit_code` (the command line's).
 void raise(const Error& error) {
   PyObject* type = class_for(error.code());
-  py::object instance = py::reinterpret_steal<py::object>(PyObject_CallFunction(type, "s", error.what()));
+  // A message may hold a file name that is not UTF-8: its bytes are replaced, not a second error raised.
+  const std::string what = error.what();
+  py::object message = py::reinterpret_steal<py::object>(
+      PyUnicode_DecodeUTF8(what.data(), static_cast<py::ssize_t>(what.size()), "replace"));
+  if (!message) return;
+  py::object instance = py::reinterpret_steal<py::object>(PyObject_CallOneArg(type, message.ptr()));
   if (!instance) return;  // the call set its own error
   instance.attr("exit_code") = error.exit_code();
   PyErr_SetObject(type, instance.ptr());
@@ -190,7 +197,7 @@ using Produce = std::function<void(const Backend&, const FrameSink&)>;
 // The reference frames [first, first + count) of the run (for check), row-major doubles.
 using Reference = std::function<std::vector<double>(int first, int count)>;
 
-// "frame K (vertex i, coordinate c) is X" for the first value of the block that is not finite, else "".
+// "frame K (vertex i, coordinate c) is X" for the first value of the block that is not finite.
 template <typename Real>
 std::string first_non_finite(const Real* values, const FrameBlock& block) {
   const std::size_t n = static_cast<std::size_t>(block.n_frames) * block.values_per_frame();
@@ -203,30 +210,45 @@ std::string first_non_finite(const Real* values, const FrameBlock& block) {
     }
   return "";
 }
-void refuse_non_finite(const FrameBlock& block) {
-  const std::string bad = block.f32 ? first_non_finite(block.f32, block) : first_non_finite(block.f64, block);
-  if (!bad.empty())
-    throw Error(Exit::software, bad + ": the method's arithmetic overflowed or failed on these inputs");
+[[noreturn]] void refuse(const std::string& bad) {
+  throw Error(Exit::software, bad + ": the method's arithmetic overflowed or failed on these inputs");
 }
 
-// Copies a block into out (frames, V, dim) of float32 or float64: the one copy between the device and the caller.
+// Whether in[0, n) holds an Inf or NaN (its exponent bits all set), while copying it to out (converted) unless out
+// is null: one pass of integer tests that the compiler vectorises with the copy.
+template <typename In, typename Out>
+bool copy_any_non_finite(const In* in, Out* out, std::size_t n) {
+  using Bits = std::conditional_t<sizeof(In) == 4, std::uint32_t, std::uint64_t>;
+  constexpr Bits exponent = sizeof(In) == 4 ? Bits(0x7f800000u) : Bits(0x7ff0000000000000ull);
+  Bits any = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    Bits b;
+    std::memcpy(&b, in + k, sizeof b);
+    any |= static_cast<Bits>((b & exponent) == exponent);
+    if (out) out[k] = static_cast<Out>(in[k]);
+  }
+  return any != 0;
+}
+
+void refuse_non_finite(const FrameBlock& block) {
+  const std::size_t n = static_cast<std::size_t>(block.n_frames) * block.values_per_frame();
+  if (block.f32 ? copy_any_non_finite(block.f32, static_cast<float*>(nullptr), n)
+                : copy_any_non_finite(block.f64, static_cast<double*>(nullptr), n))
+    refuse(block.f32 ? first_non_finite(block.f32, block) : first_non_finite(block.f64, block));
+}
+
+// Copies a block into out (frames, V, dim) of float32 or float64, refusing a value that is not finite: the one copy
+// between the device and the caller, the check in the same pass.
 void copy_block(const FrameBlock& block, py::array& out) {
   const std::size_t per_frame = block.values_per_frame();
   const std::size_t n = static_cast<std::size_t>(block.n_frames) * per_frame;
   const std::size_t offset = static_cast<std::size_t>(block.first_frame) * per_frame;
-  const bool out32 = out.itemsize() == 4;
   void* base = out.mutable_data();
-  if (out32 && block.f32) {
-    std::memcpy(static_cast<float*>(base) + offset, block.f32, n * sizeof(float));
-  } else if (!out32 && block.f64) {
-    std::memcpy(static_cast<double*>(base) + offset, block.f64, n * sizeof(double));
-  } else if (out32) {
-    float* o = static_cast<float*>(base) + offset;
-    for (std::size_t k = 0; k < n; ++k) o[k] = static_cast<float>(block.f64[k]);
-  } else {
-    double* o = static_cast<double*>(base) + offset;
-    for (std::size_t k = 0; k < n; ++k) o[k] = static_cast<double>(block.f32[k]);
-  }
+  float* o32 = out.itemsize() == 4 ? static_cast<float*>(base) + offset : nullptr;
+  double* o64 = out.itemsize() == 4 ? nullptr : static_cast<double*>(base) + offset;
+  const bool bad = block.f32 ? (o32 ? copy_any_non_finite(block.f32, o32, n) : copy_any_non_finite(block.f32, o64, n))
+                             : (o32 ? copy_any_non_finite(block.f64, o32, n) : copy_any_non_finite(block.f64, o64, n));
+  if (bad) refuse(block.f32 ? first_non_finite(block.f32, block) : first_non_finite(block.f64, block));
 }
 
 // The device-versus-reference report of check=True.
@@ -265,7 +287,6 @@ py::object run_into(const std::string& device, const std::string& precision, con
       if (block.first_frame != delivered || block.first_frame + block.n_frames > expected ||
           block.n_vertices != out.shape(1) || block.dim != out.shape(2))
         throw Error(Exit::software, "internal: a block does not fit the output");
-      refuse_non_finite(block);
       copy_block(block, out);
       delivered += block.n_frames;
       if (reference) discrepancy.merge(compare(block, (*reference)(block.first_frame, block.n_frames).data()));

@@ -67,6 +67,10 @@ def test_files_raise_os_errors(tmp_path):
     with pytest.raises(morphcl.InputFileError) as e:
         morphcl.read_shape(tmp_path / "missing.obj")
     assert e.value.exit_code == 66 and "missing.obj" in str(e.value)
+    # A file name that is not UTF-8 reaches the message with its bytes replaced, not as a second error.
+    with pytest.raises(morphcl.InputFileError) as e:
+        morphcl.read_shape(os.fsencode(tmp_path) + b"/\xff.obj")
+    assert e.value.exit_code == 66 and "\ufffd.obj" in str(e.value)
     (tmp_path / "bad.obj").write_text("v 0 0 0\nv 1 0 0\nf 1 2 x\n")
     with pytest.raises(morphcl.InputError) as e:
         morphcl.read_shape(tmp_path / "bad.obj")
