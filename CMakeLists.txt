@@ -41,6 +41,9 @@ endif()
 if(MORPHCL_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+  # The solvers at -O1 in a sanitized Debug build (tests/CMakeLists.txt does the same for their tests): at -O0
+  # their Eigen loops made single tests take minutes.
+  set_source_files_properties(solvers/amg.cpp solvers/projection.cpp PROPERTIES COMPILE_OPTIONS -O1)
 endif()
 
 set(MORPHCL_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)

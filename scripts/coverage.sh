@@ -2,8 +2,8 @@
 # Line coverage of host/ and solvers/ by the whole test suite: a Debug build instrumented with --coverage in a
 # folder of its own (build-coverage/, or BUILD_DIR), every ctest entry, then gcovr. Prints the summary and writes
 # BUILD_DIR/coverage.txt (per file) and BUILD_DIR/coverage.html. CTEST_ARGS passes options to ctest (e.g.
-# CTEST_ARGS="-L host", or "--timeout 300": a test killed by its timeout leaves no coverage). Takes a while: the
-# solver tests are slow at -O0. gcovr before 6 (Debian 12 has 5.2) cannot merge a header's functions across
+# CTEST_ARGS="-L host", or "--timeout 300": a test killed by its timeout leaves no coverage). At -O1 with assertions
+# (at -O0 the solver tests ran past ctest's timeout and left no coverage). gcovr before 6 (Debian 12 has 5.2) cannot merge a header's functions across
 # translation units, so an older one is replaced by gcovr from PyPI in BUILD_DIR/gcovr-venv.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -21,7 +21,7 @@ fi
 
 # Atomic counters: tests run several threads (the writer, PoCL's), whose plain counter updates race.
 cmake -S . -B "$build_dir" -G Ninja -DCMAKE_BUILD_TYPE=Debug -DMORPHCL_BUILD_BENCH=OFF -DMORPHCL_PYTHON=OFF \
-  -DCMAKE_CXX_FLAGS="--coverage -fprofile-update=atomic" -DCMAKE_EXE_LINKER_FLAGS="--coverage"
+  -DCMAKE_CXX_FLAGS="-O1 --coverage -fprofile-update=atomic" -DCMAKE_EXE_LINKER_FLAGS="--coverage"
 cmake --build "$build_dir" --parallel "$(nproc)"
 find "$build_dir" -name '*.gcda' -delete
 

@@ -45,6 +45,11 @@ add_executable(morphcl_tests_host
   test_projection.cpp
 )
 target_compile_options(morphcl_tests_host PRIVATE ${MORPHCL_WARNINGS})
+if(MORPHCL_SANITIZE)
+  # The solver tests instantiate the batched PCG and the multigrid here: -O1 (see the top CMakeLists.txt).
+  set_source_files_properties(test_batched_pcg.cpp test_amg.cpp test_projection.cpp test_differential_reference.cpp
+                              test_arap_reference.cpp PROPERTIES COMPILE_OPTIONS -O1)
+endif()
 target_compile_definitions(morphcl_tests_host PRIVATE MORPHCL_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
 target_link_libraries(morphcl_tests_host PRIVATE morphcl morphcl_cli_parts morphcl_catch_main)
 # Debian's python3-numpy lives in the system interpreter, which another python3 on the PATH may shadow.

@@ -72,6 +72,44 @@ TEST_CASE("blend: blocks of frames give the same frames as one launch", "[kernel
   }
 }
 
+TEST_CASE("blend: a frame larger than a block's 16 MiB is a block of its own", "[kernel]") {
+  const unsigned seed = test_seed(9);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  // 1 400 001 vertices of float are 16.8 MB a frame, past kMaxBlockBytes (16 MiB): one frame a block, three blocks.
+  const BlendProblem p = random_problem(rng, 1400001, 3, 2, 3);
+  DeviceBlend device_blend(test_device(), Precision::f32, p);
+  CHECK(device_blend.block_frames() == 1);
+  const Discrepancy d = device_vs_reference(p, Precision::f32);
+  INFO(d.describe());
+  CHECK(d.compared == 1400001LL * 3 * 3);
+  CHECK(d.within(kFloatTolerance));
+}
+
+TEST_CASE("blend: a sink's exception reaches the caller, and the same blend computes and delivers after it",
+          "[kernel]") {
+  const unsigned seed = test_seed(10);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  const BlendProblem p = random_problem(rng, 93, 17, 2, 3);
+  DeviceBlend device_blend(test_device(), Precision::f32, p, 4);
+  device_blend.compute(0, 4);
+  struct DiskFull {};
+  CHECK_THROWS_AS(device_blend.deliver([](const FrameBlock&) { throw DiskFull{}; }), DiskFull);
+  // The block was unmapped on the way out: the next block is computed into it and read back as usual.
+  device_blend.compute(4, 4);
+  Discrepancy d;
+  int delivered = 0;
+  device_blend.deliver([&](const FrameBlock& block) {
+    delivered = block.n_frames;
+    CHECK(block.first_frame == 4);
+    d.merge(compare(block, blend_reference(p, block.first_frame, block.n_frames).data()));
+  });
+  CHECK(delivered == 4);
+  INFO(d.describe());
+  CHECK(d.within(kFloatTolerance));
+}
+
 TEST_CASE("blend: double precision matches reference to 1e-12", "[kernel]") {
   if (!test_device().info().fp64) {
     skip("the device has no fp64: double precision is not checked");

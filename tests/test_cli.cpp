@@ -629,6 +629,23 @@ TEST_CASE("cli: a write refused mid-file exits 74 naming the file and the reason
   fs::remove_all(dir);
 }
 
+TEST_CASE("cli: running out of memory exits 70 saying so, and leaves no output", "[cli][io]") {
+  const fs::path dir = fresh_dir("out-of-memory");
+  const Shape sphere = icosphere(1);
+  write_obj(dir / "a.obj", sphere);
+  write_obj(dir / "b.obj", bumpy_copy(sphere, 0.7));
+  // 10^8 frames need gigabytes before the first is made (the frame list, the weights); an address-space limit of
+  // 1 GiB makes the first such allocation fail. The reference backend: no OpenCL driver is loaded under the limit.
+  const Run r = run("linear " + q(dir / "a.obj") + " " + q(dir / "b.obj") + " -n 100000000 --device reference -o " +
+                        q(dir / "out.npy"),
+                    "ulimit -v 1048576;");
+  INFO(r.output);
+  CHECK(r.code == 70);
+  CHECK(r.output.find("morphcl: error: out of memory") != std::string::npos);
+  CHECK(names_in(dir) == std::vector<std::string>{"a.obj", "b.obj"});
+  fs::remove_all(dir);
+}
+
 TEST_CASE("cli: pc2, mdd, glb and usda, by extension or --format, hold the frames of the npy output", "[cli][formats]") {
   const fs::path dir = fresh_dir("formats");
   const Shape sphere = icosphere(1);

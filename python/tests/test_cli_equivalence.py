@@ -128,3 +128,25 @@ def test_write_frames_writes_sequences(morphcl_exe, mesh_files):
     # format= overrides what a folder would default to.
     written = morphcl.write_frames(tmp / "folder", morphcl.linear([a, b], 2), faces, format="off")
     assert [p.rsplit("/", 1)[1] for p in written] == ["frame.0001.off", "frame.0002.off"]
+
+
+@pytest.mark.parametrize("extension", ["txt", "svg", "npy", "pc2"])
+def test_write_frames_writes_polygon_frames_as_the_command_line_does(morphcl_exe, tmp_path, extension):
+    p, q = morphcl.bent_arm(0.2, 9), morphcl.bent_arm(1.2, 9)
+    write_polygon(tmp_path / "p.txt", p)
+    write_polygon(tmp_path / "q.txt", q)
+    run_cli(morphcl_exe, "linear", tmp_path / "p.txt", tmp_path / "q.txt", "-n", 3, "-o", tmp_path / f"cli.{extension}")
+    written = morphcl.write_frames(tmp_path / f"py.{extension}", morphcl.linear([p, q], 3))
+    cli = sorted(n for n in tmp_path.iterdir() if n.name.startswith("cli."))
+    assert len(written) == len(cli) == (1 if extension in ("npy", "pc2") else 3)
+    for mine, theirs in zip(sorted(written), cli):
+        assert open(mine, "rb").read() == theirs.read_bytes()
+
+
+def test_write_frames_writes_obj_sequences(morphcl_exe, mesh_files):
+    tmp, a, b, faces = mesh_files
+    run_cli(morphcl_exe, "linear", tmp / "a.obj", tmp / "b.obj", "-n", 2, "-o", tmp / "cli.%02d.obj")
+    written = morphcl.write_frames(tmp / "py.%02d.obj", morphcl.linear([a, b], 2), faces)
+    assert [p.rsplit("/", 1)[1] for p in written] == ["py.01.obj", "py.02.obj"]
+    for k in (1, 2):
+        assert (tmp / f"py.0{k}.obj").read_bytes() == (tmp / f"cli.0{k}.obj").read_bytes()
