@@ -28,7 +28,8 @@ find "$build_dir" -name '*.gcda' -delete
 # A failing test still leaves its coverage; the script reports it and exits non-zero after the summary.
 status=0
 # shellcheck disable=SC2086
-ctest --test-dir "$build_dir" --parallel "$(nproc)" --output-on-failure ${CTEST_ARGS:-} || status=$?
+# Not the package tests: the downstream project cannot link the instrumented library without --coverage of its own.
+ctest --test-dir "$build_dir" --parallel "$(nproc)" --output-on-failure -LE package ${CTEST_ARGS:-} || status=$?
 
 "$gcovr" --root . --object-directory "$build_dir" --exclude-directories "$build_dir/package-test" \
   --filter 'host/' --filter 'solvers/' --merge-mode-functions separate \
