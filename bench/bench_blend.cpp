@@ -154,35 +154,11 @@ void BM_blend_device_deliver(benchmark::State& state) {
 }
 
 // The library's whole call, as an application (or the Python module) makes it: blend(backend, problem, sink) with
-// the inputs uploaded, every block computed and copied by the sink into the caller's array of all the frames.
-// python/bench/overhead.py makes the same call from Python (morphcl.linear with out=): their ratio is the module's
-// overhead.
-void BM_blend_api_into_array(benchmark::State& state) {
-  const morphcl::Device* device = device_or_skip(state);
-  if (!device) return;
-  const BlendProblem& p = problem_of(state, false);
-  morphcl::Backend backend;
-  backend.device = *device;
-  backend.precision = morphcl::Precision::f32;
-  std::vector<float> frames(static_cast<std::size_t>(p.n_frames()) * p.n_vertices() * kDim);
-  const morphcl::FrameSink sink = [&](const morphcl::FrameBlock& block) {
-    std::copy_n(block.f32, block.values_per_frame() * static_cast<std::size_t>(block.n_frames),
-                frames.data() + static_cast<std::size_t>(block.first_frame) * block.values_per_frame());
-  };
-  morphcl::blend(backend, p, sink);  // the first launch of a local size builds the work-group function
-  double total = 0;
-  for (auto _ : state) {
-    const auto start = Clock::now();
-    morphcl::blend(backend, p, sink);
-    total += std::chrono::duration<double>(Clock::now() - start).count();
-    benchmark::DoNotOptimize(frames.data());
-  }
-  set_counters(state, p, sizeof(float), total);
-}
-
-// The same into an array allocated by each call (uninitialised, like numpy.empty): the cost of first touching new
-// memory, which a Python call without out= pays too.
-void BM_blend_api_into_new_array(benchmark::State& state) {
+// the inputs uploaded, every block computed and copied by the sink into the caller's array of all the frames:
+// preallocated, or (new_array) allocated by each call, uninitialised like numpy.empty, which adds the cost of first
+// touching new memory. python/bench/overhead.py makes the same calls from Python (morphcl.linear with and without
+// out=): their ratio is the module's overhead.
+void run_api(benchmark::State& state, bool new_array) {
   const morphcl::Device* device = device_or_skip(state);
   if (!device) return;
   const BlendProblem& p = problem_of(state, false);
@@ -190,20 +166,26 @@ void BM_blend_api_into_new_array(benchmark::State& state) {
   backend.device = *device;
   backend.precision = morphcl::Precision::f32;
   const std::size_t n = static_cast<std::size_t>(p.n_frames()) * p.n_vertices() * kDim;
+  std::unique_ptr<float[]> frames(new float[n]);
+  const morphcl::FrameSink sink = [&](const morphcl::FrameBlock& block) {
+    std::copy_n(block.f32, block.values_per_frame() * static_cast<std::size_t>(block.n_frames),
+                frames.get() + static_cast<std::size_t>(block.first_frame) * block.values_per_frame());
+  };
+  morphcl::blend(backend, p, sink);  // the first launch of a local size builds the work-group function
   double total = 0;
   for (auto _ : state) {
     const auto start = Clock::now();
-    std::unique_ptr<float[]> frames(new float[n]);
-    morphcl::blend(backend, p, [&](const morphcl::FrameBlock& block) {
-      std::copy_n(block.f32, block.values_per_frame() * static_cast<std::size_t>(block.n_frames),
-                  frames.get() + static_cast<std::size_t>(block.first_frame) * block.values_per_frame());
-    });
+    if (new_array) frames.reset(new float[n]);
+    morphcl::blend(backend, p, sink);
     benchmark::DoNotOptimize(frames.get());
-    frames.reset();
+    if (new_array) frames.reset();
     total += std::chrono::duration<double>(Clock::now() - start).count();
   }
   set_counters(state, p, sizeof(float), total);
 }
+
+void BM_blend_api_into_array(benchmark::State& state) { run_api(state, false); }
+void BM_blend_api_into_new_array(benchmark::State& state) { run_api(state, true); }
 
 // Wall-clock compute + deliver of 256 frames of 100k vertices in blocks of at most range(0) MiB: where the frame
 // rate stops rising with the block is the block size the library uses (kMaxBlockBytes), since a larger block

@@ -592,17 +592,22 @@ py::object arap(const Doubles& a, const Doubles& b, const Ints& f, int n, int se
 
 // ---- files --------------------------------------------------------------------------------------------------------
 
+// A shape as numpy arrays: (V, F), V float64 (#V, dim), F int32 (#F, 3).
+py::tuple as_arrays(const Shape& s) {
+  py::array_t<double> V({static_cast<py::ssize_t>(s.V.rows()), static_cast<py::ssize_t>(s.V.cols())});
+  Eigen::Map<RowMatrix>(V.mutable_data(), s.V.rows(), s.V.cols()) = s.V;
+  py::array_t<int> F({static_cast<py::ssize_t>(s.F.rows()), static_cast<py::ssize_t>(3)});
+  if (s.F.rows() > 0) Eigen::Map<RowIndices>(F.mutable_data(), s.F.rows(), 3) = s.F;
+  return py::make_tuple(V, F);
+}
+
 py::tuple read_shape_file(const std::string& path) {
   Shape s;
   {
     py::gil_scoped_release release;
     s = read_shape(path);
   }
-  py::array_t<double> V({static_cast<py::ssize_t>(s.V.rows()), static_cast<py::ssize_t>(s.V.cols())});
-  Eigen::Map<RowMatrix>(V.mutable_data(), s.V.rows(), s.V.cols()) = s.V;
-  py::array_t<int> F({static_cast<py::ssize_t>(s.F.rows()), static_cast<py::ssize_t>(3)});
-  if (s.F.rows() > 0) Eigen::Map<RowIndices>(F.mutable_data(), s.F.rows(), 3) = s.F;
-  return py::make_tuple(V, F);
+  return as_arrays(s);
 }
 
 // frames: C-contiguous (frames, V, dim) float32 or float64; faces: (F, 3) int32 (0 rows for none).
@@ -634,14 +639,6 @@ std::vector<std::string> write_frames(const std::string& path, py::array frames,
   FrameWriter writer(spec, topology, n_frames);
   writer.write(block);
   return writer.finish();
-}
-
-py::tuple builtin_mesh(const Shape& s) {
-  py::array_t<double> V({static_cast<py::ssize_t>(s.V.rows()), static_cast<py::ssize_t>(s.V.cols())});
-  Eigen::Map<RowMatrix>(V.mutable_data(), s.V.rows(), s.V.cols()) = s.V;
-  py::array_t<int> F({static_cast<py::ssize_t>(s.F.rows()), static_cast<py::ssize_t>(3)});
-  if (s.F.rows() > 0) Eigen::Map<RowIndices>(F.mutable_data(), s.F.rows(), 3) = s.F;
-  return py::make_tuple(V, F);
 }
 
 }  // namespace
@@ -726,10 +723,10 @@ PYBIND11_MODULE(_morphcl, m) {
     t["solved_float64"] = morphcl::kDoubleSolvedFrameTolerance;
     return t;
   });
-  m.def("icosphere", [](int s) { return builtin_mesh(morphcl::icosphere(s)); });
-  m.def("bumpy_sphere", [](int s, double angle) { return builtin_mesh(morphcl::bumpy_copy(morphcl::icosphere(s), angle)); });
+  m.def("icosphere", [](int s) { return as_arrays(morphcl::icosphere(s)); });
+  m.def("bumpy_sphere", [](int s, double angle) { return as_arrays(morphcl::bumpy_copy(morphcl::icosphere(s), angle)); });
   m.def("bent_arm", [](double bend, int segments) {
-    py::tuple mesh = builtin_mesh(morphcl::bent_arm(bend, segments));
+    py::tuple mesh = as_arrays(morphcl::bent_arm(bend, segments));
     return py::object(mesh[0]);
   });
 }
