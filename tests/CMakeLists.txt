@@ -35,6 +35,7 @@ add_executable(morphcl_tests_host
   test_io_svg.cpp
   test_io_usda.cpp
   test_blend_reference.cpp
+  test_frames.cpp
   test_differential_reference.cpp
   test_intrinsic_reference.cpp
   test_amg.cpp

@@ -493,7 +493,7 @@ TEST_CASE("cli: --preview writes a contact sheet of the chosen frames, the same 
   fs::remove_all(dir);
 }
 
-TEST_CASE("cli: --help lists the commands, --version names the release, and both exit 0", "[cli]") {
+TEST_CASE("cli: --help lists the commands, --help-all their options, --version names the release, all exit 0", "[cli]") {
   const Run help = run("--help");
   INFO(help.output);
   CHECK(help.code == 0);
@@ -506,6 +506,12 @@ TEST_CASE("cli: --help lists the commands, --version names the release, and both
   // A command line built with MPI says so.
   const std::string mpi = std::string(MORPHCL_MPIEXEC).empty() ? "" : " (MPI)";
   CHECK(version.output == std::string("morphcl ") + MORPHCL_PROJECT_VERSION + mpi + "\n");
+  // --help-all: every command with its own options.
+  const Run all = run("--help-all");
+  INFO(all.output);
+  CHECK(all.code == 0);
+  for (const char* option : {"--mask", "--decomposition", "--anchor", "--onset", "--seed-face", "--preview"})
+    CHECK(all.output.find(option) != std::string::npos);
   const Run linear_help = run("linear --help");
   INFO(linear_help.output);
   CHECK(linear_help.code == 0);
@@ -873,6 +879,34 @@ TEST_CASE("cli: arap bends a planar strip, passes --check, and refuses what it c
     INFO(r.output);
     CHECK(r.code == 64);
     CHECK(r.output.find("--warm-start") != std::string::npos);
+  }
+  fs::remove_all(dir);
+}
+
+TEST_CASE("cli: MORPHCL_VECTOR_BYTES sets the kernels' vector width, and a width it cannot be is refused", "[cli]") {
+  const fs::path dir = fresh_dir("vector-bytes");
+  const Shape sphere = icosphere(2);
+  write_obj(dir / "a.obj", sphere);
+  write_obj(dir / "b.obj", bumpy_copy(sphere, 0.7));
+  const std::string inputs = q(dir / "a.obj") + " " + q(dir / "b.obj") + " -n 7 -q --precision double -o ";
+  const Run native = run("linear " + inputs + q(dir / "native.npy"));
+  INFO(native.output);
+  REQUIRE(native.code == 0);
+  // Linear blending is one fused multiply-add chain per coordinate whatever the vector: every width gives the
+  // same bytes.
+  for (const char* width : {"16", "32", "64"}) {
+    const std::string name = std::string("w") + width + ".npy";
+    const Run r = run("linear " + inputs + q(dir / name), std::string("MORPHCL_VECTOR_BYTES=") + width);
+    INFO(width << ": " << r.output);
+    REQUIRE(r.code == 0);
+    CHECK(file_bytes(dir / name) == file_bytes(dir / "native.npy"));
+  }
+  for (const char* bad : {"48", "8", "sixteen"}) {
+    const Run r = run("linear " + inputs + q(dir / "bad.npy"), std::string("MORPHCL_VECTOR_BYTES=") + bad);
+    INFO(bad << ": " << r.output);
+    CHECK(r.code == 64);
+    CHECK(r.output.find(std::string("MORPHCL_VECTOR_BYTES=") + bad + ": expected 16, 32 or 64") != std::string::npos);
+    CHECK(!fs::exists(dir / "bad.npy"));
   }
   fs::remove_all(dir);
 }

@@ -1,5 +1,7 @@
 // Device listing and choice, and OpenCL errors by name.
 #include <cstdlib>
+#include <set>
+#include <string>
 
 #include "runtime/cl_runtime.hpp"
 #include "morphcl/runtime/backend.hpp"
@@ -55,6 +57,33 @@ TEST_CASE("device: OpenCL errors carry the call and the error's name", "[device]
   CHECK(std::string(cl_error_name(CL_OUT_OF_RESOURCES)) == "CL_OUT_OF_RESOURCES");
   CHECK(std::string(cl_error_name(-1001)) == "CL_PLATFORM_NOT_FOUND_KHR");
   CHECK(std::string(cl_error_name(CL_INVALID_KERNEL_NAME)) == "CL_INVALID_KERNEL_NAME");
+  // Every code OpenCL 1.2 and 2.x define, 0 down to -72, and the platform-less ICD's -1001, has a name of its own;
+  // a code no header names gets the fallback, never another code's name.
+  std::set<std::string> names;
+  const std::string fallback = cl_error_name(-73);
+  for (cl_int code = 0; code >= -72; --code) {
+    const std::string name = cl_error_name(code);
+    INFO("code " << code << ": " << name);
+    if (code <= -20 && code >= -29) {  // -20 .. -29 are not assigned by any version
+      CHECK(name == fallback);
+      continue;
+    }
+    CHECK(name.rfind("CL_", 0) == 0);
+    CHECK(names.insert(name).second);
+  }
+  CHECK(names.insert(cl_error_name(-1001)).second);
+  for (const cl_int unnamed : {1, -73, -1000, -1002, -9999}) CHECK(std::string(cl_error_name(unnamed)) == fallback);
+  CHECK(fallback.rfind("CL_", 0) != 0);
+
+  // What the device lacks (memory, resources, a platform) is Exit::unavailable; anything else is our bug.
+  for (const cl_int code : {CL_OUT_OF_RESOURCES, CL_MEM_OBJECT_ALLOCATION_FAILURE, CL_OUT_OF_HOST_MEMORY,
+                            CL_DEVICE_NOT_AVAILABLE, CL_INVALID_BUFFER_SIZE, -1001})
+    require_error([&] { throw_cl_error(cl::Error(code, "clSomething"), "doing a thing"); }, Exit::unavailable,
+                  {"doing a thing: clSomething failed: ", cl_error_name(code), "(" + std::to_string(code) + ")"});
+  for (const cl_int code : {CL_INVALID_VALUE, CL_INVALID_KERNEL_ARGS, CL_BUILD_PROGRAM_FAILURE, -73})
+    require_error([&] { throw_cl_error(cl::Error(code, "clSomething"), "doing a thing"); }, Exit::software,
+                  {"doing a thing: clSomething failed: ", cl_error_name(code), "(" + std::to_string(code) + ")"});
+
   // A real failing call: a kernel name the program does not have.
   cl::Program& program = test_device().impl().program("blend.cl", Precision::f32);
   require_error([&] { with_cl_errors("making a kernel", [&] { return cl::Kernel(program, "no_such_kernel"); }); },

@@ -43,11 +43,8 @@ int run_arap(const ArapArgs& args, const Common& common) {
       backend, shapes[0], frames, args.out, common,
       [&](const FrameSink& sink) {
         ArapSolveStats stats;
-        arap(backend, plan, ts, sink, &stats, 0,
-             args.warm_start == "linear"       ? ArapWarmStart::linear
-             : args.warm_start == "neighbours" ? ArapWarmStart::neighbours
-                                               : ArapWarmStart::projection,
-             args.preconditioner == "jacobi" ? Preconditioner::jacobi : Preconditioner::amg);
+        arap(backend, plan, ts, sink, &stats, 0, arap_warm_start_named(args.warm_start),
+             preconditioner_named(args.preconditioner));
         if (!common.quiet && !backend.is_reference())
           std::fprintf(stderr,
                        "morphcl: batched PCG on %s, %s: %d right-hand sides, warm start %s, %d iterations (%d "

@@ -53,12 +53,8 @@ int run_differential(const DifferentialArgs& args, const Common& common) {
   solve.tolerance = tolerance;
   solve.max_iterations = args.max_iterations;
   solve.allow_unconverged = args.allow_unconverged;
-  solve.preconditioner = args.preconditioner == "jacobi" ? Preconditioner::jacobi : Preconditioner::amg;
-  solve.warm_start = args.warm_start == "zero"         ? WarmStart::zero
-                     : args.warm_start == "linear"     ? WarmStart::linear
-                     : args.warm_start == "bisection"  ? WarmStart::bisection
-                     : args.warm_start == "projection" ? WarmStart::projection
-                                                       : WarmStart::neighbours;
+  solve.preconditioner = preconditioner_named(args.preconditioner);
+  solve.warm_start = warm_start_named(args.warm_start);
   // A mask is separable: one solve, then every frame is a blend of the source and that solution. The mask itself
   // is the basis state, whichever frames are selected: frame k = A + t_k (X_mask - A).
   std::optional<SeparableState> separable;

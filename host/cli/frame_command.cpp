@@ -98,32 +98,15 @@ double peak_rss_mib() {
   return static_cast<double>(usage.ru_maxrss) / 1024.0;
 }
 
-// The first value of `block` that is not finite, as "frame K (vertex i, coordinate c) is X", or "" if all are.
-template <typename Real>
-std::string first_non_finite(const Real* values, const FrameBlock& block, const std::vector<int>* selection) {
-  const std::size_t per_frame = block.values_per_frame();
-  const std::size_t n = static_cast<std::size_t>(block.n_frames) * per_frame;
-  std::size_t bad = n;
-  // A value is Inf or NaN exactly when its exponent bits are all set: one pass of integer tests that the compiler
-  // vectorises (a few percent of writing the block), then a search only on failure.
-  using Bits = std::conditional_t<sizeof(Real) == 4, std::uint32_t, std::uint64_t>;
-  constexpr Bits exponent = sizeof(Real) == 4 ? Bits(0x7f800000u) : Bits(0x7ff0000000000000ull);
-  Bits any = 0;
-  for (std::size_t k = 0; k < n; ++k) {
-    Bits b;
-    std::memcpy(&b, values + k, sizeof b);
-    any |= static_cast<Bits>((b & exponent) == exponent);
-  }
-  if (!any) return "";
-  for (std::size_t k = 0; k < n && bad == n; ++k)
-    if (!std::isfinite(values[k])) bad = k;
-  if (bad == n) return "";
-  const int local = block.first_frame + static_cast<int>(bad / per_frame);
-  const int frame = selection ? (*selection)[static_cast<std::size_t>(local)] : local;
-  const std::size_t within = bad % per_frame;
+// "frame K (vertex i, coordinate c) is X" for the first value of `block` that is not finite (K counted from 1,
+// in the whole run, through the frame selection), or "" if all are.
+std::string describe_non_finite(const FrameBlock& block, const std::vector<int>* selection) {
+  const auto bad = first_non_finite(block);
+  if (!bad) return "";
+  const int frame = selection ? (*selection)[static_cast<std::size_t>(bad->frame)] : bad->frame;
   char text[160];
-  std::snprintf(text, sizeof text, "frame %d (vertex %zu, coordinate %zu) is %g", frame + 1, within / block.dim,
-                within % block.dim, static_cast<double>(values[bad]));
+  std::snprintf(text, sizeof text, "frame %d (vertex %d, coordinate %d) is %g", frame + 1, bad->vertex,
+                bad->coordinate, bad->value);
   return text;
 }
 
@@ -433,8 +416,7 @@ int write_frames(const Backend& backend, const Shape& topology, const FrameRun& 
     produce([&](const FrameBlock& computed) {
       FrameBlock block = computed;
       block.first_frame += resumed;
-      const std::string bad =
-          block.f32 ? first_non_finite(block.f32, block, selection) : first_non_finite(block.f64, block, selection);
+      const std::string bad = describe_non_finite(block, selection);
       if (!bad.empty())
         throw Error(Exit::software, bad +
                                         ": the method's arithmetic overflowed or failed on these inputs; that "

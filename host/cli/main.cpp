@@ -128,6 +128,7 @@ int finish_ranks(int code, const std::string& message, bool stopped_by_peer, con
 int run_command_line(int argc, char** argv) {
   CLI::App app{"morphcl: in-between frames of corresponding shapes, on OpenCL devices, checked against an Eigen reference"};
   app.require_subcommand(1);
+  app.set_help_all_flag("--help-all", "Print this help with every command's options, and exit");
   app.set_version_flag("--version", std::string("morphcl 0.1.0") + (built_with_mpi() ? " (MPI)" : ""));
 
   Common common;

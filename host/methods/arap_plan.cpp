@@ -463,4 +463,11 @@ std::vector<double> arap_frames_reference(const ArapPlan& plan, const std::vecto
   return frames;
 }
 
+ArapWarmStart arap_warm_start_named(const std::string& name) {
+  if (name == "projection") return ArapWarmStart::projection;
+  if (name == "neighbours") return ArapWarmStart::neighbours;
+  if (name == "linear") return ArapWarmStart::linear;
+  throw Error(Exit::usage, "warm start '" + name + "': expected projection, neighbours or linear");
+}
+
 }  // namespace morphcl

@@ -415,4 +415,13 @@ std::vector<double> differential_frames_reference(const DifferentialPlan& plan, 
   return DifferentialReference(plan).frames(state, 0, static_cast<int>(state.rows()));
 }
 
+WarmStart warm_start_named(const std::string& name) {
+  if (name == "zero") return WarmStart::zero;
+  if (name == "linear") return WarmStart::linear;
+  if (name == "neighbours") return WarmStart::neighbours;
+  if (name == "bisection") return WarmStart::bisection;
+  if (name == "projection") return WarmStart::projection;
+  throw Error(Exit::usage, "warm start '" + name + "': expected zero, linear, neighbours, bisection or projection");
+}
+
 }  // namespace morphcl

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstddef>
 #include <functional>
+#include <optional>
 #include <vector>
 
 namespace morphcl {
@@ -54,6 +55,19 @@ struct FrameBlock {
     return normals_f32 ? static_cast<double>(normals_f32[k]) : normals_f64[k];
   }
 };
+
+/// A value of a block that is not finite, and where it is.
+struct NonFinite {
+  int frame = 0;  ///< the frame's index in the whole run (block.first_frame plus its place in the block)
+  int vertex = 0;
+  int coordinate = 0;
+  double value = 0;  ///< Inf, -Inf or NaN
+};
+
+/// The first position value of `block` that is Inf or NaN, or nothing when every one is finite: one pass of
+/// integer tests on the exponent bits, which the compiler vectorises (a few percent of writing the block), then a
+/// search only on failure.
+std::optional<NonFinite> first_non_finite(const FrameBlock& block);
 
 /// Receives blocks in increasing frame order; the block's memory is valid only during the call.
 using FrameSink = std::function<void(const FrameBlock&)>;

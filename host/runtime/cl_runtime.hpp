@@ -15,7 +15,8 @@
 
 namespace morphcl {
 
-/// "CL_OUT_OF_RESOURCES" for -5, and so on; "CL error N" for codes no header names.
+/// "CL_OUT_OF_RESOURCES" for -5, and so on; "CL error (unnamed code)" for codes no header names (messages give
+/// the number beside the name).
 const char* cl_error_name(cl_int code);
 
 /// Error(software or unavailable) that carries the failed call and the error's name.

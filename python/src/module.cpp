@@ -197,18 +197,13 @@ using Produce = std::function<void(const Backend&, const FrameSink&)>;
 // The reference frames [first, first + count) of the run (for check), row-major doubles.
 using Reference = std::function<std::vector<double>(int first, int count)>;
 
-// "frame K (vertex i, coordinate c) is X" for the first value of the block that is not finite.
-template <typename Real>
-std::string first_non_finite(const Real* values, const FrameBlock& block) {
-  const std::size_t n = static_cast<std::size_t>(block.n_frames) * block.values_per_frame();
-  for (std::size_t k = 0; k < n; ++k)
-    if (!std::isfinite(values[k])) {
-      const std::size_t within = k % block.values_per_frame();
-      return "frame " + std::to_string(block.first_frame + static_cast<int>(k / block.values_per_frame())) +
-             " (vertex " + std::to_string(within / block.dim) + ", coordinate " + std::to_string(within % block.dim) +
-             ") is " + std::to_string(static_cast<double>(values[k]));
-    }
-  return "";
+// "frame K (vertex i, coordinate c) is X" (K 0-based, as Python counts) for the first value of the block that is not
+// finite.
+std::string describe_non_finite(const FrameBlock& block) {
+  const auto bad = first_non_finite(block);
+  if (!bad) return "";
+  return "frame " + std::to_string(bad->frame) + " (vertex " + std::to_string(bad->vertex) + ", coordinate " +
+         std::to_string(bad->coordinate) + ") is " + std::to_string(bad->value);
 }
 [[noreturn]] void refuse(const std::string& bad) {
   throw Error(Exit::software, bad + ": the method's arithmetic overflowed or failed on these inputs");
@@ -234,7 +229,7 @@ void refuse_non_finite(const FrameBlock& block) {
   const std::size_t n = static_cast<std::size_t>(block.n_frames) * block.values_per_frame();
   if (block.f32 ? copy_any_non_finite(block.f32, static_cast<float*>(nullptr), n)
                 : copy_any_non_finite(block.f64, static_cast<double*>(nullptr), n))
-    refuse(block.f32 ? first_non_finite(block.f32, block) : first_non_finite(block.f64, block));
+    refuse(describe_non_finite(block));
 }
 
 // Copies a block into out (frames, V, dim) of float32 or float64, refusing a value that is not finite: the one copy
@@ -248,7 +243,7 @@ void copy_block(const FrameBlock& block, py::array& out) {
   double* o64 = out.itemsize() == 4 ? nullptr : static_cast<double*>(base) + offset;
   const bool bad = block.f32 ? (o32 ? copy_any_non_finite(block.f32, o32, n) : copy_any_non_finite(block.f32, o64, n))
                              : (o32 ? copy_any_non_finite(block.f64, o32, n) : copy_any_non_finite(block.f64, o64, n));
-  if (bad) refuse(block.f32 ? first_non_finite(block.f32, block) : first_non_finite(block.f64, block));
+  if (bad) refuse(describe_non_finite(block));
 }
 
 // The device-versus-reference report of check=True.
@@ -539,12 +534,8 @@ py::object differential(const Doubles& a, const Doubles& b, const std::optional<
   solve.tolerance = args.tolerance > 0 ? args.tolerance : solve_tolerance(precision);
   solve.max_iterations = args.max_iterations;
   solve.allow_unconverged = args.allow_unconverged;
-  solve.preconditioner = args.preconditioner == "jacobi" ? Preconditioner::jacobi : Preconditioner::amg;
-  solve.warm_start = args.warm_start == "zero"         ? WarmStart::zero
-                     : args.warm_start == "linear"     ? WarmStart::linear
-                     : args.warm_start == "bisection"  ? WarmStart::bisection
-                     : args.warm_start == "projection" ? WarmStart::projection
-                                                       : WarmStart::neighbours;
+  solve.preconditioner = preconditioner_named(args.preconditioner);
+  solve.warm_start = warm_start_named(args.warm_start);
   // A mask is separable: one solve, then every frame is a blend of the source and that solution.
   auto separable = std::make_shared<std::optional<SeparableState>>();
   if (args.mask && !args.per_frame) {
@@ -577,10 +568,8 @@ py::object arap(const Doubles& a, const Doubles& b, const Ints& f, int n, int se
   }
   auto plan = std::make_shared<ArapPlan>(make_arap_plan(shapes[0], shapes[1], options));
   auto ts = std::make_shared<std::vector<double>>(pick(frame_times(n), frames));
-  const ArapWarmStart warm = warm_start == "linear"       ? ArapWarmStart::linear
-                             : warm_start == "neighbours" ? ArapWarmStart::neighbours
-                                                          : ArapWarmStart::projection;
-  const Preconditioner pre = preconditioner == "jacobi" ? Preconditioner::jacobi : Preconditioner::amg;
+  const ArapWarmStart warm = arap_warm_start_named(warm_start);
+  const Preconditioner pre = preconditioner_named(preconditioner);
   return finish(
       run,
       [=](const Backend& backend, const FrameSink& sink) {

@@ -113,6 +113,10 @@ enum class ArapWarmStart {
                ///< blend plus the K-orthogonal projection of the rest onto every frame solved so far (the default)
 };
 
+/// The warm start called `name` ("projection", "neighbours" or "linear", as the command line and the Python module
+/// spell them); Error(usage) for any other name.
+ArapWarmStart arap_warm_start_named(const std::string& name);
+
 /// What a device run did and where its time went.
 struct ArapSolveStats {
   int columns = 0;     ///< #frames * dim right-hand sides

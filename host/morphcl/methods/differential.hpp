@@ -171,6 +171,10 @@ enum class WarmStart {
                ///< (solvers/morphcl/projection.hpp)
 };
 
+/// The warm start called `name` ("zero", "linear", "neighbours", "bisection" or "projection", as the command line
+/// and the Python module spell them); Error(usage) for any other name.
+WarmStart warm_start_named(const std::string& name);
+
 /// Every frame on an OpenCL device: the frames' right-hand sides (#free by #frames * dim) as blocks solved by the
 /// batched PCG (solvers/; AMG-preconditioned by default, see DifferentialSolveOptions) on the device, to a
 /// relative residual of `tolerance` per column, from `warm_start` (bisection by default: measured fastest on the wave benchmark, see README). Returns #frames by #V
