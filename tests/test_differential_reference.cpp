@@ -7,6 +7,7 @@
 #include <set>
 
 #include "morphcl/io/builtin_shapes.hpp"
+#include "morphcl/methods/arap.hpp"
 #include "morphcl/methods/differential.hpp"
 #include "test_util.hpp"
 
@@ -535,4 +536,22 @@ TEST_CASE("differential: separable states are found, and K solves then a blend e
     // Both sides are one LDLT factorisation away from exact; the blend adds a few roundings.
     CHECK(worst <= 1e-12);
   }
+}
+
+TEST_CASE("differential: warm starts and preconditioners by the names the command line and Python use", "[differential]") {
+  CHECK(warm_start_named("zero") == WarmStart::zero);
+  CHECK(warm_start_named("linear") == WarmStart::linear);
+  CHECK(warm_start_named("neighbours") == WarmStart::neighbours);
+  CHECK(warm_start_named("bisection") == WarmStart::bisection);
+  CHECK(warm_start_named("projection") == WarmStart::projection);
+  CHECK(arap_warm_start_named("projection") == ArapWarmStart::projection);
+  CHECK(arap_warm_start_named("neighbours") == ArapWarmStart::neighbours);
+  CHECK(arap_warm_start_named("linear") == ArapWarmStart::linear);
+  CHECK(preconditioner_named("amg") == Preconditioner::amg);
+  CHECK(preconditioner_named("jacobi") == Preconditioner::jacobi);
+  // A name of another method's warm start, a misspelling or another case is refused with the names there are.
+  require_error([] { warm_start_named("neighbors"); }, Exit::usage, {"'neighbors'", "zero, linear, neighbours"});
+  require_error([] { arap_warm_start_named("bisection"); }, Exit::usage, {"'bisection'", "projection, neighbours"});
+  require_error([] { preconditioner_named("AMG"); }, Exit::usage, {"'AMG'", "amg or jacobi"});
+  require_error([] { preconditioner_named(""); }, Exit::usage, {"''"});
 }
