@@ -36,6 +36,7 @@ add_executable(morphcl_tests_host
   test_io_usda.cpp
   test_blend_reference.cpp
   test_frames.cpp
+  test_skeleton.cpp
   test_differential_reference.cpp
   test_intrinsic_reference.cpp
   test_amg.cpp
@@ -105,7 +106,8 @@ if(MORPHCL_OPENCL_TESTS)
 
   # The command line end to end: exit codes, messages, files.
   add_executable(morphcl_tests_cli test_cli.cpp test_cli_clients.cpp test_cli_outputs.cpp test_cli_shard.cpp test_cli_stream.cpp
-                                   test_cli_mpi.cpp)
+                                   test_cli_mpi.cpp
+                                   test_cli_skeleton.cpp)
   target_compile_options(morphcl_tests_cli PRIVATE ${MORPHCL_WARNINGS})
   # The real clients' scripts, and the virtual environment scripts/setup.sh fills with usd-core and pygltflib.
   target_compile_definitions(morphcl_tests_cli PRIVATE MORPHCL_EXE="$<TARGET_FILE:morphcl_cli>"

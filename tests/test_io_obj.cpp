@@ -1,5 +1,9 @@
 // OBJ shapes: vertex order, faces in any order and fan-split, malformed lines reported with the line.
 #include "test_io_support.hpp"
+#include "test_skeleton_shapes.hpp"
+
+using morphcl_test::bent_tree;
+using morphcl_test::random_tree;
 
 TEST_CASE("obj: vertex order is kept exactly", "[io]") {
   TempDir dir;
@@ -140,4 +144,81 @@ TEST_CASE("obj: vertex weight lines are ignored, even with a joint id beyond int
   REQUIRE(shape.F == Eigen::RowVector3i(0, 1, 2));
   const std::string bad = dir.write("bad.obj", "vw 0 1e300 1\nv 0 0 0\nv 1 0 0\nv 0 1 x\nf 1 2 3\n");
   REQUIRE_ERROR(morphcl::read_obj(bad), Exit::data, at(bad, 4), "'x'");
+}
+
+TEST_CASE("obj: 'l' elements alone make a skeleton, each polyline split into its segments", "[io][skeleton]") {
+  TempDir dir;
+  // Polylines of two and more vertices, with texture indices, relative indices and vertices defined later.
+  const std::string path = dir.write("arm.obj",
+                                     "v 0 0 0\n"
+                                     "v 1 0 0\n"
+                                     "l 1 2 3 4\n"
+                                     "v 2 0 0\n"
+                                     "v 2 1 0\n"
+                                     "vt 0 0\n"
+                                     "l 2/1 -1/1\n"
+                                     "l 5 3\n"
+                                     "v 3 3 3\n");
+  const Shape shape = morphcl::read_obj(path);
+  REQUIRE(shape.n_vertices() == 5);
+  CHECK(shape.n_faces() == 0);
+  CHECK(shape.is_skeleton());
+  CHECK(!shape.is_polygon());
+  Eigen::MatrixXi expected(5, 2);
+  expected << 0, 1,  //
+      1, 2,          //
+      2, 3,          //
+      1, 3,          // "-1" on line 7 is vertex 4, the last defined before it
+      4, 2;
+  CHECK(shape.E == expected);
+  CHECK(shape.V.row(4) == Eigen::RowVector3d(3, 3, 3));
+
+  // In a file with faces, 'l' elements are the mesh's loose edges: the shape is the mesh.
+  const Shape mesh = morphcl::read_obj(dir.write("mesh.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nl 1 2\n"));
+  CHECK(mesh.n_faces() == 1);
+  CHECK(mesh.n_segments() == 0);
+
+  // Written as a sequence and read back: the same vertices and segments, frame by frame.
+  check_round_trip<float>("obj", shape);
+  check_round_trip<double>("obj", shape);
+}
+
+TEST_CASE("obj: malformed 'l' elements are reported with the line", "[io][skeleton]") {
+  TempDir dir;
+  const std::string head = "v 0 0 0\nv 1 0 0\nv 2 0 0\n";
+  const auto bad = [&](const std::string& name, const std::string& line, std::vector<std::string> parts) {
+    const std::string path = dir.write(name, head + line + "\n");
+    INFO(line);
+    parts.insert(parts.begin(), at(path, 4));
+    REQUIRE_THROWS_MATCHES(morphcl::read_obj(path), Error, fails_with(Exit::data, parts));
+  };
+  bad("one.obj", "l 1", {"at least 2 vertices after 'l', found 1"});
+  bad("none.obj", "l", {"at least 2 vertices after 'l', found 0"});
+  bad("zero.obj", "l 1 0", {"like 7 or 7/2", "'0'"});
+  bad("word.obj", "l 1 x", {"like 7 or 7/2", "'x'"});
+  bad("normal.obj", "l 1//2 2", {"like 7 or 7/2", "'1//2'"});
+  bad("far.obj", "l 1 4", {"vertex index 4 is out of range: the file has 3 vertices"});
+  bad("before.obj", "l 1 -4", {"vertex index -4 is out of range: 3 vertices are defined before this line"});
+  bad("self.obj", "l 1 2 2", {"the segment from vertex 2 to itself has no length"});
+  REQUIRE_ERROR(morphcl::read_obj(dir.write("points.obj", head)), Exit::data, "points.obj",
+                "no faces", "'l' lines for a skeleton");
+}
+
+TEST_CASE("obj: skeletons correspond only with the same segments in the same order", "[io][skeleton]") {
+  const Shape a = random_tree(7, test_seed(21));
+  INFO("seed " << test_seed(21));
+  Shape b = bent_tree(a, 0.3, test_seed(22));
+  CHECK_NOTHROW(morphcl::check_correspondence({a, b}));
+  Shape fewer = b;
+  fewer.E.conservativeResize(5, 2);
+  REQUIRE_ERROR(morphcl::check_correspondence({a, fewer}), Exit::data, "has 5 segments", "has 6");
+  Shape other = b;
+  std::swap(other.E(3, 0), other.E(3, 1));
+  REQUIRE_ERROR(morphcl::check_correspondence({a, other}), Exit::data, "segment 3 is (", "'s segment 3 is (");
+  // A mesh and a skeleton of the same vertices do not correspond either.
+  Shape mesh = b;
+  mesh.E.resize(0, 2);
+  mesh.F.resize(1, 3);
+  mesh.F << 0, 1, 2;
+  REQUIRE_THROWS_AS(morphcl::check_correspondence({a, mesh}), Error);
 }

@@ -322,6 +322,7 @@ void check_round_trip(const std::string& format, const Shape& shape) {
     REQUIRE(back.dim() == shape.dim());
     REQUIRE(back.n_vertices() == shape.n_vertices());
     REQUIRE(back.F == shape.F);
+    REQUIRE(back.E == shape.E);
     for (int i = 0; i < shape.n_vertices(); ++i) {
       for (int c = 0; c < shape.dim(); ++c) {
         const T expected = values[(static_cast<std::size_t>(f) * shape.n_vertices() + i) * shape.dim() + c];

@@ -35,8 +35,12 @@ std::string first_items(const std::vector<T>& items, F&& show) {
 void print_text(std::FILE* out, const std::vector<ShapeInfo>& infos, const std::vector<std::string>& differences,
                 const RunEstimate& run, std::size_t n_shapes) {
   for (const ShapeInfo& s : infos) {
-    std::fprintf(out, "%s: %s, %d vertices, %d faces, %d edges\n", s.source.c_str(),
-                 s.dim == 2 ? "2-D polygon" : "3-D mesh", s.n_vertices, s.n_faces, s.n_edges);
+    if (s.skeleton)
+      std::fprintf(out, "%s: %d-D skeleton, %d vertices, %d segments (%d distinct)\n", s.source.c_str(), s.dim,
+                   s.n_vertices, s.n_segments, s.n_edges);
+    else
+      std::fprintf(out, "%s: %s, %d vertices, %d faces, %d edges\n", s.source.c_str(),
+                   s.dim == 2 ? "2-D polygon" : "3-D mesh", s.n_vertices, s.n_faces, s.n_edges);
     if (s.lo.size() > 0) {
       std::string box, size;
       for (Eigen::Index c = 0; c < s.lo.size(); ++c) {
@@ -50,6 +54,19 @@ void print_text(std::FILE* out, const std::vector<ShapeInfo>& infos, const std::
     }
     std::fprintf(out, "  connected components: %d", s.components);
     if (s.isolated_vertices > 0) std::fprintf(out, " (%d isolated vertices)", s.isolated_vertices);
+    if (s.skeleton) {
+      std::fprintf(out, "\n  end vertices: %d, branch vertices: %d", s.end_vertices, s.branch_vertices);
+      std::fprintf(out, "\n  zero-length segments: %zu", s.degenerate_segments.size());
+      if (!s.degenerate_segments.empty())
+        std::fprintf(out, " (%s)", first_items(s.degenerate_segments, [](int e) { return std::to_string(e); }).c_str());
+      std::fprintf(out, "\n  duplicate segments: %zu", s.duplicate_segments.size());
+      if (!s.duplicate_segments.empty())
+        std::fprintf(out, " (%s)", first_items(s.duplicate_segments, [](const std::pair<int, int>& p) {
+                                     return std::to_string(p.second) + " repeats " + std::to_string(p.first);
+                                   }).c_str());
+      std::fprintf(out, "\n");
+      continue;
+    }
     std::fprintf(out, "\n  boundary loops: %zu", s.boundary_loops.size());
     if (!s.boundary_loops.empty())
       std::fprintf(out, " (edges: %s)", first_items(s.boundary_loops, [](int n) { return std::to_string(n); }).c_str());
@@ -110,6 +127,15 @@ nlohmann::json to_json(const ShapeInfo& s) {
   for (const auto& [a, b] : s.duplicate_faces) j["duplicate_faces"].push_back({a, b});
   j["non_manifold_edges"] = nlohmann::json::array();
   for (const auto& [a, b] : s.non_manifold_edges) j["non_manifold_edges"].push_back({a, b});
+  j["kind"] = s.skeleton ? "skeleton" : s.dim == 2 ? "polygon" : "mesh";
+  if (s.skeleton) {
+    j["segments"] = s.n_segments;
+    j["end_vertices"] = s.end_vertices;
+    j["branch_vertices"] = s.branch_vertices;
+    j["degenerate_segments"] = s.degenerate_segments;
+    j["duplicate_segments"] = nlohmann::json::array();
+    for (const auto& [a, b] : s.duplicate_segments) j["duplicate_segments"].push_back({a, b});
+  }
   return j;
 }
 

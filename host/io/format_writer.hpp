@@ -29,6 +29,7 @@ void check_shape_format(const Shape& shape, FrameFormat format);
 struct FrameOutput {
   OutputSpec spec;
   Eigen::MatrixXi faces;
+  Eigen::MatrixXi segments;  ///< a skeleton's (Shape::E); 0 rows otherwise
   int n_vertices = 0;
   int dim = 3;
   int n_frames = 0;

@@ -90,6 +90,9 @@ FrameWriter::FrameWriter(OutputSpec spec, const Shape& topology, int n_frames) {
   if (spec.normals && !carries_normals(spec.format))
     throw Error(Exit::usage, std::string(extension_of(spec.format)) +
                                  " files carry no normals: --normals needs obj, ply or glb");
+  if (spec.normals && topology.is_skeleton())
+    throw Error(Exit::usage, (topology.source.empty() ? std::string("the shape") : topology.source) +
+                                 " is a skeleton: vertex normals need faces, and it has none");
   if (!spec.frames.empty()) {
     if (static_cast<int>(spec.frames.size()) != n_frames)
       State::misuse("spec.frames lists " + std::to_string(spec.frames.size()) + " frames for a writer of " +
@@ -101,6 +104,7 @@ FrameWriter::FrameWriter(OutputSpec spec, const Shape& topology, int n_frames) {
   if (!(spec.fps > 0.0) || !std::isfinite(spec.fps)) throw Error(Exit::usage, "the frame rate must be positive");
   state->spec = std::move(spec);
   state->faces = topology.F;
+  state->segments = topology.E;
   state->n_vertices = topology.n_vertices();
   state->dim = topology.dim();
   state->n_frames = n_frames;

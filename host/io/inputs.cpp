@@ -64,6 +64,17 @@ void check_correspondence(const std::vector<Shape>& shapes) {
       fail("face " + std::to_string(f) + " is " + text(shape, f) + ", " + first.source + "'s face " +
            std::to_string(f) + " is " + text(first, f) + " (faces and vertices counted from 0)");
     }
+    if (shape.n_segments() != first.n_segments()) {
+      fail("has " + std::to_string(shape.n_segments()) + " segments, " + first.source + " has " +
+           std::to_string(first.n_segments()));
+    }
+    for (int e = 0; e < shape.n_segments(); ++e) {
+      if (shape.E.row(e) == first.E.row(e)) continue;
+      fail("segment " + std::to_string(e) + " is (" + std::to_string(shape.E(e, 0)) + " " +
+           std::to_string(shape.E(e, 1)) + "), " + first.source + "'s segment " + std::to_string(e) + " is (" +
+           std::to_string(first.E(e, 0)) + " " + std::to_string(first.E(e, 1)) +
+           ") (segments and vertices counted from 0)");
+    }
   }
 }
 

@@ -77,6 +77,8 @@ Shape read_obj(const std::string& path) {
   std::vector<double> coords;
   std::vector<int> corners;        // every face's corners, 0-based, in file order
   std::vector<int> corner_counts;  // corners of each face
+  std::vector<int> line_points;    // every 'l' element's vertices, 0-based, in file order
+  std::vector<int> line_counts;    // vertices of each 'l' element
   long long defined = 0;
   LineCursor lines(text);
   while (lines.next(line)) {
@@ -119,11 +121,36 @@ Shape read_obj(const std::string& path) {
         corners.push_back(static_cast<int>(resolved));
       }
       corner_counts.push_back(static_cast<int>(n));
+    } else if (tokens[0] == "l") {
+      // A polyline of segments between consecutive vertices: "l 1 2 3" is the segments (1 2) and (2 3).
+      const std::size_t n = tokens.size() - 1;
+      if (n < 2) fail_at(path, lines.number(), "expected at least 2 vertices after 'l', found " + std::to_string(n));
+      for (std::size_t k = 1; k <= n; ++k) {
+        long long index = 0;
+        const std::string_view token = tokens[k];
+        const std::size_t slash = token.find('/');
+        long long texture = 0;
+        if (!parse_integer(token.substr(0, slash), index) || index == 0 ||
+            (slash != std::string_view::npos && (!parse_integer(token.substr(slash + 1), texture) || texture == 0)))
+          fail_at(path, lines.number(),
+                  "expected a line vertex like 7 or 7/2 (non-zero indices), found " + quote_token(token));
+        const long long resolved = index > 0 ? index - 1 : defined + index;
+        if ((index > 0 && resolved >= total_vertices) || (index < 0 && resolved < 0))
+          fail_at(path, lines.number(),
+                  "vertex index " + std::to_string(index) + " is out of range: " +
+                      (index > 0 ? "the file has " + std::to_string(total_vertices) + " vertices"
+                                 : std::to_string(defined) + " vertices are defined before this line"));
+        if (k > 1 && static_cast<int>(resolved) == line_points.back())
+          fail_at(path, lines.number(),
+                  "the segment from vertex " + std::to_string(resolved + 1) + " to itself has no length");
+        line_points.push_back(static_cast<int>(resolved));
+      }
+      line_counts.push_back(static_cast<int>(n));
     }
   }
   if (defined == 0) detail::fail_no_vertices(path, text, "expected 'v x y z' lines");
   if (defined > detail::max_count) fail_in(path, "too many vertices");
-  if (corner_counts.empty()) detail::fail_no_faces(path, "'f' lines");
+  if (corner_counts.empty() && line_counts.empty()) detail::fail_no_faces(path, "'f' lines, or 'l' lines for a skeleton");
 
   tinyobj::attrib_t attrib;
   std::vector<tinyobj::shape_t> shapes;
@@ -165,6 +192,27 @@ Shape read_obj(const std::string& path) {
   }
   if (face != corner_counts.size())
     mismatch(std::to_string(face) + " faces, expected " + std::to_string(corner_counts.size()));
+  std::vector<int> loaded_lines;
+  for (const tinyobj::shape_t& shape : shapes)
+    for (const tinyobj::index_t& index : shape.lines.indices) loaded_lines.push_back(index.vertex_index);
+  if (loaded_lines != line_points)
+    mismatch(std::to_string(loaded_lines.size()) + " line vertices, expected " + std::to_string(line_points.size()));
+
+  // A file of 'l' elements alone is a skeleton; in a file with faces they are a mesh's loose edges, left out.
+  if (corner_counts.empty()) {
+    Shape skeleton = make_shape(path, coords, 3, {});
+    skeleton.E.resize(static_cast<Eigen::Index>(line_points.size() - line_counts.size()), 2);
+    Eigen::Index e = 0;
+    std::size_t at = 0;
+    for (const int count : line_counts) {
+      for (int k = 0; k + 1 < count; ++k, ++e) {
+        skeleton.E(e, 0) = line_points[at + static_cast<std::size_t>(k)];
+        skeleton.E(e, 1) = line_points[at + static_cast<std::size_t>(k) + 1];
+      }
+      at += static_cast<std::size_t>(count);
+    }
+    return skeleton;
+  }
 
   // tinyobjloader's number parser is not correctly rounded, so coordinates come from our from_chars pass.
   return make_shape(path, coords, 3, triangles);
@@ -208,6 +256,10 @@ class ObjWriter : public FormatWriter {
       for (int t = 0; t < n_faces; ++t) face_line_with_normals(t);
     } else {
       for (int t = 0; t < n_faces; ++t) face_line(file, "f ", o.faces, t, 1);
+    }
+    for (Eigen::Index e = 0; e < o.segments.rows(); ++e) {
+      file.buffer += "l " + std::to_string(o.segments(e, 0) + 1) + ' ' + std::to_string(o.segments(e, 1) + 1) + '\n';
+      file.flush(false);
     }
   }
 };

@@ -108,6 +108,16 @@ void check_shape_format(const Shape& shape, FrameFormat format) {
   const bool mesh_format = format == FrameFormat::obj || format == FrameFormat::ply || format == FrameFormat::off ||
                            format == FrameFormat::glb;
   const bool polygon_format = format == FrameFormat::polygon || format == FrameFormat::svg;
+  if (shape.is_skeleton()) {
+    // Points and segments: the formats that hold points alone, and OBJ with 'l' lines.
+    const bool points = format == FrameFormat::obj || format == FrameFormat::npy || format == FrameFormat::pc2 ||
+                        format == FrameFormat::mdd;
+    if (!points)
+      throw Error(Exit::usage, source + " is a skeleton (" + std::to_string(shape.n_segments()) +
+                                   " segments, no faces): it cannot be written as " + extension_of(format) +
+                                   " (use obj, npy, pc2 or mdd)");
+    return;
+  }
   if (shape.is_polygon() && mesh_format) {
     throw Error(Exit::usage, source + " is a 2-D polygon: it cannot be written as " + extension_of(format) +
                                  " (use txt, svg, npy, pc2, mdd or usda)");

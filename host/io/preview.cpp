@@ -296,6 +296,7 @@ void write_preview(const std::string& path, const Shape& topology, const std::ve
   if (topology.is_polygon())
     throw Error(Exit::usage,
                 path + ": the library draws previews of meshes; 2-D polygons are drawn by the command line");
+  if (topology.is_skeleton()) throw Error(Exit::usage, path + ": previews draw meshes, not skeletons");
   std::vector<std::string> labels;
   for (const int f : frame_indices) labels.push_back(std::to_string(f + 1));
   write_png(path, mesh_contact_sheet(topology.F, frames, labels, options));

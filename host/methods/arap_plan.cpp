@@ -54,7 +54,7 @@ void check_inputs(const Shape& A, const Shape& B, const ArapOptions& options) {
   if (A.n_faces() == 0)
     throw Error(Exit::data, A.source +
                                 " has no triangles: as-rigid-as-possible interpolation needs a "
-                                "triangulation (a mesh), not a polygon or a point set");
+                                "triangulation (a mesh), not a polygon, a skeleton or a point set");
   if (A.F.cols() != 3)
     throw Error(Exit::data, A.source + ": faces must be #F by 3 triangles, not " + std::to_string(A.F.rows()) + " by " +
                                 std::to_string(A.F.cols()));

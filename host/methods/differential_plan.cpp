@@ -53,6 +53,25 @@ Sparse face_adjacency(const Eigen::MatrixXi& F, int n_vertices) {
   return A;
 }
 
+// The graph of a skeleton's segments (#E by 2), each vertex pair once whichever way and however often it appears.
+Sparse segment_adjacency(const Eigen::MatrixXi& E, int n_vertices) {
+  if (E.cols() != 2)
+    throw Error(Exit::data, "segments must be #E by 2, not " + std::to_string(E.rows()) + " by " + std::to_string(E.cols()));
+  std::vector<Triplet> triplets;
+  triplets.reserve(static_cast<std::size_t>(E.rows()) * 2);
+  for (Eigen::Index e = 0; e < E.rows(); ++e) {
+    const int i = E(e, 0), j = E(e, 1);
+    if (i < 0 || i >= n_vertices || j < 0 || j >= n_vertices)
+      throw Error(Exit::data, "segment " + std::to_string(e) + " has a vertex outside [0, " + std::to_string(n_vertices) + ")");
+    if (i == j) continue;
+    triplets.emplace_back(i, j, 1.0);
+    triplets.emplace_back(j, i, 1.0);
+  }
+  Sparse A(n_vertices, n_vertices);
+  A.setFromTriplets(triplets.begin(), triplets.end(), [](double, double) { return 1.0; });
+  return A;
+}
+
 Sparse cycle_adjacency(int n_vertices) {
   std::vector<Triplet> triplets;
   for (int i = 0; i < n_vertices; ++i) {
@@ -209,12 +228,15 @@ DifferentialPlan make_differential_plan(const Shape& A, const Shape& B, const Ei
                                 std::to_string(B.V.cols()) + " vertices");
   if (A.F.rows() != B.F.rows() || A.F.cols() != B.F.cols() || A.F != B.F)
     throw Error(Exit::data, "the shapes do not correspond: their faces differ");
+  if (A.E.rows() != B.E.rows() || A.E.cols() != B.E.cols() || A.E != B.E)
+    throw Error(Exit::data, "the shapes do not correspond: their segments differ");
   if (n < 1) throw Error(Exit::data, "the shapes have no vertices");
   if (A.dim() != 2 && A.dim() != 3)
     throw Error(Exit::data, "vertices must be 2-D or 3-D, not " + std::to_string(A.dim()) + "-D");
   check_finite(A.V, "source");
   check_finite(B.V, "target");
-  if (A.dim() == 3 && A.n_faces() == 0) throw Error(Exit::data, "the 3-D shapes have no faces");
+  if (A.dim() == 3 && A.n_faces() == 0 && !A.is_skeleton())
+    throw Error(Exit::data, "the 3-D shapes have no faces and no segments");
   if (state.rows() < 1) throw Error(Exit::usage, "no frames to compute");
   check_state_columns(state, n);
   for (Eigen::Index f = 0; f < state.rows(); ++f)
@@ -236,10 +258,12 @@ DifferentialPlan make_differential_plan(const Shape& A, const Shape& B, const Ei
 
   Sparse adjacency;
   if (options.laplacian == LaplacianKind::cotangent) {
-    if (A.n_faces() == 0) throw Error(Exit::usage, "the cotangent Laplacian needs a triangle mesh, not a polygon");
+    if (A.n_faces() == 0)
+      throw Error(Exit::usage, std::string("the cotangent Laplacian needs a triangle mesh, not a ") +
+                                   (A.is_skeleton() ? "skeleton (use the uniform graph Laplacian)" : "polygon"));
     adjacency = cotangent_adjacency(A.V, A.F);
   } else {
-    adjacency = A.n_faces() > 0 ? face_adjacency(A.F, n) : cycle_adjacency(n);
+    adjacency = A.is_skeleton() ? segment_adjacency(A.E, n) : A.n_faces() > 0 ? face_adjacency(A.F, n) : cycle_adjacency(n);
   }
   plan.degree = row_sums(adjacency);
   plan.L = laplacian_of(adjacency, plan.degree);

@@ -69,6 +69,46 @@ std::uint64_t npy_bytes(std::uint64_t frames, std::uint64_t vertices, std::uint6
   return header + frames * vertices * dim * real;
 }
 
+// A skeleton: the segment graph's components, ends and branches, zero-length and repeated segments.
+void analyze_segments(const Shape& shape, ShapeInfo& info) {
+  const int n = info.n_vertices;
+  info.skeleton = true;
+  info.n_segments = shape.n_segments();
+  std::vector<int> parent(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) parent[static_cast<std::size_t>(i)] = i;
+  const auto root = [&](int i) {
+    while (parent[static_cast<std::size_t>(i)] != i)
+      i = parent[static_cast<std::size_t>(i)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(i)])];
+    return i;
+  };
+  std::map<Edge, int> first_with;
+  for (int e = 0; e < info.n_segments; ++e) {
+    const int a = shape.E(e, 0), b = shape.E(e, 1);
+    if (std::min(a, b) < 0 || std::max(a, b) >= n) {
+      info.degenerate_segments.push_back(e);
+      continue;
+    }
+    if (a == b || shape.V.row(a) == shape.V.row(b)) info.degenerate_segments.push_back(e);
+    if (a == b) continue;
+    const auto [it, inserted] = first_with.emplace(undirected(a, b), e);
+    if (!inserted) info.duplicate_segments.push_back({it->second, e});
+    parent[static_cast<std::size_t>(root(a))] = root(b);
+  }
+  std::vector<int> degree(static_cast<std::size_t>(n), 0);
+  for (const auto& [edge, e] : first_with) {
+    ++degree[static_cast<std::size_t>(edge.first)];
+    ++degree[static_cast<std::size_t>(edge.second)];
+  }
+  info.n_edges = static_cast<int>(first_with.size());
+  for (int i = 0; i < n; ++i) {
+    const int d = degree[static_cast<std::size_t>(i)];
+    info.isolated_vertices += d == 0;
+    info.end_vertices += d == 1;
+    info.branch_vertices += d >= 3;
+    info.components += root(i) == i;
+  }
+}
+
 }  // namespace
 
 ShapeInfo analyze_shape(const Shape& shape) {
@@ -83,6 +123,10 @@ ShapeInfo analyze_shape(const Shape& shape) {
   }
   const int n = info.n_vertices;
 
+  if (shape.is_skeleton()) {
+    analyze_segments(shape, info);
+    return info;
+  }
   if (shape.is_polygon()) {
     info.components = n > 0 ? 1 : 0;
     info.n_edges = n;
@@ -166,6 +210,21 @@ std::vector<std::string> correspondence_differences(const std::vector<Shape>& sh
                       std::to_string(a.F(first, 2)) + ")");
       }
     }
+    if (b.n_segments() != a.n_segments()) {
+      out.push_back(prefix + count(b.n_segments(), "segments") + ", not " + std::to_string(a.n_segments()));
+    } else {
+      int first = -1, differ = 0;
+      for (int e = 0; e < a.n_segments(); ++e)
+        if (a.E.row(e) != b.E.row(e)) {
+          if (first < 0) first = e;
+          ++differ;
+        }
+      if (differ > 0)
+        out.push_back(prefix + count(differ, differ == 1 ? "segment differs" : "segments differ") +
+                      ", the first is segment " + std::to_string(first) + ": (" + std::to_string(b.E(first, 0)) +
+                      " " + std::to_string(b.E(first, 1)) + "), not (" + std::to_string(a.E(first, 0)) + " " +
+                      std::to_string(a.E(first, 1)) + ")");
+    }
   }
   return out;
 }
@@ -180,7 +239,12 @@ RunEstimate estimate_run(const Shape& topology, int n_shapes, int n_frames) {
   // A face line "f a b c\n" with 1-based indices of at most digits(V) characters each.
   const std::uint64_t index_chars = decimal_digits(std::max<std::uint64_t>(V, 1));
   const std::uint64_t vertex_line = 2 + dim * (kNumberChars + 1);
-  if (topology.is_polygon()) {
+  if (topology.is_skeleton()) {
+    const std::uint64_t E = static_cast<std::uint64_t>(topology.n_segments());
+    r.output_bytes.push_back({"obj", N * (V * vertex_line + E * (2 + 2 * (index_chars + 1)))});
+    r.output_bytes.push_back({"pc2", 32 + N * V * 12});
+    r.output_bytes.push_back({"mdd", 8 + N * 4 + N * V * 12});
+  } else if (topology.is_polygon()) {
     r.output_bytes.push_back({"txt", N * V * (dim * (kNumberChars + 1))});
   } else {
     r.output_bytes.push_back({"obj", N * (V * vertex_line + F * (2 + 3 * (index_chars + 1)))});

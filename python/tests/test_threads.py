@@ -13,23 +13,30 @@ import morphcl
 def test_other_python_threads_run_while_a_method_computes(rng):
     a, b = rng.normal(size=(100_003, 3)), rng.normal(size=(100_003, 3))
     morphcl.linear([a, b], 2)  # the device opened first
-    state = {"inside": False, "done": False}
+    state = {"inside": None, "done": None}
 
     def work():
-        state["inside"] = True
+        state["inside"] = time.monotonic()
         morphcl.linear([a, b], 400)  # hundreds of milliseconds in C++
-        state["done"] = True
+        state["done"] = time.monotonic()
 
     worker = threading.Thread(target=work)
-    steps = 0
+    # The times at which this thread ran while the call was under way.
+    seen = []
     worker.start()
-    while not state["done"]:
-        if state["inside"]:
-            steps += 1
+    while state["done"] is None:
+        if state["inside"] is not None:
+            seen.append(time.monotonic())
         time.sleep(0)
     worker.join()
-    # With the GIL held for the whole call this thread would not get past the first few bytecodes until it returned.
-    assert steps > 1000, f"the main thread ran {steps} steps during the call"
+    during = [t for t in seen if state["inside"] <= t <= state["done"]]
+    times = [state["inside"]] + during + [state["done"]]
+    longest_wait = max(b - a for a, b in zip(times, times[1:]))
+    call = state["done"] - state["inside"]
+    # With the GIL held for the whole call this thread would wait for all of it at once; released, it runs between
+    # the scheduler's turns, however loaded the machine: its longest wait is a small part of the call.
+    assert len(during) > 10 and longest_wait < 0.5 * call, \
+        f"the main thread ran {len(during)} times in a {call:.3f} s call, waiting up to {longest_wait:.3f} s"
 
 
 def interrupted_after_a_second(body):

@@ -29,6 +29,13 @@ struct ShapeInfo {
   std::vector<int> degenerate_faces;
   std::vector<std::pair<int, int>> duplicate_faces;     ///< (earlier, later): the same three vertices, any order
   std::vector<std::pair<int, int>> non_manifold_edges;  ///< (a, b), a < b: edges shared by more than two faces
+  /// A skeleton's (Shape::E): its segments, the vertices at one segment (ends) and at three or more (branches),
+  /// segments whose two vertices are one or lie at one point, and (earlier, later) segments joining the same
+  /// two vertices, either way round. Components and isolated vertices are then those of the segment graph.
+  bool skeleton = false;
+  int n_segments = 0, end_vertices = 0, branch_vertices = 0;
+  std::vector<int> degenerate_segments;
+  std::vector<std::pair<int, int>> duplicate_segments;
 };
 
 /// Analyses one shape; never throws on a malformed topology (indices out of range are reported as degenerate).
