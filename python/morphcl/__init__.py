@@ -110,11 +110,13 @@ def _indices(name, value, bound, what):
 def _faces(name, value, n_vertices, required=True):
     if value is None:
         if required:
-            raise _usage(f"{name}: expected an array of shape (F, 3) of vertex indices, got None")
+            raise _usage(f"{name}: expected an array of shape (F, 3) of vertex indices, or (E, 2) segments of a "
+                         "skeleton, got None")
         return None
     a = _np.asarray(value)
-    if a.ndim != 2 or a.shape[1] != 3:
-        raise _usage(f"{name}: expected an array of shape (F, 3) of vertex indices, got {_describe(a)}")
+    if a.ndim != 2 or a.shape[1] not in (2, 3):
+        raise _usage(f"{name}: expected an array of shape (F, 3) of vertex indices, or (E, 2) segments of a "
+                     f"skeleton, got {_describe(a)}")
     return _indices(name, a, n_vertices, "vertex index")
 
 
@@ -241,10 +243,10 @@ def devices():
 
 
 def read_shape(path):
-    """Reads a mesh (.obj .off .ply) or a 2-D polygon (.txt .xy).
+    """Reads a mesh (.obj .off .ply), a skeleton (.obj of ``l`` lines) or a 2-D polygon (.txt .xy).
 
-    Returns ``(V, F)``: ``V`` float64 of shape ``(V, 3)`` (meshes) or ``(V, 2)`` (polygons), ``F`` int32 of shape
-    ``(F, 3)`` (0 rows for a polygon). Raises InputFileError for a missing file, InputError naming the file and
+    Returns ``(V, F)``: ``V`` float64 of shape ``(V, 3)`` (meshes, skeletons) or ``(V, 2)`` (polygons), ``F`` int32
+    of shape ``(F, 3)`` (0 rows for a polygon), or ``(E, 2)`` segments for a skeleton. Raises InputFileError for a missing file, InputError naming the file and
     line for a malformed one."""
     return _morphcl.read_shape(_os.fspath(path))
 
@@ -253,7 +255,8 @@ def write_frames(path, frames, faces=None, format=None, fps=24):
     """Writes ``frames`` (``(frames, V, dim)`` float32 or float64; other real dtypes become float64) in any format
     the command line writes: ``.npy .pc2 .mdd .glb .usda`` single files, or ``.obj .ply .off .txt .svg`` sequences
     (``anim.obj`` -> ``anim.0001.obj`` ..., a ``%04d`` pattern, or a folder), chosen by the extension or by
-    ``format`` (e.g. ``"ply"``). ``faces``: ``(F, 3)`` vertex indices, needed by the mesh formats. ``fps``: the
+    ``format`` (e.g. ``"ply"``). ``faces``: ``(F, 3)`` vertex indices, needed by the mesh formats, or a
+    skeleton's ``(E, 2)`` segments (obj then writes ``l`` lines; npy, pc2 and mdd take either). ``fps``: the
     animation formats' frame rate. Every file is written under a temporary name and renamed once complete.
     Returns the paths written."""
     a = _real("frames", frames)
@@ -458,7 +461,8 @@ def differential(a, b, faces, n, *, mask=None, onset=None, duration=0.25, anchor
     goes from a's to b's by its own transition state, and every frame is reconstructed by a Poisson solve (the
     batched, AMG-preconditioned PCG on a device; Eigen's LDLT on the reference).
 
-    a, b        ``(V, 3)`` meshes with ``faces`` ``(F, 3)``, or ``(V, 2)`` polygons with ``faces=None``
+    a, b        ``(V, 3)`` meshes with ``faces`` ``(F, 3)``, ``(V, 3)`` skeletons with their ``(E, 2)`` segments
+                (the Laplacian of the segment graph), or ``(V, 2)`` polygons with ``faces=None``
     n           frames
     mask        ``(V,)`` factors in [0, 1]: t_i = mask[i] t (one solve, then every frame by the blend kernel,
                 unless per_frame)

@@ -178,14 +178,22 @@ Eigen::MatrixXd matrix(const Doubles& a) {
 Eigen::VectorXd vector(const Doubles& a) {
   return Eigen::Map<const Eigen::VectorXd>(a.data(), static_cast<Eigen::Index>(a.size()));
 }
-Eigen::MatrixXi faces(const std::optional<Ints>& a) {
-  if (!a || a->size() == 0) return Eigen::MatrixXi(0, 3);
-  return Eigen::Map<const RowIndices>(a->data(), a->shape(0), 3);
+// A shape's structure from Python: (F, 3) triangles into Shape::F, or (E, 2) segments of a skeleton into Shape::E.
+void set_structure(Shape& s, const std::optional<Ints>& a) {
+  s.F.resize(0, 3);
+  s.E.resize(0, 2);
+  if (!a || a->size() == 0) return;
+  if (a->ndim() != 2 || (a->shape(1) != 2 && a->shape(1) != 3))
+    throw Error(Exit::software, "internal: expected (F, 3) faces or (E, 2) segments");
+  if (a->shape(1) == 3)
+    s.F = Eigen::Map<const RowIndices>(a->data(), a->shape(0), 3);
+  else
+    s.E = Eigen::Map<const Eigen::Matrix<int, Eigen::Dynamic, 2, Eigen::RowMajor>>(a->data(), a->shape(0), 2);
 }
 Shape shape(const Doubles& v, const std::optional<Ints>& f, const std::string& name) {
   Shape s;
   s.V = matrix(v);
-  s.F = faces(f);
+  set_structure(s, f);
   s.source = name;
   return s;
 }
@@ -585,6 +593,11 @@ py::object arap(const Doubles& a, const Doubles& b, const Ints& f, int n, int se
 py::tuple as_arrays(const Shape& s) {
   py::array_t<double> V({static_cast<py::ssize_t>(s.V.rows()), static_cast<py::ssize_t>(s.V.cols())});
   Eigen::Map<RowMatrix>(V.mutable_data(), s.V.rows(), s.V.cols()) = s.V;
+  if (s.is_skeleton()) {
+    py::array_t<int> E({static_cast<py::ssize_t>(s.E.rows()), static_cast<py::ssize_t>(2)});
+    Eigen::Map<Eigen::Matrix<int, Eigen::Dynamic, 2, Eigen::RowMajor>>(E.mutable_data(), s.E.rows(), 2) = s.E;
+    return py::make_tuple(V, E);
+  }
   py::array_t<int> F({static_cast<py::ssize_t>(s.F.rows()), static_cast<py::ssize_t>(3)});
   if (s.F.rows() > 0) Eigen::Map<RowIndices>(F.mutable_data(), s.F.rows(), 3) = s.F;
   return py::make_tuple(V, F);
@@ -619,7 +632,7 @@ std::vector<std::string> write_frames(const std::string& path, py::array frames,
     block.f64 = static_cast<const double*>(frames.data());
     topology.V = Eigen::Map<const RowMatrix>(block.f64, n, dim);
   }
-  topology.F = faces(f);
+  set_structure(topology, f);
   topology.source = "frames";
   py::gil_scoped_release release;
   OutputSpec spec = make_output_spec(path, format, "frame", topology, n_frames);

@@ -150,3 +150,37 @@ def test_write_frames_writes_obj_sequences(morphcl_exe, mesh_files):
     assert [p.rsplit("/", 1)[1] for p in written] == ["py.01.obj", "py.02.obj"]
     for k in (1, 2):
         assert (tmp / f"py.0{k}.obj").read_bytes() == (tmp / f"cli.0{k}.obj").read_bytes()
+
+
+def test_a_skeleton_reads_as_segments_and_morphs_as_the_command_line_does(morphcl_exe, tmp_path, rng):
+    # A random tree of 93 vertices: vertex i hangs from an earlier one.
+    n = 93
+    parents = [int(rng.integers(0, i)) for i in range(1, n)]
+    a = np.zeros((n, 3))
+    for i, p in enumerate(parents, start=1):
+        a[i] = a[p] + rng.normal(size=3)
+    b = a + 0.3 * np.sin(a[:, [1, 2, 0]])
+    for name, v in (("a.obj", a), ("b.obj", b)):
+        with open(tmp_path / name, "w") as f:
+            f.writelines(f"v {x:.17g} {y:.17g} {z:.17g}\n" for x, y, z in v)
+            f.writelines(f"l {p + 1} {i + 1}\n" for i, p in enumerate(parents, start=1))
+    va, segments = morphcl.read_shape(tmp_path / "a.obj")
+    vb, _ = morphcl.read_shape(tmp_path / "b.obj")
+    np.testing.assert_array_equal(va, a)
+    np.testing.assert_array_equal(segments, np.array([(p, i) for i, p in enumerate(parents, start=1)]))
+    assert segments.shape == (n - 1, 2) and segments.dtype == np.int32
+    onset = rng.uniform(0, 0.5, size=n)
+    write_values(tmp_path / "onset.txt", onset)
+    want = cli_frames(morphcl_exe, tmp_path, "differential", tmp_path / "a.obj", tmp_path / "b.obj", "-n", 17,
+                      "--onset", tmp_path / "onset.txt", "--duration", 0.4)
+    assert_same_frames(want, lambda out: morphcl.differential(va, vb, segments, 17, onset=onset, duration=0.4,
+                                                              out=out))
+    # Written as OBJ frames, each file is the skeleton again.
+    paths = morphcl.write_frames(tmp_path / "s.obj", want, segments)
+    assert len(paths) == 17
+    v, e = morphcl.read_shape(paths[8])
+    np.testing.assert_array_equal(e, segments)
+    np.testing.assert_allclose(v, want[8], rtol=0, atol=1e-15)
+    # What needs triangles says so.
+    with pytest.raises(morphcl.InputError, match="skeleton"):
+        morphcl.arap(va, vb, segments, 3)

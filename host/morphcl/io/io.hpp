@@ -15,7 +15,9 @@ namespace morphcl {
 
 /// Shape files by extension: .obj (tinyobjloader, vertex order kept), .off, .ply (ASCII or binary
 /// little-endian), .txt/.xy (a 2-D polygon: one "x y" per line, '#' comments and blank lines ignored).
-/// Faces with more than three corners are split into a fan (corner 0, k, k+1). Throws Error:
+/// Faces with more than three corners are split into a fan (corner 0, k, k+1). An .obj of 'l' elements and no
+/// faces is a skeleton (Shape::E: an 'l' of k vertices gives k - 1 segments); in a file with faces, 'l' elements
+/// are left out. Throws Error:
 /// no_input (missing/unreadable), data (malformed), usage (unknown extension).
 Shape read_shape(const std::string& path);
 Shape read_obj(const std::string& path);
@@ -23,8 +25,8 @@ Shape read_off(const std::string& path);
 Shape read_ply(const std::string& path);
 Shape read_polygon(const std::string& path);
 
-/// Throws Error(data) unless every shape has shapes[0]'s vertex count, dimension and face list; the message
-/// names the shape (its source) and the first count or face that differs.
+/// Throws Error(data) unless every shape has shapes[0]'s vertex count, dimension, face list and segment list; the
+/// message names the shape (its source) and the first count, face or segment that differs.
 void check_correspondence(const std::vector<Shape>& shapes);
 
 /// A mask file: one value per line (blank lines and '#' comments ignored), exactly n_vertices of them, each a

@@ -98,12 +98,13 @@ struct DifferentialPlan {
   int n_anchors() const { return static_cast<int>(anchors.size()); }
 };
 
-/// Builds the plan. A, B: corresponding shapes (same #V by dim, same F; a 2-D polygon has no faces and its graph is
-/// the cycle (i, i + 1 mod #V)); state: #frames by #V transition states in [0, 1].
-/// Throws Error(data) for shapes that differ in size or faces, NaN/Inf, face indices out of range, a 3-D shape
-/// without faces, a state of the wrong size or with values outside [0, 1], an anchor out of range, and a connected
-/// component without an anchor (named by its size and lowest vertex); Error(usage) for no frames, a cotangent
-/// Laplacian of a polygon, or anchor_weight <= 0.
+/// Builds the plan. A, B: corresponding shapes (same #V by dim, same F and E; a 2-D polygon has no faces and its
+/// graph is the cycle (i, i + 1 mod #V); a skeleton's graph is its segments E); state: #frames by #V transition
+/// states in [0, 1].
+/// Throws Error(data) for shapes that differ in size, faces or segments, NaN/Inf, face indices out of range, a 3-D
+/// shape with neither faces nor segments, a state of the wrong size or with values outside [0, 1], an anchor out of
+/// range, and a connected component without an anchor (named by its size and lowest vertex); Error(usage) for no
+/// frames, a cotangent Laplacian of a polygon or a skeleton, or anchor_weight <= 0.
 DifferentialPlan make_differential_plan(const Shape& A, const Shape& B, const Eigen::MatrixXd& state,
                                         const DifferentialOptions& options = {});
 
