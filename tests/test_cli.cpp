@@ -48,6 +48,18 @@ TEST_CASE("cli: demo writes frames and says where, on what, how long", "[cli]") 
   CHECK(fs::exists(dir / "three-way.npy"));
   for (const char* job : {"linear", "local", "three-way", "affine", "differential", "differential-wave", "intrinsic"})
     CHECK(fs::exists(dir / (std::string("preview-") + job + ".png")));
+  // The skeleton jobs: OBJ frames of the hand's segments, the first the open hand and the last the fist.
+  for (const char* job : {"skeleton", "skeleton-wave"}) {
+    INFO(job);
+    const Shape first = read_shape((dir / job / "frame.0001.obj").string());
+    const Shape last = read_shape((dir / job / "frame.0024.obj").string());
+    const Shape open_hand = curling_hand(0.0, 8), fist = curling_hand(2.4, 8);
+    CHECK(first.E == open_hand.E);
+    CHECK(last.E == open_hand.E);
+    CHECK((first.V - open_hand.V).cwiseAbs().maxCoeff() <= 1e-5);
+    CHECK((last.V - fist.V).cwiseAbs().maxCoeff() <= 1e-3);
+    CHECK(!fs::exists(dir / (std::string("preview-") + job + ".png")));
+  }
   for (const auto& entry : fs::recursive_directory_iterator(dir)) CHECK(entry.path().extension() != ".part");
   fs::remove_all(dir);
 }

@@ -1,4 +1,5 @@
-// The built-in demo: a sphere morphing into a bumpy, rotated copy, globally, locally and three ways.
+// The built-in demo: a sphere morphing into a bumpy, rotated copy, globally, locally and three ways; a 2-D arm, a
+// bending strip and a skeleton hand.
 #include "cli/demo.hpp"
 
 #include <algorithm>
@@ -197,6 +198,28 @@ void run_demo(const Backend& backend, const std::string& dir, std::ostream& repo
                              dir + "/arap-linear", straight_strip, backend, std::move(problem)));
   }
 
+  // A skeleton: a hand's three fingers curl into a fist. Linear interpolation shortens the finger bones mid-way (to
+  // 43% of their length); the differential method runs the curl as a wave from the knuckles to the tips (its
+  // uniform graph Laplacian does not keep lengths either: 44%).
+  const Shape open_hand = curling_hand(0.0, 8), fist = curling_hand(2.4, 8);
+  {
+    BlendProblem problem;
+    problem.shapes = {open_hand.V, fist.V};
+    problem.weights = two_shape_weights(kFrames);
+    jobs.push_back(blend_job("skeleton", "a skeleton's fingers curl into a fist, linear blend: the bones shrink mid-way",
+                             dir + "/skeleton", open_hand, backend, std::move(problem)));
+    Eigen::VectorXd onset(open_hand.n_vertices());
+    for (int i = 0; i < open_hand.n_vertices(); ++i) onset(i) = std::clamp(0.45 * (open_hand.V(i, 2) - 0.9), 0.0, 1.0);
+    const Eigen::MatrixXd state = onset_state(onset, 0.6, kFrames);
+    auto plan = std::make_shared<DifferentialPlan>(make_differential_plan(open_hand, fist, state));
+    jobs.push_back({"skeleton-wave", "the same curl as a wave in differential coordinates, knuckles first",
+                    dir + "/skeleton-wave", &open_hand, kFrames, [plan, state, &backend](const FrameSink& sink) {
+                      DifferentialSolveOptions options;
+                      options.tolerance = solve_tolerance(backend.precision);
+                      differential(backend, *plan, state, options, sink);
+                    }});
+  }
+
   for (const Job& job : jobs) {
     const auto start = std::chrono::steady_clock::now();
     const Shape& topology = *job.topology;
@@ -211,8 +234,8 @@ void run_demo(const Backend& backend, const std::string& dir, std::ostream& repo
     const auto paths = writer.finish();
     const std::string preview_path = dir + "/preview-" + job.name + ".png";
     // write_preview draws meshes only; the command line's writer also draws polygons.
-    const bool previewed = preview || !topology.is_polygon();
-    if (preview) preview(preview_path, topology, capture.indices(), capture.frames());
+    const bool previewed = !topology.is_skeleton() && (preview || !topology.is_polygon());
+    if (preview && previewed) preview(preview_path, topology, capture.indices(), capture.frames());
     else if (previewed) write_preview(preview_path, topology, capture.indices(), capture.frames());
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     char line[512];

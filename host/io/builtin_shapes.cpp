@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "morphcl/error.hpp"
+#include "morphcl/frames.hpp"
 
 namespace morphcl {
 
@@ -144,6 +145,35 @@ Shape bending_strip(double bend, int segments, int across) {
     }
   strip.source = "<built-in strip bent by " + std::to_string(bend) + " rad>";
   return strip;
+}
+
+Shape curling_hand(double curl, int segments) {
+  if (segments < 1) throw Error(Exit::usage, "curling_hand: segments must be at least 1");
+  Shape hand;
+  const int n = 4 * segments + 1;
+  hand.V.resize(n, 3);
+  hand.E.resize(4 * segments, 2);
+  for (int k = 0; k <= segments; ++k) hand.V.row(k) << 0, 0, static_cast<double>(k) / segments;
+  for (int e = 0; e < segments; ++e) hand.E.row(e) << e, e + 1;
+  const double step = 0.6 / segments, lean = kPi / 6;
+  for (int finger = 0; finger < 3; ++finger) {
+    const double around = 2 * kPi * finger / 3;
+    const Eigen::Vector3d out(std::cos(around), std::sin(around), 0);
+    // Each finger lives in the plane of z and its outward direction; its heading turns from `lean` off vertical
+    // towards the trunk's axis by curl / segments at every joint.
+    Eigen::Vector3d at(0, 0, 1);
+    int previous = segments;
+    for (int k = 0; k < segments; ++k) {
+      const double heading = lean - curl * (k + 0.5) / segments;
+      at += step * (std::sin(heading) * out + std::cos(heading) * Eigen::Vector3d::UnitZ());
+      const int v = segments + 1 + finger * segments + k;
+      hand.V.row(v) = at.transpose();
+      hand.E.row(segments + finger * segments + k) << previous, v;
+      previous = v;
+    }
+  }
+  hand.source = "<built-in hand curled by " + std::to_string(curl) + " rad>";
+  return hand;
 }
 
 }  // namespace morphcl

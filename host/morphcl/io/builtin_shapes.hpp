@@ -24,4 +24,11 @@ Shape bent_arm(double bend, int segments);
 /// (across + 1) vertices, 2 segments across triangles, counter-clockwise. Strips with different bends correspond.
 Shape bending_strip(double bend, int segments, int across);
 
+/// A 3-D skeleton like a hand: a trunk of `segments` unit-length-total segments up the z axis, and three fingers
+/// of `segments` segments each (length 0.6) from its top, spread 120 degrees apart and leaning out by 30 degrees,
+/// each curled inwards by `curl` radians in all, spread evenly over its joints: (4 segments + 1) vertices,
+/// 4 segments segments (trunk first, then each finger from its base). Skeletons with different curls correspond,
+/// and every segment keeps its length.
+Shape curling_hand(double curl, int segments);
+
 }  // namespace morphcl
