@@ -181,3 +181,24 @@ TEST_CASE("cli mpi: a rank that fails fails the run with its message, and no out
   CHECK_FALSE(fs::exists(dir / "y.npy"));
   fs::remove_all(dir);
 }
+
+TEST_CASE("cli mpi: a command without frames runs once, on rank 0, and every rank exits with its code",
+          "[cli][mpi]") {
+  if (!have_mpi()) return;
+  const fs::path dir = fresh_dir("mpi-once");
+  const morphcl::Shape sphere = morphcl::icosphere(1);
+  write_obj(dir / "a.obj", sphere);
+  const Run info = mpirun(3, exe() + "info " + q(dir / "a.obj"));
+  INFO(info.output);
+  CHECK(info.code == 0);
+  // One report, not three.
+  const std::string line = (dir / "a.obj").string() + ": 3-D mesh, 42 vertices";
+  const auto first = info.output.find(line);
+  REQUIRE(first != std::string::npos);
+  CHECK(info.output.find(line, first + 1) == std::string::npos);
+  // Rank 0's failure is every rank's exit code.
+  const Run missing = mpirun(2, exe() + "info " + q(dir / "gone.obj"));
+  INFO(missing.output);
+  CHECK(missing.code == 66);
+  fs::remove_all(dir);
+}
