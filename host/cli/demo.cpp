@@ -45,6 +45,19 @@ Job blend_job(std::string name, std::string what, std::string output, const Shap
           [shared, &backend](const FrameSink& sink) { blend(backend, *shared, sink); }};
 }
 
+/// A job whose frames are the differential method's for `state` (per_frame: solve every frame even when the
+/// state is separable).
+Job differential_job(std::string name, std::string what, std::string output, const Shape& source, const Shape& target,
+                     const Eigen::MatrixXd& state, const Backend& backend, bool per_frame) {
+  auto plan = std::make_shared<DifferentialPlan>(make_differential_plan(source, target, state));
+  return {std::move(name), std::move(what), std::move(output), &source, static_cast<int>(state.rows()),
+          [plan, state, per_frame, &backend](const FrameSink& sink) {
+            DifferentialSolveOptions options;
+            options.tolerance = solve_tolerance(backend.precision);
+            differential(backend, *plan, state, options, sink, nullptr, std::nullopt, per_frame);
+          }};
+}
+
 void write_text(const std::string& path, const std::string& text) {
   std::error_code error;
   std::filesystem::create_directories(std::filesystem::path(path).parent_path(), error);
@@ -144,28 +157,21 @@ void run_demo(const Backend& backend, const std::string& dir, std::ostream& repo
   {
     // The local morph again in differential coordinates: the cap's shape changes, and it stays attached. A mask is
     // separable: one solve, then the frames by the blend kernel.
-    const Eigen::MatrixXd state = mask_state(local_mask, kFrames);
-    auto plan = std::make_shared<DifferentialPlan>(make_differential_plan(sphere, bumpy, state));
-    jobs.push_back({"differential",
-                    "the same local morph in differential coordinates (section 4.3): one solve, then the blend",
-                    dir + "/differential", &sphere, kFrames, [plan, state, &backend](const FrameSink& sink) {
-                      DifferentialSolveOptions options;
-                      options.tolerance = solve_tolerance(backend.precision);
-                      differential(backend, *plan, state, options, sink);  // separable: found and used
-                    }});
+    // separable: found and used
+    jobs.push_back(differential_job("differential",
+                                    "the same local morph in differential coordinates (section 4.3): one solve, "
+                                    "then the blend",
+                                    dir + "/differential", sphere, bumpy, mask_state(local_mask, kFrames), backend,
+                                    false));
   }
   {
     // A wave across the sphere (each vertex starts at its own time): every frame solved by the batched PCG.
     Eigen::VectorXd onset(sphere.n_vertices());
     for (int i = 0; i < sphere.n_vertices(); ++i) onset(i) = 0.35 * (sphere.V(i, 0) + 1);
-    const Eigen::MatrixXd state = onset_state(onset, 0.3, kFrames);
-    auto plan = std::make_shared<DifferentialPlan>(make_differential_plan(sphere, bumpy, state));
-    jobs.push_back({"differential-wave", "a wave of the same morph across the sphere, every frame by the batched PCG",
-                    dir + "/differential-wave", &sphere, kFrames, [plan, state, &backend](const FrameSink& sink) {
-                      DifferentialSolveOptions options;
-                      options.tolerance = solve_tolerance(backend.precision);
-                      differential(backend, *plan, state, options, sink, nullptr, std::nullopt, true);
-                    }});
+    jobs.push_back(differential_job("differential-wave",
+                                    "a wave of the same morph across the sphere, every frame by the batched PCG",
+                                    dir + "/differential-wave", sphere, bumpy, onset_state(onset, 0.3, kFrames),
+                                    backend, true));
   }
 
   // 2-D: an arm bent by 150 degrees straightens; intrinsic interpolation keeps its length, linear shortens it.
@@ -210,14 +216,9 @@ void run_demo(const Backend& backend, const std::string& dir, std::ostream& repo
                              dir + "/skeleton", open_hand, backend, std::move(problem)));
     Eigen::VectorXd onset(open_hand.n_vertices());
     for (int i = 0; i < open_hand.n_vertices(); ++i) onset(i) = std::clamp(0.45 * (open_hand.V(i, 2) - 0.9), 0.0, 1.0);
-    const Eigen::MatrixXd state = onset_state(onset, 0.6, kFrames);
-    auto plan = std::make_shared<DifferentialPlan>(make_differential_plan(open_hand, fist, state));
-    jobs.push_back({"skeleton-wave", "the same curl as a wave in differential coordinates, knuckles first",
-                    dir + "/skeleton-wave", &open_hand, kFrames, [plan, state, &backend](const FrameSink& sink) {
-                      DifferentialSolveOptions options;
-                      options.tolerance = solve_tolerance(backend.precision);
-                      differential(backend, *plan, state, options, sink);
-                    }});
+    jobs.push_back(differential_job("skeleton-wave", "the same curl as a wave in differential coordinates, knuckles first",
+                                    dir + "/skeleton-wave", open_hand, fist, onset_state(onset, 0.6, kFrames), backend,
+                                    false));
   }
 
   for (const Job& job : jobs) {

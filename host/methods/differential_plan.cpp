@@ -36,53 +36,48 @@ void check_faces(const Eigen::MatrixXi& F, int n_vertices) {
                                     ", outside [0, " + std::to_string(n_vertices) + ")");
 }
 
-// Every undirected edge of the faces once as 1; self-loops of degenerate faces are left out.
-Sparse face_adjacency(const Eigen::MatrixXi& F, int n_vertices) {
-  check_faces(F, n_vertices);
+// The 0/1 adjacency of the vertex pairs that `each_pair(add)` gives as add(i, j): each undirected pair once,
+// however often and whichever way round it comes; self-loops (i == j) are left out.
+template <class Pairs>
+Sparse pair_adjacency(int n_vertices, std::size_t expected_pairs, Pairs&& each_pair) {
   std::vector<Triplet> triplets;
-  triplets.reserve(static_cast<std::size_t>(F.rows()) * 6);
-  for (Eigen::Index f = 0; f < F.rows(); ++f)
-    for (int c = 0; c < 3; ++c) {
-      const int i = F(f, c), j = F(f, (c + 1) % 3);
-      if (i == j) continue;
-      triplets.emplace_back(i, j, 1.0);
-      triplets.emplace_back(j, i, 1.0);
-    }
+  triplets.reserve(2 * expected_pairs);
+  each_pair([&](int i, int j) {
+    if (i == j) return;
+    triplets.emplace_back(i, j, 1.0);
+    triplets.emplace_back(j, i, 1.0);
+  });
   Sparse A(n_vertices, n_vertices);
   A.setFromTriplets(triplets.begin(), triplets.end(), [](double, double) { return 1.0; });
   return A;
 }
 
-// The graph of a skeleton's segments (#E by 2), each vertex pair once whichever way and however often it appears.
+// Every undirected edge of the faces.
+Sparse face_adjacency(const Eigen::MatrixXi& F, int n_vertices) {
+  check_faces(F, n_vertices);
+  return pair_adjacency(n_vertices, static_cast<std::size_t>(F.rows()) * 3, [&](const auto& add) {
+    for (Eigen::Index f = 0; f < F.rows(); ++f)
+      for (int c = 0; c < 3; ++c) add(F(f, c), F(f, (c + 1) % 3));
+  });
+}
+
+// The graph of a skeleton's segments (#E by 2).
 Sparse segment_adjacency(const Eigen::MatrixXi& E, int n_vertices) {
   if (E.cols() != 2)
     throw Error(Exit::data, "segments must be #E by 2, not " + std::to_string(E.rows()) + " by " + std::to_string(E.cols()));
-  std::vector<Triplet> triplets;
-  triplets.reserve(static_cast<std::size_t>(E.rows()) * 2);
-  for (Eigen::Index e = 0; e < E.rows(); ++e) {
-    const int i = E(e, 0), j = E(e, 1);
-    if (i < 0 || i >= n_vertices || j < 0 || j >= n_vertices)
+  for (Eigen::Index e = 0; e < E.rows(); ++e)
+    if (E.row(e).minCoeff() < 0 || E.row(e).maxCoeff() >= n_vertices)
       throw Error(Exit::data, "segment " + std::to_string(e) + " has a vertex outside [0, " + std::to_string(n_vertices) + ")");
-    if (i == j) continue;
-    triplets.emplace_back(i, j, 1.0);
-    triplets.emplace_back(j, i, 1.0);
-  }
-  Sparse A(n_vertices, n_vertices);
-  A.setFromTriplets(triplets.begin(), triplets.end(), [](double, double) { return 1.0; });
-  return A;
+  return pair_adjacency(n_vertices, static_cast<std::size_t>(E.rows()), [&](const auto& add) {
+    for (Eigen::Index e = 0; e < E.rows(); ++e) add(E(e, 0), E(e, 1));
+  });
 }
 
+// A closed polygon's cycle (i, i + 1 mod #V).
 Sparse cycle_adjacency(int n_vertices) {
-  std::vector<Triplet> triplets;
-  for (int i = 0; i < n_vertices; ++i) {
-    const int j = (i + 1) % n_vertices;
-    if (i == j) continue;
-    triplets.emplace_back(i, j, 1.0);
-    triplets.emplace_back(j, i, 1.0);
-  }
-  Sparse A(n_vertices, n_vertices);
-  A.setFromTriplets(triplets.begin(), triplets.end(), [](double, double) { return 1.0; });
-  return A;
+  return pair_adjacency(n_vertices, static_cast<std::size_t>(n_vertices), [&](const auto& add) {
+    for (int i = 0; i < n_vertices; ++i) add(i, (i + 1) % n_vertices);
+  });
 }
 
 double guarded_cot(const Eigen::Vector3d& u, const Eigen::Vector3d& v) {
