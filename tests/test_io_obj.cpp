@@ -222,3 +222,28 @@ TEST_CASE("obj: skeletons correspond only with the same segments in the same ord
   mesh.F << 0, 1, 2;
   REQUIRE_THROWS_AS(morphcl::check_correspondence({a, mesh}), Error);
 }
+
+TEST_CASE("obj: frames of a 2-D skeleton are written with z = 0 and read back as a 3-D skeleton", "[io][skeleton]") {
+  TempDir dir;
+  const Shape tree = random_tree(7, test_seed(23));
+  INFO("seed " << test_seed(23));
+  Shape flat = tree;
+  flat.V = tree.V.leftCols(2);
+  CHECK(!flat.is_polygon());
+  constexpr int n_frames = 3;
+  const std::vector<double> values = moving_frames<double>(flat, n_frames);
+  const morphcl::OutputSpec spec = morphcl::make_output_spec(dir.file("flat"), "obj", "s", flat, n_frames);
+  morphcl::FrameWriter writer(spec, flat, n_frames);
+  write_in_blocks(writer, values, flat, n_frames, 2);
+  const auto paths = writer.finish();
+  REQUIRE(paths.size() == n_frames);
+  for (int f = 0; f < n_frames; ++f) {
+    const Shape back = morphcl::read_shape(paths[static_cast<std::size_t>(f)]);
+    REQUIRE(back.dim() == 3);
+    CHECK(back.E == flat.E);
+    for (int i = 0; i < 7; ++i) {
+      for (int c = 0; c < 2; ++c) CHECK(back.V(i, c) == values[(static_cast<std::size_t>(f) * 7 + i) * 2 + c]);
+      CHECK(back.V(i, 2) == 0.0);
+    }
+  }
+}

@@ -61,12 +61,15 @@ class FrameFile {
 };
 
 /// `prefix`, then the dim coordinates of vertex i of frame f in the block's precision, then a line end.
-inline void vertex_line(FrameFile& file, const char* prefix, const FrameBlock& block, int f, int i, int dim) {
+/// pad_to: coordinates past dim written as 0 up to this many (a 2-D skeleton's z in OBJ).
+inline void vertex_line(FrameFile& file, const char* prefix, const FrameBlock& block, int f, int i, int dim,
+                        int pad_to = 0) {
   file.buffer += prefix;
   for (int c = 0; c < dim; ++c) {
     if (c) file.buffer += ' ';
     append_number(file.buffer, block.at(f, i, c), block.precision());
   }
+  for (int c = dim; c < pad_to; ++c) file.buffer += " 0";
   file.buffer += '\n';
   file.flush(false);
 }

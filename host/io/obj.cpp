@@ -250,7 +250,8 @@ class ObjWriter : public FormatWriter {
     };
 
     const int n_faces = static_cast<int>(o.faces.rows());
-    for (int i = 0; i < o.n_vertices; ++i) vertex_line(file, "v ", block, f, i, o.dim);
+    // OBJ vertices have three coordinates: a 2-D skeleton's frames get z = 0.
+    for (int i = 0; i < o.n_vertices; ++i) vertex_line(file, "v ", block, f, i, o.dim, 3);
     if (o.spec.normals) {
       for (int i = 0; i < o.n_vertices; ++i) normal_line(i);
       for (int t = 0; t < n_faces; ++t) face_line_with_normals(t);
