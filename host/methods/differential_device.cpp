@@ -6,6 +6,7 @@
 #include <cmath>
 #include <functional>
 #include <optional>
+#include <utility>
 
 #include "methods/frame_solve.hpp"
 #include "morphcl/methods/differential.hpp"
@@ -17,14 +18,13 @@ namespace morphcl {
 namespace {
 
 // Solves the frames `which` (their right-hand sides and starts as columns f * dim + c of one block) on the
-// device; returns the free vertices' positions in the same layout and adds to the statistics.
-OpenclPcgBackend::HostBlock solve_block(FrameSolver& solver, const DifferentialPlan& plan,
-                                        const std::vector<int>& which, const OpenclPcgBackend::HostBlock& B,
-                                        const OpenclPcgBackend::HostBlock& X0, const DifferentialSolveOptions& solve,
+// device; X becomes the free vertices' positions in the same layout; adds to the statistics.
+void solve_block(FrameSolver& solver, const DifferentialPlan& plan,
+                                        const std::vector<int>& which, const Eigen::Ref<const OpenclPcgBackend::HostBlock>& B,
+                                        Eigen::Ref<OpenclPcgBackend::HostBlock> X, const DifferentialSolveOptions& solve,
                                         DifferentialSolveStats& stats, int& iterations) {
   const int dim = plan.dim;
   const bool allow_unconverged = solve.allow_unconverged;
-  OpenclPcgBackend::HostBlock X = X0;
   PcgOptions options;
   options.tolerance = solve.tolerance;
   options.max_iterations = solve.max_iterations > 0 ? solve.max_iterations : std::max(1000, 4 * plan.n_free());
@@ -52,7 +52,6 @@ OpenclPcgBackend::HostBlock solve_block(FrameSolver& solver, const DifferentialP
   stats.products += result.spmm_count;
   stats.column_iterations += result.spmm_columns;
   iterations = result.iterations;
-  return X;
 }
 
 }  // namespace
@@ -93,14 +92,11 @@ Renumbered renumber(const DifferentialPlan& plan) {
 }
 
 // Column k * dim + c of a pass holds coordinate c of frame which[k]. Fills row r of B (the right-hand sides) and
-// of L (the frames' linear blends at the free vertices), in the renumbered rows, straight from the state: the
+// of L (the frames' linear blends at the free vertices), #free by which.size() * dim, in the renumbered rows, straight from the state: the
 // same sums as differential_rhs and linear_warm_start, without a #V by dim temporary per frame.
 void fill_rows(const DifferentialPlan& plan, const Renumbered& rn, const Eigen::MatrixXd& state,
-               const std::vector<int>& which, HostBlock& B, HostBlock& L) {
+               const std::vector<int>& which, Eigen::Ref<HostBlock> B, Eigen::Ref<HostBlock> L) {
   const int dim = plan.dim, n_free = plan.n_free();
-  const auto m = static_cast<Eigen::Index>(which.size()) * dim;
-  B.resize(n_free, m);
-  L.resize(n_free, m);
   if (plan.solve == Solve::least_squares) {
     // Every vertex is free and the right-hand side is L^T delta + w^2 P^T a: the plan's own functions.
     for (std::size_t k = 0; k < which.size(); ++k) {
@@ -169,87 +165,11 @@ void differential_frames_device(const Device& device, Precision precision, const
                    warm_start == WarmStart::projection ? kProjectionVectors : 0);
     st.solver = solver->describe();
   }
-  std::vector<double> out;
+  std::vector<double> out, b_space, x_space;
   for (int first = 0; first < n_frames; first += block) {
     const int count = std::min(block, n_frames - first);
-    // Per frame of the block, once solved: the free vertices (renumbered rows, dim columns) and their linear blend.
-    std::vector<HostBlock> solved(static_cast<std::size_t>(count)), linear(static_cast<std::size_t>(count));
-    // Solves frames `which`; a frame starts from zero, its linear blend, or its linear blend plus the weighted
-    // departures of solved frames from theirs (`from`: per frame, the (frame, weight) pairs).
-    using Sources = std::vector<std::pair<int, double>>;
-    bool learn_after = true;  // projection: whether frames solved after this pass will use its solutions
-    const auto pass = [&](const std::vector<int>& which, const std::function<Sources(int)>& from, int& iterations) {
-      if (which.empty() || n_free == 0) return;
-      HostBlock B, X0;
-      fill_rows(plan, rn, state, which, B, X0);
-      for (std::size_t k = 0; k < which.size(); ++k) {
-        const auto cols = static_cast<Eigen::Index>(k) * dim;
-        linear[static_cast<std::size_t>(which[k] - first)] = X0.middleCols(cols, dim);
-        if (warm_start == WarmStart::zero) {
-          X0.middleCols(cols, dim).setZero();
-          continue;
-        }
-        if (warm_start == WarmStart::projection) continue;
-        for (const auto& [g, w] : from ? from(which[k]) : Sources{}) {
-          const auto at = static_cast<std::size_t>(g - first);
-          X0.middleCols(cols, dim) += w * (solved[at] - linear[at]);
-        }
-      }
-      if (warm_start == WarmStart::projection) X0 = solver->start(B, X0);
-      int pass_iterations = 0;
-      const HostBlock X = solve_block(*solver, plan, which, B, X0, solve, st, pass_iterations);
-      // The run's last frame needs no basis after it.
-      if (warm_start == WarmStart::projection && learn_after) solver->learn(X);
-      iterations = std::max(iterations, pass_iterations);
-      for (std::size_t k = 0; k < which.size(); ++k)
-        solved[static_cast<std::size_t>(which[k] - first)] = X.middleCols(static_cast<Eigen::Index>(k) * dim, dim);
-    };
-    std::vector<int> all;
-    for (int f = first; f < first + count; ++f) all.push_back(f);
-    if (warm_start == WarmStart::projection) {
-      // The first and last frame, then halfway between solved ones: each pass from the frames solved before it.
-      for (const FramePass& p : bisection_schedule(first, count, n_frames)) {
-        learn_after = p.more_follow;
-        // Only the run's very first pass starts cold; every later one, in later blocks too, projects.
-        pass(p.frames, nullptr, p.first_of_run ? st.iterations : st.second_pass_iterations);
-      }
-    } else if (warm_start == WarmStart::neighbours && count >= 3) {
-      // Every other frame (and the block's last) first; each frame between two solved ones starts from its
-      // linear blend plus the mean of its neighbours' departures from theirs.
-      std::vector<int> even, odd;
-      for (int f = first; f < first + count; ++f)
-        ((f - first) % 2 == 0 || f == first + count - 1 ? even : odd).push_back(f);
-      pass(even, nullptr, st.iterations);
-      pass(odd, [](int f) { return Sources{{f - 1, 0.5}, {f + 1, 0.5}}; }, st.second_pass_iterations);
-    } else if (warm_start == WarmStart::bisection && count >= 3) {
-      // Frames every `stride` apart (and the block's last) first, from their linear blends; then, halving the
-      // stride, each new frame from its linear blend plus its solved neighbours' departures, weighted by distance.
-      int stride = 1;
-      while (stride * 16 <= count) stride *= 2;
-      std::vector<char> done(static_cast<std::size_t>(count), 0);
-      std::vector<int> coarse;
-      for (int k = 0; k < count; k += stride) coarse.push_back(first + k);
-      if (coarse.back() != first + count - 1) coarse.push_back(first + count - 1);
-      pass(coarse, nullptr, st.iterations);
-      for (const int f : coarse) done[static_cast<std::size_t>(f - first)] = 1;
-      const auto from_neighbours = [&](int f) {
-        int below = f - first, above = f - first;
-        while (!done[static_cast<std::size_t>(below)]) --below;
-        while (!done[static_cast<std::size_t>(above)]) ++above;
-        const double w = static_cast<double>(f - first - below) / (above - below);
-        return Sources{{first + below, 1 - w}, {first + above, w}};
-      };
-      for (stride /= 2; stride >= 1; stride /= 2) {
-        std::vector<int> level;
-        for (int k = stride; k < count; k += 2 * stride)
-          if (!done[static_cast<std::size_t>(k)]) level.push_back(first + k);
-        pass(level, from_neighbours, st.second_pass_iterations);
-        for (const int f : level) done[static_cast<std::size_t>(f - first)] = 1;
-      }
-    } else {
-      pass(all, nullptr, st.iterations);
-    }
-    // The frames: anchors on their linear paths (Dirichlet), free vertices from the solve.
+    // The block's frames, whole: the anchors on their linear paths (Dirichlet), now; each pass writes its frames'
+    // free vertices.
     out.assign(per_frame * static_cast<std::size_t>(count), 0.0);
     for (int k = 0; k < count; ++k) {
       double* frame = out.data() + per_frame * static_cast<std::size_t>(k);
@@ -258,9 +178,115 @@ void differential_frames_device(const Device& device, Precision precision, const
         for (int c = 0; c < dim; ++c)
           frame[static_cast<std::size_t>(a) * dim + c] = (1 - t) * plan.V0(a, c) + t * plan.V1(a, c);
       }
-      const HostBlock& X = solved[static_cast<std::size_t>(k)];
-      for (int r = 0; r < n_free; ++r)
-        for (int c = 0; c < dim; ++c) frame[static_cast<std::size_t>(rn.vertex[static_cast<std::size_t>(r)]) * dim + c] = X(r, c);
+    }
+    // Solves frames `which`; a frame starts from zero, its linear blend, or its linear blend plus the weighted
+    // departures of solved frames from theirs (`from`: per frame, the (frame, weight) pairs).
+    using Sources = std::vector<std::pair<int, double>>;
+    bool learn_after = true;  // projection: whether frames solved after this pass will use its solutions
+    const auto pass = [&](const std::vector<int>& which, const std::function<Sources(int)>& from, int& iterations) {
+      if (which.empty() || n_free == 0) return;
+      const auto m = static_cast<Eigen::Index>(which.size()) * dim;
+      Eigen::Map<HostBlock> B(b_space.data(), n_free, m), X0(x_space.data(), n_free, m);
+      fill_rows(plan, rn, state, which, B, X0);
+      if (warm_start == WarmStart::zero) X0.setZero();
+      if (from) {
+        // X0 += w (solved frame g - linear blend of g), row by row from the frames already in `out`.
+        std::vector<Sources> sources;
+        for (const int f : which) sources.push_back(from(f));
+        for (int r = 0; r < n_free; ++r) {
+          const int i = rn.vertex[static_cast<std::size_t>(r)];
+          for (std::size_t k = 0; k < which.size(); ++k)
+            for (const auto& [g, w] : sources[k]) {
+              const double t = state(g, i);
+              const double* solved = out.data() + per_frame * static_cast<std::size_t>(g - first) +
+                                     static_cast<std::size_t>(i) * static_cast<std::size_t>(dim);
+              for (int c = 0; c < dim; ++c)
+                X0(r, static_cast<Eigen::Index>(k) * dim + c) +=
+                    w * (solved[c] - ((1 - t) * plan.V0(i, c) + t * plan.V1(i, c)));
+            }
+        }
+      }
+      if (warm_start == WarmStart::projection) X0 = solver->start(B, X0);
+      int pass_iterations = 0;
+      solve_block(*solver, plan, which, B, X0, solve, st, pass_iterations);
+      // The run's last frame needs no basis after it.
+      if (warm_start == WarmStart::projection && learn_after) solver->learn(X0);
+      iterations = std::max(iterations, pass_iterations);
+      for (int r = 0; r < n_free; ++r) {
+        const auto at = static_cast<std::size_t>(rn.vertex[static_cast<std::size_t>(r)]) * static_cast<std::size_t>(dim);
+        for (std::size_t k = 0; k < which.size(); ++k) {
+          double* frame = out.data() + per_frame * static_cast<std::size_t>(which[k] - first) + at;
+          for (int c = 0; c < dim; ++c) frame[c] = X0(r, static_cast<Eigen::Index>(k) * dim + c);
+        }
+      }
+    };
+    // The passes, each a list of frames and where its frames start from, decided before any is solved, so that
+    // the device memory of the widest is readied once.
+    struct Pass {
+      std::vector<int> frames;
+      bool from_neighbours = false;  // frames between solved ones: from their departures (else cold, or projected)
+      bool first = true;             // the iterations go to st.iterations (else st.second_pass_iterations)
+      bool learn = true;             // projection: later frames start from this pass's solutions
+    };
+    std::vector<Pass> passes;
+    if (warm_start == WarmStart::projection) {
+      // The first and last frame, then halfway between solved ones: each pass from the frames solved before it.
+      // Only the run's very first pass starts cold; every later one, in later blocks too, projects.
+      for (const FramePass& p : bisection_schedule(first, count, n_frames))
+        passes.push_back({p.frames, false, p.first_of_run, p.more_follow});
+    } else if (warm_start == WarmStart::neighbours && count >= 3) {
+      // Every other frame (and the block's last) first; each frame between two solved ones starts from its
+      // linear blend plus the mean of its neighbours' departures from theirs.
+      Pass even, odd{{}, true, false};
+      for (int f = first; f < first + count; ++f)
+        ((f - first) % 2 == 0 || f == first + count - 1 ? even : odd).frames.push_back(f);
+      passes = {even, odd};
+    } else if (warm_start == WarmStart::bisection && count >= 3) {
+      // Frames every `stride` apart (and the block's last) first, from their linear blends; then, halving the
+      // stride, each new frame from its linear blend plus its solved neighbours' departures, weighted by distance.
+      int stride = 1;
+      while (stride * 16 <= count) stride *= 2;
+      std::vector<char> planned(static_cast<std::size_t>(count), 0);
+      Pass coarse;
+      for (int k = 0; k < count; k += stride) coarse.frames.push_back(first + k);
+      if (coarse.frames.back() != first + count - 1) coarse.frames.push_back(first + count - 1);
+      for (const int f : coarse.frames) planned[static_cast<std::size_t>(f - first)] = 1;
+      passes.push_back(coarse);
+      for (stride /= 2; stride >= 1; stride /= 2) {
+        Pass level{{}, true, false};
+        for (int k = stride; k < count; k += 2 * stride)
+          if (!planned[static_cast<std::size_t>(k)]) level.frames.push_back(first + k);
+        for (const int f : level.frames) planned[static_cast<std::size_t>(f - first)] = 1;
+        passes.push_back(level);
+      }
+    } else {
+      Pass all;
+      for (int f = first; f < first + count; ++f) all.frames.push_back(f);
+      passes.push_back(all);
+    }
+    std::size_t widest = 0;
+    for (const Pass& p : passes) widest = std::max(widest, p.frames.size());
+    // The host's work space and the device's blocks for the widest pass, once (fresh memory costs its page
+    // faults, about 0.1 s per 100 MB, at every allocation).
+    const std::size_t space = static_cast<std::size_t>(n_free) * widest * static_cast<std::size_t>(dim);
+    if (b_space.size() < space) {
+      b_space.assign(space, 0.0);
+      x_space.assign(space, 0.0);
+      if (solver) solver->reserve(static_cast<int>(widest) * dim);
+    }
+    std::vector<char> done(static_cast<std::size_t>(count), 0);
+    const auto from_neighbours = [&](int f) {
+      int below = f - first, above = f - first;
+      while (below > 0 && !done[static_cast<std::size_t>(below)]) --below;
+      while (above < count - 1 && !done[static_cast<std::size_t>(above)]) ++above;
+      const double w = static_cast<double>(f - first - below) / (above - below);
+      return Sources{{first + below, 1 - w}, {first + above, w}};
+    };
+    for (const Pass& p : passes) {
+      learn_after = p.learn;
+      pass(p.frames, p.from_neighbours ? std::function<Sources(int)>(from_neighbours) : nullptr,
+           p.first ? st.iterations : st.second_pass_iterations);
+      for (const int f : p.frames) done[static_cast<std::size_t>(f - first)] = 1;
     }
     st.basis = solver ? solver->basis_size() : 0;
     FrameBlock b;

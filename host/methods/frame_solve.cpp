@@ -44,15 +44,23 @@ bool FrameSolver::promote() {
   return true;
 }
 
-PcgResult FrameSolver::solve(const HostBlock& B, HostBlock& X, const PcgOptions& options) {
+PcgResult FrameSolver::solve(const Eigen::Ref<const HostBlock>& B, Eigen::Ref<HostBlock> X,
+                             const PcgOptions& options) {
   const bool scaled = scale_.size() > 0;
-  const auto b = backend_->upload_block(scaled ? HostBlock(scale_.asDiagonal() * B) : B);
-  auto x = backend_->upload_block(scaled ? HostBlock(scale_.cwiseInverse().asDiagonal() * X) : X);
+  // (Not `scaled ? HostBlock(S B) : B`: the conditional's result is a new HostBlock, a copy of B.)
+  const auto b = scaled ? backend_->upload_block(HostBlock(scale_.asDiagonal() * B)) : backend_->upload_block(B);
+  auto x = scaled ? backend_->upload_block(HostBlock(scale_.cwiseInverse().asDiagonal() * X))
+                  : backend_->upload_block(X);
   const PcgResult result =
       amg_ ? batched_pcg(*backend_, K_, b, x, options, amg_.get()) : batched_pcg(*backend_, K_, b, x, options);
-  X = backend_->download_block(x);
+  backend_->download_into(x, X);
   if (scaled) X = scale_.asDiagonal() * X;
   return result;
+}
+
+void FrameSolver::reserve(int columns) {
+  // A solve holds B, X and batched_pcg's R, Z, P and Q, and the V-cycle a scratch on the finest level.
+  backend_->reserve_blocks(host_K_.rows(), columns, 7);
 }
 
 FrameSolver::HostBlock FrameSolver::start(const HostBlock& B, const HostBlock& L) const {

@@ -26,8 +26,11 @@ class FrameSolver {
   FrameSolver(const Device& device, Precision precision, const HostMatrix& K, Preconditioner preconditioner,
               int projection_vectors, bool equilibrate = false);
 
+  /// Readies the device memory of solves of up to `columns` columns (see OpenclPcgBackend::reserve_blocks): the
+  /// first solve of a width then finds its blocks' pages touched already.
+  void reserve(int columns);
   /// K X = B on the device from X (the start), to options; X becomes the solution.
-  PcgResult solve(const HostBlock& B, HostBlock& X, const PcgOptions& options);
+  PcgResult solve(const Eigen::Ref<const HostBlock>& B, Eigen::Ref<HostBlock> X, const PcgOptions& options);
   /// The start of frames with right-hand sides B and linear blends L: L + W W^T (B - K L) once frames are known.
   HostBlock start(const HostBlock& B, const HostBlock& L) const;
   /// Adds solved frames to the projection's basis.

@@ -5,6 +5,7 @@
 #define CL_HPP_MINIMUM_OPENCL_VERSION 120
 #define CL_HPP_ENABLE_EXCEPTIONS
 #include <CL/opencl.hpp>
+#include <algorithm>
 #include <map>
 #include <string>
 #include <type_traits>
@@ -51,8 +52,9 @@ auto with_cl_errors(const std::string& context, F&& body) -> decltype(body()) {
 }
 
 /// Blocking write of `count` values (float or double) to the start of `buffer`, whose elements are of `precision`:
-/// written as they are when the types agree, converted on the host otherwise. Every upload of reals goes through
-/// here, so the device precision is decided in one place.
+/// written as they are when the types agree, converted on the host otherwise, straight into the mapped buffer (no
+/// temporary: on a CPU device the map is the buffer itself). Every upload of reals goes through here, so the device
+/// precision is decided in one place.
 template <typename Real>
 void write_reals(cl::CommandQueue& queue, const cl::Buffer& buffer, Precision precision, const Real* values,
                  std::size_t count) {
@@ -60,25 +62,34 @@ void write_reals(cl::CommandQueue& queue, const cl::Buffer& buffer, Precision pr
   if (count == 0) return;
   if ((precision == Precision::f32) == std::is_same_v<Real, float>) {
     queue.enqueueWriteBuffer(buffer, CL_TRUE, 0, count * sizeof(Real), values);
-  } else if (precision == Precision::f32) {
-    const std::vector<float> narrow(values, values + count);
-    queue.enqueueWriteBuffer(buffer, CL_TRUE, 0, count * sizeof(float), narrow.data());
-  } else {
-    const std::vector<double> wide(values, values + count);
-    queue.enqueueWriteBuffer(buffer, CL_TRUE, 0, count * sizeof(double), wide.data());
+    return;
   }
+  const auto convert = [&](auto* to) {
+    std::copy(values, values + count, to);
+    queue.enqueueUnmapMemObject(buffer, to);
+    queue.finish();
+  };
+  if (precision == Precision::f32)
+    convert(static_cast<float*>(
+        queue.enqueueMapBuffer(buffer, CL_TRUE, CL_MAP_WRITE_INVALIDATE_REGION, 0, count * sizeof(float))));
+  else
+    convert(static_cast<double*>(
+        queue.enqueueMapBuffer(buffer, CL_TRUE, CL_MAP_WRITE_INVALIDATE_REGION, 0, count * sizeof(double))));
 }
 
-/// Blocking read of `count` values of `precision` from the start of `buffer`, widened to double.
+/// Blocking read of `count` values of `precision` from the start of `buffer`, widened to double (from the mapped
+/// buffer, as write_reals).
 inline void read_reals(cl::CommandQueue& queue, const cl::Buffer& buffer, Precision precision, double* values,
                        std::size_t count) {
   if (count == 0) return;
   if (precision == Precision::f64) {
     queue.enqueueReadBuffer(buffer, CL_TRUE, 0, count * sizeof(double), values);
   } else {
-    std::vector<float> narrow(count);
-    queue.enqueueReadBuffer(buffer, CL_TRUE, 0, count * sizeof(float), narrow.data());
-    std::copy(narrow.begin(), narrow.end(), values);
+    auto* from =
+        static_cast<const float*>(queue.enqueueMapBuffer(buffer, CL_TRUE, CL_MAP_READ, 0, count * sizeof(float)));
+    std::copy(from, from + count, values);
+    queue.enqueueUnmapMemObject(buffer, const_cast<float*>(from));
+    queue.finish();
   }
 }
 

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <utility>
 
 #include "runtime/cl_runtime.hpp"
@@ -12,6 +13,21 @@ namespace morphcl {
 
 struct OpenclPcgBackend::Buffer {
   cl::Buffer buffer;
+  std::size_t bytes = 0;  // the buffer's size, which may exceed what its block uses
+};
+
+// Buffers that blocks no longer use, kept for the next blocks: a fresh buffer costs its first touch (on a CPU
+// device the pages are faulted in at about 1 GB/s, 0.1-0.2 s for a block of 163 842 rows by 192 floats), and the
+// solver makes blocks on every call. Best fit: a request takes the smallest free buffer that holds it.
+struct OpenclPcgBackend::Pool {
+  std::multimap<std::size_t, cl::Buffer> free;
+  std::size_t free_bytes = 0, limit = 0;
+
+  void give_back(std::size_t bytes, cl::Buffer&& buffer) {
+    if (free_bytes + bytes > limit) return;  // released
+    free.emplace(bytes, std::move(buffer));
+    free_bytes += bytes;
+  }
 };
 
 struct OpenclPcgBackend::Kernels {
@@ -59,8 +75,10 @@ OpenclPcgBackend::OpenclPcgBackend(const Device& device)
     : OpenclPcgBackend(device, device.info().fp64 ? Precision::f64 : Precision::f32) {}
 
 OpenclPcgBackend::OpenclPcgBackend(const Device& device, Precision precision, Layout layout)
-    : device_(device), precision_(precision), kernels_(std::make_shared<Kernels>()) {
+    : device_(device), precision_(precision), kernels_(std::make_shared<Kernels>()), pool_(std::make_shared<Pool>()) {
   device.require(precision);
+  // Free buffers up to a quarter of the device's memory stay for reuse.
+  pool_->limit = static_cast<std::size_t>(device.info().global_mem_bytes / 4);
   layout_ = layout != Layout::automatic ? layout : device.info().type == "cpu" ? Layout::rows : Layout::entries;
   with_cl_errors("creating the cg_columns kernels on " + device.info().name, [&] {
     cl::Program& program = device_.impl().program("pcg.cl", precision_);
@@ -86,11 +104,33 @@ OpenclPcgBackend::OpenclPcgBackend(const Device& device, Precision precision, La
 }
 
 std::shared_ptr<OpenclPcgBackend::Buffer> OpenclPcgBackend::allocate(std::size_t bytes) const {
-  return with_cl_errors("allocating a PCG buffer on " + device_.info().name, [&] {
-    auto b = std::make_shared<Buffer>();
-    b->buffer = cl::Buffer(device_.impl().context, CL_MEM_READ_WRITE, std::max<std::size_t>(1, bytes));
-    return b;
+  bytes = std::max<std::size_t>(1, bytes);
+  auto b = std::make_unique<Buffer>();
+  const auto fit = pool_->free.lower_bound(bytes);
+  if (fit != pool_->free.end()) {
+    b->bytes = fit->first;
+    b->buffer = std::move(fit->second);
+    pool_->free_bytes -= fit->first;
+    pool_->free.erase(fit);
+  } else {
+    with_cl_errors("allocating a PCG buffer on " + device_.info().name, [&] {
+      b->buffer = cl::Buffer(device_.impl().context, CL_MEM_READ_WRITE, bytes);
+    });
+    b->bytes = bytes;
+  }
+  // The last handle on a block hands its buffer back to the pool, while the backend lives.
+  return std::shared_ptr<Buffer>(b.release(), [pool = std::weak_ptr<Pool>(pool_)](Buffer* buffer) {
+    if (const auto p = pool.lock()) p->give_back(buffer->bytes, std::move(buffer->buffer));
+    delete buffer;
   });
+}
+
+void OpenclPcgBackend::reserve_blocks(Index n, Index m, int count) const {
+  const std::size_t bytes = static_cast<std::size_t>(n * m) * real_size();
+  if (bytes == 0) return;
+  std::vector<Block> blocks;
+  for (int k = 0; k < count; ++k) blocks.push_back(make_block(n, m));  // zero-filled: every page touched once
+  with_cl_errors("reserving PCG blocks on " + device_.info().name, [&] { device_.impl().queue.finish(); });
 }
 
 void OpenclPcgBackend::write_reals(Buffer& buffer, const double* values, std::size_t count) const {
@@ -152,23 +192,42 @@ OpenclPcgBackend::Matrix OpenclPcgBackend::upload_matrix(const HostMatrix& A) co
   return M;
 }
 
-OpenclPcgBackend::Block OpenclPcgBackend::upload_block(const HostBlock& X) const {
+OpenclPcgBackend::Block OpenclPcgBackend::upload_block(const Eigen::Ref<const HostBlock>& X) const {
   Block B;
   B.rows = X.rows();
   B.cols = X.cols();
   B.data = allocate(static_cast<std::size_t>(X.size()) * real_size());
-  write_reals(*B.data, X.data(), static_cast<std::size_t>(X.size()));
+  if (X.outerStride() == X.cols())
+    write_reals(*B.data, X.data(), static_cast<std::size_t>(X.size()));
+  else
+    write_reals(*B.data, HostBlock(X).data(), static_cast<std::size_t>(X.size()));
   return B;
 }
 
 OpenclPcgBackend::HostBlock OpenclPcgBackend::download_block(const Block& X) const {
   HostBlock out(X.rows, X.cols);
-  const auto count = static_cast<std::size_t>(out.size());
-  if (count == 0) return out;
-  with_cl_errors("downloading a block from " + device_.info().name, [&] {
-    read_reals(device_.impl().queue, X.data->buffer, precision_, out.data(), count);
-  });
+  download_into(X, out);
   return out;
+}
+
+void OpenclPcgBackend::download_into(const Block& X, Eigen::Ref<HostBlock> out) const {
+  if (out.rows() != X.rows || out.cols() != X.cols)
+    throw Error(Exit::software, "OpenclPcgBackend::download_into: the block is " + std::to_string(X.rows) + " by " +
+                                    std::to_string(X.cols) + ", the destination " + std::to_string(out.rows()) +
+                                    " by " + std::to_string(out.cols()));
+  const auto count = static_cast<std::size_t>(out.size());
+  if (count == 0) return;
+  const auto read = [&](double* to) {
+    with_cl_errors("downloading a block from " + device_.info().name,
+                   [&] { read_reals(device_.impl().queue, X.data->buffer, precision_, to, count); });
+  };
+  if (out.outerStride() == out.cols()) {
+    read(out.data());
+  } else {
+    HostBlock dense(out.rows(), out.cols());
+    read(dense.data());
+    out = dense;
+  }
 }
 
 OpenclPcgBackend::Index OpenclPcgBackend::rows(const Matrix& A) const {

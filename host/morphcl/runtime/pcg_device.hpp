@@ -61,8 +61,14 @@ class OpenclPcgBackend {
 
   /// A (rows need not be sorted: Eigen keeps each compressed row's indices in order) in CSR on the device.
   Matrix upload_matrix(const HostMatrix& A) const;
-  Block upload_block(const HostBlock& X) const;
+  Block upload_block(const Eigen::Ref<const HostBlock>& X) const;
   HostBlock download_block(const Block& X) const;
+  /// X into `out`, which has X's shape, with no new host memory.
+  void download_into(const Block& X, Eigen::Ref<HostBlock> out) const;
+  /// Makes `count` blocks of #n by #m and frees them: the blocks a solve makes later, up to that size, reuse their
+  /// buffers (freed blocks' buffers are kept for reuse while the backend lives, up to a quarter of the device's
+  /// memory), whose pages are then touched already.
+  void reserve_blocks(Index n, Index m, int count) const;
 
   Index rows(const Matrix& A) const;
   Index rows(const Block& X) const { return X.rows; }
@@ -111,6 +117,7 @@ class OpenclPcgBackend {
 
  private:
   struct Kernels;
+  struct Pool;
   /// One launch of kernels/pcg.cl's cg_rows_csr or cg_csr_columns (mode as there).
   void csr_columns(int mode, const Matrix& A, const Block& X, const Block* B, const Vector* w, Block& Y,
                    const Mask& active, const char* op);
@@ -132,6 +139,7 @@ class OpenclPcgBackend {
   Precision precision_;
   Layout layout_ = Layout::rows;
   std::shared_ptr<Kernels> kernels_;
+  std::shared_ptr<Pool> pool_;
   std::shared_ptr<Buffer> mask_, scalars_, partial_;
   std::size_t mask_bytes_ = 0, scalars_bytes_ = 0, partial_bytes_ = 0;
   Mask last_mask_;  // what mask_ holds on the device; empty when unknown

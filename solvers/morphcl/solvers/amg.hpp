@@ -122,6 +122,8 @@ class AmgPreconditioner {
   void prepare(Eigen::Index m) {
     if (m == columns_) return;
     columns_ = m;
+    // The old blocks go first, so that a backend that recycles buffers can hand theirs to the new ones.
+    for (Level& d : levels_) d.t = d.b = d.x = typename Backend::Block();
     for (std::size_t l = 0; l < levels_.size(); ++l) {
       Level& d = levels_[l];
       d.t = backend_.make_block(d.rows, m);
