@@ -185,6 +185,44 @@ TEST_CASE("pcg_device: each operation matches Eigen and leaves masked columns al
   }
 }
 
+TEST_CASE("pcg_device: freed blocks' buffers are reused, zeroed where a block is made, and transfers keep values",
+          "[kernel][solver]") {
+  const unsigned seed = test_seed(607);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  OpenclPcgBackend device(test_device(), Precision::f32);
+  const std::size_t bytes = 93 * 17 * sizeof(float);
+  const std::size_t before = device.free_bytes();
+  device.reserve_blocks(93, 17, 3);
+  CHECK(device.free_bytes() == before + 3 * bytes);
+  {
+    // A block as wide or narrower takes a freed buffer (the pool shrinks) and still reads back as written.
+    const HostBlock X = random_block(rng, 93, 17);
+    const auto dX = device.upload_block(X);
+    CHECK(device.free_bytes() == before + 2 * bytes);
+    CHECK(max_abs(Eigen::MatrixXd(device.download_block(dX) - X)) <= 1e-7);
+    // make_block in a recycled buffer that held X: zeros.
+    const HostBlock Y = random_block(rng, 93, 17);
+    { const auto dY = device.upload_block(Y); }
+    const auto dZ = device.make_block(7, 3);
+    CHECK(device.free_bytes() == before + 1 * bytes);
+    CHECK(max_abs(Eigen::MatrixXd(device.download_block(dZ))) == 0);
+    // A block wider than any freed buffer gets a new one.
+    const auto dW = device.make_block(93, 18);
+    CHECK(device.free_bytes() == before + 1 * bytes);
+  }
+  CHECK(device.free_bytes() >= before + 3 * bytes);
+  // Views: a block uploaded from part of a larger matrix (strided rows) and downloaded into one.
+  const HostBlock big = random_block(rng, 20, 9);
+  const auto d = device.upload_block(big.block(3, 2, 11, 5));
+  HostBlock back = HostBlock::Zero(20, 9);
+  device.download_into(d, back.block(3, 2, 11, 5));
+  CHECK(max_abs(Eigen::MatrixXd(back.block(3, 2, 11, 5) - big.block(3, 2, 11, 5))) <= 1e-7);
+  CHECK(max_abs(Eigen::MatrixXd(back.block(0, 0, 3, 9))) == 0);
+  HostBlock wrong(11, 4);
+  CHECK_THROWS_WITH(device.download_into(d, wrong), Catch::Contains("the block is 11 by 5, the destination 11 by 4"));
+}
+
 TEST_CASE("pcg_device: manufactured solutions, and agreement with the Eigen backend", "[kernel][solver]") {
   const unsigned seed = test_seed(602);
   INFO("seed " << seed);

@@ -125,6 +125,8 @@ std::shared_ptr<OpenclPcgBackend::Buffer> OpenclPcgBackend::allocate(std::size_t
   });
 }
 
+std::size_t OpenclPcgBackend::free_bytes() const { return pool_->free_bytes; }
+
 void OpenclPcgBackend::reserve_blocks(Index n, Index m, int count) const {
   const std::size_t bytes = static_cast<std::size_t>(n * m) * real_size();
   if (bytes == 0) return;

@@ -69,6 +69,8 @@ class OpenclPcgBackend {
   /// buffers (freed blocks' buffers are kept for reuse while the backend lives, up to a quarter of the device's
   /// memory), whose pages are then touched already.
   void reserve_blocks(Index n, Index m, int count) const;
+  /// Bytes of the freed buffers kept for reuse.
+  std::size_t free_bytes() const;
 
   Index rows(const Matrix& A) const;
   Index rows(const Block& X) const { return X.rows; }
