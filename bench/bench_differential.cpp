@@ -129,7 +129,9 @@ void BM_differential_device(benchmark::State& state) {
                  (state.range(2) ? ", Jacobi" : ", AMG"));
   morphcl::DifferentialSolveStats stats;
   std::vector<double> frames;
+  double seconds = 0;
   for (auto _ : state) {
+    const auto start = Clock::now();
     frames.clear();
     morphcl::differential_frames_device(
         *device, morphcl::Precision::f32, w.plan, w.state, options,
@@ -138,6 +140,7 @@ void BM_differential_device(benchmark::State& state) {
         },
         &stats);
     benchmark::DoNotOptimize(frames.data());
+    seconds += seconds_since(start);
   }
   state.counters["basis"] = stats.basis;
   set_counters(state, w, 3.0 * kFrames, error_of_frames(w, frames));
@@ -146,6 +149,10 @@ void BM_differential_device(benchmark::State& state) {
       warm == morphcl::WarmStart::projection)
     state.counters["later_pass_iterations"] = stats.second_pass_iterations;
   state.counters["column_iterations"] = static_cast<double>(stats.column_iterations);
+  // What the factor-once solvers' frames_per_second leaves out (their factorisation): the setup, and the rate
+  // without it.
+  state.counters["setup_seconds"] = stats.setup_seconds;
+  state.counters["frames_per_second_after_setup"] = kFrames / (seconds / state.iterations() - stats.setup_seconds);
 }
 
 // A direct solver of Eigen's interface: factor K once (timed apart), then all 192 right-hand sides per iteration.
@@ -161,13 +168,18 @@ void bench_factor_once(benchmark::State& state, const char* label) {
     return;
   }
   Eigen::MatrixXd X;
+  double seconds = 0;
   for (auto _ : state) {
+    const auto solve_start = Clock::now();
     X = factorization.solve(w.B);
     benchmark::DoNotOptimize(X.data());
+    seconds += seconds_since(solve_start);
   }
   state.SetLabel(label);
   set_counters(state, w, 3.0 * kFrames, error_of_free(w, X));
   state.counters["factor_seconds"] = factor_seconds;
+  // The rate of a run that factors for its frames, as the device's frames_per_second includes its setup.
+  state.counters["frames_per_second_with_factor"] = kFrames / (seconds / state.iterations() + factor_seconds);
 }
 
 void BM_differential_cholmod(benchmark::State& state) {

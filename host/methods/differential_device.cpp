@@ -3,6 +3,7 @@
 #include <morphcl/solvers/reorder.hpp>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <functional>
 #include <optional>
@@ -159,12 +160,14 @@ void differential_frames_device(const Device& device, Precision precision, const
   const int block = max_block_frames > 0 ? max_block_frames : differential_block_frames(device, precision, plan);
   std::optional<FrameSolver> solver;
   Renumbered rn;
+  const auto setup_start = std::chrono::steady_clock::now();
   if (n_free > 0) {
     rn = renumber(plan);
     solver.emplace(device, precision, rn.K, solve.preconditioner,
                    warm_start == WarmStart::projection ? kProjectionVectors : 0);
     st.solver = solver->describe();
   }
+  st.setup_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - setup_start).count();
   std::vector<double> out, b_space, x_space;
   for (int first = 0; first < n_frames; first += block) {
     const int count = std::min(block, n_frames - first);

@@ -156,6 +156,7 @@ struct DifferentialSolveStats {
   std::vector<int> unconverged;    ///< with allow_unconverged: the frames (0-based) kept short of the tolerance
   std::string solver;              ///< the preconditioner: "Jacobi", or the AMG hierarchy's levels and setup
   int basis = 0;                   ///< projection: the basis vectors at the end
+  double setup_seconds = 0;        ///< device: renumbering, the preconditioner's setup and K's upload
 };
 
 /// Where the iterative solve starts.
