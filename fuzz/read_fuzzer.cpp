@@ -58,6 +58,14 @@ void check_shape(const morphcl::Shape& shape, int dim) {
     expect(shape.n_faces() == 0, "a polygon with faces");
     return;
   }
+  if (shape.is_skeleton()) {
+    // OBJ 'l' elements alone: segments between two different vertices, no faces.
+    expect(shape.n_faces() == 0 && shape.E.cols() == 2 && shape.n_segments() >= 1, "a skeleton without segments");
+    for (Eigen::Index k = 0; k < shape.E.size(); ++k)
+      expect(shape.E.data()[k] >= 0 && shape.E.data()[k] < shape.n_vertices(), "a segment index out of range");
+    for (Eigen::Index k = 0; k < shape.E.rows(); ++k) expect(shape.E(k, 0) != shape.E(k, 1), "a segment of no length");
+    return;
+  }
   expect(shape.n_faces() >= 1 && shape.F.cols() == 3, "a mesh without triangles");
   for (Eigen::Index k = 0; k < shape.F.size(); ++k)
     expect(shape.F.data()[k] >= 0 && shape.F.data()[k] < shape.n_vertices(), "a face index out of range");

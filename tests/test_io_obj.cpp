@@ -183,6 +183,23 @@ TEST_CASE("obj: 'l' elements alone make a skeleton, each polyline split into its
   check_round_trip<double>("obj", shape);
 }
 
+TEST_CASE("obj: 'l' elements with several spaces or tabs between their vertices read as written", "[io][skeleton]") {
+  // tinyobjloader reads "l   1 2" as three vertices (1 1 2); the reader's own pass decides what 'l' lines hold.
+  TempDir dir;
+  const Shape shape = morphcl::read_obj(dir.write("spaced.obj",
+                                                  "v 0 0 0\nv 1 0 0\nv 2 0 0\n"
+                                                  "l   1 2\n"
+                                                  "l\t2 \t 3  \r\n"));
+  Eigen::MatrixXi expected(2, 2);
+  expected << 0, 1,  //
+      1, 2;
+  CHECK(shape.E == expected);
+  // In a file with faces too: the faces are read and the 'l' lines left out.
+  const Shape mesh = morphcl::read_obj(dir.write("mesh.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nl   1 2\nf 1 2 3\n"));
+  CHECK(mesh.n_faces() == 1);
+  CHECK(mesh.n_segments() == 0);
+}
+
 TEST_CASE("obj: malformed 'l' elements are reported with the line", "[io][skeleton]") {
   TempDir dir;
   const std::string head = "v 0 0 0\nv 1 0 0\nv 2 0 0\n";

@@ -152,6 +152,14 @@ Shape read_obj(const std::string& path) {
   if (defined > detail::max_count) fail_in(path, "too many vertices");
   if (corner_counts.empty() && line_counts.empty()) detail::fail_no_faces(path, "'f' lines, or 'l' lines for a skeleton");
 
+  // The 'l' lines are ours alone (validated above): tinyobjloader reads "l   1 2", with several spaces after the
+  // 'l', as the three vertices 1 1 2. They are blanked out, in place, for it.
+  for (LineCursor blank(text); blank.next(line);) {
+    split(line, tokens);
+    if (!tokens.empty() && tokens[0] == "l")
+      std::fill_n(&text[static_cast<std::size_t>(line.data() - text.data())], line.size(), ' ');
+  }
+
   tinyobj::attrib_t attrib;
   std::vector<tinyobj::shape_t> shapes;
   std::vector<tinyobj::material_t> materials;
@@ -192,11 +200,6 @@ Shape read_obj(const std::string& path) {
   }
   if (face != corner_counts.size())
     mismatch(std::to_string(face) + " faces, expected " + std::to_string(corner_counts.size()));
-  std::vector<int> loaded_lines;
-  for (const tinyobj::shape_t& shape : shapes)
-    for (const tinyobj::index_t& index : shape.lines.indices) loaded_lines.push_back(index.vertex_index);
-  if (loaded_lines != line_points)
-    mismatch(std::to_string(loaded_lines.size()) + " line vertices, expected " + std::to_string(line_points.size()));
 
   // A file of 'l' elements alone is a skeleton; in a file with faces they are a mesh's loose edges, left out.
   if (corner_counts.empty()) {
