@@ -20,10 +20,9 @@ namespace {
 
 // Solves the frames `which` (their right-hand sides and starts as columns f * dim + c of one block) on the
 // device; X becomes the free vertices' positions in the same layout; adds to the statistics.
-void solve_block(FrameSolver& solver, const DifferentialPlan& plan,
-                                        const std::vector<int>& which, const Eigen::Ref<const OpenclPcgBackend::HostBlock>& B,
-                                        Eigen::Ref<OpenclPcgBackend::HostBlock> X, const DifferentialSolveOptions& solve,
-                                        DifferentialSolveStats& stats, int& iterations) {
+void solve_block(FrameSolver& solver, const DifferentialPlan& plan, const std::vector<int>& which,
+                 const Eigen::Ref<const OpenclPcgBackend::HostBlock>& B, Eigen::Ref<OpenclPcgBackend::HostBlock> X,
+                 const DifferentialSolveOptions& solve, DifferentialSolveStats& stats, int& iterations) {
   const int dim = plan.dim;
   const bool allow_unconverged = solve.allow_unconverged;
   PcgOptions options;
@@ -93,8 +92,9 @@ Renumbered renumber(const DifferentialPlan& plan) {
 }
 
 // Column k * dim + c of a pass holds coordinate c of frame which[k]. Fills row r of B (the right-hand sides) and
-// of L (the frames' linear blends at the free vertices), #free by which.size() * dim, in the renumbered rows, straight from the state: the
-// same sums as differential_rhs and linear_warm_start, without a #V by dim temporary per frame.
+// of L (the frames' linear blends at the free vertices), both #free by which.size() * dim, in the renumbered rows,
+// straight from the state: the same sums as differential_rhs and linear_warm_start, without a #V by dim temporary
+// per frame.
 void fill_rows(const DifferentialPlan& plan, const Renumbered& rn, const Eigen::MatrixXd& state,
                const std::vector<int>& which, Eigen::Ref<HostBlock> B, Eigen::Ref<HostBlock> L) {
   const int dim = plan.dim, n_free = plan.n_free();
@@ -216,7 +216,8 @@ void differential_frames_device(const Device& device, Precision precision, const
       if (warm_start == WarmStart::projection && learn_after) solver->learn(X0);
       iterations = std::max(iterations, pass_iterations);
       for (int r = 0; r < n_free; ++r) {
-        const auto at = static_cast<std::size_t>(rn.vertex[static_cast<std::size_t>(r)]) * static_cast<std::size_t>(dim);
+        const auto at =
+            static_cast<std::size_t>(rn.vertex[static_cast<std::size_t>(r)]) * static_cast<std::size_t>(dim);
         for (std::size_t k = 0; k < which.size(); ++k) {
           double* frame = out.data() + per_frame * static_cast<std::size_t>(which[k] - first) + at;
           for (int c = 0; c < dim; ++c) frame[c] = X0(r, static_cast<Eigen::Index>(k) * dim + c);
