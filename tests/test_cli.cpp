@@ -58,7 +58,11 @@ TEST_CASE("cli: demo writes frames and says where, on what, how long", "[cli]") 
     CHECK(last.E == open_hand.E);
     CHECK((first.V - open_hand.V).cwiseAbs().maxCoeff() <= 1e-5);
     CHECK((last.V - fist.V).cwiseAbs().maxCoeff() <= 1e-3);
-    CHECK(!fs::exists(dir / (std::string("preview-") + job + ".png")));
+    // Its preview: the hand's segments drawn, ink on the white sheet.
+    const Image preview = read_png((dir / (std::string("preview-") + job + ".png")).string());
+    std::size_t ink = 0;
+    for (const std::uint8_t v : preview.rgb) ink += v < 128;
+    CHECK(ink > 1000);
   }
   for (const auto& entry : fs::recursive_directory_iterator(dir)) CHECK(entry.path().extension() != ".part");
   fs::remove_all(dir);

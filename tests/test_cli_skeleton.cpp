@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "morphcl/io/preview.hpp"
 #include "morphcl/check.hpp"
 #include "morphcl/io/io.hpp"
 #include "test_cli_util.hpp"
@@ -102,7 +103,7 @@ TEST_CASE("cli skeleton: differential frames on the device match the reference, 
   std::mt19937 rng(seed);
   {
     std::ofstream onset(dir / "onset.txt");
-    for (int i = 0; i < n; ++i) onset << (rng() % 1000) / 2000.0 << '\n';
+    for (int i = 0; i < n; ++i) onset << static_cast<double>(rng() % 1000) / 2000.0 << '\n';
     std::ofstream anchors(dir / "anchors.txt");
     anchors << "0\n" << n - 1 << '\n';
   }
@@ -178,12 +179,23 @@ TEST_CASE("cli skeleton: info describes a skeleton, and what needs faces is refu
       {"linear " + pair + " -n 3 -o " + q(dir / "x.ply"), 64, "is a skeleton (6 segments, no faces): it cannot be written as ply"},
       {"linear " + pair + " -n 3 -o " + q(dir / "x.glb"), 64, "use obj, npy, pc2 or mdd"},
       {"linear " + pair + " -n 3 --normals -o " + q(dir / "x"), 64, "vertex normals need faces"},
-      {"linear " + pair + " -n 3 --preview " + q(dir / "p.png") + " -o " + q(dir / "x.npy"), 64, "is a skeleton"},
       {"arap " + pair + " -n 3 -o " + q(dir / "x.npy"), 65, "not a polygon, a skeleton or a point set"},
       {"differential " + pair + " -n 3 --mask " + q(dir / "mask.txt") + " --laplacian cotangent -o " + q(dir / "x.npy"),
        64, "not a skeleton"},
       {"intrinsic " + pair + " -n 3 -o " + q(dir / "x.npy"), 64, "intrinsic interpolation is for 2-D polygons"},
   };
+  // A preview of a skeleton draws its segments (and leaves nothing else behind: removed before the folder check).
+  {
+    const Run previewed = run("linear " + pair + " -n 3 --preview " + q(dir / "p.png") + " -o " + q(dir / "p.npy"));
+    INFO(previewed.output);
+    CHECK(previewed.code == 0);
+    const morphcl::Image sheet = morphcl::read_png((dir / "p.png").string());
+    std::size_t ink = 0;
+    for (const std::uint8_t v : sheet.rgb) ink += v < 128;
+    CHECK(ink > 100);
+    fs::remove(dir / "p.png");
+    fs::remove(dir / "p.npy");
+  }
   for (const Refusal& r : refusals) {
     const Run refused = run(r.arguments);
     INFO(r.arguments << "\n" << refused.output);

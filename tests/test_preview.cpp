@@ -352,6 +352,51 @@ TEST_CASE("preview: a polygon topology is refused by the library's preview", "[p
   morphcl_test::require_error([&] { write_preview("x.png", arm, {0}, {arm.V}); }, Exit::usage, {"2-D"});
 }
 
+TEST_CASE("preview: skeletons are drawn as their segments, 2-D from above and 3-D in the meshes' view",
+          "[preview][skeleton]") {
+  // One segment across a 2-D frame, from (0, 0) to (1, 0), and an isolated far vertex that fixes the view: the
+  // camera fits (0, -1) .. (1, 1), so the segment is the middle row of the tile from 6% to 47% of the width...
+  Eigen::MatrixXi E(1, 2);
+  E << 0, 1;
+  Eigen::MatrixXd V(4, 2);
+  V << 0, 0, 1, 0, 0, 1, 0, -1;
+  PreviewOptions options;
+  options.tile = 100;
+  options.labels = false;
+  const Image sheet = skeleton_contact_sheet(E, {V}, {}, options);
+  REQUIRE(sheet.width == 100);
+  REQUIRE(sheet.height == 100);
+  const auto inked = [&](int x, int y) { return sheet.at(x, y)[0] < 128; };
+  // The tile spans 88 pixels for the 2 units of height: x = 28 + 44 u, y = 50.
+  for (int x = 30; x <= 70; x += 5) {
+    INFO("x " << x);
+    CHECK(inked(x, 50));
+    CHECK(!inked(x, 40));  // well off the capsule (radius 1, joints 1.6)
+  }
+  CHECK(!inked(90, 50));  // past the segment's end
+  CHECK(!inked(28, 10));  // at the far vertex, which is in no segment: no joint drawn
+  // The same shape as 3-D frames (z = 0) is drawn too, in the meshes' view: ink, but elsewhere.
+  Eigen::MatrixXd V3 = Eigen::MatrixXd::Zero(4, 3);
+  V3.leftCols(2) = V;
+  const Image sheet3 = skeleton_contact_sheet(E, {V3, V3}, {"1", "2"}, options);
+  CHECK(sheet3.width == 200);
+  std::size_t ink = 0;
+  for (const std::uint8_t v : sheet3.rgb) ink += v < 128;
+  CHECK(ink > 2 * 3 * 60);  // two tiles of a segment at least 60 pixels long, all three channels dark
+  // Through write_preview, with the labels.
+  Shape skeleton;
+  skeleton.V = V3;
+  skeleton.E = E;
+  const auto path = (std::filesystem::temp_directory_path() / "morphcl-test-skeleton-preview.png").string();
+  write_preview(path, skeleton, {0, 4}, {V3, V3});
+  const Image back = read_png(path);
+  CHECK(back.width == 2 * PreviewOptions{}.tile);
+  std::filesystem::remove(path);
+  CHECK_THROWS_WITH(skeleton_contact_sheet(E, {}, {}, options), Catch::Contains("at least one frame"));
+  CHECK_THROWS_WITH(skeleton_contact_sheet(E, {Eigen::MatrixXd::Zero(4, 1)}, {}, options),
+                    Catch::Contains("#V by 2 or #V by 3"));
+}
+
 TEST_CASE("preview: contact sheets match the golden images", "[preview][golden]") {
   const Shape sphere = icosphere(3);
   SECTION("linear blend, sphere to bumpy copy, 4 frames of 9") {

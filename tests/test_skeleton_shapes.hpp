@@ -23,7 +23,7 @@ inline morphcl::Shape random_tree(int n_vertices, unsigned seed) {
   for (int i = 1; i < n_vertices; ++i) {
     const int parent = static_cast<int>(rng() % static_cast<unsigned>(i));
     Eigen::RowVector3d step(normal(rng), normal(rng), normal(rng));
-    tree.V.row(i) = tree.V.row(parent) + step.normalized() * (0.5 + (rng() % 1000) / 1000.0);
+    tree.V.row(i) = tree.V.row(parent) + step.normalized() * (0.5 + static_cast<double>(rng() % 1000) / 1000.0);
     tree.E.row(i - 1) << parent, i;
   }
   tree.source = "<random tree>";

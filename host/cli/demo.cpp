@@ -234,8 +234,8 @@ void run_demo(const Backend& backend, const std::string& dir, std::ostream& repo
     });
     const auto paths = writer.finish();
     const std::string preview_path = dir + "/preview-" + job.name + ".png";
-    // write_preview draws meshes only; the command line's writer also draws polygons.
-    const bool previewed = !topology.is_skeleton() && (preview || !topology.is_polygon());
+    // write_preview draws meshes and skeletons; the command line's writer also draws polygons.
+    const bool previewed = preview || !topology.is_polygon();
     if (preview && previewed) preview(preview_path, topology, capture.indices(), capture.frames());
     else if (previewed) write_preview(preview_path, topology, capture.indices(), capture.frames());
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -389,9 +389,6 @@ int write_frames(const Backend& backend, const Shape& topology, const FrameRun& 
                  const Common& common, const std::function<void(const FrameSink&)>& produce, const Reference& reference,
                  double check_tolerance) {
   // The writer gets the selected frames, named by their place in the whole run.
-  if (!args.preview.empty() && topology.is_skeleton())
-    throw Error(Exit::usage, "--preview draws meshes and polygons; " + topology.source +
-                                 " is a skeleton, whose segments previews do not draw yet");
   if (args.normals && topology.is_skeleton())
     throw Error(Exit::usage, topology.source + " is a skeleton: vertex normals need faces, and it has none");
   OutputSpec spec = run.spec;

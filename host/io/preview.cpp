@@ -36,6 +36,7 @@ inline bool owns_edge(double ax, double ay, double bx, double by) {
 constexpr double kMargin = 0.06;
 constexpr double kAmbient = 0.22;
 const Eigen::Vector3d kBaseColor(0.62, 0.74, 0.92);
+const Eigen::Vector3d kSkeletonColor(0.22, 0.36, 0.62);
 const Rgb kLabelColor{40, 40, 40};
 const Rgb kGridColor{200, 200, 200};
 
@@ -161,9 +162,12 @@ Eigen::MatrixXd Camera::project(const Eigen::MatrixXd& V) const {
   return S;
 }
 
-Camera fit_camera(const std::vector<Eigen::MatrixXd>& frames, int width, int height) {
+namespace {
+
+// fit_camera for a given view: `rotation` world -> view.
+Camera fit_view(const Eigen::Matrix3d& rotation, const std::vector<Eigen::MatrixXd>& frames, int width, int height) {
   Camera camera;
-  camera.rotation = view_rotation();
+  camera.rotation = rotation;
   camera.width = width;
   camera.height = height;
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
@@ -188,6 +192,54 @@ Camera fit_camera(const std::vector<Eigen::MatrixXd>& frames, int width, int hei
   return camera;
 }
 
+// Frames of #V by 2 as #V by 3 with z = 0; #V by 3 as they are.
+std::vector<Eigen::MatrixXd> as_3d(const std::vector<Eigen::MatrixXd>& frames) {
+  std::vector<Eigen::MatrixXd> out;
+  for (const auto& V : frames) {
+    if (V.cols() == 3) {
+      out.push_back(V);
+      continue;
+    }
+    if (V.cols() != 2) throw Error(Exit::usage, "a preview needs frames of #V by 2 or #V by 3");
+    Eigen::MatrixXd W = Eigen::MatrixXd::Zero(V.rows(), 3);
+    W.leftCols(2) = V;
+    out.push_back(W);
+  }
+  return out;
+}
+
+// The contact sheet's grid: tile k drawn by render(k), labels, and the rules between tiles.
+template <class Render>
+Image contact_sheet(int n, const Render& render, const std::vector<std::string>& labels, const PreviewOptions& options) {
+  const int columns = std::min(options.columns, n), rows = (n + columns - 1) / columns;
+  Image sheet(columns * options.tile, rows * options.tile);
+  const int scale = std::max(1, options.tile / 96);
+  for (int k = 0; k < n; ++k) {
+    const Image tile = render(k);
+    const int left = (k % columns) * options.tile, top = (k / columns) * options.tile;
+    for (int y = 0; y < tile.height; ++y)
+      std::copy(tile.at(0, y), tile.at(0, y) + 3 * tile.width, sheet.at(left, top + y));
+    if (options.labels && k < static_cast<int>(labels.size()))
+      draw_label(sheet, left + 3 * scale, top + 3 * scale, labels[static_cast<std::size_t>(k)], scale);
+    // A one-pixel rule on each tile's right and bottom edges separates the frames.
+    fill_rect(sheet, left + options.tile - 1, top, 1, options.tile, kGridColor);
+    fill_rect(sheet, left, top + options.tile - 1, options.tile, 1, kGridColor);
+  }
+  return sheet;
+}
+
+void check_sheet(const std::vector<Eigen::MatrixXd>& frames, const PreviewOptions& options) {
+  if (frames.empty()) throw Error(Exit::usage, "a contact sheet needs at least one frame");
+  if (options.tile < 8 || options.columns < 1)
+    throw Error(Exit::usage, "a preview tile of at least 8 pixels and one column is expected");
+}
+
+}  // namespace
+
+Camera fit_camera(const std::vector<Eigen::MatrixXd>& frames, int width, int height) {
+  return fit_view(view_rotation(), frames, width, height);
+}
+
 Image render_mesh(const Eigen::MatrixXi& F, const Eigen::MatrixXd& V, const Camera& camera) {
   Image image(camera.width, camera.height);
   std::vector<double> depth(static_cast<std::size_t>(camera.width) * camera.height,
@@ -208,6 +260,56 @@ Image render_mesh(const Eigen::MatrixXi& F, const Eigen::MatrixXd& V, const Came
                                            to_byte(kBaseColor(2) * intensity)};
   }
   rasterize_triangles(camera.project(V), F, colors, image, depth);
+  return image;
+}
+
+Image render_skeleton(const Eigen::MatrixXi& E, const Eigen::MatrixXd& V, const Camera& camera, double radius) {
+  Image image(camera.width, camera.height);
+  std::vector<double> depth(static_cast<std::size_t>(camera.width) * camera.height,
+                            std::numeric_limits<double>::infinity());
+  const Eigen::MatrixXd S = camera.project(V);
+  // Depth cue: nearer parts darker, over the span of the frame's depths.
+  double near = std::numeric_limits<double>::infinity(), far = -near;
+  for (Eigen::Index i = 0; i < S.rows(); ++i) {
+    near = std::min(near, S(i, 2));
+    far = std::max(far, S(i, 2));
+  }
+  const double span = far > near ? far - near : 1.0;
+  const auto plot = [&](int x, int y, double z) {
+    if (x < 0 || y < 0 || x >= camera.width || y >= camera.height) return;
+    double& d = depth[static_cast<std::size_t>(y) * camera.width + x];
+    if (!(z < d)) return;
+    d = z;
+    const double shade = 0.55 + 0.45 * (z - near) / span;  // 0.55 nearest, 1 farthest
+    std::uint8_t* p = image.at(x, y);
+    p[0] = to_byte(kSkeletonColor(0) * shade);
+    p[1] = to_byte(kSkeletonColor(1) * shade);
+    p[2] = to_byte(kSkeletonColor(2) * shade);
+  };
+  // A capsule per segment: every pixel centre within `radius` of the segment, at the depth of its nearest point;
+  // a joint (an end of a segment) is a disc of 1.6 radius.
+  const auto capsule = [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b, double r) {
+    if (!a.allFinite() || !b.allFinite()) return;
+    const int x0 = static_cast<int>(std::floor(std::min(a(0), b(0)) - r)),
+              x1 = static_cast<int>(std::ceil(std::max(a(0), b(0)) + r));
+    const int y0 = static_cast<int>(std::floor(std::min(a(1), b(1)) - r)),
+              y1 = static_cast<int>(std::ceil(std::max(a(1), b(1)) + r));
+    const Eigen::Vector2d ab = (b - a).head<2>();
+    const double length2 = ab.squaredNorm();
+    for (int y = std::max(0, y0); y <= std::min(camera.height - 1, y1); ++y)
+      for (int x = std::max(0, x0); x <= std::min(camera.width - 1, x1); ++x) {
+        const Eigen::Vector2d p(x + 0.5, y + 0.5);
+        const double u = length2 > 0 ? std::clamp((p - a.head<2>()).dot(ab) / length2, 0.0, 1.0) : 0.0;
+        const Eigen::Vector3d q = a + u * (b - a);
+        if ((p - q.head<2>()).squaredNorm() <= r * r) plot(x, y, q(2));
+      }
+  };
+  for (Eigen::Index k = 0; k < E.rows(); ++k) {
+    const Eigen::Vector3d a = S.row(E(k, 0)).transpose(), b = S.row(E(k, 1)).transpose();
+    capsule(a, b, radius);
+    capsule(a, a, 1.6 * radius);
+    capsule(b, b, 1.6 * radius);
+  }
   return image;
 }
 
@@ -245,26 +347,25 @@ bool PreviewCapture::complete() const {
 
 Image mesh_contact_sheet(const Eigen::MatrixXi& F, const std::vector<Eigen::MatrixXd>& frames,
                          const std::vector<std::string>& labels, const PreviewOptions& options) {
-  if (frames.empty()) throw Error(Exit::usage, "a contact sheet needs at least one frame");
-  if (options.tile < 8 || options.columns < 1)
-    throw Error(Exit::usage, "a preview tile of at least 8 pixels and one column is expected");
-  const int n = static_cast<int>(frames.size());
-  const int columns = std::min(options.columns, n), rows = (n + columns - 1) / columns;
-  Image sheet(columns * options.tile, rows * options.tile);
+  check_sheet(frames, options);
   const Camera camera = fit_camera(frames, options.tile, options.tile);
-  const int scale = std::max(1, options.tile / 96);
-  for (int k = 0; k < n; ++k) {
-    const Image tile = render_mesh(F, frames[static_cast<std::size_t>(k)], camera);
-    const int left = (k % columns) * options.tile, top = (k / columns) * options.tile;
-    for (int y = 0; y < tile.height; ++y)
-      std::copy(tile.at(0, y), tile.at(0, y) + 3 * tile.width, sheet.at(left, top + y));
-    if (options.labels && k < static_cast<int>(labels.size()))
-      draw_label(sheet, left + 3 * scale, top + 3 * scale, labels[static_cast<std::size_t>(k)], scale);
-    // A one-pixel rule on each tile's right and bottom edges separates the frames.
-    fill_rect(sheet, left + options.tile - 1, top, 1, options.tile, kGridColor);
-    fill_rect(sheet, left, top + options.tile - 1, options.tile, 1, kGridColor);
-  }
-  return sheet;
+  return contact_sheet(
+      static_cast<int>(frames.size()),
+      [&](int k) { return render_mesh(F, frames[static_cast<std::size_t>(k)], camera); }, labels, options);
+}
+
+Image skeleton_contact_sheet(const Eigen::MatrixXi& E, const std::vector<Eigen::MatrixXd>& frames,
+                             const std::vector<std::string>& labels, const PreviewOptions& options) {
+  check_sheet(frames, options);
+  const std::vector<Eigen::MatrixXd> frames3 = as_3d(frames);
+  // 2-D skeletons from above (x right, y up), 3-D ones from the meshes' view.
+  const Camera camera = fit_view(frames.front().cols() == 2 ? Eigen::Matrix3d::Identity() : view_rotation(),
+                                 frames3, options.tile, options.tile);
+  const double radius = std::max(1.0, options.tile / 96.0);
+  return contact_sheet(
+      static_cast<int>(frames.size()),
+      [&](int k) { return render_skeleton(E, frames3[static_cast<std::size_t>(k)], camera, radius); }, labels,
+      options);
 }
 
 void write_png(const std::string& path, const Image& image) {
@@ -296,10 +397,10 @@ void write_preview(const std::string& path, const Shape& topology, const std::ve
   if (topology.is_polygon())
     throw Error(Exit::usage,
                 path + ": the library draws previews of meshes; 2-D polygons are drawn by the command line");
-  if (topology.is_skeleton()) throw Error(Exit::usage, path + ": previews draw meshes, not skeletons");
   std::vector<std::string> labels;
   for (const int f : frame_indices) labels.push_back(std::to_string(f + 1));
-  write_png(path, mesh_contact_sheet(topology.F, frames, labels, options));
+  write_png(path, topology.is_skeleton() ? skeleton_contact_sheet(topology.E, frames, labels, options)
+                                         : mesh_contact_sheet(topology.F, frames, labels, options));
 }
 
 }  // namespace morphcl

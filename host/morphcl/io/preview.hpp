@@ -92,14 +92,22 @@ class PreviewCapture {
 Image mesh_contact_sheet(const Eigen::MatrixXi& F, const std::vector<Eigen::MatrixXd>& frames,
                          const std::vector<std::string>& labels, const PreviewOptions& options = {});
 
+/// The same of skeleton frames (each #V by 2, seen from above, or #V by 3, in the meshes' view) with segments E
+/// (#E by 2): each segment a capsule of options.tile / 96 pixels' radius (at least 1), each joint a disc, nearer
+/// parts darker.
+Image skeleton_contact_sheet(const Eigen::MatrixXi& E, const std::vector<Eigen::MatrixXd>& frames,
+                             const std::vector<std::string>& labels, const PreviewOptions& options = {});
+/// One frame of a skeleton through `camera`: segments as capsules of `radius` pixels, joints as discs, z-buffered.
+Image render_skeleton(const Eigen::MatrixXi& E, const Eigen::MatrixXd& V, const Camera& camera, double radius);
+
 /// Writes `image` as PNG to path, through <path>.part renamed when complete (Error(cant_create) otherwise).
 void write_png(const std::string& path, const Image& image);
 /// Reads a PNG as RGB (Error(no_input) when missing or unreadable), e.g. to compare with a golden image.
 Image read_png(const std::string& path);
 
-/// Writes the contact sheet of a mesh morph's chosen frames to path (PNG, via .part), labelled with the 1-based
-/// frame numbers frame_indices[k] + 1. A 2-D polygon topology is refused (Error(usage)): the library draws meshes;
-/// the command line draws polygons with cairo.
+/// Writes the contact sheet of a mesh or skeleton morph's chosen frames to path (PNG, via .part), labelled with the
+/// 1-based frame numbers frame_indices[k] + 1. A 2-D polygon topology is refused (Error(usage)): the library draws
+/// meshes and skeletons; the command line draws polygons with cairo.
 void write_preview(const std::string& path, const Shape& topology, const std::vector<int>& frame_indices,
                    const std::vector<Eigen::MatrixXd>& frames, const PreviewOptions& options = {});
 
