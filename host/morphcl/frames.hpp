@@ -2,8 +2,11 @@
 // A view of a block of consecutive frames as computed on a device or by the reference.
 #include <algorithm>
 #include <cstddef>
+#include <cstdint>
+#include <cstring>
 #include <functional>
 #include <optional>
+#include <type_traits>
 #include <vector>
 
 namespace morphcl {
@@ -63,6 +66,23 @@ struct NonFinite {
   int coordinate = 0;
   double value = 0;  ///< Inf, -Inf or NaN
 };
+
+/// Whether in[0, n) holds an Inf or NaN (its exponent bits all set), while copying it to out (converted) unless
+/// out is null: one pass of integer tests that the compiler vectorises with the copy.
+template <typename In, typename Out = In>
+bool copy_any_non_finite(const In* in, Out* out, std::size_t n) {
+  static_assert(std::is_same_v<In, float> || std::is_same_v<In, double>, "float or double values");
+  using Bits = std::conditional_t<sizeof(In) == 4, std::uint32_t, std::uint64_t>;
+  constexpr Bits exponent = sizeof(In) == 4 ? Bits(0x7f800000u) : Bits(0x7ff0000000000000ull);
+  Bits any = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    Bits b;
+    std::memcpy(&b, in + k, sizeof b);
+    any |= static_cast<Bits>((b & exponent) == exponent);
+    if (out) out[k] = static_cast<Out>(in[k]);
+  }
+  return any != 0;
+}
 
 /// The first position value of `block` that is Inf or NaN, or nothing when every one is finite: one pass of
 /// integer tests on the exponent bits, which the compiler vectorises (a few percent of writing the block), then a

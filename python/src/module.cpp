@@ -9,7 +9,6 @@
 #include <cmath>
 #include <condition_variable>
 #include <cstdint>
-#include <cstring>
 #include <type_traits>
 #include <exception>
 #include <functional>
@@ -217,27 +216,9 @@ std::string describe_non_finite(const FrameBlock& block) {
   throw Error(Exit::software, bad + ": the method's arithmetic overflowed or failed on these inputs");
 }
 
-// Whether in[0, n) holds an Inf or NaN (its exponent bits all set), while copying it to out (converted) unless out
-// is null: one pass of integer tests that the compiler vectorises with the copy.
-template <typename In, typename Out>
-bool copy_any_non_finite(const In* in, Out* out, std::size_t n) {
-  using Bits = std::conditional_t<sizeof(In) == 4, std::uint32_t, std::uint64_t>;
-  constexpr Bits exponent = sizeof(In) == 4 ? Bits(0x7f800000u) : Bits(0x7ff0000000000000ull);
-  Bits any = 0;
-  for (std::size_t k = 0; k < n; ++k) {
-    Bits b;
-    std::memcpy(&b, in + k, sizeof b);
-    any |= static_cast<Bits>((b & exponent) == exponent);
-    if (out) out[k] = static_cast<Out>(in[k]);
-  }
-  return any != 0;
-}
-
 void refuse_non_finite(const FrameBlock& block) {
-  const std::size_t n = static_cast<std::size_t>(block.n_frames) * block.values_per_frame();
-  if (block.f32 ? copy_any_non_finite(block.f32, static_cast<float*>(nullptr), n)
-                : copy_any_non_finite(block.f64, static_cast<double*>(nullptr), n))
-    refuse(describe_non_finite(block));
+  const std::string bad = describe_non_finite(block);
+  if (!bad.empty()) refuse(bad);
 }
 
 // Copies a block into out (frames, V, dim) of float32 or float64, refusing a value that is not finite: the one copy
