@@ -152,7 +152,7 @@ void BM_differential_device(benchmark::State& state) {
   // What the factor-once solvers' frames_per_second leaves out (their factorisation): the setup, and the rate
   // without it.
   state.counters["setup_seconds"] = stats.setup_seconds;
-  state.counters["frames_per_second_after_setup"] = kFrames / (seconds / state.iterations() - stats.setup_seconds);
+  state.counters["frames_per_second_after_setup"] = kFrames / (seconds / static_cast<double>(state.iterations()) - stats.setup_seconds);
 }
 
 // A direct solver of Eigen's interface: factor K once (timed apart), then all 192 right-hand sides per iteration.
@@ -179,7 +179,7 @@ void bench_factor_once(benchmark::State& state, const char* label) {
   set_counters(state, w, 3.0 * kFrames, error_of_free(w, X));
   state.counters["factor_seconds"] = factor_seconds;
   // The rate of a run that factors for its frames, as the device's frames_per_second includes its setup.
-  state.counters["frames_per_second_with_factor"] = kFrames / (seconds / state.iterations() + factor_seconds);
+  state.counters["frames_per_second_with_factor"] = kFrames / (seconds / static_cast<double>(state.iterations()) + factor_seconds);
 }
 
 void BM_differential_cholmod(benchmark::State& state) {
