@@ -74,6 +74,7 @@ add_library(morphcl STATIC
   # The vocabulary every layer shares (morphcl/*.hpp): shapes, frames, errors, comparisons.
   host/core/check.cpp
   host/core/frames.cpp
+  host/core/tet.cpp
   # The OpenCL runtime (morphcl/runtime/): devices, programs, frame buffers, the batched PCG's device backend.
   host/runtime/backend.cpp
   host/runtime/cl_errors.cpp

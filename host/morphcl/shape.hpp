@@ -14,6 +14,10 @@ struct Shape {
   /// #E by 2 segment vertex indices (0-based) of a skeleton or an open curve (a graph of line segments, 2-D or 3-D,
   /// from OBJ 'l' elements); 0 rows for meshes and polygons.
   Eigen::MatrixXi E;
+  /// #T by 4 tetrahedron vertex indices (0-based) of a tetrahedral mesh (a volume; 3-D only); 0 rows otherwise. A
+  /// tetrahedral mesh has no faces and no segments: its boundary surface is derived where one is needed
+  /// (boundary_faces in methods/info.hpp).
+  Eigen::MatrixXi T;
   /// Where the shape came from (a path, or "<built-in ...>"), for messages.
   std::string source;
 
@@ -21,10 +25,13 @@ struct Shape {
   int n_faces() const { return static_cast<int>(F.rows()); }
   int dim() const { return static_cast<int>(V.cols()); }
   int n_segments() const { return static_cast<int>(E.rows()); }
+  int n_tets() const { return static_cast<int>(T.rows()); }
   /// A closed 2-D polygon: two columns and no segment list.
-  bool is_polygon() const { return V.cols() == 2 && E.rows() == 0; }
+  bool is_polygon() const { return V.cols() == 2 && E.rows() == 0 && T.rows() == 0; }
   /// A skeleton or open curve: segments instead of faces.
   bool is_skeleton() const { return E.rows() > 0; }
+  /// A tetrahedral mesh: tetrahedra instead of faces.
+  bool is_tet_mesh() const { return T.rows() > 0; }
 };
 
 }  // namespace morphcl
