@@ -3,7 +3,8 @@
 // 1e-10, warm-started from the linear blend or by the two-pass neighbours scheme) against the Eigen reference that
 // factors K once and back-substitutes every frame, and against refactoring K every frame (as published
 // implementations that rebuild the system per frame do). Workloads: a 2-D grid of 100 352 triangles turned and twisted, and a 3-D icosphere of
-// level 6 (81 920 faces) into its bumpy, turned copy.
+// level 6 (81 920 faces) into its bumpy, turned copy; a bent tube; and a volume: a tetrahedral bar of 100 800
+// tetrahedra (42 by 20 by 20 cubes, 18 963 vertices) twisted by 180 degrees.
 #include <benchmark/benchmark.h>
 
 #include <Eigen/SparseCholesky>
@@ -63,7 +64,8 @@ struct Workload {
   std::vector<double> ts;
 };
 
-// 2: the 2-D grid; 3: the 3-D icosphere; 4: the bent tube (26 000 vertices, one pinned vertex).
+// 2: the 2-D grid; 3: the 3-D icosphere; 4: the bent tube (26 000 vertices, one pinned vertex); 5: the twisted
+// tetrahedral bar.
 const Workload& workload(int which) {
   static std::map<int, std::unique_ptr<Workload>> cache;
   auto& w = cache[which];
@@ -73,6 +75,9 @@ const Workload& workload(int which) {
       std::tie(w->a, w->b) = twisted_grid(224);
     } else if (which == 4) {
       std::tie(w->a, w->b) = morphcl::bench::bent_tube();
+    } else if (which == 5) {
+      w->a = morphcl::twisting_bar(0, 42, 20, 20);
+      w->b = morphcl::twisting_bar(morphcl::kPi, 42, 20, 20);
     } else {
       w->a = morphcl::icosphere(6);
       w->b = morphcl::bumpy_copy(w->a, 2.0);
@@ -185,7 +190,7 @@ void BM_arap_reference_refactor(benchmark::State& state) {
 
 }  // namespace
 
-// Arguments: workload (2, 3), double (1) or float (0), projection (2), neighbours (1) or linear (0) warm start,
+// Arguments: workload (2 to 5), double (1) or float (0), projection (2), neighbours (1) or linear (0) warm start,
 // AMG (0) or Jacobi (1).
 BENCHMARK(BM_arap_device)
     ->ArgsProduct({{2, 3}, {0}, {1, 2}, {0}})
@@ -196,10 +201,12 @@ BENCHMARK(BM_arap_device)
     ->Args({4, 0, 2, 0})
     ->Args({4, 0, 1, 0})
     ->Args({4, 0, 2, 1})
+    ->Args({5, 0, 2, 0})
+    ->Args({5, 0, 1, 0})
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
-BENCHMARK(BM_arap_reference_factor_once)->Arg(2)->Arg(3)->Arg(4)->UseRealTime()->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_arap_reference_factor_once)->Arg(2)->Arg(3)->Arg(4)->Arg(5)->UseRealTime()->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(BM_arap_reference_refactor)->Arg(2)->Arg(3)->UseRealTime()->Unit(benchmark::kMillisecond)->Iterations(1);
 
 int main(int argc, char** argv) { return morphcl::bench::bench_main(argc, argv); }

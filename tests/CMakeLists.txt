@@ -37,6 +37,7 @@ add_executable(morphcl_tests_host
   test_blend_reference.cpp
   test_frames.cpp
   test_skeleton.cpp
+  test_tet.cpp
   test_differential_reference.cpp
   test_intrinsic_reference.cpp
   test_amg.cpp
@@ -87,6 +88,7 @@ if(MORPHCL_OPENCL_TESTS)
     test_kernels_build.cpp
     test_normals.cpp
     test_pcg_device.cpp
+    test_tet_device.cpp
   )
   target_compile_options(morphcl_tests_cl PRIVATE ${MORPHCL_WARNINGS})
   target_link_libraries(morphcl_tests_cl PRIVATE morphcl morphcl_catch_main)

@@ -34,11 +34,11 @@ int run_arap(const ArapArgs& args, const Common& common) {
   check_precision_range(shapes, backend);
   if (!common.quiet)
     std::fprintf(stderr,
-                 "morphcl: as-rigid-as-possible: %d triangles in %d-D, %d part%s, %d free vertices; rotations from "
-                 "%.6g to %.6g degrees (seed face %d)\n",
-                 plan.n_faces(), plan.dim, plan.n_components(), plan.n_components() == 1 ? "" : "s", plan.n_free(),
+                 "morphcl: as-rigid-as-possible: %d %s in %d-D, %d part%s, %d free vertices; rotations from "
+                 "%.6g to %.6g degrees (seed %s %d)\n",
+                 plan.n_faces(), plan.volume() ? "tetrahedra" : "triangles", plan.dim, plan.n_components(), plan.n_components() == 1 ? "" : "s", plan.n_free(),
                  plan.angle.minCoeff() * 180 / kPi,
-                 plan.angle.maxCoeff() * 180 / kPi, plan.seeds.front());
+                 plan.angle.maxCoeff() * 180 / kPi, plan.volume() ? "tetrahedron" : "face", plan.seeds.front());
   return write_frames(
       backend, shapes[0], frames, args.out, common,
       [&](const FrameSink& sink) {

@@ -1,5 +1,5 @@
 // The built-in demo: a sphere morphing into a bumpy, rotated copy, globally, locally and three ways; a 2-D arm, a
-// bending strip and a skeleton hand.
+// bending strip, a skeleton hand and a twisting tetrahedral bar.
 #include "cli/demo.hpp"
 
 #include <algorithm>
@@ -219,6 +219,22 @@ void run_demo(const Backend& backend, const std::string& dir, std::ostream& repo
     jobs.push_back(differential_job("skeleton-wave", "the same curl as a wave in differential coordinates, knuckles first",
                                     dir + "/skeleton-wave", open_hand, fist, onset_state(onset, 0.6, kFrames), backend,
                                     false));
+  }
+
+  // A volume: a tetrahedral bar twists by 180 degrees along its length. As rigid as possible, every tetrahedron
+  // keeps its volume (within 0.92-1.02 here); linearly, the far end's cross-section passes through the axis at
+  // t = 1/2 and its tetrahedra collapse.
+  const Shape bar = twisting_bar(0.0, 24, 4, 4), twisted_bar = twisting_bar(kPi, 24, 4, 4);
+  {
+    auto plan = std::make_shared<ArapPlan>(make_arap_plan(bar, twisted_bar));
+    jobs.push_back({"volume", "a tetrahedral bar twisting by 180 degrees, as rigid as possible (batched PCG)",
+                    dir + "/volume", &bar, kFrames,
+                    [plan, &backend](const FrameSink& sink) { arap(backend, *plan, frame_times(kFrames), sink); }});
+    BlendProblem problem;
+    problem.shapes = {bar.V, twisted_bar.V};
+    problem.weights = two_shape_weights(kFrames);
+    jobs.push_back(blend_job("volume-linear", "the same bar by linear vertex interpolation: its far end collapses",
+                             dir + "/volume-linear", bar, backend, std::move(problem)));
   }
 
   for (const Job& job : jobs) {

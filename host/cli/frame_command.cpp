@@ -391,6 +391,8 @@ int write_frames(const Backend& backend, const Shape& topology, const FrameRun& 
   // The writer gets the selected frames, named by their place in the whole run.
   if (args.normals && topology.is_skeleton())
     throw Error(Exit::usage, topology.source + " is a skeleton: vertex normals need faces, and it has none");
+  if (args.normals && topology.is_tet_mesh())
+    throw Error(Exit::usage, topology.source + " is a tetrahedral mesh: vertex normals need a surface's faces");
   OutputSpec spec = run.spec;
   create_output_folder(spec);
   spec.frames = run.selected;

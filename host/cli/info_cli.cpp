@@ -38,6 +38,9 @@ void print_text(std::FILE* out, const std::vector<ShapeInfo>& infos, const std::
     if (s.skeleton)
       std::fprintf(out, "%s: %d-D skeleton, %d vertices, %d segments (%d distinct)\n", s.source.c_str(), s.dim,
                    s.n_vertices, s.n_segments, s.n_edges);
+    else if (s.tet_mesh)
+      std::fprintf(out, "%s: tetrahedral mesh, %d vertices, %d tetrahedra, %d edges, %d boundary triangles\n",
+                   s.source.c_str(), s.n_vertices, s.n_tets, s.n_edges, s.n_boundary_faces);
     else
       std::fprintf(out, "%s: %s, %d vertices, %d faces, %d edges\n", s.source.c_str(),
                    s.dim == 2 ? "2-D polygon" : "3-D mesh", s.n_vertices, s.n_faces, s.n_edges);
@@ -62,6 +65,21 @@ void print_text(std::FILE* out, const std::vector<ShapeInfo>& infos, const std::
       std::fprintf(out, "\n  duplicate segments: %zu", s.duplicate_segments.size());
       if (!s.duplicate_segments.empty())
         std::fprintf(out, " (%s)", first_items(s.duplicate_segments, [](const std::pair<int, int>& p) {
+                                     return std::to_string(p.second) + " repeats " + std::to_string(p.first);
+                                   }).c_str());
+      std::fprintf(out, "\n");
+      continue;
+    }
+    if (s.tet_mesh) {
+      const auto list = [](const std::vector<int>& items) {
+        return items.empty() ? std::string() : " (" + first_items(items, [](int t) { return std::to_string(t); }) + ")";
+      };
+      std::fprintf(out, "\n  volume: %.6g", s.volume);
+      std::fprintf(out, "\n  inverted tetrahedra: %zu%s", s.inverted_tets.size(), list(s.inverted_tets).c_str());
+      std::fprintf(out, "\n  degenerate tetrahedra: %zu%s", s.degenerate_tets.size(), list(s.degenerate_tets).c_str());
+      std::fprintf(out, "\n  duplicate tetrahedra: %zu", s.duplicate_tets.size());
+      if (!s.duplicate_tets.empty())
+        std::fprintf(out, " (%s)", first_items(s.duplicate_tets, [](const std::pair<int, int>& p) {
                                      return std::to_string(p.second) + " repeats " + std::to_string(p.first);
                                    }).c_str());
       std::fprintf(out, "\n");
@@ -127,7 +145,16 @@ nlohmann::json to_json(const ShapeInfo& s) {
   for (const auto& [a, b] : s.duplicate_faces) j["duplicate_faces"].push_back({a, b});
   j["non_manifold_edges"] = nlohmann::json::array();
   for (const auto& [a, b] : s.non_manifold_edges) j["non_manifold_edges"].push_back({a, b});
-  j["kind"] = s.skeleton ? "skeleton" : s.dim == 2 ? "polygon" : "mesh";
+  j["kind"] = s.skeleton ? "skeleton" : s.tet_mesh ? "tetrahedral mesh" : s.dim == 2 ? "polygon" : "mesh";
+  if (s.tet_mesh) {
+    j["tetrahedra"] = s.n_tets;
+    j["boundary_faces"] = s.n_boundary_faces;
+    j["volume"] = s.volume;
+    j["inverted_tetrahedra"] = s.inverted_tets;
+    j["degenerate_tetrahedra"] = s.degenerate_tets;
+    j["duplicate_tetrahedra"] = nlohmann::json::array();
+    for (const auto& [a, b] : s.duplicate_tets) j["duplicate_tetrahedra"].push_back({a, b});
+  }
   if (s.skeleton) {
     j["segments"] = s.n_segments;
     j["end_vertices"] = s.end_vertices;

@@ -1,6 +1,7 @@
 // Tetrahedral meshes: volumes, the boundary surface, the edges.
 #include "morphcl/tet.hpp"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
 #include <utility>

@@ -176,4 +176,44 @@ Shape curling_hand(double curl, int segments) {
   return hand;
 }
 
+Shape twisting_bar(double twist, int nx, int ny, int nz) {
+  if (nx < 1 || ny < 1 || nz < 1)
+    throw Error(Exit::usage, "a bar needs at least one cube along each axis, not " + std::to_string(nx) + " by " +
+                                 std::to_string(ny) + " by " + std::to_string(nz));
+  constexpr double kLength = 6.0;
+  Shape bar;
+  const auto index = [&](int i, int j, int k) { return (i * (ny + 1) + j) * (nz + 1) + k; };
+  bar.V.resize(static_cast<Eigen::Index>(nx + 1) * (ny + 1) * (nz + 1), 3);
+  for (int i = 0; i <= nx; ++i)
+    for (int j = 0; j <= ny; ++j)
+      for (int k = 0; k <= nz; ++k) {
+        const double x = kLength * i / nx, y = static_cast<double>(j) / ny - 0.5, z = static_cast<double>(k) / nz - 0.5;
+        const double a = twist * x / kLength;
+        bar.V.row(index(i, j, k)) << x, std::cos(a) * y - std::sin(a) * z, std::sin(a) * y + std::cos(a) * z;
+      }
+  // Kuhn's six tetrahedra of the unit cube: from corner 000 to 111 along the axes in each order.
+  // det[e_a, e_a + e_b, e_a + e_b + e_c] = det[e_a, e_b, e_c], the sign of the order as a permutation: an odd
+  // order's tetrahedron has two corners swapped, so that every one is positively oriented whatever the twist.
+  static const int kOrders[6][3] = {{0, 1, 2}, {0, 2, 1}, {1, 0, 2}, {1, 2, 0}, {2, 0, 1}, {2, 1, 0}};
+  static const bool kOdd[6] = {false, true, true, false, false, true};
+  bar.T.resize(6 * static_cast<Eigen::Index>(nx) * ny * nz, 4);
+  Eigen::Index t = 0;
+  for (int i = 0; i < nx; ++i)
+    for (int j = 0; j < ny; ++j)
+      for (int k = 0; k < nz; ++k)
+        for (int o = 0; o < 6; ++o) {
+          int at[3] = {i, j, k};
+          bar.T(t, 0) = index(at[0], at[1], at[2]);
+          for (int step = 0; step < 3; ++step) {
+            ++at[kOrders[o][step]];
+            bar.T(t, step + 1) = index(at[0], at[1], at[2]);
+          }
+          if (kOdd[o]) std::swap(bar.T(t, 2), bar.T(t, 3));
+          ++t;
+        }
+  bar.source = "<built-in bar " + std::to_string(nx) + "x" + std::to_string(ny) + "x" + std::to_string(nz) +
+               " twisted " + std::to_string(twist) + ">";
+  return bar;
+}
+
 }  // namespace morphcl

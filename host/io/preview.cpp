@@ -11,6 +11,7 @@
 
 #include "morphcl/error.hpp"
 #include "morphcl/io/io.hpp"
+#include "morphcl/tet.hpp"
 
 #define STB_IMAGE_WRITE_IMPLEMENTATION
 #define STB_IMAGE_IMPLEMENTATION
@@ -399,8 +400,10 @@ void write_preview(const std::string& path, const Shape& topology, const std::ve
                 path + ": the library draws previews of meshes; 2-D polygons are drawn by the command line");
   std::vector<std::string> labels;
   for (const int f : frame_indices) labels.push_back(std::to_string(f + 1));
-  write_png(path, topology.is_skeleton() ? skeleton_contact_sheet(topology.E, frames, labels, options)
-                                         : mesh_contact_sheet(topology.F, frames, labels, options));
+  // A tetrahedral mesh is drawn by its boundary surface.
+  write_png(path, topology.is_skeleton()   ? skeleton_contact_sheet(topology.E, frames, labels, options)
+                  : topology.is_tet_mesh() ? mesh_contact_sheet(boundary_faces(topology.T), frames, labels, options)
+                                           : mesh_contact_sheet(topology.F, frames, labels, options));
 }
 
 }  // namespace morphcl

@@ -4,6 +4,7 @@
 #include <Eigen/LU>
 #include <Eigen/SparseCholesky>
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <sstream>
 #include <string>
@@ -37,10 +38,43 @@ std::string list_faces(const std::vector<int>& faces) {
   return text;
 }
 
-// True when both shapes lie in the plane z = 0 exactly (or are 2-D already): the morph is then a 2-D one.
+// True when both shapes lie in the plane z = 0 exactly (or are 2-D already): the morph is then a 2-D one. A
+// tetrahedral mesh is a volume, never planar.
 bool planar(const Shape& A, const Shape& B) {
   if (A.dim() == 2) return true;
+  if (A.is_tet_mesh()) return false;
   return A.V.col(2).cwiseAbs().maxCoeff() == 0 && B.V.col(2).cwiseAbs().maxCoeff() == 0;
+}
+
+// The elements of a shape: its triangles, or its tetrahedra.
+const Eigen::MatrixXi& elements(const Shape& S) { return S.is_tet_mesh() ? S.T : S.F; }
+
+void check_options(const Shape& A, const ArapOptions& options) {
+  const int n_elements = static_cast<int>(elements(A).rows());
+  if (options.seed_face < -1 || options.seed_face >= n_elements)
+    throw Error(Exit::usage, std::string("the seed ") + (A.is_tet_mesh() ? "tetrahedron " : "face ") +
+                                 std::to_string(options.seed_face) + " is outside [0, " + std::to_string(n_elements) +
+                                 ")");
+  if (options.anchor == Anchor::vertex && (options.anchor_vertex < 0 || options.anchor_vertex >= A.n_vertices()))
+    throw Error(Exit::usage, "the anchor vertex " + std::to_string(options.anchor_vertex) + " is outside [0, " +
+                                 std::to_string(A.n_vertices()) + ")");
+}
+
+// Tetrahedral meshes: 3-D, the same tetrahedra, indices in range, finite.
+void check_tets(const Shape& A, const Shape& B) {
+  if (A.dim() != 3)
+    throw Error(Exit::data, A.source + ": a tetrahedral mesh needs 3-D vertices, not " + std::to_string(A.dim()) + "-D");
+  if (A.T.cols() != 4 || A.T.rows() != B.T.rows() || A.T.cols() != B.T.cols() || A.T != B.T)
+    throw Error(Exit::data, "the shapes do not correspond: " + A.source + " and " + B.source +
+                                " have different tetrahedra (the same tetrahedra, in the same order, are needed)");
+  for (Eigen::Index t = 0; t < A.T.rows(); ++t)
+    for (int c = 0; c < 4; ++c)
+      if (A.T(t, c) < 0 || A.T(t, c) >= A.n_vertices())
+        throw Error(Exit::data, A.source + ": tetrahedron " + std::to_string(t) + " names vertex " +
+                                    std::to_string(A.T(t, c)) + ", outside [0, " + std::to_string(A.n_vertices()) +
+                                    ")");
+  if (!A.V.allFinite()) throw Error(Exit::data, A.source + " has NaN or infinite coordinates");
+  if (!B.V.allFinite()) throw Error(Exit::data, B.source + " has NaN or infinite coordinates");
 }
 
 void check_inputs(const Shape& A, const Shape& B, const ArapOptions& options) {
@@ -51,6 +85,11 @@ void check_inputs(const Shape& A, const Shape& B, const ArapOptions& options) {
   if (A.dim() != 2 && A.dim() != 3)
     throw Error(Exit::data,
                 "as-rigid-as-possible interpolation needs 2-D or 3-D vertices, not " + std::to_string(A.dim()) + "-D");
+  if (A.is_tet_mesh() || B.is_tet_mesh()) {
+    check_tets(A, B);
+    check_options(A, options);
+    return;
+  }
   if (A.n_faces() == 0)
     throw Error(Exit::data, A.source +
                                 " has no triangles: as-rigid-as-possible interpolation needs a "
@@ -69,12 +108,7 @@ void check_inputs(const Shape& A, const Shape& B, const ArapOptions& options) {
                                     ")");
   if (!A.V.allFinite()) throw Error(Exit::data, A.source + " has NaN or infinite coordinates");
   if (!B.V.allFinite()) throw Error(Exit::data, B.source + " has NaN or infinite coordinates");
-  if (options.seed_face < -1 || options.seed_face >= A.n_faces())
-    throw Error(Exit::usage, "the seed face " + std::to_string(options.seed_face) + " is outside [0, " +
-                                 std::to_string(A.n_faces()) + ")");
-  if (options.anchor == Anchor::vertex && (options.anchor_vertex < 0 || options.anchor_vertex >= A.n_vertices()))
-    throw Error(Exit::usage, "the anchor vertex " + std::to_string(options.anchor_vertex) + " is outside [0, " +
-                                 std::to_string(A.n_vertices()) + ")");
+  check_options(A, options);
 }
 
 // The edge matrix [e1 e2] of triangle f (dim by 2).
@@ -117,15 +151,19 @@ std::pair<double, Eigen::Vector3d> closest_rotation_vector(const Eigen::Matrix3d
   return {closest_branch(aa.angle(), near.dot(k)), k};
 }
 
-// Faces sharing an edge, as CSR: neighbours of f are adj[ptr[f] .. ptr[f + 1]).
+// Elements sharing a side (triangles an edge, tetrahedra a triangle), as CSR: neighbours of f are
+// adj[ptr[f] .. ptr[f + 1]).
 void edge_adjacency(const Eigen::MatrixXi& F, std::vector<int>& ptr, std::vector<int>& adj) {
-  const int n_faces = static_cast<int>(F.rows());
-  std::vector<std::pair<std::pair<int, int>, int>> half;
-  half.reserve(static_cast<std::size_t>(n_faces) * 3);
+  const int n_faces = static_cast<int>(F.rows()), corners = static_cast<int>(F.cols());
+  std::vector<std::pair<std::array<int, 3>, int>> half;
+  half.reserve(static_cast<std::size_t>(n_faces) * static_cast<std::size_t>(corners));
   for (int f = 0; f < n_faces; ++f)
-    for (int c = 0; c < 3; ++c) {
-      const int i = F(f, c), j = F(f, (c + 1) % 3);
-      half.push_back({{std::min(i, j), std::max(i, j)}, f});
+    for (int c = 0; c < corners; ++c) {
+      // The side opposite corner c, sorted (a triangle's edge leaves the third entry -1).
+      std::array<int, 3> side{-1, -1, -1};
+      for (int k = 1, n = 0; k < corners; ++k) side[static_cast<std::size_t>(n++)] = F(f, (c + k) % corners);
+      std::sort(side.begin(), side.begin() + (corners - 1));
+      half.push_back({side, f});
     }
   std::sort(half.begin(), half.end());
   std::vector<std::pair<int, int>> pairs;
@@ -176,7 +214,7 @@ void propagate_angles(ArapPlan& plan, const std::vector<Eigen::MatrixXd>& R, int
       plan.axis.row(f) = rv.second.transpose();
     }
     done[static_cast<std::size_t>(f)] = 1;
-    for (int c = 0; c < 3; ++c)
+    for (int c = 0; c < plan.corners(); ++c)
       if (vertex_face[static_cast<std::size_t>(plan.F(f, c))] < 0)
         vertex_face[static_cast<std::size_t>(plan.F(f, c))] = f;
     queue.push_back(f);
@@ -205,7 +243,7 @@ void propagate_angles(ArapPlan& plan, const std::vector<Eigen::MatrixXd>& R, int
       for (int f = 0; f < n_faces; ++f) {
         if (done[static_cast<std::size_t>(f)]) continue;
         int from = -1;
-        for (int c = 0; c < 3 && from < 0; ++c) from = vertex_face[static_cast<std::size_t>(plan.F(f, c))];
+        for (int c = 0; c < plan.corners() && from < 0; ++c) from = vertex_face[static_cast<std::size_t>(plan.F(f, c))];
         if (from < 0) continue;
         head = queue.size();
         visit(f, from);
@@ -225,10 +263,11 @@ ArapPlan make_arap_plan(const Shape& A, const Shape& B, const ArapOptions& optio
   plan.n_vertices = A.n_vertices();
   plan.output_dim = A.dim();
   plan.dim = planar(A, B) ? 2 : 3;
-  const int dim = plan.dim, n_faces = A.n_faces();
+  const bool volume = A.is_tet_mesh();
+  const int dim = plan.dim, n_faces = static_cast<int>(elements(A).rows()), corners = volume ? 4 : 3;
   plan.V0 = A.V.leftCols(dim);
   plan.V1 = B.V.leftCols(dim);
-  plan.F = A.F;
+  plan.F = elements(A);
   plan.anchor = options.anchor;
   plan.anchor_vertex = options.anchor_vertex;
 
@@ -236,12 +275,54 @@ ArapPlan make_arap_plan(const Shape& A, const Shape& B, const ArapOptions& optio
   plan.area.resize(n_faces);
   plan.A.resize(n_faces, dim * dim);
   plan.S.resize(n_faces, dim * dim);
-  plan.G.resize(n_faces, 3 * dim);
+  plan.G.resize(n_faces, corners * dim);
   std::vector<Eigen::MatrixXd> R(static_cast<std::size_t>(n_faces));
   std::vector<int> degenerate_a, degenerate_b, mirrored;
   Eigen::MatrixXd D(3, 2);
   D << -1, -1, 1, 0, 0, 1;
-  for (int f = 0; f < n_faces; ++f) {
+  Eigen::Matrix<double, 4, 3> D4;
+  D4 << -1, -1, -1, 1, 0, 0, 0, 1, 0, 0, 0, 1;
+  for (int f = 0; f < n_faces && volume; ++f) {
+    // A tetrahedron fixes its map exactly: A_T = [e1' e2' e3'] [e1 e2 e3]^-1, and its hat functions' gradients
+    // are the rows of D4 [e1 e2 e3]^-1.
+    bool repeated = false;
+    double longest = 0;
+    for (int a = 0; a < 4; ++a)
+      for (int b = a + 1; b < 4; ++b) {
+        repeated = repeated || plan.F(f, a) == plan.F(f, b);
+        longest = std::max({longest, (plan.V0.row(plan.F(f, a)) - plan.V0.row(plan.F(f, b))).norm(),
+                            (plan.V1.row(plan.F(f, a)) - plan.V1.row(plan.F(f, b))).norm()});
+      }
+    Eigen::Matrix3d E0, E1;
+    for (int c = 0; c < 3; ++c) {
+      E0.col(c) = (plan.V0.row(plan.F(f, c + 1)) - plan.V0.row(plan.F(f, 0))).transpose();
+      E1.col(c) = (plan.V1.row(plan.F(f, c + 1)) - plan.V1.row(plan.F(f, 0))).transpose();
+    }
+    const double floor = kDegenerate * longest * longest * longest;
+    const double d0 = E0.determinant(), d1 = E1.determinant();
+    const bool bad0 = repeated || !(std::abs(d0) > floor), bad1 = repeated || !(std::abs(d1) > floor);
+    if (bad0) degenerate_a.push_back(f);
+    if (bad1) degenerate_b.push_back(f);
+    if (bad0 || bad1) continue;
+    if (!((d0 > 0) == (d1 > 0))) {
+      mirrored.push_back(f);
+      continue;
+    }
+    const Eigen::Matrix3d inverse = E0.inverse();
+    const Eigen::Matrix3d M = E1 * inverse;
+    plan.area(f) = std::abs(d0) / 6;
+    const PolarDecomposition polar = polar_svd(M, ReflectionPolicy::refuse);
+    R[static_cast<std::size_t>(f)] = polar.R;
+    const Eigen::Matrix<double, 4, 3> g = plan.area(f) * D4 * inverse;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) {
+        plan.A(f, i * 3 + j) = M(i, j);
+        plan.S(f, i * 3 + j) = 0.5 * (polar.S(i, j) + polar.S(j, i));
+      }
+    for (int j = 0; j < 4; ++j)
+      for (int d = 0; d < 3; ++d) plan.G(f, j * 3 + d) = g(j, d);
+  }
+  for (int f = 0; f < n_faces && !volume; ++f) {
     const bool repeated = A.F(f, 0) == A.F(f, 1) || A.F(f, 1) == A.F(f, 2) || A.F(f, 0) == A.F(f, 2);
     const Eigen::MatrixXd E0 = edges(plan.V0, plan.F, f), E1 = edges(plan.V1, plan.F, f);
     const double a0 = doubled_area(E0, repeated), a1 = doubled_area(E1, repeated);
@@ -275,6 +356,21 @@ ArapPlan make_arap_plan(const Shape& A, const Shape& B, const ArapOptions& optio
     for (int j = 0; j < 3; ++j)
       for (int d = 0; d < dim; ++d) plan.G(f, j * dim + d) = g(j, d);
   }
+  if (volume && !degenerate_a.empty())
+    throw Error(Exit::data, A.source + ": " + std::to_string(degenerate_a.size()) +
+                                " degenerate tetrahedra (zero volume or a repeated vertex), which have no map: "
+                                "tetrahedron " +
+                                list_faces(degenerate_a));
+  if (volume && !degenerate_b.empty())
+    throw Error(Exit::data, B.source + ": " + std::to_string(degenerate_b.size()) +
+                                " degenerate tetrahedra (zero volume or a repeated vertex), whose rotation is "
+                                "undefined: tetrahedron " +
+                                list_faces(degenerate_b));
+  if (volume && !mirrored.empty())
+    throw Error(Exit::data, B.source + ": " + std::to_string(mirrored.size()) +
+                                " tetrahedra are inverted (det A_T < 0: turned inside out relative to " + A.source +
+                                "), and no rotation takes a tetrahedron to its mirror image: tetrahedron " +
+                                list_faces(mirrored));
   if (!degenerate_a.empty())
     throw Error(Exit::data, A.source + ": " + std::to_string(degenerate_a.size()) +
                                 " degenerate triangle(s) (zero area or a repeated corner), which have no map: face " +
@@ -322,12 +418,12 @@ ArapPlan make_arap_plan(const Shape& A, const Shape& B, const ArapOptions& optio
 
   // K = sum_T area_T G_T G_T^T = sum_T g_T g_T^T / area_T on the free vertices; a pin's rows and columns go.
   std::vector<Triplet> triplets;
-  triplets.reserve(static_cast<std::size_t>(n_faces) * 9);
+  triplets.reserve(static_cast<std::size_t>(n_faces) * static_cast<std::size_t>(corners * corners));
   for (int f = 0; f < n_faces; ++f)
-    for (int j = 0; j < 3; ++j) {
+    for (int j = 0; j < corners; ++j) {
       const int r = plan.slot(plan.F(f, j));
       if (r < 0) continue;
-      for (int k = 0; k < 3; ++k) {
+      for (int k = 0; k < corners; ++k) {
         const int c = plan.slot(plan.F(f, k));
         if (c < 0) continue;
         double w = 0;
@@ -342,7 +438,7 @@ ArapPlan make_arap_plan(const Shape& A, const Shape& B, const ArapOptions& optio
   // The corners at each free vertex, in face order.
   plan.corner_ptr.assign(static_cast<std::size_t>(plan.n_free()) + 1, 0);
   for (int f = 0; f < n_faces; ++f)
-    for (int j = 0; j < 3; ++j) {
+    for (int j = 0; j < corners; ++j) {
       const int r = plan.slot(plan.F(f, j));
       if (r >= 0) ++plan.corner_ptr[static_cast<std::size_t>(r) + 1];
     }
@@ -351,7 +447,7 @@ ArapPlan make_arap_plan(const Shape& A, const Shape& B, const ArapOptions& optio
   plan.corner_local.resize(plan.corner_face.size());
   std::vector<int> next(plan.corner_ptr.begin(), plan.corner_ptr.end() - 1);
   for (int f = 0; f < n_faces; ++f)
-    for (int j = 0; j < 3; ++j) {
+    for (int j = 0; j < corners; ++j) {
       const int r = plan.slot(plan.F(f, j));
       if (r < 0) continue;
       const int k = next[static_cast<std::size_t>(r)]++;

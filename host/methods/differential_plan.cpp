@@ -25,10 +25,11 @@ constexpr double kCotMax = 1e3;
 // Edge weights are floored at this fraction of the mean |weight|, keeping every edge and D - W SPD when anchored.
 constexpr double kWeightFloor = 1e-6;
 
+// F: #F by 3 triangles or #T by 4 tetrahedra.
 void check_faces(const Eigen::MatrixXi& F, int n_vertices) {
-  if (F.size() > 0 && F.cols() != 3)
-    throw Error(Exit::data, "faces must be #F by 3 triangles, not " + std::to_string(F.rows()) + " by " +
-                                std::to_string(F.cols()));
+  if (F.size() > 0 && F.cols() != 3 && F.cols() != 4)
+    throw Error(Exit::data, "faces must be #F by 3 triangles (or #T by 4 tetrahedra), not " +
+                                std::to_string(F.rows()) + " by " + std::to_string(F.cols()));
   for (Eigen::Index f = 0; f < F.rows(); ++f)
     for (Eigen::Index c = 0; c < F.cols(); ++c)
       if (F(f, c) < 0 || F(f, c) >= n_vertices)
@@ -52,12 +53,14 @@ Sparse pair_adjacency(int n_vertices, std::size_t expected_pairs, Pairs&& each_p
   return A;
 }
 
-// Every undirected edge of the faces.
+// Every undirected edge of the faces (three per triangle) or tetrahedra (six): every pair of an element's corners.
 Sparse face_adjacency(const Eigen::MatrixXi& F, int n_vertices) {
   check_faces(F, n_vertices);
-  return pair_adjacency(n_vertices, static_cast<std::size_t>(F.rows()) * 3, [&](const auto& add) {
+  const int corners = static_cast<int>(F.cols());
+  return pair_adjacency(n_vertices, static_cast<std::size_t>(F.rows()) * 6, [&](const auto& add) {
     for (Eigen::Index f = 0; f < F.rows(); ++f)
-      for (int c = 0; c < 3; ++c) add(F(f, c), F(f, (c + 1) % 3));
+      for (int c = 0; c < corners; ++c)
+        for (int d = c + 1; d < corners; ++d) add(F(f, c), F(f, d));
   });
 }
 
@@ -93,8 +96,36 @@ Sparse cotangent_adjacency(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F) {
   if (V.cols() != 3)
     throw Error(Exit::usage, "the cotangent Laplacian needs 3-D vertices, not " + std::to_string(V.cols()) + "-D");
   std::vector<Triplet> triplets;
-  triplets.reserve(static_cast<std::size_t>(F.rows()) * 6);
-  for (Eigen::Index f = 0; f < F.rows(); ++f)
+  triplets.reserve(static_cast<std::size_t>(F.rows()) * 12);
+  if (F.cols() == 4) {
+    // The volumetric analogue (the linear finite-element stiffness): W_ij = -sum_T vol_T grad phi_i . grad phi_j
+    // = -sum_T N_i . N_j / (9 vol_T), N_i the area vector of the face opposite corner i (outward), which is
+    // (1/6) l_kl cot theta_kl with theta_kl the dihedral angle at the opposite edge; for triangles the same
+    // construction gives (cot alpha + cot beta) / 2. A tetrahedron flatter than kSinFloor (volume against its
+    // longest edge cubed) has no usable gradients and adds nothing.
+    for (Eigen::Index f = 0; f < F.rows(); ++f) {
+      Eigen::Matrix3d E;
+      for (int c = 0; c < 3; ++c) E.col(c) = (V.row(F(f, c + 1)) - V.row(F(f, 0))).transpose();
+      double longest = 0;
+      for (int a = 0; a < 4; ++a)
+        for (int b = a + 1; b < 4; ++b) longest = std::max(longest, (V.row(F(f, a)) - V.row(F(f, b))).norm());
+      const double det = E.determinant();
+      if (!(std::abs(det) > kSinFloor * longest * longest * longest)) continue;
+      Eigen::Matrix<double, 4, 3> grad;
+      grad.bottomRows<3>() = E.inverse();  // row k: grad phi_{k+1}
+      grad.row(0) = -grad.bottomRows<3>().colwise().sum();
+      const double volume = std::abs(det) / 6;
+      for (int a = 0; a < 4; ++a)
+        for (int b = a + 1; b < 4; ++b) {
+          const int i = F(f, a), j = F(f, b);
+          if (i == j) continue;
+          const double w = -volume * grad.row(a).dot(grad.row(b));
+          triplets.emplace_back(i, j, w);
+          triplets.emplace_back(j, i, w);
+        }
+    }
+  }
+  for (Eigen::Index f = 0; f < F.rows() && F.cols() == 3; ++f)
     for (int c = 0; c < 3; ++c) {
       const int i = F(f, (c + 1) % 3), j = F(f, (c + 2) % 3), k = F(f, c);
       if (i == j) continue;
@@ -225,13 +256,15 @@ DifferentialPlan make_differential_plan(const Shape& A, const Shape& B, const Ei
     throw Error(Exit::data, "the shapes do not correspond: their faces differ");
   if (A.E.rows() != B.E.rows() || A.E.cols() != B.E.cols() || A.E != B.E)
     throw Error(Exit::data, "the shapes do not correspond: their segments differ");
+  if (A.T.rows() != B.T.rows() || A.T.cols() != B.T.cols() || A.T != B.T)
+    throw Error(Exit::data, "the shapes do not correspond: their tetrahedra differ");
   if (n < 1) throw Error(Exit::data, "the shapes have no vertices");
   if (A.dim() != 2 && A.dim() != 3)
     throw Error(Exit::data, "vertices must be 2-D or 3-D, not " + std::to_string(A.dim()) + "-D");
   check_finite(A.V, "source");
   check_finite(B.V, "target");
-  if (A.dim() == 3 && A.n_faces() == 0 && !A.is_skeleton())
-    throw Error(Exit::data, "the 3-D shapes have no faces and no segments");
+  if (A.dim() == 3 && A.n_faces() == 0 && !A.is_skeleton() && !A.is_tet_mesh())
+    throw Error(Exit::data, "the 3-D shapes have no faces, no segments and no tetrahedra");
   if (state.rows() < 1) throw Error(Exit::usage, "no frames to compute");
   check_state_columns(state, n);
   for (Eigen::Index f = 0; f < state.rows(); ++f)
@@ -253,12 +286,15 @@ DifferentialPlan make_differential_plan(const Shape& A, const Shape& B, const Ei
 
   Sparse adjacency;
   if (options.laplacian == LaplacianKind::cotangent) {
-    if (A.n_faces() == 0)
-      throw Error(Exit::usage, std::string("the cotangent Laplacian needs a triangle mesh, not a ") +
+    if (A.n_faces() == 0 && !A.is_tet_mesh())
+      throw Error(Exit::usage, std::string("the cotangent Laplacian needs a triangle or tetrahedral mesh, not a ") +
                                    (A.is_skeleton() ? "skeleton (use the uniform graph Laplacian)" : "polygon"));
-    adjacency = cotangent_adjacency(A.V, A.F);
+    adjacency = cotangent_adjacency(A.V, A.is_tet_mesh() ? A.T : A.F);
   } else {
-    adjacency = A.is_skeleton() ? segment_adjacency(A.E, n) : A.n_faces() > 0 ? face_adjacency(A.F, n) : cycle_adjacency(n);
+    adjacency = A.is_skeleton()   ? segment_adjacency(A.E, n)
+                : A.is_tet_mesh() ? face_adjacency(A.T, n)
+                : A.n_faces() > 0 ? face_adjacency(A.F, n)
+                                  : cycle_adjacency(n);
   }
   plan.degree = row_sums(adjacency);
   plan.L = laplacian_of(adjacency, plan.degree);

@@ -8,6 +8,7 @@
 
 #include "runtime/device_frames.hpp"
 #include "morphcl/methods/differential.hpp"
+#include "morphcl/tet.hpp"
 
 namespace morphcl {
 namespace {
@@ -109,6 +110,49 @@ void analyze_segments(const Shape& shape, ShapeInfo& info) {
   }
 }
 
+// A tetrahedral mesh: volume, orientation, degenerate and repeated tetrahedra, the boundary surface, components.
+void analyze_tets(const Shape& shape, ShapeInfo& info) {
+  const int n = info.n_vertices;
+  info.tet_mesh = true;
+  info.n_tets = shape.n_tets();
+  std::vector<int> valid;
+  std::map<std::array<int, 4>, int> first_with;
+  for (int t = 0; t < info.n_tets; ++t) {
+    std::array<int, 4> key{shape.T(t, 0), shape.T(t, 1), shape.T(t, 2), shape.T(t, 3)};
+    if (*std::min_element(key.begin(), key.end()) < 0 || *std::max_element(key.begin(), key.end()) >= n) {
+      info.degenerate_tets.push_back(t);
+      continue;
+    }
+    valid.push_back(t);
+    std::sort(key.begin(), key.end());
+    const bool repeated = key[0] == key[1] || key[1] == key[2] || key[2] == key[3];
+    const auto [it, inserted] = first_with.emplace(key, t);
+    if (!inserted) info.duplicate_tets.push_back({it->second, t});
+    if (repeated) {
+      info.degenerate_tets.push_back(t);
+      continue;
+    }
+    const Eigen::MatrixXi one = shape.T.row(t);
+    const double v = tet_volumes(shape.V, one)(0);
+    double longest = 0;
+    for (int a = 0; a < 4; ++a)
+      for (int b = a + 1; b < 4; ++b) longest = std::max(longest, (shape.V.row(one(0, a)) - shape.V.row(one(0, b))).norm());
+    info.volume += std::abs(v);
+    if (!(std::abs(v) > 1e-12 * longest * longest * longest))
+      info.degenerate_tets.push_back(t);
+    else if (v < 0)
+      info.inverted_tets.push_back(t);
+  }
+  Eigen::MatrixXi T(static_cast<Eigen::Index>(valid.size()), 4);
+  for (std::size_t k = 0; k < valid.size(); ++k) T.row(static_cast<Eigen::Index>(k)) = shape.T.row(valid[k]);
+  info.n_boundary_faces = static_cast<int>(boundary_faces(T).rows());
+  info.n_edges = static_cast<int>(tet_edges(T).rows());
+  std::vector<bool> referenced(static_cast<std::size_t>(n), false);
+  for (Eigen::Index k = 0; k < T.size(); ++k) referenced[static_cast<std::size_t>(T.data()[k])] = true;
+  info.isolated_vertices = static_cast<int>(std::count(referenced.begin(), referenced.end(), false));
+  if (n > 0) info.components = connected_components(T, n).maxCoeff() + 1;
+}
+
 }  // namespace
 
 ShapeInfo analyze_shape(const Shape& shape) {
@@ -125,6 +169,10 @@ ShapeInfo analyze_shape(const Shape& shape) {
 
   if (shape.is_skeleton()) {
     analyze_segments(shape, info);
+    return info;
+  }
+  if (shape.is_tet_mesh()) {
+    analyze_tets(shape, info);
     return info;
   }
   if (shape.is_polygon()) {
@@ -225,6 +273,23 @@ std::vector<std::string> correspondence_differences(const std::vector<Shape>& sh
                       " " + std::to_string(b.E(first, 1)) + "), not (" + std::to_string(a.E(first, 0)) + " " +
                       std::to_string(a.E(first, 1)) + ")");
     }
+    if (b.n_tets() != a.n_tets()) {
+      out.push_back(prefix + count(b.n_tets(), "tetrahedra") + ", not " + std::to_string(a.n_tets()));
+    } else {
+      int first = -1, differ = 0;
+      for (int t = 0; t < a.n_tets(); ++t)
+        if (a.T.row(t) != b.T.row(t)) {
+          if (first < 0) first = t;
+          ++differ;
+        }
+      const auto tet = [&](const Shape& s) {
+        return "(" + std::to_string(s.T(first, 0)) + " " + std::to_string(s.T(first, 1)) + " " +
+               std::to_string(s.T(first, 2)) + " " + std::to_string(s.T(first, 3)) + ")";
+      };
+      if (differ > 0)
+        out.push_back(prefix + count(differ, differ == 1 ? "tetrahedron differs" : "tetrahedra differ") +
+                      ", the first is tetrahedron " + std::to_string(first) + ": " + tet(b) + ", not " + tet(a));
+    }
   }
   return out;
 }
@@ -239,7 +304,10 @@ RunEstimate estimate_run(const Shape& topology, int n_shapes, int n_frames) {
   // A face line "f a b c\n" with 1-based indices of at most digits(V) characters each.
   const std::uint64_t index_chars = decimal_digits(std::max<std::uint64_t>(V, 1));
   const std::uint64_t vertex_line = 2 + dim * (kNumberChars + 1);
-  if (topology.is_skeleton()) {
+  if (topology.is_tet_mesh()) {
+    r.output_bytes.push_back({"pc2", 32 + N * V * 12});
+    r.output_bytes.push_back({"mdd", 8 + N * 4 + N * V * 12});
+  } else if (topology.is_skeleton()) {
     const std::uint64_t E = static_cast<std::uint64_t>(topology.n_segments());
     r.output_bytes.push_back({"obj", N * (V * vertex_line + E * (2 + 2 * (index_chars + 1)))});
     r.output_bytes.push_back({"pc2", 32 + N * V * 12});

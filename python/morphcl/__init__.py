@@ -110,13 +110,13 @@ def _indices(name, value, bound, what):
 def _faces(name, value, n_vertices, required=True):
     if value is None:
         if required:
-            raise _usage(f"{name}: expected an array of shape (F, 3) of vertex indices, or (E, 2) segments of a "
-                         "skeleton, got None")
+            raise _usage(f"{name}: expected an array of shape (F, 3) of vertex indices, (E, 2) segments of a "
+                         "skeleton or (T, 4) tetrahedra, got None")
         return None
     a = _np.asarray(value)
-    if a.ndim != 2 or a.shape[1] not in (2, 3):
-        raise _usage(f"{name}: expected an array of shape (F, 3) of vertex indices, or (E, 2) segments of a "
-                     f"skeleton, got {_describe(a)}")
+    if a.ndim != 2 or a.shape[1] not in (2, 3, 4):
+        raise _usage(f"{name}: expected an array of shape (F, 3) of vertex indices, (E, 2) segments of a "
+                     f"skeleton or (T, 4) tetrahedra, got {_describe(a)}")
     return _indices(name, a, n_vertices, "vertex index")
 
 
@@ -243,10 +243,12 @@ def devices():
 
 
 def read_shape(path):
-    """Reads a mesh (.obj .off .ply), a skeleton (.obj of ``l`` lines) or a 2-D polygon (.txt .xy).
+    """Reads a mesh (.obj .off .ply), a skeleton (.obj of ``l`` lines), a tetrahedral mesh (.msh .mesh .node/.ele
+    .vtu) or a 2-D polygon (.txt .xy).
 
-    Returns ``(V, F)``: ``V`` float64 of shape ``(V, 3)`` (meshes, skeletons) or ``(V, 2)`` (polygons), ``F`` int32
-    of shape ``(F, 3)`` (0 rows for a polygon), or ``(E, 2)`` segments for a skeleton. Raises InputFileError for a missing file, InputError naming the file and
+    Returns ``(V, F)``: ``V`` float64 of shape ``(V, 3)`` (meshes, skeletons, volumes) or ``(V, 2)`` (polygons),
+    ``F`` int32 of shape ``(F, 3)`` (0 rows for a polygon), ``(E, 2)`` segments for a skeleton, or ``(T, 4)``
+    tetrahedra. Raises InputFileError for a missing file, InputError naming the file and
     line for a malformed one."""
     return _morphcl.read_shape(_os.fspath(path))
 
@@ -255,8 +257,9 @@ def write_frames(path, frames, faces=None, format=None, fps=24):
     """Writes ``frames`` (``(frames, V, dim)`` float32 or float64; other real dtypes become float64) in any format
     the command line writes: ``.npy .pc2 .mdd .glb .usda`` single files, or ``.obj .ply .off .txt .svg`` sequences
     (``anim.obj`` -> ``anim.0001.obj`` ..., a ``%04d`` pattern, or a folder), chosen by the extension or by
-    ``format`` (e.g. ``"ply"``). ``faces``: ``(F, 3)`` vertex indices, needed by the mesh formats, or a
-    skeleton's ``(E, 2)`` segments (obj then writes ``l`` lines; npy, pc2 and mdd take either). ``fps``: the
+    ``format`` (e.g. ``"ply"``). ``faces``: ``(F, 3)`` vertex indices, needed by the mesh formats, a
+    skeleton's ``(E, 2)`` segments (obj then writes ``l`` lines), or ``(T, 4)`` tetrahedra (for ``.vtu`` and
+    ``.msh`` sequences); npy, pc2 and mdd take any. ``fps``: the
     animation formats' frame rate. Every file is written under a temporary name and renamed once complete.
     Returns the paths written."""
     a = _real("frames", frames)
@@ -516,7 +519,8 @@ def arap(a, b, faces, n, *, seed_face=None, turns=0, anchor="centroid", warm_sta
     rotation and a stretch, interpolated apart with angles made consistent across neighbours, each frame the
     vertices whose triangle maps come closest (one sparse solve per frame, batched on the device).
 
-    a, b       ``(V, 3)`` (or ``(V, 2)``) corresponding triangulations with ``faces`` ``(F, 3)``
+    a, b       ``(V, 3)`` (or ``(V, 2)``) corresponding triangulations with ``faces`` ``(F, 3)``, or ``(V, 3)``
+               tetrahedral meshes with their ``(T, 4)`` tetrahedra (each tetrahedron's own 3 by 3 map)
     n          frames
     seed_face  the triangle whose rotation seeds the propagation (default: the largest)
     turns      extra full turns of the seed's rotation

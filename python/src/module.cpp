@@ -177,15 +177,19 @@ Eigen::MatrixXd matrix(const Doubles& a) {
 Eigen::VectorXd vector(const Doubles& a) {
   return Eigen::Map<const Eigen::VectorXd>(a.data(), static_cast<Eigen::Index>(a.size()));
 }
-// A shape's structure from Python: (F, 3) triangles into Shape::F, or (E, 2) segments of a skeleton into Shape::E.
+// A shape's structure from Python: (F, 3) triangles into Shape::F, (E, 2) segments of a skeleton into Shape::E,
+// or (T, 4) tetrahedra into Shape::T.
 void set_structure(Shape& s, const std::optional<Ints>& a) {
   s.F.resize(0, 3);
   s.E.resize(0, 2);
+  s.T.resize(0, 4);
   if (!a || a->size() == 0) return;
-  if (a->ndim() != 2 || (a->shape(1) != 2 && a->shape(1) != 3))
-    throw Error(Exit::software, "internal: expected (F, 3) faces or (E, 2) segments");
+  if (a->ndim() != 2 || a->shape(1) < 2 || a->shape(1) > 4)
+    throw Error(Exit::software, "internal: expected (F, 3) faces, (E, 2) segments or (T, 4) tetrahedra");
   if (a->shape(1) == 3)
     s.F = Eigen::Map<const RowIndices>(a->data(), a->shape(0), 3);
+  else if (a->shape(1) == 4)
+    s.T = Eigen::Map<const Eigen::Matrix<int, Eigen::Dynamic, 4, Eigen::RowMajor>>(a->data(), a->shape(0), 4);
   else
     s.E = Eigen::Map<const Eigen::Matrix<int, Eigen::Dynamic, 2, Eigen::RowMajor>>(a->data(), a->shape(0), 2);
 }
@@ -578,6 +582,11 @@ py::tuple as_arrays(const Shape& s) {
     py::array_t<int> E({static_cast<py::ssize_t>(s.E.rows()), static_cast<py::ssize_t>(2)});
     Eigen::Map<Eigen::Matrix<int, Eigen::Dynamic, 2, Eigen::RowMajor>>(E.mutable_data(), s.E.rows(), 2) = s.E;
     return py::make_tuple(V, E);
+  }
+  if (s.is_tet_mesh()) {
+    py::array_t<int> T({static_cast<py::ssize_t>(s.T.rows()), static_cast<py::ssize_t>(4)});
+    Eigen::Map<Eigen::Matrix<int, Eigen::Dynamic, 4, Eigen::RowMajor>>(T.mutable_data(), s.T.rows(), 4) = s.T;
+    return py::make_tuple(V, T);
   }
   py::array_t<int> F({static_cast<py::ssize_t>(s.F.rows()), static_cast<py::ssize_t>(3)});
   if (s.F.rows() > 0) Eigen::Map<RowIndices>(F.mutable_data(), s.F.rows(), 3) = s.F;

@@ -31,4 +31,11 @@ Shape bending_strip(double bend, int segments, int across);
 /// and every segment keeps its length.
 Shape curling_hand(double curl, int segments);
 
+/// A tetrahedral mesh of a bar: length 6 along x from the origin, a unit square cross-section centred on the x axis,
+/// cut into nx by ny by nz cubes of 6 tetrahedra each (Kuhn's subdivision along every cube's main diagonal, so
+/// neighbouring cubes share their faces' triangles): (nx + 1)(ny + 1)(nz + 1) vertices, 6 nx ny nz positively
+/// oriented tetrahedra, cube-major. The cross-section at x turns about the x axis by twist * x / 6 radians.
+/// Bars with different twists correspond; every nx, ny, nz >= 1 (Error(usage) otherwise).
+Shape twisting_bar(double twist, int nx, int ny, int nz);
+
 }  // namespace morphcl

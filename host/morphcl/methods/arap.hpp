@@ -14,6 +14,12 @@
 // while the third column still decides A_T's polar rotation (how the triangle turns out of its plane).
 // In 2-D (shapes with two columns, or both with every z exactly 0) A_T = [e1' e2'] [e1 e2]^-1 is 2 by 2.
 //
+// Tetrahedral meshes (Shape::T). A tetrahedron fixes its map exactly, A_T = [e1' e2' e3'] [e1 e2 e3]^-1 (no normal
+// column), B_T(V) = V_T^T G_T with G_T the 4 by 3 gradients of its hat functions, the weights are volumes, and
+// rotation angles propagate over shared triangles (then shared vertices) as triangles' do over shared edges. The
+// system is the same K x_c = b_c, K now the volumetric stiffness (linear finite elements), solved by the same
+// kernels and solvers; a tetrahedron that B turns inside out (det A_T < 0) is refused.
+//
 // The system. B_T(V) = V_T^T G_T with G_T the 3 by dim gradients of T's hat functions, so the normal equations
 // are K x_c = b_c per coordinate c with K = sum_T area_T G_T G_T^T (the cotangent Laplacian, independent of t)
 // and b_k = sum over the triangles T at vertex k (corner j) of A_T(t) g_Tj, g_Tj = area_T G_T(j, :)^T. One vertex
@@ -50,8 +56,10 @@ struct ArapPlan {
   int dim = 0;             ///< 2 (in the plane) or 3: the dimension of the triangle maps and the solve
   int output_dim = 0;      ///< the inputs' columns (3 for a planar OBJ: frames keep z = 0)
   Eigen::MatrixXd V0, V1;  ///< #V by dim source and target
-  Eigen::MatrixXi F;       ///< #F by 3 triangles
-  Eigen::VectorXd area;    ///< #F source triangle areas (> 0)
+  /// #F by 3 triangles, or (a tetrahedral mesh) #F by 4 tetrahedra: the elements, each with its own map; "face"
+  /// below means element
+  Eigen::MatrixXi F;
+  Eigen::VectorXd area;    ///< #F source triangle areas, or tetrahedron volumes (> 0)
   /// #F by dim*dim row-major target maps A_T (see the header comment for the 3-D construction)
   Eigen::MatrixXd A;
   /// #F by dim*dim row-major symmetric stretches S_T of A_T = R_T S_T (polar_svd)
@@ -60,7 +68,7 @@ struct ArapPlan {
   /// 2-D, about +z; 3-D, about axis.row(T)
   Eigen::VectorXd angle;
   Eigen::MatrixXd axis;  ///< #F by 3 unit rotation axes (3-D); 0 rows in 2-D
-  /// #F by 3*dim: g_Tj = area_T * (gradient of T's hat function j), entry (T, j*dim + d)
+  /// #F by corners*dim: g_Tj = area_T * (gradient of T's hat function j), entry (T, j*dim + d)
   Eigen::MatrixXd G;
   std::vector<int> seeds;     ///< the seed triangle of each separately seeded part, the first one options.seed_face
   Eigen::VectorXi component;  ///< #V connected component ids (of the faces' edge graph; see connected_components)
@@ -77,11 +85,15 @@ struct ArapPlan {
   int anchor_vertex = 0;
 
   int n_faces() const { return static_cast<int>(F.rows()); }
+  int corners() const { return static_cast<int>(F.cols()); }  ///< 3 (triangles) or 4 (tetrahedra)
+  bool volume() const { return F.cols() == 4; }              ///< a tetrahedral mesh
   int n_free() const { return static_cast<int>(free.size()); }
   int n_components() const { return static_cast<int>(pins.size()); }
 };
 
-/// Builds the plan. A, B: corresponding triangulations (same #V by dim, the same #F by 3 faces, dim 2 or 3).
+/// Builds the plan. A, B: corresponding triangulations (same #V by dim, the same #F by 3 faces, dim 2 or 3), or
+/// corresponding tetrahedral meshes (the same #T by 4 tetrahedra, 3-D; degenerate and inverted tetrahedra are
+/// refused like degenerate and mirrored triangles, named up to 5).
 /// Throws Error(Exit::data) for shapes that differ in size or faces, NaN/Inf, no faces (a polygon is not a
 /// triangulation), face indices out of range, degenerate triangles (a repeated corner, or |e1 x e2| <= 1e-12 times
 /// the longest edge squared, in A or B: names up to 5 of them), and in 2-D triangles that B mirrors (det A_T <= 0:

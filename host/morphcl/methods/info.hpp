@@ -36,6 +36,16 @@ struct ShapeInfo {
   int n_segments = 0, end_vertices = 0, branch_vertices = 0;
   std::vector<int> degenerate_segments;
   std::vector<std::pair<int, int>> duplicate_segments;
+  /// A tetrahedral mesh's (Shape::T): its tetrahedra, total volume (the sum of |signed volume|), the triangles of
+  /// its boundary surface, tetrahedra with negative signed volume (inverted: tet_volumes), degenerate ones (an index
+  /// out of range, a repeated vertex, or |volume| <= 1e-12 times the longest edge cubed), and (earlier, later) ones
+  /// with the same four vertices. Components and isolated vertices are then those of the tetrahedra's edge graph,
+  /// n_edges their distinct edges.
+  bool tet_mesh = false;
+  int n_tets = 0, n_boundary_faces = 0;
+  double volume = 0;
+  std::vector<int> inverted_tets, degenerate_tets;
+  std::vector<std::pair<int, int>> duplicate_tets;
 };
 
 /// Analyses one shape; never throws on a malformed topology (indices out of range are reported as degenerate).
