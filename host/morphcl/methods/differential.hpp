@@ -44,8 +44,9 @@ struct DifferentialOptions {
   double anchor_weight = 1.0;
 };
 
-/// The uniform Laplacian L = I - D^-1 A of the graph of F's edges: #V by #V, n_vertices = #V; F: #F by 3, indices
-/// in [0, n_vertices). Row i of an isolated vertex (in no face) is zero, so L * ones = 0 always holds.
+/// The uniform Laplacian L = I - D^-1 A of the graph of F's edges: #V by #V, n_vertices = #V; F: #F by 3 triangles
+/// (or #T by 4 tetrahedra: their six edges each), indices in [0, n_vertices). Row i of an isolated vertex (in no
+/// face) is zero, so L * ones = 0 always holds.
 Eigen::SparseMatrix<double> uniform_laplacian(const Eigen::MatrixXi& F, int n_vertices);
 
 /// The cotangent Laplacian L = I - D^-1 W of V (#V by 3) and F (#F by 3): W_ij = (cot alpha + cot beta) / 2 over
@@ -53,10 +54,13 @@ Eigen::SparseMatrix<double> uniform_laplacian(const Eigen::MatrixXi& F, int n_ve
 /// |u x v| >= 1e-12 |u| |v| and is clamped to [-1e3, 1e3] (angles down to about 0.06 degrees), and every edge
 /// weight is floored at 1e-6 times the mean |weight|, so that W keeps the uniform operator's pattern and D - W
 /// stays a positive-weighted graph Laplacian (SPD once every component is anchored) even where obtuse angles
-/// would make cot alpha + cot beta negative. Isolated vertices have zero rows.
+/// would make cot alpha + cot beta negative. Isolated vertices have zero rows. With F #T by 4 tetrahedra the weights
+/// are the volumetric ones, W_ij = -sum_T vol_T grad phi_i . grad phi_j (the linear elements' stiffness:
+/// (1/6) l cot theta over the dihedral angles theta at the edges opposite ij), floored likewise; a tetrahedron flatter
+/// than 1e-12 times its longest edge cubed adds nothing.
 Eigen::SparseMatrix<double> cotangent_laplacian(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F);
 
-/// Connected components of the graph of F's edges over n_vertices vertices: #V component ids in [0, #components),
+/// Connected components of the graph of F's edges (triangles' or tetrahedra's) over n_vertices vertices: #V component ids in [0, #components),
 /// numbered in the order of their lowest vertex (vertex 0 is in component 0); an isolated vertex is a component.
 Eigen::VectorXi connected_components(const Eigen::MatrixXi& F, int n_vertices);
 
@@ -98,8 +102,9 @@ struct DifferentialPlan {
   int n_anchors() const { return static_cast<int>(anchors.size()); }
 };
 
-/// Builds the plan. A, B: corresponding shapes (same #V by dim, same F and E; a 2-D polygon has no faces and its
-/// graph is the cycle (i, i + 1 mod #V); a skeleton's graph is its segments E); state: #frames by #V transition
+/// Builds the plan. A, B: corresponding shapes (same #V by dim, same F, E and T; a 2-D polygon has no faces and its
+/// graph is the cycle (i, i + 1 mod #V); a skeleton's graph is its segments E, a tetrahedral mesh's its tetrahedra's
+/// edges); state: #frames by #V transition
 /// states in [0, 1].
 /// Throws Error(data) for shapes that differ in size, faces or segments, NaN/Inf, face indices out of range, a 3-D
 /// shape with neither faces nor segments, a state of the wrong size or with values outside [0, 1], an anchor out of
