@@ -99,6 +99,8 @@ add_library(morphcl STATIC
   # what the formats share; FrameWriter, which dispatches to them; previews, the built-in shapes.
   host/io/glb.cpp
   host/io/mdd.cpp
+  host/io/medit.cpp
+  host/io/msh.cpp
   host/io/npy.cpp
   host/io/obj.cpp
   host/io/off.cpp
@@ -106,7 +108,9 @@ add_library(morphcl STATIC
   host/io/ply.cpp
   host/io/polygon.cpp
   host/io/svg.cpp
+  host/io/tetgen.cpp
   host/io/usda.cpp
+  host/io/vtu.cpp
   host/io/async_writer.cpp
   host/io/builtin_shapes.cpp
   host/io/frame_writer.cpp

@@ -24,6 +24,8 @@ add_executable(morphcl_tests_host
   test_io_frame_writer.cpp
   test_io_glb.cpp
   test_io_inputs.cpp
+  test_io_medit.cpp
+  test_io_msh.cpp
   test_io_npy.cpp
   test_io_obj.cpp
   test_io_off.cpp
@@ -33,7 +35,10 @@ add_executable(morphcl_tests_host
   test_io_polygon.cpp
   test_io_shard.cpp
   test_io_svg.cpp
+  test_io_tet_outputs.cpp
+  test_io_tetgen.cpp
   test_io_usda.cpp
+  test_io_vtu.cpp
   test_blend_reference.cpp
   test_frames.cpp
   test_skeleton.cpp

@@ -12,7 +12,7 @@ TEST_CASE("read_shape: dispatches on the extension, case-insensitively", "[io]")
   REQUIRE(morphcl::read_shape(dir.write("a.XY", "0 0\n1 0\n0 1\n")).is_polygon());
   REQUIRE(morphcl::read_shape(dir.write("a.txt", "0 0\n1 0\n0 1\n")).n_vertices() == 3);
   REQUIRE_ERROR(morphcl::read_shape(dir.write("a.stl", "solid")), Exit::usage, "a.stl", ".stl",
-                ".obj, .off, .ply, .txt or .xy");
+                ".obj, .off, .ply, .txt, .xy, .msh, .mesh, .node/.ele or .vtu");
   REQUIRE_ERROR(morphcl::read_shape(dir.write("noext", "")), Exit::usage, "noext", "no extension");
   const std::string missing = dir.file("missing.obj");
   REQUIRE_ERROR(morphcl::read_shape(missing), Exit::no_input, "cannot open " + missing + ": No such file or directory");

@@ -76,7 +76,7 @@ TEST_CASE("output: the format follows the option, the name or the shape", "[io]"
   REQUIRE_ERROR(morphcl::make_output_spec(dir.file("d"), "off", "s", polygon, 2), Exit::usage, "polygon");
   REQUIRE_ERROR(morphcl::make_output_spec("x.txt", "", "s", mesh, 2), Exit::usage, "pyramid.obj", "mesh", "txt");
   REQUIRE_ERROR(morphcl::make_output_spec("x", "stl", "s", mesh, 2), Exit::usage, "'stl'",
-                "obj, ply, off, txt, svg, npy, pc2, mdd, glb or usda");
+                "obj, ply, off, txt, svg, npy, pc2, mdd, glb, usda, vtu or msh");
   REQUIRE_ERROR(morphcl::make_output_spec("", "", "s", mesh, 2), Exit::usage, "empty");
 
   CHECK(morphcl::parse_frame_format("obj") == FrameFormat::obj);

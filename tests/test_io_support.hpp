@@ -368,6 +368,49 @@ inline Shape random_shape(std::mt19937& rng, int n_vertices, int dim) {
   return s;
 }
 
+/// A random tetrahedral mesh of n_vertices >= 4 vertices: a strip of tetrahedra (i, i+1, i+2, i+3) in random
+/// orientations, and as many again of four random different vertices.
+inline Shape random_tet_mesh(std::mt19937& rng, int n_vertices) {
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::uniform_int_distribution<int> pick(0, n_vertices - 1);
+  Shape s;
+  s.V.resize(n_vertices, 3);
+  for (int i = 0; i < n_vertices; ++i)
+    for (int c = 0; c < 3; ++c) s.V(i, c) = 10.0 * u(rng);
+  std::vector<std::array<int, 4>> tets;
+  for (int i = 0; i + 3 < n_vertices; ++i) {
+    std::array<int, 4> t{i, i + 1, i + 2, i + 3};
+    if (pick(rng) % 2) std::swap(t[0], t[1]);
+    tets.push_back(t);
+  }
+  for (std::size_t k = 0, n = tets.size(); k < n; ++k) {
+    std::array<int, 4> t{};
+    for (int c = 0; c < 4; ++c) {
+      do t[static_cast<std::size_t>(c)] = pick(rng);
+      while (std::find(t.begin(), t.begin() + c, t[static_cast<std::size_t>(c)]) != t.begin() + c);
+    }
+    tets.push_back(t);
+  }
+  s.T.resize(static_cast<Eigen::Index>(tets.size()), 4);
+  for (std::size_t t = 0; t < tets.size(); ++t)
+    for (int c = 0; c < 4; ++c) s.T(static_cast<Eigen::Index>(t), c) = tets[t][static_cast<std::size_t>(c)];
+  s.F.resize(0, 3);
+  s.source = "random.msh";
+  return s;
+}
+
+/// One tetrahedron and a fifth vertex on the far side of its face (1 2 3): two tetrahedra sharing that face.
+inline Shape two_tets(const std::string& source) {
+  Shape s;
+  s.V.resize(5, 3);
+  s.V << 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 1, 1, 1;
+  s.T.resize(2, 4);
+  s.T << 0, 1, 2, 3, 1, 2, 3, 4;
+  s.F.resize(0, 3);
+  s.source = source;
+  return s;
+}
+
 template <typename T>
 std::vector<T> random_frames(std::mt19937& rng, const Shape& shape, int n_frames) {
   std::uniform_real_distribution<double> u(-1.0, 1.0);
@@ -460,6 +503,40 @@ void check_read_back(const std::string& format, const Shape& shape, int n_frames
     if (format == "usda") CHECK(back.times[static_cast<std::size_t>(f)] == f + 1);
   }
   if (format == "glb" || (format == "usda" && !shape.is_polygon())) CHECK(back.faces == shape.F);
+}
+
+/// Writes n_frames random frames of a tetrahedral mesh as a sequence of `format` (vtu, msh) in blocks of 2 and reads
+/// each file back with read_shape: the same tetrahedra, and every coordinate equal to what was written (float32
+/// values exactly, as %.9g keeps them; double ones as %.17g does).
+template <typename T>
+void check_tet_round_trip(const std::string& format, const Shape& shape, int n_frames, std::mt19937& rng) {
+  TempDir dir;
+  const std::vector<T> values = random_frames<T>(rng, shape, n_frames);
+  const morphcl::OutputSpec spec = morphcl::make_output_spec(dir.file("out"), format, "tet", shape, n_frames);
+  REQUIRE_FALSE(morphcl::is_single_file(spec.format));
+  const std::vector<std::string> paths = write_all(spec, shape, values, n_frames, 2);
+  REQUIRE(paths.size() == static_cast<std::size_t>(n_frames));
+  REQUIRE(no_part_files(dir));
+  for (int f = 0; f < n_frames; ++f) {
+    const std::string& path = paths[static_cast<std::size_t>(f)];
+    INFO("frame " << f << " in " << path);
+    REQUIRE(path == morphcl::frame_path(spec, f));
+    REQUIRE(fs::path(path).extension().string() == "." + format);
+    const Shape back = morphcl::read_shape(path);
+    REQUIRE(back.is_tet_mesh());
+    REQUIRE(back.T == shape.T);
+    REQUIRE(back.n_faces() == 0);
+    REQUIRE(back.n_segments() == 0);
+    REQUIRE(back.V.rows() == shape.V.rows());
+    REQUIRE(back.V.cols() == 3);
+    for (int i = 0; i < shape.n_vertices(); ++i)
+      for (int c = 0; c < 3; ++c) {
+        const T expected = values[(static_cast<std::size_t>(f) * shape.n_vertices() + i) * 3 + c];
+        if (static_cast<T>(back.V(i, c)) != expected) {
+          FAIL("vertex " << i << " coordinate " << c << ": read " << back.V(i, c) << ", wrote " << expected);
+        }
+      }
+  }
 }
 
 }  // namespace morphcl_io_test

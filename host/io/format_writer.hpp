@@ -21,8 +21,8 @@ namespace morphcl::detail {
 /// Error(software) for a FrameWriter used against its contract.
 [[noreturn]] inline void writer_misuse(const std::string& what) { throw Error(Exit::software, "FrameWriter: " + what); }
 
-/// Error(usage) unless the shape can be written in the format: meshes and polygons each have formats of their own
-/// (output.cpp).
+/// Error(usage) unless the shape can be written in the format: meshes, polygons, skeletons and tetrahedral meshes
+/// each have formats of their own (output.cpp).
 void check_shape_format(const Shape& shape, FrameFormat format);
 
 /// What a FrameWriter writes: the output, the topology (shapes[0]'s faces), and the run's frames.
@@ -30,6 +30,7 @@ struct FrameOutput {
   OutputSpec spec;
   Eigen::MatrixXi faces;
   Eigen::MatrixXi segments;  ///< a skeleton's (Shape::E); 0 rows otherwise
+  Eigen::MatrixXi tets;      ///< a tetrahedral mesh's (Shape::T); 0 rows otherwise
   int n_vertices = 0;
   int dim = 3;
   int n_frames = 0;
@@ -120,6 +121,8 @@ std::unique_ptr<FormatWriter> make_pc2_writer(const FrameOutput& output);
 std::unique_ptr<FormatWriter> make_mdd_writer(const FrameOutput& output);
 std::unique_ptr<FormatWriter> make_glb_writer(const FrameOutput& output);
 std::unique_ptr<FormatWriter> make_usda_writer(const FrameOutput& output);
+std::unique_ptr<FormatWriter> make_vtu_writer(const FrameOutput& output);
+std::unique_ptr<FormatWriter> make_msh_writer(const FrameOutput& output);
 /// A shard file of any single-file format (shard.cpp), used when spec.shard.count > 0.
 std::unique_ptr<FormatWriter> make_shard_writer(const FrameOutput& output);
 

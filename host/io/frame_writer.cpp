@@ -15,6 +15,7 @@
 #include "io/output_file.hpp"
 #include "morphcl/io/io.hpp"
 #include "morphcl/io/shard.hpp"
+#include "morphcl/tet.hpp"
 
 namespace morphcl {
 namespace {
@@ -31,6 +32,7 @@ constexpr FormatEntry kFormats[] = {
     {FrameFormat::npy, detail::make_npy_writer},   {FrameFormat::svg, detail::make_svg_writer},
     {FrameFormat::pc2, detail::make_pc2_writer},   {FrameFormat::mdd, detail::make_mdd_writer},
     {FrameFormat::glb, detail::make_glb_writer},   {FrameFormat::usda, detail::make_usda_writer},
+    {FrameFormat::vtu, detail::make_vtu_writer},   {FrameFormat::msh, detail::make_msh_writer},
 };
 
 std::unique_ptr<detail::FormatWriter> make_format_writer(const detail::FrameOutput& output) {
@@ -103,8 +105,12 @@ FrameWriter::FrameWriter(OutputSpec spec, const Shape& topology, int n_frames) {
   }
   if (!(spec.fps > 0.0) || !std::isfinite(spec.fps)) throw Error(Exit::usage, "the frame rate must be positive");
   state->spec = std::move(spec);
-  state->faces = topology.F;
+  // USDA shows a tetrahedral mesh as the Mesh of its surface. The faces are made here, not by the USDA writer, so
+  // that a shard file records them and its merge writes the same file.
+  state->faces = topology.is_tet_mesh() && state->spec.format == FrameFormat::usda ? boundary_faces(topology.T)
+                                                                                    : topology.F;
   state->segments = topology.E;
+  state->tets = topology.T;
   state->n_vertices = topology.n_vertices();
   state->dim = topology.dim();
   state->n_frames = n_frames;

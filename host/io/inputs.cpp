@@ -23,17 +23,26 @@ using detail::number_at;
 using detail::quote_token;
 using detail::read_file;
 
+namespace {
+constexpr const char* kShapeExtensions = ".obj, .off, .ply, .txt, .xy, .msh, .mesh, .node/.ele or .vtu";
+}  // namespace
+
 Shape read_shape(const std::string& path) {
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec))
-    throw Error(Exit::no_input, path + ": is a folder, expected a shape file (.obj, .off, .ply, .txt or .xy)");
+    throw Error(Exit::no_input, path + ": is a folder, expected a shape file (" + kShapeExtensions + ")");
   const std::string ext = detail::lower_extension(path);
   if (ext == "obj") return read_obj(path);
   if (ext == "off") return read_off(path);
   if (ext == "ply") return read_ply(path);
   if (ext == "txt" || ext == "xy") return read_polygon(path);
+  if (ext == "msh") return read_msh(path);
+  if (ext == "mesh") return read_medit(path);
+  if (ext == "node" || ext == "ele") return read_tetgen(path);
+  if (ext == "vtu") return read_vtu(path);
   const std::string found = ext.empty() ? std::string("no extension") : "the extension ." + ext;
-  throw Error(Exit::usage, path + ": unknown shape file type (" + found + "): expected .obj, .off, .ply, .txt or .xy");
+  throw Error(Exit::usage,
+              path + ": unknown shape file type (" + found + "): expected " + kShapeExtensions);
 }
 
 void check_correspondence(const std::vector<Shape>& shapes) {
@@ -74,6 +83,20 @@ void check_correspondence(const std::vector<Shape>& shapes) {
            std::to_string(shape.E(e, 1)) + "), " + first.source + "'s segment " + std::to_string(e) + " is (" +
            std::to_string(first.E(e, 0)) + " " + std::to_string(first.E(e, 1)) +
            ") (segments and vertices counted from 0)");
+    }
+    if (shape.n_tets() != first.n_tets()) {
+      fail("has " + std::to_string(shape.n_tets()) + " tetrahedra, " + first.source + " has " +
+           std::to_string(first.n_tets()));
+    }
+    for (int t = 0; t < shape.n_tets(); ++t) {
+      if (shape.T.row(t) == first.T.row(t)) continue;
+      const auto text = [](const Shape& of, int tet) {
+        std::string out = "(";
+        for (int c = 0; c < 4; ++c) out += (c ? " " : "") + std::to_string(of.T(tet, c));
+        return out + ")";
+      };
+      fail("tetrahedron " + std::to_string(t) + " is " + text(shape, t) + ", " + first.source + "'s tetrahedron " +
+           std::to_string(t) + " is " + text(first, t) + " (tetrahedra and vertices counted from 0)");
     }
   }
 }

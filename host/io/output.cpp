@@ -40,6 +40,10 @@ bool format_from_extension(const std::string& ext, FrameFormat& format) {
     format = FrameFormat::glb;
   } else if (ext == "usda") {
     format = FrameFormat::usda;
+  } else if (ext == "vtu") {
+    format = FrameFormat::vtu;
+  } else if (ext == "msh") {
+    format = FrameFormat::msh;
   } else {
     return false;
   }
@@ -108,6 +112,23 @@ void check_shape_format(const Shape& shape, FrameFormat format) {
   const bool mesh_format = format == FrameFormat::obj || format == FrameFormat::ply || format == FrameFormat::off ||
                            format == FrameFormat::glb;
   const bool polygon_format = format == FrameFormat::polygon || format == FrameFormat::svg;
+  if (shape.is_tet_mesh()) {
+    // Points alone, the surface (usda), or the tetrahedra themselves (vtu, msh).
+    const bool tet_format = format == FrameFormat::vtu || format == FrameFormat::msh || format == FrameFormat::npy ||
+                            format == FrameFormat::pc2 || format == FrameFormat::mdd || format == FrameFormat::usda;
+    if (!tet_format)
+      throw Error(Exit::usage, source + " is a tetrahedral mesh (" + std::to_string(shape.n_tets()) +
+                                   " tetrahedra, no faces): it cannot be written as " + extension_of(format) +
+                                   " (use vtu, msh, npy, pc2, mdd or usda)");
+    return;
+  }
+  if (format == FrameFormat::msh) {
+    const std::string what = shape.is_skeleton() ? " is a skeleton" : shape.is_polygon() ? " is a 2-D polygon" : " is a triangle mesh";
+    throw Error(Exit::usage, source + what + ": msh frames hold tetrahedral meshes only (" +
+                                 (shape.is_skeleton()  ? "use obj, npy, pc2 or mdd)"
+                                  : shape.is_polygon() ? "use txt, svg, npy, pc2, mdd or usda)"
+                                                       : "use obj, ply, off, vtu, npy, pc2, mdd, glb or usda)"));
+  }
   if (shape.is_skeleton()) {
     // Points and segments: the formats that hold points alone, and OBJ with 'l' lines.
     const bool points = format == FrameFormat::obj || format == FrameFormat::npy || format == FrameFormat::pc2 ||
@@ -118,13 +139,13 @@ void check_shape_format(const Shape& shape, FrameFormat format) {
                                    " (use obj, npy, pc2 or mdd)");
     return;
   }
-  if (shape.is_polygon() && mesh_format) {
+  if (shape.is_polygon() && (mesh_format || format == FrameFormat::vtu)) {
     throw Error(Exit::usage, source + " is a 2-D polygon: it cannot be written as " + extension_of(format) +
                                  " (use txt, svg, npy, pc2, mdd or usda)");
   }
   if (!shape.is_polygon() && polygon_format) {
     throw Error(Exit::usage, source + " is a mesh: it cannot be written as " + extension_of(format) +
-                                 " (use obj, ply, off, npy, pc2, mdd, glb or usda)");
+                                 " (use obj, ply, off, vtu, npy, pc2, mdd, glb or usda)");
   }
 }
 
@@ -207,7 +228,7 @@ FrameFormat parse_frame_format(const std::string& name) {
   FrameFormat format = FrameFormat::obj;
   if (lower != "xy" && format_from_extension(lower, format)) return format;
   throw Error(Exit::usage,
-              "unknown frame format '" + name + "': expected obj, ply, off, txt, svg, npy, pc2, mdd, glb or usda");
+              "unknown frame format '" + name + "': expected obj, ply, off, txt, svg, npy, pc2, mdd, glb, usda, vtu or msh");
 }
 
 FrameFormat frame_format_from_path(const std::string& path, FrameFormat fallback) {
@@ -227,6 +248,8 @@ const char* extension_of(FrameFormat format) {
     case FrameFormat::mdd: return "mdd";
     case FrameFormat::glb: return "glb";
     case FrameFormat::usda: return "usda";
+    case FrameFormat::vtu: return "vtu";
+    case FrameFormat::msh: return "msh";
   }
   return "obj";
 }
@@ -255,7 +278,10 @@ OutputSpec make_output_spec(const std::string& output, const std::string& format
                                    " files, but the format is " + extension_of(spec.format));
     }
   } else {
-    spec.format = has_implied ? implied : (first_shape.is_polygon() ? FrameFormat::polygon : FrameFormat::obj);
+    spec.format = has_implied                  ? implied
+                  : first_shape.is_tet_mesh() ? FrameFormat::vtu
+                  : first_shape.is_polygon()  ? FrameFormat::polygon
+                                              : FrameFormat::obj;
   }
   check_shape_format(first_shape, spec.format);
   const std::string number = "%0" + std::to_string(frame_digits(n_frames)) + "d";

@@ -157,6 +157,16 @@ Shape make_shape(const std::string& path, const std::vector<double>& coords, int
   return shape;
 }
 
+Shape make_tet_shape(const std::string& path, const std::vector<double>& coords, const std::vector<int>& corners) {
+  Shape shape = make_shape(path, coords, 3, {});
+  const auto n_tets = static_cast<Eigen::Index>(corners.size() / 4);
+  shape.T.resize(n_tets, 4);
+  for (Eigen::Index t = 0; t < n_tets; ++t) {
+    for (int c = 0; c < 4; ++c) shape.T(t, c) = corners[static_cast<std::size_t>(t) * 4 + c];
+  }
+  return shape;
+}
+
 [[noreturn]] void fail_no_vertices(const std::string& path, const std::string& text, const std::string& hint) {
   if (is_blank(text)) fail_in(path, "the file is empty");
   fail_in(path, "no vertices (" + hint + ")");

@@ -93,6 +93,18 @@ void append_fan(std::vector<int>& triangles, const int* corners, std::size_t n);
 Shape make_shape(const std::string& path, const std::vector<double>& coords, int dim,
                  const std::vector<int>& triangles);
 
+/// A tetrahedral mesh (Shape::T) of coords (3 per vertex) and corners (4 per tetrahedron, 0-based, already checked
+/// by the reader: in range, no vertex twice).
+Shape make_tet_shape(const std::string& path, const std::vector<double>& coords, const std::vector<int>& corners);
+
+/// The vertex that the tetrahedron's four corners name twice, or -1 when they are four different vertices.
+inline int repeated_corner(const int* corners) {
+  for (int a = 0; a < 4; ++a)
+    for (int b = a + 1; b < 4; ++b)
+      if (corners[a] == corners[b]) return corners[a];
+  return -1;
+}
+
 [[noreturn]] void fail_no_vertices(const std::string& path, const std::string& text, const std::string& hint);
 [[noreturn]] void fail_no_faces(const std::string& path, const std::string& hint);
 

@@ -18,15 +18,38 @@ namespace morphcl {
 /// Faces with more than three corners are split into a fan (corner 0, k, k+1). An .obj of 'l' elements and no
 /// faces is a skeleton (Shape::E: an 'l' of k vertices gives k - 1 segments); in a file with faces, 'l' elements
 /// are left out. Throws Error:
+/// Tetrahedral meshes (Shape::T, 3-D, no faces): .msh, .mesh, .node/.ele, .vtu (below), vertex order kept,
+/// tetrahedra in file order. A tetrahedron whose corner is out of range or names a vertex twice is an error naming
+/// it; an inverted one is not (the methods report those). Throws Error:
 /// no_input (missing/unreadable), data (malformed), usage (unknown extension).
 Shape read_shape(const std::string& path);
 Shape read_obj(const std::string& path);
 Shape read_off(const std::string& path);
 Shape read_ply(const std::string& path);
 Shape read_polygon(const std::string& path);
+/// Gmsh .msh, ASCII version 2.2 (2.0 and 2.1 alike) or 4.1: the $Nodes, as vertices in file order (node tags,
+/// contiguous or not, become 0..#V-1 in that order), and the 4-node tetrahedra (element type 4) of $Elements; other
+/// elements (points, lines, triangles, ...) and other sections are left out. A file without tetrahedra, a binary
+/// file, MSH 4.0 and an element naming a node tag that $Nodes lacks are errors.
+Shape read_msh(const std::string& path);
+/// MEDIT .mesh, ASCII (MeshVersionFormatted 1, 2 or 3): `Dimension 3`, `Vertices` (x y z ref) and `Tetrahedra`
+/// (four 1-based vertex indices and a ref); keywords in any case, '#' comments, references ignored; the other
+/// sections (Triangles, Edges, Corners, Ridges, Required*, Normals, ...) are left out; reading stops at `End`.
+Shape read_medit(const std::string& path);
+/// TetGen's pair x.node and x.ele (either path names both): the .node's points (`n 3 attributes markers`, then `i x y
+/// z ...`, numbered consecutively from 0 or 1) and the .ele's tetrahedra (`n 4|10 attribute`, then `i a b c d ...`:
+/// the first four nodes are the corners), numbered as the .node's first point is. Attributes, boundary markers
+/// and the extra nodes of second-order tetrahedra are left out; '#' starts a comment.
+Shape read_tetgen(const std::string& path);
+/// VTK XML UnstructuredGrid .vtu, one <Piece>, DataArrays ASCII or inline binary (base64 of a UInt32 or UInt64
+/// byte count and the values, byte_order as the file says; not compressed, not appended): the Points and the
+/// VTK_TETRA cells (type 10) as a tetrahedral mesh, other cells left out; a file without tetrahedra gives its
+/// VTK_TRIANGLE cells (type 5) as a triangle mesh, and one with neither is an error.
+Shape read_vtu(const std::string& path);
 
-/// Throws Error(data) unless every shape has shapes[0]'s vertex count, dimension, face list and segment list; the
-/// message names the shape (its source) and the first count, face or segment that differs.
+/// Throws Error(data) unless every shape has shapes[0]'s vertex count, dimension, face list, segment list and
+/// tetrahedron list; the message names the shape (its source) and the first count, face, segment or tetrahedron that
+/// differs.
 void check_correspondence(const std::vector<Shape>& shapes);
 
 /// A mask file: one value per line (blank lines and '#' comments ignored), exactly n_vertices of them, each a
@@ -49,13 +72,17 @@ Eigen::MatrixXd read_weights(const std::string& path, int n_shapes);
 /// glb (glTF 2.0 binary: frame 0 as the mesh, one morph target per frame, one-hot weights animated LINEAR; meshes
 /// only) and usda (USD text: a Mesh prim whose point3f points have one time sample per frame, float32 values
 /// written with 9 digits). pc2, mdd, usda and npy take meshes and polygons (a polygon's z is 0; in usda it is one
-/// face).
-enum class FrameFormat { obj, ply, off, polygon, npy, svg, pc2, mdd, glb, usda };
+/// face). Tetrahedral meshes go to vtu and msh, sequences of one file per frame: vtu a VTK XML UnstructuredGrid
+/// (ASCII; the points Float32 or Float64 as the blocks' precision, written like obj's; the tetrahedra as VTK_TETRA
+/// cells; a triangle mesh's faces as VTK_TRIANGLE), msh a Gmsh ASCII 2.2 file (nodes numbered from 1, each
+/// tetrahedron an element of type 4; tetrahedral meshes only); and to npy, pc2, mdd (points alone) and usda (a Mesh
+/// prim of the boundary surface, boundary_faces in tet.hpp, whose points are every vertex).
+enum class FrameFormat { obj, ply, off, polygon, npy, svg, pc2, mdd, glb, usda, vtu, msh };
 
-/// Parses "obj|ply|off|txt|svg|npy|pc2|mdd|glb|usda", in any case (throws Error(usage) otherwise).
+/// Parses "obj|ply|off|txt|svg|npy|pc2|mdd|glb|usda|vtu|msh", in any case (throws Error(usage) otherwise).
 FrameFormat parse_frame_format(const std::string& name);
-/// The format an output path's extension implies (.obj .ply .off .txt/.xy .svg .npy .pc2 .mdd .glb .usda, in any
-/// case), or the fallback when it has none of ours.
+/// The format an output path's extension implies (.obj .ply .off .txt/.xy .svg .npy .pc2 .mdd .glb .usda .vtu .msh,
+/// in any case), or the fallback when it has none of ours.
 FrameFormat frame_format_from_path(const std::string& path, FrameFormat fallback);
 /// The file extension of a format, without the dot ("txt" for polygon, "svg" for svg); parse_frame_format reads it
 /// back.
