@@ -12,7 +12,7 @@ packages=(
   libtinygltf-dev nlohmann-json3-dev libstb-dev
   libsuitesparse-dev libopenblas-dev libviennacl-dev
   clang-14 libclang-rt-14-dev llvm-14
-  python3 python3-numpy python3-venv libxml2-utils
+  python3 python3-numpy python3-venv libxml2-utils python3-meshio
   python3-dev pybind11-dev python3-pytest python3-matplotlib
   openmpi-bin libopenmpi-dev
 )
