@@ -75,20 +75,23 @@ inline void exclusive_scan_real2(real2 sum, real2 comp, __local real4* scratch, 
 }
 
 // One work-group per frame; work-item l owns the contiguous edges [l * chunk, (l + 1) * chunk) of the polygon, so
-// any number of edges fits one work-group. Edge i runs from vertex i to vertex i + 1.
+// any number of edges fits one work-group. Edge i runs from vertex i to vertex i + 1. A closed polygon has
+// n_vertices == n_edges (its last edge returns to vertex 0); an open polyline n_vertices == n_edges + 1, weights of
+// 0 (so its closure system is zero, lambda = 0 and no edge changes length) and a last vertex after its last edge.
 //   LP, LQ          n_edges edge lengths of the ends
 //   alphaP, alphaQ  n_edges unwrapped edge headings of the ends
 //   weights         n_edges closure weights w_i
 //   ts              n_frames transition parameters of the block
 //   anchors         n_frames by 2: where each frame's anchor goes, (1 - t) anchorP + t anchorQ
-//   out             n_frames by n_edges by 2 vertex positions (first used for each edge's (cos, sin), then its vector)
+//   out             n_frames by n_vertices by 2 vertex positions (first used for each edge's (cos, sin), then its
+//                   vector)
 // anchor_vertex < 0 anchors the vertex centroid, else that vertex. scratch: local size 2 real4 per work-item, a
 // power of two of them.
 __kernel void intrinsic_frames(__global const real* restrict LP, __global const real* restrict LQ,
                                __global const real* restrict alphaP, __global const real* restrict alphaQ,
                                __global const real* restrict weights, __global const real* restrict ts,
                                __global const real* restrict anchors, __global real* restrict out, const int n_edges,
-                               const int anchor_vertex, __local real4* scratch) {
+                               const int n_vertices, const int anchor_vertex, __local real4* scratch) {
   const int frame = (int)get_group_id(0);
   const int l = (int)get_local_id(0), size = (int)get_local_size(0);
   const int chunk = (n_edges + size - 1) / size;
@@ -98,7 +101,7 @@ __kernel void intrinsic_frames(__global const real* restrict LP, __global const 
   // The closure system: sums of w c^2, w s c, w s^2 and of L c, L s over the interpolated edges. Each heading's
   // (cos, sin) is computed once, straight from the interpolated headings, and parked in the frame's own output
   // slot of that edge, which later passes overwrite with the edge vector and then the vertex.
-  __global real* frame_out = out + (size_t)frame * (size_t)n_edges * 2;
+  __global real* frame_out = out + (size_t)frame * (size_t)n_vertices * 2;
   real4 a = (real4)(0), a_comp = (real4)(0);
   real b = 0, b_comp = 0;
   for (int i = begin; i < end; ++i) {
@@ -136,8 +139,8 @@ __kernel void intrinsic_frames(__global const real* restrict LP, __global const 
   }
 
   // Edge vectors with the length changes S_i = -1/2 w_i (lambda1 c + lambda2 s); this item's sum of them, and its
-  // part of where the anchor is relative to vertex 0 (the centroid: sum_k (n - 1 - k) e_k / n, summed here
-  // without the 1 / n; a vertex K: sum_{k < K} e_k).
+  // part of where the anchor is relative to vertex 0 (the centroid: sum_k (n - 1 - k) e_k / n over n vertices,
+  // summed here without the 1 / n; a vertex K: sum_{k < K} e_k).
   real2 own = (real2)(0), own_comp = (real2)(0), anchor = (real2)(0), anchor_comp = (real2)(0);
   for (int i = begin; i < end; ++i) {
     const real L = ((real)1 - t) * LP[i] + t * LQ[i];
@@ -147,7 +150,7 @@ __kernel void intrinsic_frames(__global const real* restrict LP, __global const 
     vstore2(e, i, frame_out);
     add_compensated_real2(&own, &own_comp, &e);
     if (anchor_vertex < 0) {
-      const real2 weighted = (real)(n_edges - 1 - i) * e;
+      const real2 weighted = (real)(n_vertices - 1 - i) * e;
       add_compensated_real2(&anchor, &anchor_comp, &weighted);
     } else if (i < anchor_vertex) {
       add_compensated_real2(&anchor, &anchor_comp, &e);
@@ -158,7 +161,7 @@ __kernel void intrinsic_frames(__global const real* restrict LP, __global const 
   real4 anchor_sum = (real4)(anchor, 0, 0);
   const real4 anchor_sum_comp = (real4)(anchor_comp, 0, 0);
   reduce_real4(&anchor_sum, &anchor_sum_comp, scratch);
-  const real2 anchor_at = anchor_vertex < 0 ? anchor_sum.xy / (real)n_edges : anchor_sum.xy;
+  const real2 anchor_at = anchor_vertex < 0 ? anchor_sum.xy / (real)n_vertices : anchor_sum.xy;
 
   // Vertex i is the sum of the edges before it, moved so the anchor lands where it should: the walk starts at
   // this item's offset plus that shift, as a compensated pair, and each vertex is its pair rounded once.
@@ -172,4 +175,6 @@ __kernel void intrinsic_frames(__global const real* restrict LP, __global const 
     vstore2(v + v_comp, i, frame_out);
     add_compensated_real2(&v, &v_comp, &e);
   }
+  // An open polyline's last vertex follows its last edge, written by the item that owns that edge.
+  if (n_vertices > n_edges && begin < end && end == n_edges) vstore2(v + v_comp, n_edges, frame_out);
 }

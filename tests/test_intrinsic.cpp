@@ -235,3 +235,59 @@ TEST_CASE("intrinsic: a smooth curve of 10^5 vertices is as accurate on the devi
     }
   }
 }
+
+TEST_CASE("intrinsic open: device frames of open polylines match the reference for odd vertex and frame counts",
+          "[kernel][intrinsic]") {
+  const unsigned seed = test_seed(32);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> turn(-1.0, 1.0), step(0.5, 1.5);
+  for (int n : {2, 7, 93, 1000, 100003})
+    for (int n_frames : {1, 3, 17})
+      for (Anchor anchor : {Anchor::centroid, Anchor::vertex}) {
+        // Two random walks of n vertices (headings wandering by up to a radian a step; they may cross themselves).
+        Eigen::MatrixXd P(n, 2), Q(n, 2);
+        for (Eigen::MatrixXd* V : {&P, &Q}) {
+          double heading = turn(rng);
+          V->row(0) << turn(rng), turn(rng);
+          for (int i = 1; i < n; ++i) {
+            V->row(i) = V->row(i - 1) + step(rng) * Eigen::RowVector2d(std::cos(heading), std::sin(heading)) / std::sqrt(n);
+            heading += turn(rng);
+          }
+        }
+        IntrinsicOptions options;
+        options.open = true;
+        options.anchor = anchor;
+        options.anchor_vertex = n / 2;
+        const IntrinsicPlan plan = make_intrinsic_plan(P, Q, options);
+        const auto ts = frame_times(n_frames);
+        const auto reference = intrinsic_frames_reference(plan, ts);
+        for (Precision precision : {Precision::f32, Precision::f64}) {
+          if (precision == Precision::f64 && !test_device().info().fp64) continue;
+          for (int group : {0, 4, 64, 256}) {
+            Discrepancy d;
+            double walk = 0;
+            intrinsic(
+                Backend{test_device(), precision}, plan, ts,
+                [&](const FrameBlock& block) {
+                  const double* R = reference.data() + block.values_per_frame() * block.first_frame;
+                  d.merge(compare(block, R));
+                  for (int f = 0; f < block.n_frames; ++f) {
+                    double squares = 0;
+                    const double* frame = R + block.values_per_frame() * f;
+                    for (int i = 0; i + 1 < n; ++i)
+                      squares += std::pow(frame[2 * i + 2] - frame[2 * i], 2) + std::pow(frame[2 * i + 3] - frame[2 * i + 1], 2);
+                    walk = std::max(walk, std::sqrt(squares));
+                  }
+                },
+                group);
+            INFO("group " << group << ", n " << n << ", F " << n_frames << ", anchor "
+                          << (anchor == Anchor::centroid ? "centroid" : "vertex") << ", "
+                          << (precision == Precision::f32 ? "float" : "double") << ": " << d.describe()
+                          << ", walk tolerance " << walk_tolerance(precision, walk, d.scale));
+            CHECK(d.compared == static_cast<long long>(n) * n_frames * 2);
+            CHECK(d.within(walk_tolerance(precision, walk, d.scale)));
+          }
+        }
+      }
+}

@@ -755,3 +755,118 @@ TEST_CASE("intrinsic: invalid polygons are refused with the reason", "[intrinsic
     require_error([&] { closing_length_changes(plan, HUGE_VAL); }, Exit::data, {"t"});
   }
 }
+
+namespace {
+
+// A random open polyline of n vertices: a walk of unit-ish steps whose heading wanders by up to 60 degrees a step,
+// so it may cross itself.
+Eigen::MatrixXd wandering_polyline(std::mt19937& rng, int n, Eigen::RowVector2d start) {
+  std::uniform_real_distribution<double> turn(-degrees(60), degrees(60)), step(0.5, 1.5);
+  Eigen::MatrixXd V(n, 2);
+  V.row(0) = start;
+  double heading = turn(rng);
+  for (int i = 1; i < n; ++i) {
+    V.row(i) = V.row(i - 1) + step(rng) * Eigen::RowVector2d(std::cos(heading), std::sin(heading));
+    heading += turn(rng);
+  }
+  return V;
+}
+
+}  // namespace
+
+TEST_CASE("intrinsic open: every edge keeps its interpolated length and heading, and the ends are P and Q",
+          "[intrinsic]") {
+  const unsigned seed = test_seed(611);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  for (int n : {2, 3, 7, 93, 1000})
+    for (const Anchor anchor : {Anchor::centroid, Anchor::vertex}) {
+      INFO("#V " << n << ", anchor " << (anchor == Anchor::vertex ? "vertex" : "centroid"));
+      const Eigen::MatrixXd P = wandering_polyline(rng, n, Eigen::RowVector2d(1, 2));
+      const Eigen::MatrixXd Q = wandering_polyline(rng, n, Eigen::RowVector2d(-3, 0));
+      IntrinsicOptions options;
+      options.open = true;
+      options.anchor = anchor;
+      options.anchor_vertex = n / 2;
+      const IntrinsicPlan plan = make_intrinsic_plan(P, Q, options);
+      REQUIRE(plan.open);
+      REQUIRE(plan.n_edges() == n - 1);
+      CHECK(closing_length_changes(plan, 0.4).cwiseAbs().maxCoeff() == 0);
+      const std::vector<double> ts = samples(17);
+      const std::vector<double> frames = intrinsic_frames_reference(plan, ts);
+      double worst_edge = 0, worst_anchor = 0;
+      for (int f = 0; f < 17; ++f) {
+        const double t = ts[static_cast<std::size_t>(f)];
+        const Eigen::MatrixXd V = frame(frames, f, n);
+        for (int i = 0; i + 1 < n; ++i) {
+          const double L = (1 - t) * plan.LP(i) + t * plan.LQ(i);
+          const double alpha = (1 - t) * plan.alphaP(i) + t * plan.alphaQ(i);
+          const Eigen::RowVector2d want = L * Eigen::RowVector2d(std::cos(alpha), std::sin(alpha));
+          worst_edge = std::max(worst_edge, (V.row(i + 1) - V.row(i) - want).cwiseAbs().maxCoeff());
+        }
+        const Eigen::RowVector2d at = anchor == Anchor::vertex ? Eigen::RowVector2d(V.row(n / 2))
+                                                               : Eigen::RowVector2d(V.colwise().mean());
+        const Eigen::RowVector2d path = anchor == Anchor::vertex ? Eigen::RowVector2d((1 - t) * P.row(n / 2) + t * Q.row(n / 2))
+                                                                 : Eigen::RowVector2d((1 - t) * P.colwise().mean() + t * Q.colwise().mean());
+        worst_anchor = std::max(worst_anchor, (at - path).cwiseAbs().maxCoeff());
+      }
+      CHECK(worst_edge <= kExact * std::max(1.0, plan.LP.maxCoeff()));
+      CHECK(worst_anchor <= kExact * std::max(size_of(P), size_of(Q)));
+      CHECK(max_abs(frame(frames, 0, n) - P) <= kExact * size_of(P));
+      CHECK(max_abs(frame(frames, 16, n) - Q) <= kExact * size_of(Q));
+    }
+}
+
+TEST_CASE("intrinsic open: a straight line curls into a self-crossing spiral, rigidly where its ends are congruent",
+          "[intrinsic]") {
+  // A line of 61 vertices curls by 3 full turns in all: the target crosses itself, which an open polyline may.
+  const int n = 61;
+  Eigen::MatrixXd P(n, 2), Q(n, 2);
+  double heading = 0;
+  Q.row(0) << 0, 0;
+  for (int i = 0; i < n; ++i) P.row(i) << 0.1 * i, 0;
+  for (int i = 1; i < n; ++i) {
+    Q.row(i) = Q.row(i - 1) + 0.1 * Eigen::RowVector2d(std::cos(heading), std::sin(heading));
+    heading += 6 * kPi / (n - 2) * (1.0 + 0.5 * i / n);
+  }
+  IntrinsicOptions options;
+  options.open = true;
+  options.anchor = Anchor::vertex;
+  const IntrinsicPlan plan = make_intrinsic_plan(P, Q, options);
+  // Headings unwrap past 2 pi: the last edge has turned by more than 3 turns.
+  CHECK(plan.alphaQ(n - 2) - plan.alphaP(n - 2) > 6 * kPi);
+  const std::vector<double> frames = intrinsic_frames_reference(plan, samples(9));
+  for (int f = 0; f < 9; ++f) {
+    const Eigen::MatrixXd V = frame(frames, f, n);
+    CHECK(max_abs(edge_lengths(V).head(n - 1) - plan.LP) <= kExact);  // every edge keeps its length 0.1
+  }
+  // A rigid motion of an open polyline turns it rigidly.
+  const Eigen::MatrixXd moved = rigidly_moved(Q, degrees(120), Eigen::RowVector2d(2, -1));
+  const IntrinsicPlan rigid = make_intrinsic_plan(Q, moved, options);
+  const std::vector<double> turned = intrinsic_frames_reference(rigid, samples(5));
+  for (int f = 0; f < 5; ++f) {
+    const double t = samples(5)[static_cast<std::size_t>(f)];
+    const Eigen::MatrixXd V = frame(turned, f, n);
+    const Eigen::MatrixXd want =
+        rigidly_moved(Q.rowwise() - Q.row(0), t * degrees(120), (1 - t) * Q.row(0) + t * moved.row(0));
+    CHECK(max_abs(V - want) <= kExact * size_of(moved));
+  }
+}
+
+TEST_CASE("intrinsic open: invalid polylines are refused with the reason", "[intrinsic]") {
+  IntrinsicOptions options;
+  options.open = true;
+  Eigen::MatrixXd one(1, 2);
+  one << 0, 0;
+  require_error([&] { make_intrinsic_plan(one, one, options); }, Exit::data, {"at least 2 vertices"});
+  Eigen::MatrixXd P(4, 2), Q(4, 2);
+  P << 0, 0, 1, 0, 2, 0, 3, 0;
+  Q << 0, 0, 1, 1, 1, 1, 2, 2;
+  require_error([&] { make_intrinsic_plan(P, Q, options); }, Exit::data,
+                {"target polyline repeats a vertex", "vertices 1 and 2", "edge 1"});
+  // A closed polygon of two vertices stays refused; the same pair is a valid open polyline.
+  Eigen::MatrixXd two(2, 2);
+  two << 0, 0, 1, 0;
+  require_error([&] { make_intrinsic_plan(two, two); }, Exit::data, {"at least 3 vertices"});
+  CHECK(make_intrinsic_plan(two, two, options).n_edges() == 1);
+}

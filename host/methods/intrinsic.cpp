@@ -52,7 +52,7 @@ void intrinsic(const Backend& backend, const IntrinsicPlan& plan, const std::vec
   const std::size_t kernel_limit = with_cl_errors("querying the intrinsic kernel", [&] {
     return kernel.getWorkGroupInfo<CL_KERNEL_WORK_GROUP_SIZE>(device.impl().device);
   });
-  const int group = work_group > 0 ? work_group : work_group_size(plan.n, kernel_limit, device.is_cpu());
+  const int group = work_group > 0 ? work_group : work_group_size(plan.n_edges(), kernel_limit, device.is_cpu());
   if (static_cast<std::size_t>(group) > kernel_limit)
     throw Error(Exit::unavailable, "work-groups of " + std::to_string(group) + " exceed the device's limit of " +
                                        std::to_string(kernel_limit) + " for intrinsic_frames");
@@ -76,6 +76,7 @@ void intrinsic(const Backend& backend, const IntrinsicPlan& plan, const std::vec
       int arg = 0;
       for (cl::Buffer* b : {&LP, &LQ, &alphaP, &alphaQ, &weights, &block_ts, &anchors, &frames.out()})
         kernel.setArg(arg++, *b);
+      kernel.setArg(arg++, plan.n_edges());
       kernel.setArg(arg++, plan.n);
       kernel.setArg(arg++, plan.anchor == Anchor::vertex ? plan.anchor_vertex : -1);
       // Two real4 per work-item: a compensated pair of the reductions and scans.

@@ -277,14 +277,15 @@ double unwrap_near(double raw, double near) { return add_turns(raw, std::floor((
 
 // Edge lengths and headings. Each heading is its edge's own atan2 plus the multiple of 2 pi that the accumulated
 // exterior angles call for, so the headings are unwrapped without summing n rounding errors.
-void lengths_and_headings(const std::vector<Point>& v, double heading0_near, Eigen::VectorXd& L,
+void lengths_and_headings(const std::vector<Point>& v, bool open, double heading0_near, Eigen::VectorXd& L,
                           Eigen::VectorXd& alpha) {
-  const int n = static_cast<int>(v.size());
+  const int n = static_cast<int>(v.size()) - (open ? 1 : 0);
   L.resize(n);
   alpha.resize(n);
   double px = 0, py = 0;
   for (int i = 0; i < n; ++i) {
-    const double ex = v[(i + 1) % n].x - v[i].x, ey = v[(i + 1) % n].y - v[i].y;
+    const std::size_t next = (static_cast<std::size_t>(i) + 1) % v.size();
+    const double ex = v[next].x - v[i].x, ey = v[next].y - v[i].y;
     L(i) = std::hypot(ex, ey);
     const double raw = std::atan2(ey, ex);
     if (i == 0) {
@@ -306,7 +307,10 @@ void check_input(const Eigen::MatrixXd& P, const Eigen::MatrixXd& Q, const Intri
   if (P.rows() != Q.rows())
     throw Error(Exit::data, "the polygons do not correspond: the source has " + std::to_string(P.rows()) +
                                 " vertices, the target " + std::to_string(Q.rows()));
-  if (P.rows() < 3) throw Error(Exit::data, "a polygon needs at least 3 vertices, got " + std::to_string(P.rows()));
+  if (options.open && P.rows() < 2)
+    throw Error(Exit::data, "an open polyline needs at least 2 vertices, got " + std::to_string(P.rows()));
+  if (!options.open && P.rows() < 3)
+    throw Error(Exit::data, "a polygon needs at least 3 vertices, got " + std::to_string(P.rows()));
   for (int k = 0; k < 2; ++k) {
     const Eigen::MatrixXd& V = k == 0 ? P : Q;
     for (Eigen::Index i = 0; i < V.rows(); ++i)
@@ -321,10 +325,10 @@ void check_input(const Eigen::MatrixXd& P, const Eigen::MatrixXd& Q, const Intri
 }
 
 void check_plan(const IntrinsicPlan& plan) {
-  const Eigen::Index n = plan.n;
-  if (n < 3 || plan.LP.size() != n || plan.LQ.size() != n || plan.alphaP.size() != n || plan.alphaQ.size() != n ||
-      plan.w.size() != n)
-    throw Error(Exit::software, "intrinsic: the plan's arrays do not all hold n >= 3 edges");
+  const Eigen::Index n = plan.n_edges();
+  if (plan.n < (plan.open ? 2 : 3) || plan.LP.size() != n || plan.LQ.size() != n || plan.alphaP.size() != n ||
+      plan.alphaQ.size() != n || plan.w.size() != n)
+    throw Error(Exit::software, "intrinsic: the plan's arrays do not all hold one value per edge");
   if (plan.anchor == Anchor::vertex && (plan.anchor_vertex < 0 || plan.anchor_vertex >= plan.n))
     throw Error(Exit::software, "intrinsic: the plan's anchor vertex is out of range");
 }
@@ -350,7 +354,7 @@ struct FrameEdges {
 };
 
 FrameEdges frame_edges(const IntrinsicPlan& plan, double t) {
-  const int n = plan.n;
+  const int n = plan.n_edges();
   FrameEdges f;
   f.length.resize(n);
   f.cos.resize(n);
@@ -374,7 +378,45 @@ FrameEdges frame_edges(const IntrinsicPlan& plan, double t) {
   M << wcc.value(), wsc.value(), wsc.value(), wss.value();
   const Eigen::Vector2d lambda = solve_closure(M, Eigen::Vector2d(2 * lc.value(), 2 * ls.value()));
   for (int i = 0; i < n; ++i) f.change(i) = -0.5 * plan.w(i) * (lambda(0) * f.cos(i) + lambda(1) * f.sin(i));
+  if (plan.open) f.change.setZero();
   return f;
+}
+
+void set_anchor(IntrinsicPlan& plan, const Eigen::MatrixXd& P, const Eigen::MatrixXd& Q, const IntrinsicOptions& options) {
+  plan.anchor = options.anchor;
+  plan.anchor_vertex = options.anchor_vertex;
+  if (options.anchor == Anchor::vertex) {
+    plan.anchorP = P.row(options.anchor_vertex);
+    plan.anchorQ = Q.row(options.anchor_vertex);
+  } else {
+    plan.anchorP = P.colwise().mean();
+    plan.anchorQ = Q.colwise().mean();
+  }
+}
+
+// An open polyline: its edges' lengths and headings, no closure weights. Crossings are allowed (the headings stay
+// defined); a zero-length edge is not (it has no heading).
+IntrinsicPlan make_open_plan(const std::vector<Point>& p, const std::vector<Point>& q, const Eigen::MatrixXd& P,
+                             const Eigen::MatrixXd& Q, const IntrinsicOptions& options) {
+  for (int k = 0; k < 2; ++k) {
+    const std::vector<Point>& v = k == 0 ? p : q;
+    for (std::size_t i = 0; i + 1 < v.size(); ++i)
+      if (v[i] == v[i + 1])
+        throw Error(Exit::data, std::string("the ") + (k == 0 ? "source" : "target") +
+                                    " polyline repeats a vertex: vertices " + std::to_string(i) + " and " +
+                                    std::to_string(i + 1) + " coincide (edge " + std::to_string(i) +
+                                    " has zero length and no heading); remove one of them, and its counterpart in the "
+                                    "other polyline");
+  }
+  IntrinsicPlan plan;
+  plan.n = static_cast<int>(P.rows());
+  plan.open = true;
+  const double heading0 = std::atan2(p[1].y - p[0].y, p[1].x - p[0].x);
+  lengths_and_headings(p, true, heading0, plan.LP, plan.alphaP);
+  lengths_and_headings(q, true, plan.alphaP(0), plan.LQ, plan.alphaQ);
+  plan.w = Eigen::VectorXd::Zero(plan.n_edges());
+  set_anchor(plan, P, Q, options);
+  return plan;
 }
 
 }  // namespace
@@ -382,6 +424,7 @@ FrameEdges frame_edges(const IntrinsicPlan& plan, double t) {
 IntrinsicPlan make_intrinsic_plan(const Eigen::MatrixXd& P, const Eigen::MatrixXd& Q, const IntrinsicOptions& options) {
   check_input(P, Q, options);
   const std::vector<Point> p = points_of(P), q = points_of(Q);
+  if (options.open) return make_open_plan(p, q, P, Q, options);
   check_simple(p, "source");
   check_simple(q, "target");
   const int orientation_p = orientation_of(p), orientation_q = orientation_of(q);
@@ -396,24 +439,15 @@ IntrinsicPlan make_intrinsic_plan(const Eigen::MatrixXd& P, const Eigen::MatrixX
 
   IntrinsicPlan plan;
   plan.n = static_cast<int>(P.rows());
-  plan.anchor = options.anchor;
-  plan.anchor_vertex = options.anchor_vertex;
   const double heading0 = std::atan2(p[1].y - p[0].y, p[1].x - p[0].x);
-  lengths_and_headings(p, heading0, plan.LP, plan.alphaP);
-  lengths_and_headings(q, plan.alphaP(0), plan.LQ, plan.alphaQ);
+  lengths_and_headings(p, false, heading0, plan.LP, plan.alphaP);
+  lengths_and_headings(q, false, plan.alphaP(0), plan.LQ, plan.alphaQ);
 
   const Eigen::ArrayXd difference = (plan.LP - plan.LQ).array().abs();
   const double mean_length = (plan.LP.sum() + plan.LQ.sum()) / (2.0 * plan.n);
   const double length_floor = std::max(kWeightFloor * difference.maxCoeff(), kWeightFloor * mean_length);
   plan.w = difference.max(length_floor).square().matrix();
-
-  if (options.anchor == Anchor::vertex) {
-    plan.anchorP = P.row(options.anchor_vertex);
-    plan.anchorQ = Q.row(options.anchor_vertex);
-  } else {
-    plan.anchorP = P.colwise().mean();
-    plan.anchorQ = Q.colwise().mean();
-  }
+  set_anchor(plan, P, Q, options);
   return plan;
 }
 
@@ -425,7 +459,7 @@ Eigen::VectorXd closing_length_changes(const IntrinsicPlan& plan, double t) {
 
 std::vector<double> intrinsic_frames_reference(const IntrinsicPlan& plan, const std::vector<double>& ts) {
   check_plan(plan);
-  const int n = plan.n;
+  const int n = plan.n, n_edges = plan.n_edges();
   const std::size_t values = 2 * static_cast<std::size_t>(n);
   std::vector<double> frames(ts.size() * values);
   for (std::size_t f = 0; f < ts.size(); ++f) {
@@ -440,6 +474,7 @@ std::vector<double> intrinsic_frames_reference(const IntrinsicPlan& plan, const 
       frame[2 * i + 1] = y.value();
       cx.add(frame[2 * i]);
       cy.add(frame[2 * i + 1]);
+      if (i >= n_edges) break;
       const double length = edges.length(i) + edges.change(i);
       x.add(length * edges.cos(i));
       y.add(length * edges.sin(i));

@@ -1,6 +1,8 @@
 #pragma once
 // Intrinsic interpolation of closed 2-D polygons (section 4.2, after Sederberg et al. 1993): edge lengths and
 // edge headings are interpolated, and the polygon is closed by the smallest weighted change of the edge lengths.
+// Open 2-D polylines (IntrinsicOptions::open) interpolate the same way with nothing to close: every edge keeps its
+// interpolated length, and the walk from vertex 0 is placed by its anchor.
 #include <Eigen/Core>
 #include <memory>
 #include <vector>
@@ -13,25 +15,35 @@ namespace morphcl {
 struct IntrinsicOptions {
   Anchor anchor = Anchor::centroid;
   int anchor_vertex = 0;
+  /// An open polyline (edges i to i + 1 for i < n - 1, none from the last vertex back to the first), which needs
+  /// no closure, may cross itself and has no orientation to match; at least 2 vertices.
+  bool open = false;
 };
 
-/// Everything a frame needs, computed once in double. Edge i runs from vertex i to vertex i + 1 (mod n).
+/// Everything a frame needs, computed once in double. Edge i runs from vertex i to vertex i + 1 (mod n); an open
+/// polyline has no edge n - 1.
 struct IntrinsicPlan {
-  int n = 0;                   ///< vertices = edges, >= 3
-  Eigen::VectorXd LP, LQ;      ///< n edge lengths of P and Q
-  Eigen::VectorXd alphaP;      ///< n headings of P's edges: atan2 of edge 0, then accumulated signed exterior angles
-  Eigen::VectorXd alphaQ;      ///< n headings of Q's edges, likewise, edge 0's taken within pi of P's
-  Eigen::VectorXd w;           ///< n closure weights w_i = max(|LP_i - LQ_i|, L_tol)^2
+  int n = 0;                   ///< vertices, >= 3 (closed) or >= 2 (open)
+  bool open = false;           ///< an open polyline: n - 1 edges, nothing to close
+  Eigen::VectorXd LP, LQ;      ///< n_edges() edge lengths of P and Q
+  Eigen::VectorXd alphaP;      ///< n_edges() headings of P's edges: atan2 of edge 0, then accumulated signed exterior angles
+  Eigen::VectorXd alphaQ;      ///< n_edges() headings of Q's edges, likewise, edge 0's taken within pi of P's
+  /// n_edges() closure weights w_i = max(|LP_i - LQ_i|, L_tol)^2; 0 for an open polyline, whose closure system is
+  /// then zero and its length changes S with it
+  Eigen::VectorXd w;
   Eigen::RowVector2d anchorP, anchorQ;  ///< P's and Q's anchor points (centroid or vertex K)
   Anchor anchor = Anchor::centroid;
   int anchor_vertex = 0;
+
+  int n_edges() const { return open ? n - 1 : n; }
 };
 
 /// Builds the plan. P, Q: #V by 2 closed polygons (the last vertex connects to the first), same #V >= 3.
 /// Throws Error(Exit::data) naming the problem for: sizes that differ, fewer than 3 vertices, NaN/Inf, a repeated
 /// vertex (a zero-length edge: names it), a self-intersecting polygon (names two crossing edges), and polygons of
 /// opposite orientation (one clockwise, one counter-clockwise: mirror images whose correspondence would turn
-/// inside out; reverse one of them and its correspondence).
+/// inside out; reverse one of them and its correspondence). With options.open, P and Q are open polylines of the
+/// same #V >= 2, and only sizes, NaN/Inf and zero-length edges are errors.
 IntrinsicPlan make_intrinsic_plan(const Eigen::MatrixXd& P, const Eigen::MatrixXd& Q, const IntrinsicOptions& options = {});
 
 /// The length changes S (n) that close the polygon of lengths L(t) and headings alpha(t), by eq. 4.15:
