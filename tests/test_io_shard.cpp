@@ -177,6 +177,26 @@ TEST_CASE("shards: merged shards are the bytes of one writer, in every single-fi
   }
 }
 
+TEST_CASE("shards: shards of a tetrahedral mesh merge into one writer's bytes (usda's surface included)",
+          "[io][shard]") {
+  const unsigned seed = test_seed(1402);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  for (const char* format : {"usda", "pc2", "npy", "mdd"}) {
+    INFO(format);
+    TempDir dir;
+    Run<float> run;
+    run.shape = random_tet_mesh(rng, 23);
+    run.n_total = 5;
+    run.selection = {0, 1, 2, 3, 4};
+    run.values = random_frames<float>(rng, run.shape, 5);
+    const std::string expected = one_writer(dir, format, run, rng);
+    const std::string output = dir.file(std::string("merged.") + format);
+    morphcl::merge_shards(output, write_shards(output, format, run, 2, rng));
+    REQUIRE(bytes_of(output) == expected);
+  }
+}
+
 TEST_CASE("shards: a shard file says which run and frames it holds", "[io][shard]") {
   const unsigned seed = test_seed(1402);
   INFO("seed " << seed);
