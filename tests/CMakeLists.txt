@@ -114,7 +114,7 @@ if(MORPHCL_OPENCL_TESTS)
   # The command line end to end: exit codes, messages, files.
   add_executable(morphcl_tests_cli test_cli.cpp test_cli_clients.cpp test_cli_outputs.cpp test_cli_shard.cpp test_cli_stream.cpp
                                    test_cli_mpi.cpp
-                                   test_cli_skeleton.cpp)
+                                   test_cli_skeleton.cpp test_cli_volume.cpp)
   target_compile_options(morphcl_tests_cli PRIVATE ${MORPHCL_WARNINGS})
   # The real clients' scripts, and the virtual environment scripts/setup.sh fills with usd-core and pygltflib.
   target_compile_definitions(morphcl_tests_cli PRIVATE MORPHCL_EXE="$<TARGET_FILE:morphcl_cli>"

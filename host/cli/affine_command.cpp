@@ -56,7 +56,7 @@ Command add_affine_command(CLI::App& app, Common& common) {
   auto args = std::make_shared<AffineArgs>();
   AffineArgs& a = *args;
   CLI::App* sub = app.add_subcommand("affine", "orientation-aware interpolation: A(t) = R^t ((1-t) I + t S) (eq. 4.5)");
-  sub->add_option("shapes", a.inputs, "source and target: .obj .off .ply (meshes), .txt .xy (polygons)")
+  sub->add_option("shapes", a.inputs, "source and target: .obj .off .ply (meshes, skeletons), .msh .mesh .node/.ele .vtu (tetrahedral meshes), .txt .xy (polygons)")
       ->required()
       ->expected(2);
   sub->add_option("-n,--count", a.n_frames, "number of frames: t = i/(N-1)")

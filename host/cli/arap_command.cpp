@@ -69,7 +69,7 @@ Command add_arap_command(CLI::App& app, Common& common) {
   ArapArgs& a = *args;
   CLI::App* sub = app.add_subcommand(
       "arap", "as-rigid-as-possible: per-triangle rotations and stretches interpolated, the frame by one solve");
-  sub->add_option("shapes", a.inputs, "source and target triangulations: .obj .off .ply (z = 0: 2-D)")
+  sub->add_option("shapes", a.inputs, "source and target triangulations: .obj .off .ply (z = 0: 2-D), or tetrahedral meshes: .msh .mesh .node/.ele .vtu")
       ->required()
       ->expected(2);
   sub->add_option("-n,--count", a.n_frames, "number of frames: t = i/(N-1)")

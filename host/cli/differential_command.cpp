@@ -113,7 +113,7 @@ Command add_differential_command(CLI::App& app, Common& common) {
   DifferentialArgs& a = *args;
   CLI::App* sub = app.add_subcommand(
       "differential", "local morphing in differential (Laplacian) coordinates, reconstructed by a Poisson solve");
-  sub->add_option("shapes", a.inputs, "source and target meshes (or polygons)")->required()->expected(2);
+  sub->add_option("shapes", a.inputs, "source and target meshes, tetrahedral meshes, skeletons or polygons")->required()->expected(2);
   sub->add_option("-n,--count", a.n_frames, "number of frames: t = i/(N-1)")
       ->required()
       ->check(kDecimal)

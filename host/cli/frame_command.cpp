@@ -227,7 +227,7 @@ void add_output(CLI::App& app, OutputArgs& out) {
   app.add_option("-o,--output", out.output,
                  "a folder, a pattern (name.%04d.obj), name.obj (-> name.0001.obj ...) or name.npy");
   app.add_option("--format", out.format,
-                 "obj, ply, off, txt, svg (sequences), npy, pc2, mdd, glb, usda (one file) (default: from -o, else the "
+                 "obj, ply, off, txt, svg, vtu, msh (sequences), npy, pc2, mdd, glb, usda (one file) (default: from -o, else the "
                  "input's)");
   out.frames_option =
       app.add_option("--frames", out.frames,

@@ -118,7 +118,7 @@ void print_text(std::FILE* out, const std::vector<ShapeInfo>& infos, const std::
   std::fprintf(out, "a run of %d frames:\n  output files (float):", run.n_frames);
   for (std::size_t k = 0; k < run.output_bytes.size(); ++k) {
     const auto& [format, bytes] = run.output_bytes[k];
-    const bool bound = format == "obj" || format == "off" || format == "txt";
+    const bool bound = format == "obj" || format == "off" || format == "txt" || format == "vtu" || format == "msh";
     std::fprintf(out, "%s %s %s%s", k ? "," : "", format.c_str(), bound ? "<= " : "", bytes_text(bytes).c_str());
   }
   std::fprintf(out, "\n");

@@ -78,7 +78,7 @@ Command add_linear_command(CLI::App& app, Common& common) {
   auto args = std::make_shared<LinearArgs>();
   LinearArgs& a = *args;
   CLI::App* sub = app.add_subcommand("linear", "n-way linear blend (eq. 4.1) with per-vertex transition states");
-  sub->add_option("shapes", a.inputs, "corresponding shapes: .obj .off .ply (meshes), .txt .xy (polygons)")
+  sub->add_option("shapes", a.inputs, "corresponding shapes: .obj .off .ply (meshes, skeletons), .msh .mesh .node/.ele .vtu (tetrahedral meshes), .txt .xy (polygons)")
       ->required()
       ->expected(2, 1 << 20);
   sub->add_option("-n,--count", a.n_frames, "number of frames for two shapes: t = i/(N-1)")

@@ -65,7 +65,7 @@ Command add_info_command(CLI::App& app) {
   auto args = std::make_shared<InfoArgs>();
   CLI::App* sub =
       app.add_subcommand("info", "shapes: counts, extent, topology, defects, correspondence, memory of a run");
-  sub->add_option("shapes", args->inputs, "shapes: .obj .off .ply (meshes), .txt .xy (polygons)")
+  sub->add_option("shapes", args->inputs, "shapes: .obj .off .ply (meshes, skeletons), .msh .mesh .node/.ele .vtu (tetrahedral meshes), .txt .xy (polygons)")
       ->required()
       ->expected(1, 1 << 20);
   sub->add_option("-n,--count", args->n_frames, "frames of the run to size (default 100)")

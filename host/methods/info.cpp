@@ -305,6 +305,16 @@ RunEstimate estimate_run(const Shape& topology, int n_shapes, int n_frames) {
   const std::uint64_t index_chars = decimal_digits(std::max<std::uint64_t>(V, 1));
   const std::uint64_t vertex_line = 2 + dim * (kNumberChars + 1);
   if (topology.is_tet_mesh()) {
+    // The text sequences, bounded like obj: every number at most kNumberChars, every index at most index_chars;
+    // vtu's XML around the arrays in under 1 KiB, an offset at most digits(4 T), a cell type 2 characters.
+    const std::uint64_t T = static_cast<std::uint64_t>(topology.n_tets());
+    const std::uint64_t offset_chars = decimal_digits(std::max<std::uint64_t>(4 * T, 1));
+    r.output_bytes.push_back(
+        {"vtu", N * (1024 + V * 3 * (kNumberChars + 1) + T * (4 * (index_chars + 1) + offset_chars + 1 + 3))});
+    // msh 2.2: a node line "i x y z", an element line "i 4 2 0 1 a b c d".
+    const std::uint64_t tet_chars = decimal_digits(std::max<std::uint64_t>(T, 1));
+    r.output_bytes.push_back({"msh", N * (256 + V * (index_chars + 1 + 3 * (kNumberChars + 1)) +
+                                          T * (tet_chars + 10 + 4 * (index_chars + 1)))});
     r.output_bytes.push_back({"pc2", 32 + N * V * 12});
     r.output_bytes.push_back({"mdd", 8 + N * 4 + N * V * 12});
   } else if (topology.is_skeleton()) {
