@@ -12,17 +12,22 @@ endif()
 set(MORPHCL_FUZZ_SANITIZERS -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g)
 
 # Each format's file holds its frame writer beside its readers: output_file.cpp, which those writers write through,
-# comes along, and the shard reader's file brings FrameWriter (frame_writer.cpp, output.cpp) for its merge.
+# comes along, and the shard reader's file brings FrameWriter (frame_writer.cpp, output.cpp) for its merge, which
+# asks the vocabulary's tet.cpp for a tetrahedral mesh's boundary.
 add_library(morphcl_fuzz_readers STATIC
   ${PROJECT_SOURCE_DIR}/host/io/glb.cpp
   ${PROJECT_SOURCE_DIR}/host/io/mdd.cpp
+  ${PROJECT_SOURCE_DIR}/host/io/medit.cpp
+  ${PROJECT_SOURCE_DIR}/host/io/msh.cpp
   ${PROJECT_SOURCE_DIR}/host/io/npy.cpp
   ${PROJECT_SOURCE_DIR}/host/io/obj.cpp
   ${PROJECT_SOURCE_DIR}/host/io/off.cpp
   ${PROJECT_SOURCE_DIR}/host/io/pc2.cpp
   ${PROJECT_SOURCE_DIR}/host/io/ply.cpp
   ${PROJECT_SOURCE_DIR}/host/io/polygon.cpp
+  ${PROJECT_SOURCE_DIR}/host/io/tetgen.cpp
   ${PROJECT_SOURCE_DIR}/host/io/usda.cpp
+  ${PROJECT_SOURCE_DIR}/host/io/vtu.cpp
   ${PROJECT_SOURCE_DIR}/host/io/inputs.cpp
   ${PROJECT_SOURCE_DIR}/host/io/output_file.cpp
   ${PROJECT_SOURCE_DIR}/host/io/parse.cpp
@@ -31,6 +36,7 @@ add_library(morphcl_fuzz_readers STATIC
   ${PROJECT_SOURCE_DIR}/host/io/frame_writer.cpp
   ${PROJECT_SOURCE_DIR}/host/io/output.cpp
   ${PROJECT_SOURCE_DIR}/host/io/svg.cpp
+  ${PROJECT_SOURCE_DIR}/host/core/tet.cpp
   tinyobj_impl.cpp)
 target_include_directories(morphcl_fuzz_readers PUBLIC ${PROJECT_SOURCE_DIR}/host)
 target_include_directories(morphcl_fuzz_readers SYSTEM PRIVATE
@@ -47,7 +53,7 @@ target_compile_options(morphcl_fuzz_driver PRIVATE -fsanitize=fuzzer-no-link ${M
 target_link_libraries(morphcl_fuzz_driver PRIVATE morphcl_fuzz_readers)
 
 set(MORPHCL_FUZZ_TARGETS obj off ply_ascii ply_binary polygon mask onset anchors weights pc2 mdd npy usda glb
-    shard)
+    shard msh medit vtu tetgen)
 add_custom_target(morphcl_fuzz)
 foreach(name IN LISTS MORPHCL_FUZZ_TARGETS)
   add_executable(fuzz_${name} target_name.cpp $<TARGET_OBJECTS:morphcl_fuzz_driver>)

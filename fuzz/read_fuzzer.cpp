@@ -58,6 +58,16 @@ void check_shape(const morphcl::Shape& shape, int dim) {
     expect(shape.n_faces() == 0, "a polygon with faces");
     return;
   }
+  if (shape.is_tet_mesh()) {
+    // Tetrahedra of four different vertices in range, no faces or segments.
+    expect(shape.n_faces() == 0 && shape.n_segments() == 0 && shape.T.cols() == 4, "a tetrahedral mesh with faces");
+    for (Eigen::Index k = 0; k < shape.T.size(); ++k)
+      expect(shape.T.data()[k] >= 0 && shape.T.data()[k] < shape.n_vertices(), "a tetrahedron index out of range");
+    for (Eigen::Index t = 0; t < shape.T.rows(); ++t)
+      for (int a = 0; a < 4; ++a)
+        for (int b = a + 1; b < 4; ++b) expect(shape.T(t, a) != shape.T(t, b), "a tetrahedron with a vertex twice");
+    return;
+  }
   if (shape.is_skeleton()) {
     // OBJ 'l' elements alone: segments between two different vertices, no faces.
     expect(shape.n_faces() == 0 && shape.E.cols() == 2 && shape.n_segments() >= 1, "a skeleton without segments");
@@ -117,6 +127,8 @@ void check_shard(const morphcl::ShardInfo& s) {
          "a frame size that does not match the header");
 }
 
+void read_tetgen_pair(const std::string& path);
+
 struct Target {
   const char* name;
   const char* extension;
@@ -151,6 +163,12 @@ const Target kTargets[] = {
     {"usda", "usda", [](const std::string& p) { check_frames(morphcl::read_frames(p), true); }},
     {"glb", "glb", [](const std::string& p) { check_frames(morphcl::read_frames(p), true, false); }},
     {"shard", "shard-1-of-1", [](const std::string& p) { check_shard(morphcl::read_shard_info(p)); }},
+    {"msh", "msh", [](const std::string& p) { check_shape(morphcl::read_shape(p), 3); }},
+    {"medit", "mesh", [](const std::string& p) { check_shape(morphcl::read_shape(p), 3); }},
+    // A .vtu without tetrahedra gives its triangles.
+    {"vtu", "vtu", [](const std::string& p) { check_shape(morphcl::read_shape(p), 3); }},
+    // One input holds both files of the pair (read_tetgen_pair).
+    {"tetgen", "tetgen", [](const std::string& p) { read_tetgen_pair(p); }},
 };
 
 const Target& target() {
@@ -175,24 +193,61 @@ const std::string& input_path() {
   return path;
 }
 
-/// Replaces the file's bytes with the input. The file stays open for the whole run and is overwritten in place, then
+int open_file(const std::string& path) {
+  const int opened = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0600);
+  if (opened < 0) broken("cannot create " + path + ": " + std::strerror(errno));
+  return opened;
+}
+
+/// Replaces the file's bytes with `data`. The file stays open for the whole run and is overwritten in place, then
 /// cut to the input's size: truncating it to zero before each write would make ext4 flush it to disk at every close
 /// (its replace-by-truncate heuristic), which costs far more than a read.
-void write_input(const std::uint8_t* data, std::size_t size) {
-  static const int fd = [] {
-    const int opened = ::open(input_path().c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0600);
-    if (opened < 0) broken("cannot create " + input_path() + ": " + std::strerror(errno));
-    return opened;
-  }();
+void write_file(int fd, const std::string& path, const std::uint8_t* data, std::size_t size) {
   std::size_t done = 0;
   while (done < size) {
     const ssize_t n = ::pwrite(fd, data + done, size - done, static_cast<off_t>(done));
     if (n < 0 && errno == EINTR) continue;
-    if (n <= 0) broken("cannot write " + input_path() + ": " + std::strerror(errno));
+    if (n <= 0) broken("cannot write " + path + ": " + std::strerror(errno));
     done += static_cast<std::size_t>(n);
   }
-  if (::ftruncate(fd, static_cast<off_t>(size)) != 0)
-    broken("cannot resize " + input_path() + ": " + std::strerror(errno));
+  if (::ftruncate(fd, static_cast<off_t>(size)) != 0) broken("cannot resize " + path + ": " + std::strerror(errno));
+}
+
+void write_input(const std::uint8_t* data, std::size_t size) {
+  static const int fd = open_file(input_path());
+  write_file(fd, input_path(), data, size);
+}
+
+/// TetGen's pair from one input: the .node file's text, then, after a line "%ele", the .ele file's (an input
+/// without that line is a .node file beside an empty .ele). The two files sit beside the input file, under its name
+/// with -pair.node and -pair.ele, written in place like it and removed at exit; the pair is read through the .ele
+/// when the input's first byte is odd, so that both ways in are fuzzed.
+void read_tetgen_pair(const std::string& path) {
+  static const std::string stem = path.substr(0, path.rfind('.')) + "-pair";
+  static const std::string node_path = stem + ".node", ele_path = stem + ".ele";
+  static const int node_fd = open_file(node_path), ele_fd = open_file(ele_path);
+  static const bool removed_at_exit = std::atexit([] {
+    ::unlink(node_path.c_str());
+    ::unlink(ele_path.c_str());
+  }) == 0;
+  (void)removed_at_exit;
+  std::string bytes;
+  {
+    std::FILE* file = std::fopen(path.c_str(), "rb");
+    if (!file) broken("cannot read " + path);
+    char buffer[1 << 14];
+    for (std::size_t n; (n = std::fread(buffer, 1, sizeof buffer, file)) > 0;) bytes.append(buffer, n);
+    std::fclose(file);
+  }
+  const std::string mark = "\n%ele\n";
+  const std::size_t split = bytes.find(mark);
+  const std::string node = split == std::string::npos ? bytes : bytes.substr(0, split + 1);
+  const std::string ele = split == std::string::npos ? std::string() : bytes.substr(split + mark.size());
+  const auto as_bytes = [](const std::string& text) { return reinterpret_cast<const std::uint8_t*>(text.data()); };
+  write_file(node_fd, node_path, as_bytes(node), node.size());
+  write_file(ele_fd, ele_path, as_bytes(ele), ele.size());
+  const bool through_ele = !bytes.empty() && (static_cast<unsigned char>(bytes[0]) & 1u) != 0;
+  check_shape(morphcl::read_shape(through_ele ? ele_path : node_path), 3);
 }
 
 }  // namespace

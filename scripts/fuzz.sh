@@ -21,7 +21,8 @@ case "$seconds" in
     ;;
 esac
 
-all_targets=(obj off ply_ascii ply_binary polygon mask onset anchors weights pc2 mdd npy usda glb shard)
+all_targets=(obj off ply_ascii ply_binary polygon mask onset anchors weights pc2 mdd npy usda glb shard msh medit vtu
+  tetgen)
 read -r -a targets <<<"${FUZZ_TARGETS:-${all_targets[*]}}"
 
 start=$(date +%s)
