@@ -46,7 +46,7 @@ from ._morphcl import (  # noqa: F401  (the exception classes are the API)
 )
 
 __all__ = [
-    "devices", "read_shape", "write_frames", "icosphere", "bumpy_sphere", "bent_arm",
+    "devices", "read_shape", "write_frames", "icosphere", "bumpy_sphere", "bent_arm", "twisting_bar",
     "linear", "affine", "intrinsic", "differential", "arap",
     "linear_blocks", "affine_blocks", "intrinsic_blocks", "differential_blocks", "arap_blocks",
     "Error", "InputError", "InputFileError", "OutputError", "DeviceError", "SolverError", "BlockStream",
@@ -286,6 +286,14 @@ def bumpy_sphere(subdivisions, angle=0.5):
     return _morphcl.bumpy_sphere(_whole("subdivisions", subdivisions, 0, 9), float(angle))
 
 
+def twisting_bar(twist, nx=24, ny=4, nz=4):
+    """A tetrahedral bar of length 6 along x with a unit square cross-section, ``nx`` by ``ny`` by ``nz`` cubes of 6
+    tetrahedra each, its cross-section at x turned about the x axis by ``twist * x / 6`` radians: ``(V, T)`` with
+    ``T`` of shape ``(6 nx ny nz, 4)``. Bars of any twist with the same cubes correspond."""
+    return _morphcl.twisting_bar(float(twist), _whole("nx", nx, 1, 10_000), _whole("ny", ny, 1, 10_000),
+                                 _whole("nz", nz, 1, 10_000))
+
+
 def bent_arm(bend, segments=32):
     """The closed outline of an arm bent at its middle by ``bend`` radians: ``(2 (segments + 1), 2)`` float64.
     Arms of any bend with the same ``segments`` correspond."""
@@ -387,35 +395,39 @@ def affine_blocks(a, b, n, *, decomposition="polar", fit="svd", reflections="ref
     return _affine(a, b, n, decomposition, fit, reflections, turns, device, precision, frames, None, False, True)
 
 
-def _intrinsic(p, q, n, anchor, device, precision, frames, out, check, stream):
+def _intrinsic(p, q, n, anchor, open, device, precision, frames, out, check, stream):
     p = _points("p", p, dims=(2,))
     q = _points("q", q, dims=(2,))
     if q.shape != p.shape:
         raise _data(f"q: has shape {q.shape} but p has {p.shape}: corresponding polygons have the same vertices")
+    if not isinstance(open, bool):
+        raise _usage(f"open: expected True or False, got {open!r}")
     n = _count("n", n)
     k = _anchor(anchor, p.shape[0])
     common = _Common(device, precision, frames, n)
     _range_check("p", p, common.device, common.precision)
     _range_check("q", q, common.device, common.precision)
-    return common.run(lambda run: _morphcl.intrinsic(p, q, n, k, common.frames, run), p.shape[0], 2, out, check,
-                      stream)
+    return common.run(lambda run: _morphcl.intrinsic(p, q, n, k, open, common.frames, run), p.shape[0], 2, out,
+                      check, stream)
 
 
-def intrinsic(p, q, n, *, anchor="centroid", device=None, precision="float32", frames=None, out=None, check=False):
+def intrinsic(p, q, n, *, anchor="centroid", open=False, device=None, precision="float32", frames=None, out=None,
+              check=False):
     """Intrinsic interpolation of closed 2-D polygons (section 4.2): edge lengths and headings interpolated, the
     polygon closed by the smallest weighted change of its lengths (Lagrange multipliers, eq. 4.15).
 
     p, q    ``(V, 2)`` corresponding simple polygons of the same orientation, V >= 3 (the last vertex joins the
-            first)
+            first); with ``open=True``, open polylines of V >= 2 vertices (no closing edge, nothing to close,
+            crossings allowed)
     n       frames
     anchor  "centroid" (the vertex centroid moves linearly) or a vertex index K (vertex K moves linearly)
     Returns ``(frames, V, 2)``."""
-    return _intrinsic(p, q, n, anchor, device, precision, frames, out, check, False)
+    return _intrinsic(p, q, n, anchor, open, device, precision, frames, out, check, False)
 
 
-def intrinsic_blocks(p, q, n, *, anchor="centroid", device=None, precision="float32", frames=None):
+def intrinsic_blocks(p, q, n, *, anchor="centroid", open=False, device=None, precision="float32", frames=None):
     """intrinsic(), as an iterator of ``(first, block)`` views valid until the next step."""
-    return _intrinsic(p, q, n, anchor, device, precision, frames, None, False, True)
+    return _intrinsic(p, q, n, anchor, open, device, precision, frames, None, False, True)
 
 
 _WARM = ("bisection", "projection", "neighbours", "linear", "zero")

@@ -485,9 +485,10 @@ py::object affine(const Doubles& a, const Doubles& b, int n, const std::string& 
       [=](int first, int count) { return affine_frames_reference(*plan, *V0, slice(*ts, first, count)); });
 }
 
-py::object intrinsic(const Doubles& p, const Doubles& q, int n, int anchor_vertex, const std::vector<int>& frames,
-                     const Run& run) {
+py::object intrinsic(const Doubles& p, const Doubles& q, int n, int anchor_vertex, bool open,
+                     const std::vector<int>& frames, const Run& run) {
   IntrinsicOptions options;
+  options.open = open;
   if (anchor_vertex >= 0) {
     options.anchor = Anchor::vertex;
     options.anchor_vertex = anchor_vertex;
@@ -717,6 +718,9 @@ PYBIND11_MODULE(_morphcl, m) {
   });
   m.def("icosphere", [](int s) { return as_arrays(morphcl::icosphere(s)); });
   m.def("bumpy_sphere", [](int s, double angle) { return as_arrays(morphcl::bumpy_copy(morphcl::icosphere(s), angle)); });
+  m.def("twisting_bar", [](double twist, int nx, int ny, int nz) {
+    return as_arrays(morphcl::twisting_bar(twist, nx, ny, nz));
+  });
   m.def("bent_arm", [](double bend, int segments) {
     py::tuple mesh = as_arrays(morphcl::bent_arm(bend, segments));
     return py::object(mesh[0]);

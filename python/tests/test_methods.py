@@ -196,3 +196,43 @@ def test_devices_lists_at_least_the_cpu_device():
     found = morphcl.devices()
     assert found and all({"index", "name", "type", "fp64"} <= set(d) for d in found)
     assert morphcl.__version__.count(".") == 2
+
+
+def tet_volumes(v, tets):
+    """Signed volumes det[b - a, c - a, d - a] / 6 of the tetrahedra, in numpy."""
+    a, b, c, d = (v[tets[:, k]] for k in range(4))
+    return np.einsum("ij,ij->i", np.cross(b - a, c - a), d - a) / 6
+
+
+def test_arap_of_a_tetrahedral_bar_keeps_every_volume_and_matches_the_reference():
+    a, tets = morphcl.twisting_bar(0.0, 12, 3, 3)
+    b, same = morphcl.twisting_bar(np.pi, 12, 3, 3)
+    np.testing.assert_array_equal(tets, same)
+    assert tets.shape == (6 * 12 * 3 * 3, 4) and tets.dtype == np.int32
+    v0 = tet_volumes(a, tets)
+    assert v0.min() > 0 and abs(v0.sum() - 6) <= 1e-12
+    frames, report = morphcl.arap(a, b, tets, 9, check=True)
+    assert report["passed"] and report["max_rel_error"] <= TOL["solved_float32"]
+    ratios = np.array([tet_volumes(f.astype(np.float64), tets) / v0 for f in frames])
+    # The same bound as the library's reference test of the 180 degree twist; linear collapses the far end.
+    assert 0.88 <= ratios.min() and ratios.max() <= 1.05
+    linear = morphcl.linear([a, b], 9, precision="float64")
+    assert (tet_volumes(linear[4], tets) / v0).min() < 0.05
+    # Differential on the tetrahedra's edge graph, against the reference.
+    frames, report = morphcl.differential(a, b, tets, 5, onset=a[:, 0] / 10, duration=0.4, check=True)
+    assert report["passed"]
+
+
+def test_intrinsic_of_an_open_polyline_keeps_every_edge_and_crosses_itself_freely(rng):
+    n = 93
+    steps = np.cumsum(rng.uniform(-1, 1, size=(2, n - 1)), axis=1)
+    p = np.vstack([np.zeros((1, 2)), np.cumsum(0.1 * np.stack([np.cos(steps[0]), np.sin(steps[0])], 1), axis=0)])
+    q = np.vstack([np.ones((1, 2)), 1 + np.cumsum(0.1 * np.stack([np.cos(steps[1]), np.sin(steps[1])], 1), axis=0)])
+    frames = morphcl.intrinsic(p, q, 17, open=True, precision="float64")
+    assert relative_error(frames[0], p) <= 1e-12 and relative_error(frames[-1], q) <= 1e-12
+    lengths = np.linalg.norm(np.diff(frames, axis=1), axis=2)
+    np.testing.assert_allclose(lengths, 0.1, rtol=1e-12)  # both ends have edges of 0.1: so has every frame
+    device = morphcl.intrinsic(p, q, 17, open=True)
+    assert relative_error(device, frames) <= TOL["float32"]
+    with pytest.raises(morphcl.InputError, match="open: expected True or False"):
+        morphcl.intrinsic(p, q, 3, open="yes")
