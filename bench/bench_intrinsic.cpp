@@ -44,8 +44,9 @@ Eigen::MatrixXd star_polygon(int n, std::mt19937& random) {
   return V;
 }
 
-/// The shapes of the benchmark: random stars, or a smooth curve and its stretched, turned copy.
-enum Curve { kStar = 0, kRipple = 1 };
+/// The shapes of the benchmark: random stars, or a smooth curve and its stretched, turned copy; or that curve as an
+/// open polyline (IntrinsicOptions::open: no closing edge, nothing to close).
+enum Curve { kStar = 0, kRipple = 1, kOpen = 2 };
 
 /// A smooth closed curve: an ellipse (semi-axes 1 and 0.6) whose radius ripples by 10% in 7 lobes, sampled at
 /// n increasing parameters. Star-shaped about the origin, so simple and counter-clockwise.
@@ -66,7 +67,7 @@ const PolygonPair& polygon_pair(int n, int curve) {
   auto& slot = cache[{n, curve}];
   if (!slot) {
     slot = std::make_unique<PolygonPair>();
-    if (curve == kRipple) {
+    if (curve == kRipple || curve == kOpen) {
       slot->P = ripple_ellipse(n);
       Eigen::Matrix2d turn;
       turn << std::cos(2.5), -std::sin(2.5), std::sin(2.5), std::cos(2.5);
@@ -85,7 +86,9 @@ const morphcl::IntrinsicPlan& plan_of(int n, int curve) {
   auto& slot = cache[{n, curve}];
   if (!slot) {
     const PolygonPair& pair = polygon_pair(n, curve);
-    slot = std::make_unique<morphcl::IntrinsicPlan>(morphcl::make_intrinsic_plan(pair.P, pair.Q));
+    morphcl::IntrinsicOptions options;
+    options.open = curve == kOpen;
+    slot = std::make_unique<morphcl::IntrinsicPlan>(morphcl::make_intrinsic_plan(pair.P, pair.Q, options));
   }
   return *slot;
 }
@@ -166,13 +169,16 @@ void BM_intrinsic_plan(benchmark::State& state) {
 
 }  // namespace
 
-// Star polygons at every size; at 10^6 vertices also the smooth curve, whose frames' error is the one to watch.
+// Star polygons at every size; at 10^6 vertices also the smooth curve, whose frames' error is the one to watch; at
+// 10^5 the smooth curve closed and open, side by side.
 BENCHMARK(BM_intrinsic_device)
     ->Args({10, 10'000, kStar})
     ->Args({1'000, 1'000, kStar})
     ->Args({100'000, 1'000, kStar})
     ->Args({1'000'000, 100, kStar})
     ->Args({1'000'000, 100, kRipple})
+    ->Args({100'000, 1'000, kRipple})
+    ->Args({100'000, 1'000, kOpen})
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_intrinsic_reference)
@@ -180,6 +186,7 @@ BENCHMARK(BM_intrinsic_reference)
     ->Args({1'000, 1'000, kStar})
     ->Args({100'000, 1'000, kStar})
     ->Args({1'000'000, 100, kStar})
+    ->Args({100'000, 1'000, kOpen})
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_intrinsic_plan)->Arg(1'000)->Arg(100'000)->UseRealTime()->Unit(benchmark::kMillisecond);
