@@ -35,16 +35,6 @@ std::vector<double> collect(const Backend& backend, const ArapPlan& plan, const 
   return out;
 }
 
-double relative_difference(const std::vector<double>& a, const std::vector<double>& b) {
-  REQUIRE(a.size() == b.size());
-  double worst = 0, scale = 0;
-  for (std::size_t k = 0; k < a.size(); ++k) {
-    worst = std::max(worst, std::abs(a[k] - b[k]));
-    scale = std::max(scale, std::abs(b[k]));
-  }
-  return scale > 0 ? worst / scale : worst;
-}
-
 std::vector<double> ts_of(int n) {
   std::vector<double> ts;
   for (int f = 0; f < n; ++f) ts.push_back(n > 1 ? static_cast<double>(f) / (n - 1) : 0.5);
@@ -90,7 +80,7 @@ TEST_CASE("arap: device frames match the reference on random triangulations, 2-D
         ArapSolveStats stats;
         const auto frames = collect(backend, plan, ts, &stats);
         const auto reference = arap_frames_reference(plan, ts);
-        const double difference = relative_difference(frames, reference);
+        const double difference = max_relative_difference(frames, reference);
         INFO(a.source << " (" << a.n_vertices() << " vertices, dim " << plan.dim << "), " << n_frames << " frames, "
                       << (precision == Precision::f64 ? "double" : "float") << ": " << stats.iterations
                       << " iterations, difference " << difference);
@@ -134,7 +124,7 @@ TEST_CASE("arap: every warm start gives the reference's frames, in float and dou
              {ArapWarmStart::linear, ArapWarmStart::neighbours, ArapWarmStart::projection}) {
           ArapSolveStats stats;
           const auto frames = collect(backend, plan, ts, &stats, warm);
-          const double difference = relative_difference(frames, reference);
+          const double difference = max_relative_difference(frames, reference);
           INFO(a.source << " (" << a.n_vertices() << " vertices, dim " << plan.dim << "), " << n_frames
                         << " frames, " << (precision == Precision::f64 ? "double" : "float") << ", "
                         << (warm == ArapWarmStart::linear       ? "linear"
@@ -212,7 +202,7 @@ TEST_CASE("arap: float converges where the reference does, a tiny triangle inclu
     const auto reference = arap_frames_reference(plan, ts);
     ArapSolveStats stats;
     const auto frames = collect(Backend{test_device(), Precision::f32}, plan, ts, &stats, ArapWarmStart::projection);
-    const double difference = relative_difference(frames, reference);
+    const double difference = max_relative_difference(frames, reference);
     INFO(n_frames << " frames: " << stats.iterations << " iterations, " << stats.refinements << " refinements, "
                   << stats.promoted << " promoted to double, difference " << difference << ", " << stats.solver);
     CHECK(difference <= arap_frames_tolerance(Precision::f32));

@@ -182,7 +182,7 @@ TEST_CASE("cli skeleton: info describes a skeleton, and what needs faces is refu
       {"arap " + pair + " -n 3 -o " + q(dir / "x.npy"), 65, "not a polygon, a skeleton or a point set"},
       {"differential " + pair + " -n 3 --mask " + q(dir / "mask.txt") + " --laplacian cotangent -o " + q(dir / "x.npy"),
        64, "not a skeleton"},
-      {"intrinsic " + pair + " -n 3 -o " + q(dir / "x.npy"), 64, "intrinsic interpolation is for 2-D polygons"},
+      {"intrinsic " + pair + " -n 3 -o " + q(dir / "x.npy"), 64, "intrinsic interpolation of a skeleton needs one open chain"},
   };
   // A preview of a skeleton draws its segments (and leaves nothing else behind: removed before the folder check).
   {

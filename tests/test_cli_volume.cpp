@@ -105,7 +105,7 @@ TEST_CASE("cli volume: arap, differential and linear frames of tetrahedral meshe
   CHECK(fs::file_size(dir / "p.png") > 1000);
 }
 
-TEST_CASE("cli volume: info describes a tetrahedral mesh; inverted targets, normals and faces formats are refused",
+TEST_CASE("cli volume: info describes a tetrahedral mesh, and inverted targets, normals and faces formats are refused",
           "[cli][tet]") {
   const fs::path dir = fresh_dir("cli-volume-info");
   const morphcl::Shape a = morphcl::twisting_bar(0, 4, 2, 1);

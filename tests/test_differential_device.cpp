@@ -7,19 +7,6 @@
 using namespace morphcl;
 using namespace morphcl_test;
 
-namespace {
-
-double max_relative_difference(const std::vector<double>& a, const std::vector<double>& b) {
-  double worst = 0, scale = 0;
-  for (std::size_t k = 0; k < a.size(); ++k) {
-    worst = std::max(worst, std::abs(a[k] - b[k]));
-    scale = std::max(scale, std::abs(b[k]));
-  }
-  return worst / scale;
-}
-
-}  // namespace
-
 TEST_CASE("differential: device PCG frames match the LDLT reference for masks and waves", "[kernel][differential]") {
   const Precision precision = test_device().info().fp64 ? Precision::f64 : Precision::f32;
   // A residual of 1e-10 leaves positions within cond(K) times that; 1e-6 has ample room on these meshes.

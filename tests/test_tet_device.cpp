@@ -19,16 +19,6 @@ namespace {
 // cond(K) times that; the bars here have cond(K) in the hundreds.
 double tet_frames_tolerance(Precision precision) { return precision == Precision::f64 ? 1e-9 : 5e-4; }
 
-double relative_difference(const std::vector<double>& a, const std::vector<double>& b) {
-  REQUIRE(a.size() == b.size());
-  double worst = 0, scale = 0;
-  for (std::size_t k = 0; k < a.size(); ++k) {
-    worst = std::max(worst, std::abs(a[k] - b[k]));
-    scale = std::max(scale, std::abs(b[k]));
-  }
-  return scale > 0 ? worst / scale : worst;
-}
-
 std::vector<double> ts_of(int n) {
   std::vector<double> ts;
   for (int f = 0; f < n; ++f) ts.push_back(n > 1 ? static_cast<double>(f) / (n - 1) : 0.5);
@@ -90,7 +80,7 @@ TEST_CASE("tet arap: device frames match the reference on random tetrahedral mes
         const auto frames = collect(
             [&](const FrameSink& sink) { arap(backend, plan, ts, sink, &stats); }, n_frames);
         const auto reference = arap_frames_reference(plan, ts);
-        const double difference = relative_difference(frames, reference);
+        const double difference = max_relative_difference(frames, reference);
         INFO(a.source << " (" << a.n_vertices() << " vertices, " << a.n_tets() << " tetrahedra), " << n_frames
                       << " frames, " << (precision == Precision::f64 ? "double" : "float") << ": " << stats.iterations
                       << " iterations, difference " << difference << " (tolerance "
@@ -123,7 +113,7 @@ TEST_CASE("tet differential and linear: device frames match the reference on the
       DifferentialSolveStats stats;
       const auto frames = differential_frames_device(device, precision, plan, state, solve_tolerance, &stats);
       const auto reference = differential_frames_reference(plan, state);
-      const double difference = relative_difference(frames, reference);
+      const double difference = max_relative_difference(frames, reference);
       INFO(a.source << ", " << n_frames << " frames: " << stats.iterations << " iterations, difference "
                     << difference);
       CHECK(difference <= (precision == Precision::f64 ? 1e-6 : 1e-3));
@@ -138,7 +128,7 @@ TEST_CASE("tet differential and linear: device frames match the reference on the
         for (int i = 0; i < a.n_vertices(); ++i)
           for (int c = 0; c < 3; ++c) expected.push_back((1 - t) * a.V(i, c) + t * b.V(i, c));
       }
-      CHECK(relative_difference(blended, expected) <= (precision == Precision::f64 ? 1e-12 : 1e-6));
+      CHECK(max_relative_difference(blended, expected) <= (precision == Precision::f64 ? 1e-12 : 1e-6));
     }
   }
 }

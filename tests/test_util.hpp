@@ -1,7 +1,10 @@
 #pragma once
 // Shared helpers of the tests: replayable randomness, the device under test, random problems.
 #include <catch2/catch.hpp>
+#include <algorithm>
+#include <cmath>
 #include <random>
+#include <vector>
 
 #include "morphcl/methods/blend.hpp"
 #include "morphcl/check.hpp"
@@ -34,6 +37,18 @@ inline morphcl::BlendProblem random_problem(std::mt19937& rng, int n_vertices, i
   for (int k = 0; k < n_shapes; ++k) p.shapes.push_back(random_matrix(rng, n_vertices, dim, -10, 10));
   p.weights = random_matrix(rng, n_frames, n_shapes, -0.5, 1.5);
   return p;
+}
+
+/// max_k |a_k - b_k| / max_k |b_k| (the normwise relative difference the solver tolerances are stated in); the
+/// absolute difference when b is all zero. a and b must be the same size.
+inline double max_relative_difference(const std::vector<double>& a, const std::vector<double>& b) {
+  REQUIRE(a.size() == b.size());
+  double worst = 0, scale = 0;
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    worst = std::max(worst, std::abs(a[k] - b[k]));
+    scale = std::max(scale, std::abs(b[k]));
+  }
+  return scale > 0 ? worst / scale : worst;
 }
 
 /// Expects `body` to throw morphcl::Error with `code` and a message containing every one of `parts`.

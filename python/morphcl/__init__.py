@@ -255,7 +255,7 @@ def read_shape(path):
 
 def write_frames(path, frames, faces=None, format=None, fps=24):
     """Writes ``frames`` (``(frames, V, dim)`` float32 or float64; other real dtypes become float64) in any format
-    the command line writes: ``.npy .pc2 .mdd .glb .usda`` single files, or ``.obj .ply .off .txt .svg`` sequences
+    the command line writes: ``.npy .pc2 .mdd .glb .usda`` single files, or ``.obj .ply .off .txt .svg .vtu .msh`` sequences
     (``anim.obj`` -> ``anim.0001.obj`` ..., a ``%04d`` pattern, or a folder), chosen by the extension or by
     ``format`` (e.g. ``"ply"``). ``faces``: ``(F, 3)`` vertex indices, needed by the mesh formats, a
     skeleton's ``(E, 2)`` segments (obj then writes ``l`` lines), or ``(T, 4)`` tetrahedra (for ``.vtu`` and
