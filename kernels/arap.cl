@@ -8,22 +8,36 @@
 //   rhs[r][f * dim + c] = sum over the corners k of r of (A_T(t_f) g_k)_c,
 //   A_T(t) g = R(t angle_T) ((1 - t) g + t S_T g),
 // a gather over the vertex's corners (no atomics: each work-item owns its values), with A_T(t) made in place from
-// the face's parameters rather than read from a #frames by #faces table. The warm start is the linear blend of the
-// vertex relative to its component's pin: guess[r][f * dim + c] = (1 - t) start0[r][c] + t start1[r][c].
+// the face's parameters and the cosine and sine of its turn t angle_T, which arap_turns computes once per face and
+// frame beforehand (a face has three corners, a tetrahedron four, and the trigonometry was most of the gather's
+// work). The warm start is the linear blend of the vertex relative to its component's pin:
+// guess[r][f * dim + c] = (1 - t) start0[r][c] + t start1[r][c].
 //   corner_ptr   #rows + 1: row r's corners are [corner_ptr[r], corner_ptr[r + 1])
 //   corner_face  #corners face index
 //   corner_g     #corners by dim: area_T times the gradient of the corner's hat function
 //   faces        #faces by 4 (2-D: angle, S00, S01, S11) or by 10 (3-D: angle, axis xyz, S00 S01 S02 S11 S12 S22)
+//   turns        #faces by #frames by 2: (cos, sin) of t_f angle_T, from arap_turns
 //   ts           #frames
 //   start0/1     #rows by dim
 //   rhs, guess   #rows by #frames * dim
 // Global size: (#frames, #rows); frames vary fastest, so neighbouring work-items write neighbouring values.
 
+// turns[face][f] = (cos, sin) of t_f angle_face; `stride` is a face's row length in `faces` (4 or 10). Global size
+// (#frames, #faces).
+__kernel void arap_turns(__global const real* restrict faces, const int stride, __global const real* restrict ts,
+                         __global real* restrict turns, const int n_faces, const int n_frames) {
+  const uint f = (uint)get_global_id(0);
+  const uint face = (uint)get_global_id(1);
+  if (f >= (uint)n_frames || face >= (uint)n_faces) return;
+  vstore2(cos_sin(ts[f] * faces[(size_t)face * (size_t)stride]), (size_t)face * (size_t)n_frames + f, turns);
+}
+
 __kernel void arap_rhs_2d(__global const int* restrict corner_ptr, __global const int* restrict corner_face,
                           __global const real* restrict corner_g, __global const real* restrict faces,
-                          __global const real* restrict ts, __global const real* restrict start0,
-                          __global const real* restrict start1, __global real* restrict rhs,
-                          __global real* restrict guess, const int n_rows, const int n_frames) {
+                          __global const real* restrict turns, __global const real* restrict ts,
+                          __global const real* restrict start0, __global const real* restrict start1,
+                          __global real* restrict rhs, __global real* restrict guess, const int n_rows,
+                          const int n_frames) {
   const uint f = (uint)get_global_id(0);
   const uint r = (uint)get_global_id(1);
   if (f >= (uint)n_frames || r >= (uint)n_rows) return;
@@ -31,11 +45,12 @@ __kernel void arap_rhs_2d(__global const int* restrict corner_ptr, __global cons
   real bx = 0, by = 0;
   const int end = corner_ptr[r + 1];
   for (int k = corner_ptr[r]; k < end; ++k) {
-    __global const real* p = faces + (size_t)corner_face[k] * 4;
+    const size_t face = (size_t)corner_face[k];
+    __global const real* p = faces + face * 4;
     const real gx = corner_g[2 * k], gy = corner_g[2 * k + 1];
     const real hx = u * gx + t * (p[1] * gx + p[2] * gy);
     const real hy = u * gy + t * (p[2] * gx + p[3] * gy);
-    const real2 cs = cos_sin(t * p[0]);
+    const real2 cs = vload2(face * (size_t)n_frames + f, turns);
     const real c = cs.x, s = cs.y;
     bx += c * hx - s * hy;
     by += s * hx + c * hy;
@@ -49,9 +64,10 @@ __kernel void arap_rhs_2d(__global const int* restrict corner_ptr, __global cons
 
 __kernel void arap_rhs_3d(__global const int* restrict corner_ptr, __global const int* restrict corner_face,
                           __global const real* restrict corner_g, __global const real* restrict faces,
-                          __global const real* restrict ts, __global const real* restrict start0,
-                          __global const real* restrict start1, __global real* restrict rhs,
-                          __global real* restrict guess, const int n_rows, const int n_frames) {
+                          __global const real* restrict turns, __global const real* restrict ts,
+                          __global const real* restrict start0, __global const real* restrict start1,
+                          __global real* restrict rhs, __global real* restrict guess, const int n_rows,
+                          const int n_frames) {
   const uint f = (uint)get_global_id(0);
   const uint r = (uint)get_global_id(1);
   if (f >= (uint)n_frames || r >= (uint)n_rows) return;
@@ -61,7 +77,8 @@ __kernel void arap_rhs_3d(__global const int* restrict corner_ptr, __global cons
   real bx = 0, by = 0, bz = 0;
   const int end = corner_ptr[r + 1];
   for (int k = corner_ptr[r]; k < end; ++k) {
-    __global const real* p = faces + (size_t)corner_face[k] * 10;
+    const size_t face = (size_t)corner_face[k];
+    __global const real* p = faces + face * 10;
     const real gx = corner_g[3 * k], gy = corner_g[3 * k + 1], gz = corner_g[3 * k + 2];
     const real ax = p[1], ay = p[2], az = p[3];
     // S is symmetric: rows (S00 S01 S02), (S01 S11 S12), (S02 S12 S22); h = (1 - t) g + t S g.
@@ -69,7 +86,7 @@ __kernel void arap_rhs_3d(__global const int* restrict corner_ptr, __global cons
     const real hy = u * gy + t * (p[5] * gx + p[7] * gy + p[8] * gz);
     const real hz = u * gz + t * (p[6] * gx + p[8] * gy + p[9] * gz);
     // Rodrigues: h cos + (axis x h) sin + axis (axis . h)(1 - cos).
-    const real2 cs = cos_sin(t * p[0]);
+    const real2 cs = vload2(face * (size_t)n_frames + f, turns);
     const real c = cs.x, s = cs.y;
     const real along = (ax * hx + ay * hy + az * hz) * ((real)1 - c);
     bx += hx * c + (ay * hz - az * hy) * s + ax * along;

@@ -237,12 +237,16 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
 
   const Renumbered rn = renumber(plan);
   const RhsInputs in = upload_inputs(up, plan, rn);
-  cl::Kernel kernel = with_cl_errors("preparing the ARAP right-hand sides on " + device.info().name, [&] {
-    return cl::Kernel(device.impl().program("arap.cl", backend.precision),
-                      dim == 2 ? "arap_rhs_2d" : "arap_rhs_3d");
+  cl::Kernel kernel, turns_kernel;
+  with_cl_errors("preparing the ARAP right-hand sides on " + device.info().name, [&] {
+    const cl::Program& program = device.impl().program("arap.cl", backend.precision);
+    kernel = cl::Kernel(program, dim == 2 ? "arap_rhs_2d" : "arap_rhs_3d");
+    turns_kernel = cl::Kernel(program, "arap_turns");
   });
   const std::size_t block_values = static_cast<std::size_t>(n_free) * block_frames * dim;
   cl::Buffer rhs = up.scratch(block_values), guess = up.scratch(block_values);
+  // Every face's (cos, sin) of its turn in every frame of a block, made once per block rather than per corner.
+  cl::Buffer turns = up.scratch(static_cast<std::size_t>(plan.n_faces()) * block_frames * 2);
 
   // Float corrections are checked against the true residual in double: the device may solve them equilibrated.
   FrameSolver solver(device, backend.precision, rn.K, preconditioner,
@@ -375,11 +379,24 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
     const Eigen::Index m = static_cast<Eigen::Index>(count) * dim;
     const std::vector<double> t(ts.begin() + first, ts.begin() + first + count);
     const cl::Buffer t_values = up.reals(t);
-    cl::Event event;
+    cl::Event turns_event, event;
     with_cl_errors("assembling the ARAP right-hand sides on " + device.info().name, [&] {
       int arg = 0;
-      const std::initializer_list<const cl::Buffer*> buffers{
-          &in.corner_ptr, &in.corner_face, &in.corner_g, &in.faces, &t_values, &in.start0, &in.start1, &rhs, &guess};
+      turns_kernel.setArg(arg++, in.faces);
+      turns_kernel.setArg(arg++, dim == 2 ? 4 : 10);
+      turns_kernel.setArg(arg++, t_values);
+      turns_kernel.setArg(arg++, turns);
+      turns_kernel.setArg(arg++, plan.n_faces());
+      turns_kernel.setArg(arg++, count);
+      device.impl().queue.enqueueNDRangeKernel(
+          turns_kernel, cl::NullRange,
+          cl::NDRange(static_cast<std::size_t>(count), static_cast<std::size_t>(plan.n_faces())), cl::NullRange,
+          nullptr, &turns_event);
+      arg = 0;
+      const std::initializer_list<const cl::Buffer*> buffers{&in.corner_ptr, &in.corner_face, &in.corner_g,
+                                                             &in.faces,      &turns,          &t_values,
+                                                             &in.start0,     &in.start1,      &rhs,
+                                                             &guess};
       for (const cl::Buffer* b : buffers) kernel.setArg(arg++, *b);
       kernel.setArg(arg++, n_free);
       kernel.setArg(arg++, count);
@@ -388,7 +405,7 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
           cl::NullRange, nullptr, &event);
       event.wait();
     });
-    st.rhs_seconds += event_seconds(event);
+    st.rhs_seconds += event_seconds(turns_event) + event_seconds(event);
 
     // The blocks go to the solver through the host: OpenclPcgBackend takes host blocks only.
     const auto solve_start = std::chrono::steady_clock::now();

@@ -140,7 +140,7 @@ struct ArapSolveStats {
   /// largest relative residual |b - K x| / |b|: the solver's in double, recomputed in double on the host in float
   double worst_residual = 0;
   int refinements = 0;       ///< float correction passes (see arap), over every pass and block of frames
-  double rhs_seconds = 0;    ///< the right-hand-side kernel (device event time)
+  double rhs_seconds = 0;    ///< the right-hand-side kernels: the faces' turns and the gather (device event time)
   double solve_seconds = 0;  ///< the batched PCG (wall clock, uploads of the blocks included)
   double place_seconds = 0;  ///< placing the frames on the host and handing them to the sink
   std::string solver;        ///< the preconditioner: "Jacobi", or the AMG hierarchy's levels and setup
