@@ -7,6 +7,7 @@
 #include <string>
 
 #include "morphcl/error.hpp"
+#include "morphcl/solvers/parallel_rows.hpp"
 
 namespace morphcl {
 
@@ -14,6 +15,41 @@ namespace {
 // A direction whose K-norm after orthogonalisation is below this fraction of the largest column's is in the span
 // already, to rounding: the Gram matrix's eigenvalues are squared norms, hence the square.
 constexpr double kKeep = 1e-6;
+
+// The thin dense products, by row ranges on the host's threads (Eigen's own products run on one): A^T B as the sum
+// of the ranges' products, added in their order; and A C (or out -= A C), one range of rows each.
+template <class MA, class MB>
+Eigen::MatrixXd transpose_times(const MA& A, const MB& B) {
+  const int threads = host_threads();
+  std::vector<Eigen::MatrixXd> partial(static_cast<std::size_t>(threads));
+  parallel_rows(A.rows(), A.cols() + B.cols(), threads,
+                [&](Eigen::Index begin, Eigen::Index end, int part) {
+                  partial[static_cast<std::size_t>(part)].noalias() =
+                      A.middleRows(begin, end - begin).transpose() * B.middleRows(begin, end - begin);
+                });
+  Eigen::MatrixXd sum = Eigen::MatrixXd::Zero(A.cols(), B.cols());
+  for (const auto& p : partial)
+    if (p.size() > 0) sum += p;
+  return sum;
+}
+
+template <class MA, class Out>
+void times_into(const MA& A, const Eigen::MatrixXd& C, Out& out, bool subtract) {
+  parallel_rows(A.rows(), A.cols() + C.cols(), host_threads(), [&](Eigen::Index begin, Eigen::Index end, int) {
+    if (subtract)
+      out.middleRows(begin, end - begin).noalias() -= A.middleRows(begin, end - begin) * C;
+    else
+      out.middleRows(begin, end - begin).noalias() = A.middleRows(begin, end - begin) * C;
+  });
+}
+// K X for a row-major X, by row ranges: a row-major sparse product reads each row of X whole.
+KProjection::Block sparse_times(const KProjection::Matrix& K, const KProjection::Block& X) {
+  KProjection::Block Y(K.rows(), X.cols());
+  parallel_rows(K.rows(), X.cols(), host_threads(), [&](Eigen::Index begin, Eigen::Index end, int) {
+    Y.middleRows(begin, end - begin).noalias() = K.middleRows(begin, end - begin) * X;
+  });
+  return Y;
+}
 }  // namespace
 
 KProjection::KProjection(const Matrix& K, int max_vectors)
@@ -30,40 +66,36 @@ int KProjection::add(const Block& X) {
   Eigen::MatrixXd Y = X;
   // K times the row-major block, then to columns: a row-major sparse product reads each row of X whole (3x faster
   // than K times the column-major copy at 50 624 rows by 62).
-  Eigen::MatrixXd KY = Block(K_ * X);
+  Eigen::MatrixXd KY = sparse_times(K_, X);
   double largest = 0;
   for (Eigen::Index j = 0; j < Y.cols(); ++j) largest = std::max(largest, Y.col(j).dot(KY.col(j)));
   if (!(largest > 0) || !std::isfinite(largest)) return 0;
   // Twice is enough (Kahan, Parlett): the second pass removes what rounding left of the first.
   for (int pass = 0; pass < 2 && size() > 0; ++pass) {
-    const Eigen::MatrixXd C = KW_.transpose() * Y;  // W^T K Y
-    Y.noalias() -= W_ * C;
-    KY.noalias() -= KW_ * C;
+    const Eigen::MatrixXd C = transpose_times(KW_, Y);  // W^T K Y
+    times_into(W_, C, Y, true);
+    times_into(KW_, C, KY, true);
   }
-  Eigen::MatrixXd G = Y.transpose() * KY;
+  Eigen::MatrixXd G = transpose_times(Y, KY);
   G = 0.5 * (G + G.transpose()).eval();
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(G);
   if (eig.info() != Eigen::Success) return 0;
-  // The largest eigenvalues first, as many as there is room for.
+  // The largest eigenvalues first, as many as there is room for: their eigenvectors, scaled to K-norm 1, map Y and
+  // KY to the new directions in one product each.
   int added = 0;
   const Eigen::Index s = G.rows();
-  Eigen::MatrixXd newW(Y.rows(), 0), newKW(Y.rows(), 0);
-  for (Eigen::Index k = s - 1; k >= 0 && added < room; --k) {
-    const double lambda = eig.eigenvalues()(k);
-    if (!(lambda > kKeep * kKeep * largest)) break;
-    const Eigen::VectorXd v = eig.eigenvectors().col(k) / std::sqrt(lambda);
-    newW.conservativeResize(Eigen::NoChange, added + 1);
-    newKW.conservativeResize(Eigen::NoChange, added + 1);
-    newW.col(added) = Y * v;
-    newKW.col(added) = KY * v;
-    ++added;
-  }
+  while (added < room && added < s && eig.eigenvalues()(s - 1 - added) > kKeep * kKeep * largest) ++added;
   if (added == 0) return 0;
+  Eigen::MatrixXd V(s, added);
+  for (int k = 0; k < added; ++k)
+    V.col(k) = eig.eigenvectors().col(s - 1 - k) / std::sqrt(eig.eigenvalues()(s - 1 - k));
   const Eigen::Index old = W_.cols();
   W_.conservativeResize(Eigen::NoChange, old + added);
   KW_.conservativeResize(Eigen::NoChange, old + added);
-  W_.rightCols(added) = newW;
-  KW_.rightCols(added) = newKW;
+  auto W_new = W_.rightCols(added);
+  auto KW_new = KW_.rightCols(added);
+  times_into(Y, V, W_new, false);
+  times_into(KY, V, KW_new, false);
   return added;
 }
 
@@ -72,9 +104,10 @@ KProjection::Block KProjection::guess(const Block& B, const Block& L) const {
     throw Error(Exit::software, "KProjection::guess: blocks of the wrong shape");
   if (size() == 0) return L.size() > 0 ? L : Block::Zero(B.rows(), B.cols());
   Block r = B;
-  if (L.size() > 0) r.noalias() -= K_ * L;  // row-major throughout (see add)
-  const Eigen::MatrixXd C = W_.transpose() * r;
-  Block X0 = W_ * C;
+  if (L.size() > 0) r -= sparse_times(K_, L);  // row-major throughout (see add)
+  const Eigen::MatrixXd C = transpose_times(W_, r);
+  Block X0(B.rows(), B.cols());
+  times_into(W_, C, X0, false);
   if (L.size() > 0) X0 += L;
   return X0;
 }

@@ -13,6 +13,7 @@
 #include "methods/frame_solve.hpp"
 #include "morphcl/check.hpp"
 #include "morphcl/solvers/frame_order.hpp"
+#include "morphcl/solvers/parallel_rows.hpp"
 #include "morphcl/methods/arap.hpp"
 #include "morphcl/runtime/pcg_device.hpp"
 
@@ -40,6 +41,35 @@ std::vector<double> column_norms(const OpenclPcgBackend::HostBlock& X) {
   }
   for (double& s : sums) s = std::sqrt(s);
   return sums;
+}
+
+// R = B - K X, and the column norms of R, in one pass over the rows on the host's threads (the device is idle while
+// the host refines). Partial sums are added in the parts' order, so a run rounds like the one before it.
+std::vector<double> residual_into(const Eigen::SparseMatrix<double, Eigen::RowMajor>& K,
+                                  const OpenclPcgBackend::HostBlock& B, const OpenclPcgBackend::HostBlock& X,
+                                  OpenclPcgBackend::HostBlock& R) {
+  const Eigen::Index m = B.cols();
+  const int threads = host_threads();
+  std::vector<std::vector<double>> partial(static_cast<std::size_t>(threads), std::vector<double>(m, 0.0));
+  parallel_rows(B.rows(), m, threads, [&](Eigen::Index begin, Eigen::Index end, int part) {
+    double* sums = partial[static_cast<std::size_t>(part)].data();
+    for (Eigen::Index i = begin; i < end; ++i) {
+      double* r = R.data() + i * m;
+      const double* b = B.data() + i * m;
+      std::copy(b, b + m, r);
+      for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(K, i); it; ++it) {
+        const double v = it.value();
+        const double* x = X.data() + static_cast<Eigen::Index>(it.col()) * m;
+        for (Eigen::Index j = 0; j < m; ++j) r[j] -= v * x[j];
+      }
+      for (Eigen::Index j = 0; j < m; ++j) sums[j] += r[j] * r[j];
+    }
+  });
+  std::vector<double> norms(static_cast<std::size_t>(m), 0.0);
+  for (const auto& sums : partial)
+    for (std::size_t j = 0; j < norms.size(); ++j) norms[j] += sums[j];
+  for (double& n : norms) n = std::sqrt(n);
+  return norms;
 }
 
 double seconds_since(std::chrono::steady_clock::time_point start) {
@@ -297,13 +327,13 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
     HostBlock X = X0;
     const std::vector<double> b_norm = column_norms(B);
     std::vector<double> relative(static_cast<std::size_t>(m), HUGE_VAL);
-    HostBlock R(n_free, m), previous_X = X;
+    HostBlock R(n_free, m), R_new(n_free, m), dx(n_free, m), previous_X = X;
     std::vector<unsigned char> better(static_cast<std::size_t>(m)), finished(static_cast<std::size_t>(m));
     double previous_worst = HUGE_VAL;
     int passes = 0;
+    const int threads = host_threads();
     for (int pass = 0;; ++pass) {
-      const HostBlock R_new = B - rn.K * X;
-      const std::vector<double> r_norm = column_norms(R_new);
+      const std::vector<double> r_norm = residual_into(rn.K, B, X, R_new);
       bool done = true;
       double worst = 0;
       // The correction's tolerance: what the column furthest from the goal needs (with a margin of kMargin), but
@@ -323,17 +353,19 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
       }
       // One pass over the rows (the blocks are row-major): keep or undo each column, and zero the finished
       // columns' residuals (the inner solve skips them as zero right-hand sides).
-      for (Eigen::Index i = 0; i < n_free; ++i)
-        for (Eigen::Index j = 0; j < m; ++j) {
-          const auto jj = static_cast<std::size_t>(j);
-          if (better[jj]) {
-            previous_X(i, j) = X(i, j);
-            R(i, j) = finished[jj] ? 0.0 : R_new(i, j);
-          } else {
-            X(i, j) = previous_X(i, j);
-            if (finished[jj]) R(i, j) = 0.0;
+      parallel_rows(n_free, m, threads, [&](Eigen::Index begin, Eigen::Index end, int) {
+        for (Eigen::Index i = begin; i < end; ++i)
+          for (Eigen::Index j = 0; j < m; ++j) {
+            const auto jj = static_cast<std::size_t>(j);
+            if (better[jj]) {
+              previous_X(i, j) = X(i, j);
+              R(i, j) = finished[jj] ? 0.0 : R_new(i, j);
+            } else {
+              X(i, j) = previous_X(i, j);
+              if (finished[jj]) R(i, j) = 0.0;
+            }
           }
-        }
+      });
       // kPasses passes, and more while each still halves the worst residual, up to kMaxPasses. Where float stops
       // gaining (a system it cannot resolve, such as one with a tiny triangle), the corrections go on in double
       // on a device with fp64.
@@ -346,7 +378,7 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
       } else if (pass >= kPasses && !progressing) {
         break;
       }
-      HostBlock dx = HostBlock::Zero(n_free, m);
+      dx.setZero();
       PcgOptions inner_options = options;
       inner_options.tolerance = std::max(solver.promoted() ? 1e-8 : kInnerTolerance, needed);
       const PcgResult inner = solver.solve(R, dx, inner_options);
@@ -357,7 +389,9 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
         if (inner.columns[j].status == PcgStatus::breakdown && !dx.col(static_cast<Eigen::Index>(j)).allFinite())
           fail(static_cast<Eigen::Index>(j),
                "breakdown in refinement pass " + std::to_string(pass + 1) + ": " + status_text(inner.columns[j]));
-      X += dx;
+      parallel_rows(n_free, m, threads, [&](Eigen::Index begin, Eigen::Index end, int) {
+        X.middleRows(begin, end - begin) += dx.middleRows(begin, end - begin);
+      });
       iterations += inner.iterations;
       st.products += inner.spmm_count;
       st.column_products += inner.spmm_columns;

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "morphcl/solvers/batched_pcg.hpp"
+#include "morphcl/solvers/parallel_rows.hpp"
 
 namespace morphcl {
 
@@ -278,23 +279,11 @@ class EigenBackend {
     if (dots) reduce(partial, *dots);
   }
 
-  /// Runs body(begin, end, part) over row ranges, on threads_ threads when the #n by #active entries pay for
-  /// starting them. Every operation decides from the same count, so a fused operation and its composition from
-  /// primitives split their sums alike and round alike.
+  /// Runs body(begin, end, part) over row ranges (parallel_rows.hpp). Every operation decides from the same count, so
+  /// a fused operation and its composition from primitives split their sums alike and round alike.
   template <class F>
   void parallel_rows(Index n, Index n_active_columns, const F& body) const {
-    // Starting a thread costs tens of microseconds, about one pass over 1e5 doubles.
-    constexpr double kMinEntriesPerThread = 1e5;
-    const double entries = static_cast<double>(n) * static_cast<double>(n_active_columns);
-    const int parts = entries < kMinEntriesPerThread * threads_ ? 1 : threads_;
-    if (parts == 1 || n < parts) {
-      body(0, n, 0);
-      return;
-    }
-    std::vector<std::thread> pool;
-    for (int t = 1; t < parts; ++t) pool.emplace_back([&, t] { body(n * t / parts, n * (t + 1) / parts, t); });
-    body(0, n / parts, 0);
-    for (auto& thread : pool) thread.join();
+    morphcl::parallel_rows(n, n_active_columns, threads_, body);
   }
 
   int threads_;
