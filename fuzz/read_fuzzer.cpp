@@ -51,10 +51,12 @@ bool all_finite(const Matrix& m) {
 }
 
 void check_shape(const morphcl::Shape& shape, int dim) {
+  // OBJ skeletons may be 2-D ('v x y' lines): the dimension is then the file's.
+  if (shape.is_skeleton() && dim == 3 && shape.dim() == 2) dim = 2;
   expect(shape.dim() == dim, "a shape of the wrong dimension");
-  expect(shape.n_vertices() >= (dim == 2 ? 3 : 1), "too few vertices");
+  expect(shape.n_vertices() >= (dim == 2 && !shape.is_skeleton() ? 3 : 1), "too few vertices");
   expect(all_finite(shape.V), "a coordinate that is not finite");
-  if (dim == 2) {
+  if (dim == 2 && !shape.is_skeleton()) {
     expect(shape.n_faces() == 0, "a polygon with faces");
     return;
   }

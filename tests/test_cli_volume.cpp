@@ -190,6 +190,20 @@ TEST_CASE("cli intrinsic open: --open polylines and planar OBJ chains match the 
     REQUIRE(obj.code == 0);
     const morphcl::Shape middle = morphcl::read_shape((dir / "c.0002.obj").string());
     CHECK(middle.n_segments() == n - 1);
+    // The same chains as 2-D OBJ skeletons ('v x y' lines) give the same frames.
+    for (const auto& [name, V] : {std::pair<const char*, const Eigen::MatrixXd*>{"p2.obj", &P}, {"q2.obj", &Q}}) {
+      std::ofstream out(dir / name);
+      out.precision(17);
+      for (int i = 0; i < n; ++i) out << "v " << (*V)(i, 0) << ' ' << (*V)(i, 1) << '\n';
+      out << 'l';
+      for (int i = 0; i < n; ++i) out << ' ' << i + 1;
+      out << '\n';
+    }
+    const Run flat = run("intrinsic " + q(dir / "p2.obj") + " " + q(dir / "q2.obj") + " -n 3 -q -o " + q(dir / "f.npy"));
+    INFO(flat.output);
+    REQUIRE(flat.code == 0);
+    CHECK(max_relative(morphcl::read_frames((dir / "f.npy").string()).positions,
+                       morphcl::intrinsic_frames_reference(plan, morphcl::frame_times(3))) <= 1e-5);
   }
   // A branching skeleton is no polyline; a chain off the plane is not 2-D.
   {

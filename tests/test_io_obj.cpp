@@ -89,7 +89,12 @@ TEST_CASE("obj: malformed numbers, NaN and Inf are rejected with the line", "[io
   SECTION("overflow") {
     REQUIRE_ERROR(morphcl::read_obj(bad_vertex("v 0 1e999 0")), Exit::data, at(path, 3), "finite");
   }
-  SECTION("too few") { REQUIRE_ERROR(morphcl::read_obj(bad_vertex("v 0 1")), Exit::data, at(path, 3), "found 2"); }
+  SECTION("too few") {
+    // Two numbers are a 2-D skeleton's vertex, which cannot follow 3-D ones; one is never a vertex.
+    REQUIRE_ERROR(morphcl::read_obj(bad_vertex("v 0 1")), Exit::data, at(path, 3), "a 2-D vertex",
+                  "3-D vertices from line 1");
+    REQUIRE_ERROR(morphcl::read_obj(bad_vertex("v 0")), Exit::data, at(path, 3), "found 1");
+  }
   SECTION("five numbers") {
     REQUIRE_ERROR(morphcl::read_obj(bad_vertex("v 0 1 2 3 4")), Exit::data, at(path, 3), "found 5");
   }
@@ -198,6 +203,26 @@ TEST_CASE("obj: 'l' elements with several spaces or tabs between their vertices 
   const Shape mesh = morphcl::read_obj(dir.write("mesh.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nl   1 2\nf 1 2 3\n"));
   CHECK(mesh.n_faces() == 1);
   CHECK(mesh.n_segments() == 0);
+}
+
+TEST_CASE("obj: 'v x y' lines with 'l' elements make a 2-D skeleton; mixed dimensions and 2-D faces are refused",
+          "[io][skeleton]") {
+  TempDir dir;
+  const Shape shape = morphcl::read_obj(dir.write("flat.obj", "# a 2-D polyline\nv 0 0\nv 1 0.5\nv 2 -0.25\nl 1 2 3\n"));
+  REQUIRE(shape.dim() == 2);
+  CHECK(shape.is_skeleton());
+  CHECK_FALSE(shape.is_polygon());
+  Eigen::MatrixXd V(3, 2);
+  V << 0, 0, 1, 0.5, 2, -0.25;
+  CHECK(shape.V == V);
+  Eigen::MatrixXi E(2, 2);
+  E << 0, 1, 1, 2;
+  CHECK(shape.E == E);
+  const std::string mixed = dir.write("mixed.obj", "v 0 0\nv 1 0\nv 2 0 0\nl 1 2 3\n");
+  REQUIRE_THROWS_MATCHES(morphcl::read_obj(mixed), Error,
+                         fails_with(Exit::data, {at(mixed, 3), "a 3-D vertex", "2-D vertices from line 1"}));
+  REQUIRE_ERROR(morphcl::read_obj(dir.write("faces.obj", "v 0 0\nv 1 0\nv 0 1\nf 1 2 3\n")), Exit::data,
+                "faces.obj", "2-D vertices ('v x y', from line 1) with 'f' faces");
 }
 
 TEST_CASE("obj: malformed 'l' elements are reported with the line", "[io][skeleton]") {

@@ -80,15 +80,29 @@ Shape read_obj(const std::string& path) {
   std::vector<int> line_points;    // every 'l' element's vertices, 0-based, in file order
   std::vector<int> line_counts;    // vertices of each 'l' element
   long long defined = 0;
+  // 2-D vertices ('v x y', a skeleton's only): every 'v' line of the file then has two numbers. 0: not known yet.
+  int vertex_dim = 0;
+  long first_vertex_line = 0;
   LineCursor lines(text);
   while (lines.next(line)) {
     split(line, tokens);
     if (tokens.empty()) continue;
     if (tokens[0] == "v") {
       const std::size_t n = tokens.size() - 1;
-      if (n != 3 && n != 4 && n != 6 && n != 7) {
+      if (n != 2 && n != 3 && n != 4 && n != 6 && n != 7) {
         fail_at(path, lines.number(),
-                "expected 3 numbers after 'v' (x y z, optionally w or r g b), found " + std::to_string(n));
+                "expected 3 numbers after 'v' (x y z, optionally w or r g b; or x y for a 2-D skeleton), found " +
+                    std::to_string(n));
+      }
+      const int this_dim = n == 2 ? 2 : 3;
+      if (vertex_dim == 0) {
+        vertex_dim = this_dim;
+        first_vertex_line = lines.number();
+      } else if (this_dim != vertex_dim) {
+        fail_at(path, lines.number(),
+                "a " + std::to_string(this_dim) + "-D vertex ('v' with " + std::to_string(n) +
+                    " numbers) after the " + std::to_string(vertex_dim) + "-D vertices from line " +
+                    std::to_string(first_vertex_line) + ": every vertex of a file has the same dimension");
       }
       for (std::size_t k = 1; k <= n; ++k) {
         static const char* const names[] = {"x", "y", "z"};
@@ -151,6 +165,26 @@ Shape read_obj(const std::string& path) {
   if (defined == 0) detail::fail_no_vertices(path, text, "expected 'v x y z' lines");
   if (defined > detail::max_count) fail_in(path, "too many vertices");
   if (corner_counts.empty() && line_counts.empty()) detail::fail_no_faces(path, "'f' lines, or 'l' lines for a skeleton");
+  if (vertex_dim == 2 && !corner_counts.empty())
+    fail_in(path, "2-D vertices ('v x y', from line " + std::to_string(first_vertex_line) +
+                      ") with 'f' faces: a mesh's vertices need x y z; 2-D vertices make a skeleton of 'l' lines");
+
+  // A file of 'l' elements alone is a skeleton (2-D or 3-D), all of whose parts our pass has read; in a file with
+  // faces they are a mesh's loose edges, left out.
+  if (corner_counts.empty()) {
+    Shape skeleton = make_shape(path, coords, vertex_dim, {});
+    skeleton.E.resize(static_cast<Eigen::Index>(line_points.size() - line_counts.size()), 2);
+    Eigen::Index e = 0;
+    std::size_t at = 0;
+    for (const int count : line_counts) {
+      for (int k = 0; k + 1 < count; ++k, ++e) {
+        skeleton.E(e, 0) = line_points[at + static_cast<std::size_t>(k)];
+        skeleton.E(e, 1) = line_points[at + static_cast<std::size_t>(k) + 1];
+      }
+      at += static_cast<std::size_t>(count);
+    }
+    return skeleton;
+  }
 
   // The 'l' lines are ours alone (validated above): tinyobjloader reads "l   1 2", with several spaces after the
   // 'l', as the three vertices 1 1 2. They are blanked out, in place, for it.
@@ -200,22 +234,6 @@ Shape read_obj(const std::string& path) {
   }
   if (face != corner_counts.size())
     mismatch(std::to_string(face) + " faces, expected " + std::to_string(corner_counts.size()));
-
-  // A file of 'l' elements alone is a skeleton; in a file with faces they are a mesh's loose edges, left out.
-  if (corner_counts.empty()) {
-    Shape skeleton = make_shape(path, coords, 3, {});
-    skeleton.E.resize(static_cast<Eigen::Index>(line_points.size() - line_counts.size()), 2);
-    Eigen::Index e = 0;
-    std::size_t at = 0;
-    for (const int count : line_counts) {
-      for (int k = 0; k + 1 < count; ++k, ++e) {
-        skeleton.E(e, 0) = line_points[at + static_cast<std::size_t>(k)];
-        skeleton.E(e, 1) = line_points[at + static_cast<std::size_t>(k) + 1];
-      }
-      at += static_cast<std::size_t>(count);
-    }
-    return skeleton;
-  }
 
   // tinyobjloader's number parser is not correctly rounded, so coordinates come from our from_chars pass.
   return make_shape(path, coords, 3, triangles);

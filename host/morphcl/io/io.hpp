@@ -16,8 +16,8 @@ namespace morphcl {
 /// Shape files by extension: .obj (tinyobjloader, vertex order kept), .off, .ply (ASCII or binary
 /// little-endian), .txt/.xy (a 2-D polygon: one "x y" per line, '#' comments and blank lines ignored).
 /// Faces with more than three corners are split into a fan (corner 0, k, k+1). An .obj of 'l' elements and no
-/// faces is a skeleton (Shape::E: an 'l' of k vertices gives k - 1 segments); in a file with faces, 'l' elements
-/// are left out. Throws Error:
+/// faces is a skeleton (Shape::E: an 'l' of k vertices gives k - 1 segments), 2-D when every 'v' line has two
+/// numbers ('v x y', a skeleton's only); in a file with faces, 'l' elements are left out.
 /// Tetrahedral meshes (Shape::T, 3-D, no faces): .msh, .mesh, .node/.ele, .vtu (below), vertex order kept,
 /// tetrahedra in file order. A tetrahedron whose corner is out of range or names a vertex twice is an error naming
 /// it; an inverted one is not (the methods report those). Throws Error:
