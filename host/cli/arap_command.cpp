@@ -21,6 +21,8 @@ struct ArapArgs {
 };
 
 int run_arap(const ArapArgs& args, const Common& common) {
+  // The device opens, and its programs build, while the inputs are read and the plan made.
+  PendingBackend pending(common, {"arap.cl", "pcg.cl"});
   const auto shapes = read_corresponding(args.inputs);
   ArapOptions options;
   options.seed_face = args.seed_face;
@@ -30,7 +32,7 @@ int run_arap(const ArapArgs& args, const Common& common) {
   if (frames.compute.empty()) return nothing_to_write(common);
   const ArapPlan plan = make_arap_plan(shapes[0], shapes[1], options);
   const auto ts = pick(frame_times(args.n_frames), frames.compute);
-  const Backend backend = open_backend(common);
+  const Backend backend = pending.get();
   check_precision_range(shapes, backend);
   if (!common.quiet)
     std::fprintf(stderr,

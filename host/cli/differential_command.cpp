@@ -25,6 +25,8 @@ struct DifferentialArgs {
 };
 
 int run_differential(const DifferentialArgs& args, const Common& common) {
+  // The device opens, and the solver's programs build, while the inputs are read and the plan made.
+  PendingBackend pending(common, {"pcg.cl"});
   const auto shapes = read_corresponding(args.inputs);
   if (args.mask.empty() == args.onset.empty())
     throw Error(Exit::usage, "give one transition state: --mask FILE, or --onset FILE with --duration D");
@@ -44,7 +46,7 @@ int run_differential(const DifferentialArgs& args, const Common& common) {
   // The plan (its anchors) comes from the whole run, so a frame does not depend on which others are selected.
   const DifferentialPlan plan = make_differential_plan(shapes[0], shapes[1], full_state, options);
   const Eigen::MatrixXd state = pick_rows(full_state, frames.compute);
-  const Backend backend = open_backend(common);
+  const Backend backend = pending.get();
   check_precision_range(shapes, backend);
   if (!common.quiet) std::fprintf(stderr, "morphcl: %d free vertices, %d anchors\n", plan.n_free(), plan.n_anchors());
   // On a device, every frame's system is one block for the batched PCG; the reference factors once (LDLT).

@@ -206,6 +206,15 @@ Backend open_backend(const Common& common) {
   return Backend::open(spec, precision);
 }
 
+PendingBackend::PendingBackend(const Common& common, std::vector<std::string> programs)
+    : future_(std::async(std::launch::async, [common, programs = std::move(programs)] {
+        Backend backend = open_backend(common);
+        if (!backend.is_reference()) build_programs(backend.device, backend.precision, programs);
+        return backend;
+      })) {}
+
+Backend PendingBackend::get() { return future_.get(); }
+
 void set_run_key(Common& common, int argc, char** argv) {
   for (int k = 1; k < argc; ++k) {
     const std::string a = argv[k];

@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 #include <csignal>
 #include <functional>
+#include <future>
 #include <string>
 #include <vector>
 
@@ -51,6 +52,19 @@ void add_common(CLI::App& app, Common& common);
 /// Sets common.run_key from the command line and $MORPHCL_DEVICE.
 void set_run_key(Common& common, int argc, char** argv);
 Backend open_backend(const Common& common);
+
+/// The run's backend, opened on a thread of its own with the programs the run will use built there (files of
+/// kernels/, default options), while the command reads its inputs and plans: OpenCL's first use in a process
+/// costs 0.1-0.3 s on PoCL (loading the compiler's libraries, preprocessing each program to find it in the cache).
+/// get() waits for it and throws what opening threw.
+class PendingBackend {
+ public:
+  PendingBackend(const Common& common, std::vector<std::string> programs);
+  Backend get();
+
+ private:
+  std::future<Backend> future_;
+};
 
 /// The output options of a frame-producing command.
 struct OutputArgs {

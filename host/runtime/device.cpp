@@ -270,6 +270,11 @@ cl::Program build_program(const Device::Impl& impl, const std::string& name, con
   return program;
 }
 
+void build_programs(const Device& device, Precision precision, const std::vector<std::string>& files) {
+  device.require(precision);
+  for (const std::string& file : files) device.impl().program(file, precision);
+}
+
 void build_all_programs(const Device& device, Precision precision, const std::string& extra_options,
                         int vector_bytes) {
   device.require(precision);

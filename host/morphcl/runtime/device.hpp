@@ -64,6 +64,10 @@ class Device {
 /// Every embedded program (kernels/*.cl) as (file name, source with its #line directive).
 const std::vector<std::pair<std::string, std::string>>& kernel_sources();
 
+/// Builds the named programs (kernels/<file>, default options) in `precision`, so that their first use finds them
+/// built: a command line can do it on a thread of its own while it reads its inputs.
+void build_programs(const Device& device, Precision precision, const std::vector<std::string>& files);
+
 /// Builds every embedded kernel program on `device` in `precision` with `extra_options` (e.g. "-Werror") and
 /// vectors (realv) of `vector_bytes` (0: the device's own, DeviceInfo::vector_bytes); throws Error(software)
 /// carrying the device name and the whole build log of the first that fails.
