@@ -205,7 +205,7 @@ TEST_CASE("obj: 'l' elements with several spaces or tabs between their vertices 
   CHECK(mesh.n_segments() == 0);
 }
 
-TEST_CASE("obj: 'v x y' lines with 'l' elements make a 2-D skeleton; mixed dimensions and 2-D faces are refused",
+TEST_CASE("obj: 'v x y' lines with 'l' elements make a 2-D skeleton, and mixed dimensions and 2-D faces are refused",
           "[io][skeleton]") {
   TempDir dir;
   const Shape shape = morphcl::read_obj(dir.write("flat.obj", "# a 2-D polyline\nv 0 0\nv 1 0.5\nv 2 -0.25\nl 1 2 3\n"));
