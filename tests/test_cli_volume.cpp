@@ -14,6 +14,7 @@
 #include "morphcl/methods/blend.hpp"
 #include "morphcl/methods/intrinsic.hpp"
 #include "test_cli_util.hpp"
+#include "test_util.hpp"
 
 using namespace morphcl_test;
 
@@ -37,16 +38,6 @@ void write_points(const fs::path& path, const Eigen::MatrixXd& V) {
   std::ofstream out(path);
   out.precision(17);
   for (Eigen::Index i = 0; i < V.rows(); ++i) out << V(i, 0) << ' ' << V(i, 1) << '\n';
-}
-
-double max_relative(const std::vector<double>& a, const std::vector<double>& b) {
-  REQUIRE(a.size() == b.size());
-  double worst = 0, scale = 0;
-  for (std::size_t k = 0; k < a.size(); ++k) {
-    worst = std::max(worst, std::abs(a[k] - b[k]));
-    scale = std::max(scale, std::abs(b[k]));
-  }
-  return worst / scale;
 }
 
 }  // namespace
@@ -76,7 +67,7 @@ TEST_CASE("cli volume: arap, differential and linear frames of tetrahedral meshe
     const morphcl::FrameData frames = morphcl::read_frames((dir / "arap.npy").string());
     REQUIRE(frames.n_frames == n_frames);
     // Float solves to 1e-5, as in the library's device test (tests/test_tet_device.cpp).
-    CHECK(max_relative(frames.positions, reference) <= 5e-4);
+    CHECK(max_relative_difference(frames.positions, reference) <= 5e-4);
 
     const Run linear = run("linear " + pair + " -n " + std::to_string(n_frames) + " -q -o " + q(dir / "linear"));
     REQUIRE(linear.code == 0);
@@ -98,7 +89,7 @@ TEST_CASE("cli volume: arap, differential and linear frames of tetrahedral meshe
   const Run reference_run = run("arap " + pair + " -n 5 -q --device reference -o " + q(dir / "ref.npy"));
   REQUIRE(reference_run.code == 0);
   const auto reference = morphcl::arap_frames_reference(morphcl::make_arap_plan(ra, rb), morphcl::frame_times(5));
-  CHECK(max_relative(morphcl::read_frames((dir / "ref.npy").string()).positions, reference) <= 1e-12);
+  CHECK(max_relative_difference(morphcl::read_frames((dir / "ref.npy").string()).positions, reference) <= 1e-12);
   // A preview draws the boundary surface.
   const Run preview = run("arap " + pair + " -n 5 -q -o " + q(dir / "p.npy") + " --preview " + q(dir / "p.png"));
   CHECK(preview.code == 0);
@@ -171,7 +162,7 @@ TEST_CASE("cli intrinsic open: --open polylines and planar OBJ chains match the 
                            std::to_string(n_frames) + " -q -o " + q(dir / "open.npy"));
       INFO(open.output);
       REQUIRE(open.code == 0);
-      CHECK(max_relative(morphcl::read_frames((dir / "open.npy").string()).positions, reference) <= 1e-5);
+      CHECK(max_relative_difference(morphcl::read_frames((dir / "open.npy").string()).positions, reference) <= 1e-5);
     }
     // Without --open the same files are closed polygons (and these random walks may well cross themselves).
     // As OBJ chains in the plane z = 0, the polylines are open without the flag; frames go to OBJ with 'l' lines.
@@ -184,7 +175,7 @@ TEST_CASE("cli intrinsic open: --open polylines and planar OBJ chains match the 
     const Run chain = run("intrinsic " + q(dir / "p.obj") + " " + q(dir / "q.obj") + " -n 3 -q -o " + q(dir / "c.npy"));
     INFO(chain.output);
     REQUIRE(chain.code == 0);
-    CHECK(max_relative(morphcl::read_frames((dir / "c.npy").string()).positions,
+    CHECK(max_relative_difference(morphcl::read_frames((dir / "c.npy").string()).positions,
                        morphcl::intrinsic_frames_reference(plan, morphcl::frame_times(3))) <= 1e-5);
     const Run obj = run("intrinsic " + q(dir / "p.obj") + " " + q(dir / "q.obj") + " -n 3 -q -o " + q(dir / "c.obj"));
     REQUIRE(obj.code == 0);
@@ -202,7 +193,7 @@ TEST_CASE("cli intrinsic open: --open polylines and planar OBJ chains match the 
     const Run flat = run("intrinsic " + q(dir / "p2.obj") + " " + q(dir / "q2.obj") + " -n 3 -q -o " + q(dir / "f.npy"));
     INFO(flat.output);
     REQUIRE(flat.code == 0);
-    CHECK(max_relative(morphcl::read_frames((dir / "f.npy").string()).positions,
+    CHECK(max_relative_difference(morphcl::read_frames((dir / "f.npy").string()).positions,
                        morphcl::intrinsic_frames_reference(plan, morphcl::frame_times(3))) <= 1e-5);
   }
   // A branching skeleton is no polyline; a chain off the plane is not 2-D.

@@ -115,7 +115,7 @@ void analyze_tets(const Shape& shape, ShapeInfo& info) {
   const int n = info.n_vertices;
   info.tet_mesh = true;
   info.n_tets = shape.n_tets();
-  std::vector<int> valid;
+  std::vector<int> valid, repeated;
   std::map<std::array<int, 4>, int> first_with;
   for (int t = 0; t < info.n_tets; ++t) {
     std::array<int, 4> key{shape.T(t, 0), shape.T(t, 1), shape.T(t, 2), shape.T(t, 3)};
@@ -125,26 +125,32 @@ void analyze_tets(const Shape& shape, ShapeInfo& info) {
     }
     valid.push_back(t);
     std::sort(key.begin(), key.end());
-    const bool repeated = key[0] == key[1] || key[1] == key[2] || key[2] == key[3];
+    repeated.push_back(key[0] == key[1] || key[1] == key[2] || key[2] == key[3]);
     const auto [it, inserted] = first_with.emplace(key, t);
     if (!inserted) info.duplicate_tets.push_back({it->second, t});
-    if (repeated) {
+  }
+  Eigen::MatrixXi T(static_cast<Eigen::Index>(valid.size()), 4);
+  for (std::size_t k = 0; k < valid.size(); ++k) T.row(static_cast<Eigen::Index>(k)) = shape.T.row(valid[k]);
+  // The signed volumes of every tetrahedron in range, in one call; a repeated vertex is degenerate whatever its
+  // volume rounds to.
+  const Eigen::VectorXd volume = tet_volumes(shape.V, T);
+  for (std::size_t k = 0; k < valid.size(); ++k) {
+    const int t = valid[k];
+    if (repeated[k]) {
       info.degenerate_tets.push_back(t);
       continue;
     }
-    const Eigen::MatrixXi one = shape.T.row(t);
-    const double v = tet_volumes(shape.V, one)(0);
+    const double v = volume(static_cast<Eigen::Index>(k));
     double longest = 0;
     for (int a = 0; a < 4; ++a)
-      for (int b = a + 1; b < 4; ++b) longest = std::max(longest, (shape.V.row(one(0, a)) - shape.V.row(one(0, b))).norm());
+      for (int b = a + 1; b < 4; ++b) longest = std::max(longest, (shape.V.row(T(k, a)) - shape.V.row(T(k, b))).norm());
     info.volume += std::abs(v);
     if (!(std::abs(v) > 1e-12 * longest * longest * longest))
       info.degenerate_tets.push_back(t);
     else if (v < 0)
       info.inverted_tets.push_back(t);
   }
-  Eigen::MatrixXi T(static_cast<Eigen::Index>(valid.size()), 4);
-  for (std::size_t k = 0; k < valid.size(); ++k) T.row(static_cast<Eigen::Index>(k)) = shape.T.row(valid[k]);
+  std::sort(info.degenerate_tets.begin(), info.degenerate_tets.end());
   info.n_boundary_faces = static_cast<int>(boundary_faces(T).rows());
   info.n_edges = static_cast<int>(tet_edges(T).rows());
   std::vector<bool> referenced(static_cast<std::size_t>(n), false);
