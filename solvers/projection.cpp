@@ -33,13 +33,17 @@ Eigen::MatrixXd transpose_times(const MA& A, const MB& B) {
   return sum;
 }
 
+enum class Into { assign, add, subtract };
 template <class MA, class Out>
-void times_into(const MA& A, const Eigen::MatrixXd& C, Out& out, bool subtract) {
+void times_into(const MA& A, const Eigen::MatrixXd& C, Out&& out, Into into) {
   parallel_rows(A.rows(), A.cols() + C.cols(), host_threads(), [&](Eigen::Index begin, Eigen::Index end, int) {
-    if (subtract)
-      out.middleRows(begin, end - begin).noalias() -= A.middleRows(begin, end - begin) * C;
+    auto rows = out.middleRows(begin, end - begin);
+    if (into == Into::subtract)
+      rows.noalias() -= A.middleRows(begin, end - begin) * C;
+    else if (into == Into::add)
+      rows.noalias() += A.middleRows(begin, end - begin) * C;
     else
-      out.middleRows(begin, end - begin).noalias() = A.middleRows(begin, end - begin) * C;
+      rows.noalias() = A.middleRows(begin, end - begin) * C;
   });
 }
 // K X for a row-major X, by row ranges: a row-major sparse product reads each row of X whole.
@@ -53,7 +57,7 @@ KProjection::Block sparse_times(const KProjection::Matrix& K, const KProjection:
 }  // namespace
 
 KProjection::KProjection(const Matrix& K, int max_vectors)
-    : K_(K), max_vectors_(std::max(0, max_vectors)), W_(K.rows(), 0), KW_(K.rows(), 0) {
+    : K_(K), max_vectors_(std::max(0, max_vectors)) {
   if (K.rows() != K.cols()) throw Error(Exit::data, "KProjection: K is not square");
 }
 
@@ -72,9 +76,9 @@ int KProjection::add(const Block& X) {
   if (!(largest > 0) || !std::isfinite(largest)) return 0;
   // Twice is enough (Kahan, Parlett): the second pass removes what rounding left of the first.
   for (int pass = 0; pass < 2 && size() > 0; ++pass) {
-    const Eigen::MatrixXd C = transpose_times(KW_, Y);  // W^T K Y
-    times_into(W_, C, Y, true);
-    times_into(KW_, C, KY, true);
+    const Eigen::MatrixXd C = transpose_times(KW(), Y);  // W^T K Y
+    times_into(W(), C, Y, Into::subtract);
+    times_into(KW(), C, KY, Into::subtract);
   }
   Eigen::MatrixXd G = transpose_times(Y, KY);
   G = 0.5 * (G + G.transpose()).eval();
@@ -89,27 +93,38 @@ int KProjection::add(const Block& X) {
   Eigen::MatrixXd V(s, added);
   for (int k = 0; k < added; ++k)
     V.col(k) = eig.eigenvectors().col(s - 1 - k) / std::sqrt(eig.eigenvalues()(s - 1 - k));
-  const Eigen::Index old = W_.cols();
-  W_.conservativeResize(Eigen::NoChange, old + added);
-  KW_.conservativeResize(Eigen::NoChange, old + added);
-  auto W_new = W_.rightCols(added);
-  auto KW_new = KW_.rightCols(added);
-  times_into(Y, V, W_new, false);
-  times_into(KY, V, KW_new, false);
+  // The basis's storage is made whole at the first addition, so that growing it never moves it (its pages are
+  // touched only as columns are written).
+  if (W_.cols() == 0) {
+    W_.resize(K_.rows(), max_vectors_);
+    KW_.resize(K_.rows(), max_vectors_);
+  }
+  times_into(Y, V, W_.middleCols(size_, added), Into::assign);
+  times_into(KY, V, KW_.middleCols(size_, added), Into::assign);
+  size_ += added;
   return added;
 }
 
 KProjection::Block KProjection::guess(const Block& B, const Block& L) const {
-  if (B.rows() != K_.rows() || (L.size() > 0 && (L.rows() != B.rows() || L.cols() != B.cols())))
+  if (L.size() > 0 && (L.rows() != B.rows() || L.cols() != B.cols()))
     throw Error(Exit::software, "KProjection::guess: blocks of the wrong shape");
-  if (size() == 0) return L.size() > 0 ? L : Block::Zero(B.rows(), B.cols());
-  Block r = B;
-  if (L.size() > 0) r -= sparse_times(K_, L);  // row-major throughout (see add)
-  const Eigen::MatrixXd C = transpose_times(W_, r);
-  Block X0(B.rows(), B.cols());
-  times_into(W_, C, X0, false);
-  if (L.size() > 0) X0 += L;
+  Block X0 = L.size() > 0 ? L : Block::Zero(B.rows(), B.cols());
+  improve(B, X0);
   return X0;
+}
+
+void KProjection::improve(const Eigen::Ref<const Block>& B, Eigen::Ref<Block> X) const {
+  if (B.rows() != K_.rows() || X.rows() != B.rows() || X.cols() != B.cols())
+    throw Error(Exit::software, "KProjection::improve: blocks of the wrong shape");
+  if (size() == 0) return;
+  // r = B - K X in one pass over the rows (row-major throughout, see add), then X += W (W^T r).
+  Block r(B.rows(), B.cols());
+  parallel_rows(K_.rows(), B.cols(), host_threads(), [&](Eigen::Index begin, Eigen::Index end, int) {
+    auto rows = r.middleRows(begin, end - begin);
+    rows = B.middleRows(begin, end - begin);
+    rows.noalias() -= K_.middleRows(begin, end - begin) * X;
+  });
+  times_into(W(), transpose_times(W(), r), X, Into::add);
 }
 
 }  // namespace morphcl

@@ -87,6 +87,12 @@ TEST_CASE("pcg_device: each operation matches Eigen and leaves masked columns al
         }
       };
 
+      // A block scaled by rows as it is uploaded: diag(s) X, each entry rounded once.
+      const Eigen::VectorXd row_scale = Eigen::VectorXd::Random(n).cwiseAbs().array() + 0.5;
+      const HostBlock scaled = device.download_block(device.upload_block(X, row_scale));
+      CHECK(max_abs(scaled - row_scale.asDiagonal() * X) <= tol * max_abs(row_scale.asDiagonal() * X));
+      CHECK_THROWS_AS(device.upload_block(X, Eigen::VectorXd::Ones(n + 1)), Error);
+
       auto dY = device.upload_block(Y0);
       device.spmm(dA, dX, dY, mask);
       expect(A * Eigen::MatrixXd(X), device.download_block(dY));

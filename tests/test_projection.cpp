@@ -76,6 +76,57 @@ TEST_CASE("projection: the basis is capped, and the start is no further from the
   }
 }
 
+TEST_CASE("projection: improve is guess in place, and leaves a start alone while the basis is empty",
+          "[projection]") {
+  const unsigned seed = test_seed(923);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  for (const int n : {1, 7, 93}) {
+    INFO("n " << n);
+    const Matrix K = grid_laplacian(rng, n);
+    KProjection projection(K, 6);
+    const Block B = random_matrix(rng, n, 3, -1, 1), L = random_matrix(rng, n, 3, -1, 1);
+    Block X = L;
+    projection.improve(B, X);
+    CHECK(X == L);
+    projection.add(exact_solve(K, random_matrix(rng, n, 4, -1, 1)));
+    X = L;
+    projection.improve(B, X);
+    const Block expected = projection.guess(B, L);
+    CHECK((X - expected).norm() <= 1e-12 * std::max(1.0, expected.norm()));
+    CHECK((X - L).norm() > 0);
+    Block wrong(n, 2);
+    CHECK_THROWS_AS(projection.improve(B, wrong), Error);
+  }
+}
+
+TEST_CASE("frame order: merging the passes from one on keeps every frame once, in order, the passes before as they "
+          "were", "[projection]") {
+  for (const int count : {1, 3, 17, 64})
+    for (const int first : {0, 5})
+      for (const int blocks_after : {0, 1}) {
+        const auto schedule = bisection_schedule(first, count, first + count + blocks_after * 7);
+        for (std::size_t from = 0; from <= schedule.size(); ++from) {
+          INFO("count " << count << ", first " << first << ", from " << from << ", more blocks " << blocks_after);
+          const auto merged = merge_passes_from(schedule, from);
+          if (from + 1 >= schedule.size()) {
+            CHECK(merged.size() == schedule.size());
+            continue;
+          }
+          REQUIRE(merged.size() == from + 1);
+          for (std::size_t p = 0; p < from; ++p) CHECK(merged[p].frames == schedule[p].frames);
+          std::vector<int> rest;
+          for (std::size_t p = from; p < schedule.size(); ++p)
+            rest.insert(rest.end(), schedule[p].frames.begin(), schedule[p].frames.end());
+          std::sort(rest.begin(), rest.end());
+          CHECK(merged.back().frames == rest);
+          CHECK(std::adjacent_find(rest.begin(), rest.end()) == rest.end());
+          CHECK(merged.back().more_follow == (blocks_after == 1));
+          CHECK(merged.back().first_of_run == schedule[from].first_of_run);
+        }
+      }
+}
+
 TEST_CASE("frame order: bisection passes take every frame once, the ends first", "[projection]") {
   for (const int count : {1, 2, 3, 7, 17, 64, 65}) {
     INFO("count " << count);

@@ -30,6 +30,8 @@ namespace {
 constexpr int kPasses = 5, kMaxPasses = 20;
 constexpr double kInnerTolerance = 1e-3;
 constexpr double kMargin = 0.3, kCoarsest = 0.1;
+// A projected pass that needed no more iterations than this leaves the block's remaining frames to one pass.
+constexpr int kFewIterations = 3;
 
 // ||X_j|| for every column of a row-major block, in one pass over its rows (a column at a time would stride
 // through the whole block once per column).
@@ -79,6 +81,7 @@ double seconds_since(std::chrono::steady_clock::time_point start) {
 // The inputs of arap_rhs, in the device precision.
 struct RhsInputs {
   cl::Buffer corner_ptr, corner_face, corner_g, faces, start0, start1;
+  std::vector<double> s0, s1;  // start0 and start1 on the host (#rows by dim): the neighbours start's blends
 };
 
 class RealUploader {
@@ -183,6 +186,8 @@ RhsInputs upload_inputs(const RealUploader& up, const ArapPlan& plan, const Renu
   }
   in.start0 = up.reals(s0);
   in.start1 = up.reals(s1);
+  in.s0 = std::move(s0);
+  in.s1 = std::move(s1);
   return in;
 }
 
@@ -298,9 +303,9 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
            std::to_string(c.iterations) + " iterations at a relative residual of " +
            pcg_ops::number(c.relative_residual);
   };
-  // Solves the frames `which` (run indices; column k * dim + c of B and X0 is coordinate c of frame which[k]) from
-  // X0, refined in float; returns the solution in the same layout and adds the passes' iterations to `iterations`.
-  const auto solve = [&](const std::vector<int>& which, const HostBlock& B, const HostBlock& X0, int& iterations) {
+  // Solves the frames `which` (run indices; column k * dim + c of B and X is coordinate c of frame which[k]) from
+  // X, refined in float; X becomes the solution, and the passes' iterations are added to `iterations`.
+  const auto solve = [&](const std::vector<int>& which, const HostBlock& B, HostBlock& X, int& iterations) {
     const Eigen::Index m = B.cols();
     const auto fail = [&](Eigen::Index j, const std::string& what) {
       const int frame = which[static_cast<std::size_t>(j / dim)];
@@ -309,7 +314,6 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
                                       std::string(1, "xyz"[j % dim]) + " stopped: " + what);
     };
     if (!refine) {
-      HostBlock X = X0;
       const PcgResult result = solver.solve(B, X, options);
       iterations += result.iterations;
       st.products += result.spmm_count;
@@ -320,20 +324,20 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
           fail(static_cast<Eigen::Index>(j), status_text(c));
         st.worst_residual = std::max(st.worst_residual, c.relative_residual);
       }
-      return X;
+      return;
     }
     // Float: every pass, the first included, solves for a correction of the current X (the warm start first), so
     // that float's rounding floor scales with the correction rather than with the positions.
-    HostBlock X = X0;
     const std::vector<double> b_norm = column_norms(B);
     std::vector<double> relative(static_cast<std::size_t>(m), HUGE_VAL);
-    HostBlock R(n_free, m), R_new(n_free, m), dx(n_free, m), previous_X = X;
+    // dx: the last correction (none yet), which undoing a column subtracts again.
+    HostBlock R(n_free, m), dx = HostBlock::Zero(n_free, m);
     std::vector<unsigned char> better(static_cast<std::size_t>(m)), finished(static_cast<std::size_t>(m));
     double previous_worst = HUGE_VAL;
     int passes = 0;
     const int threads = host_threads();
     for (int pass = 0;; ++pass) {
-      const std::vector<double> r_norm = residual_into(rn.K, B, X, R_new);
+      const std::vector<double> r_norm = residual_into(rn.K, B, X, R);
       bool done = true;
       double worst = 0;
       // The correction's tolerance: what the column furthest from the goal needs (with a margin of kMargin), but
@@ -351,20 +355,21 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
         }
         worst = std::max(worst, relative[j]);
       }
-      // One pass over the rows (the blocks are row-major): keep or undo each column, and zero the finished
-      // columns' residuals (the inner solve skips them as zero right-hand sides).
+      // One pass over the rows (the blocks are row-major) undoes the columns that got worse (X less the last
+      // correction dx, and R their previous residual, B - K (X - dx) = R + K dx) and zeroes the finished columns'
+      // residuals (the inner solve skips them as zero right-hand sides).
+      std::vector<Eigen::Index> worse;
+      for (Eigen::Index j = 0; j < m; ++j)
+        if (!better[static_cast<std::size_t>(j)]) worse.push_back(j);
       parallel_rows(n_free, m, threads, [&](Eigen::Index begin, Eigen::Index end, int) {
-        for (Eigen::Index i = begin; i < end; ++i)
-          for (Eigen::Index j = 0; j < m; ++j) {
-            const auto jj = static_cast<std::size_t>(j);
-            if (better[jj]) {
-              previous_X(i, j) = X(i, j);
-              R(i, j) = finished[jj] ? 0.0 : R_new(i, j);
-            } else {
-              X(i, j) = previous_X(i, j);
-              if (finished[jj]) R(i, j) = 0.0;
-            }
-          }
+        for (Eigen::Index i = begin; i < end; ++i) {
+          for (const Eigen::Index j : worse) X(i, j) -= dx(i, j);
+          if (!worse.empty())
+            for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(rn.K, i); it; ++it)
+              for (const Eigen::Index j : worse) R(i, j) += it.value() * dx(it.col(), j);
+          for (Eigen::Index j = 0; j < m; ++j)
+            if (finished[static_cast<std::size_t>(j)]) R(i, j) = 0.0;
+        }
       });
       // kPasses passes, and more while each still halves the worst residual, up to kMaxPasses. Where float stops
       // gaining (a system it cannot resolve, such as one with a tiny triangle), the corrections go on in double
@@ -378,10 +383,9 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
       } else if (pass >= kPasses && !progressing) {
         break;
       }
-      dx.setZero();
       PcgOptions inner_options = options;
       inner_options.tolerance = std::max(solver.promoted() ? 1e-8 : kInnerTolerance, needed);
-      const PcgResult inner = solver.solve(R, dx, inner_options);
+      const PcgResult inner = solver.solve(R, dx, inner_options, true);
       // A correction is only a step: the true residual in double decides. So a float breakdown of p^T K p (a
       // direction float can no longer resolve, as next to a tiny triangle) keeps the iterate it reached, and only
       // a correction that is not finite fails.
@@ -405,13 +409,16 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
                                                "--device reference");
       st.worst_residual = std::max(st.worst_residual, relative[j]);
     }
-    return X;
   };
 
-  for (int first = 0; first < n_frames; first += block_frames) {
-    const int count = std::min(block_frames, n_frames - first);
-    const Eigen::Index m = static_cast<Eigen::Index>(count) * dim;
-    const std::vector<double> t(ts.begin() + first, ts.begin() + first + count);
+  // Each pass's right-hand sides and linear blends are made for its own frames, in its own layout (#free by
+  // #frames * dim): the solver takes them as they are read, and no block of every frame is kept beside X.
+  double assembling = 0;  // wall time in assemble, which solve_seconds leaves out
+  const auto assemble = [&](const std::vector<int>& which, HostBlock& B, HostBlock& L) {
+    const int w = static_cast<int>(which.size());
+    std::vector<double> t(which.size());
+    for (std::size_t k = 0; k < which.size(); ++k) t[k] = ts[static_cast<std::size_t>(which[k])];
+    const auto start = std::chrono::steady_clock::now();
     const cl::Buffer t_values = up.reals(t);
     cl::Event turns_event, event;
     with_cl_errors("assembling the ARAP right-hand sides on " + device.info().name, [&] {
@@ -421,11 +428,11 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
       turns_kernel.setArg(arg++, t_values);
       turns_kernel.setArg(arg++, turns);
       turns_kernel.setArg(arg++, plan.n_faces());
-      turns_kernel.setArg(arg++, count);
+      turns_kernel.setArg(arg++, w);
       device.impl().queue.enqueueNDRangeKernel(
           turns_kernel, cl::NullRange,
-          cl::NDRange(static_cast<std::size_t>(count), static_cast<std::size_t>(plan.n_faces())), cl::NullRange,
-          nullptr, &turns_event);
+          cl::NDRange(static_cast<std::size_t>(w), static_cast<std::size_t>(plan.n_faces())), cl::NullRange, nullptr,
+          &turns_event);
       arg = 0;
       const std::initializer_list<const cl::Buffer*> buffers{&in.corner_ptr, &in.corner_face, &in.corner_g,
                                                              &in.faces,      &turns,          &t_values,
@@ -433,18 +440,23 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
                                                              &guess};
       for (const cl::Buffer* b : buffers) kernel.setArg(arg++, *b);
       kernel.setArg(arg++, n_free);
-      kernel.setArg(arg++, count);
+      kernel.setArg(arg++, w);
       device.impl().queue.enqueueNDRangeKernel(
-          kernel, cl::NullRange, cl::NDRange(static_cast<std::size_t>(count), static_cast<std::size_t>(n_free)),
+          kernel, cl::NullRange, cl::NDRange(static_cast<std::size_t>(w), static_cast<std::size_t>(n_free)),
           cl::NullRange, nullptr, &event);
       event.wait();
     });
     st.rhs_seconds += event_seconds(turns_event) + event_seconds(event);
+    B = up.read_block(rhs, n_free, static_cast<Eigen::Index>(w) * dim);
+    L = up.read_block(guess, n_free, static_cast<Eigen::Index>(w) * dim);
+    assembling += seconds_since(start);
+  };
 
-    // The blocks go to the solver through the host: OpenclPcgBackend takes host blocks only.
+  for (int first = 0; first < n_frames; first += block_frames) {
+    const int count = std::min(block_frames, n_frames - first);
+    const Eigen::Index m = static_cast<Eigen::Index>(count) * dim;
     const auto solve_start = std::chrono::steady_clock::now();
-    const HostBlock B = up.read_block(rhs, n_free, m);
-    const HostBlock L = up.read_block(guess, n_free, m);  // the linear blends
+    assembling = 0;
     HostBlock X(n_free, m);
     // Solves the block's frames `which` (run indices) from their linear blends plus, for a frame f of `between`,
     // the mean of frames f - 1's and f + 1's departures from theirs (both solved already).
@@ -452,35 +464,42 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
     const auto pass = [&](const std::vector<int>& which, bool between, int& iterations) {
       if (which.empty()) return;
       const bool project = warm_start == ArapWarmStart::projection;
-      HostBlock Bp(n_free, static_cast<Eigen::Index>(which.size()) * dim), X0(Bp.rows(), Bp.cols());
-      // Row by row (the blocks are row-major): a column slice per frame would stride through every row per frame.
-      for (Eigen::Index i = 0; i < n_free; ++i)
-        for (std::size_t k = 0; k < which.size(); ++k) {
-          const Eigen::Index to = static_cast<Eigen::Index>(k) * dim;
-          const Eigen::Index at = static_cast<Eigen::Index>(which[k] - first) * dim;
-          for (int c = 0; c < dim; ++c) {
-            Bp(i, to + c) = B(i, at + c);
-            X0(i, to + c) = L(i, at + c);
-            if (between)
-              X0(i, to + c) += 0.5 * (X(i, at - dim + c) - L(i, at - dim + c) + X(i, at + dim + c) - L(i, at + dim + c));
+      HostBlock Bp, X0;
+      assemble(which, Bp, X0);
+      if (between)
+        for (Eigen::Index i = 0; i < n_free; ++i)
+          for (std::size_t k = 0; k < which.size(); ++k) {
+            const int f = which[k];
+            const double before = ts[static_cast<std::size_t>(f - 1)], after = ts[static_cast<std::size_t>(f + 1)];
+            const Eigen::Index to = static_cast<Eigen::Index>(k) * dim, at = static_cast<Eigen::Index>(f - first) * dim;
+            for (int c = 0; c < dim; ++c) {
+              const std::size_t h = static_cast<std::size_t>(i) * dim + static_cast<std::size_t>(c);
+              const double l_before = (1 - before) * in.s0[h] + before * in.s1[h];
+              const double l_after = (1 - after) * in.s0[h] + after * in.s1[h];
+              X0(i, to + c) += 0.5 * (X(i, at - dim + c) - l_before + X(i, at + dim + c) - l_after);
+            }
           }
-        }
-      if (project) X0 = solver.start(Bp, X0);
-      const HostBlock Xp = solve(which, Bp, X0, iterations);
-      if (project && learn_after) solver.learn(Xp);
+      if (project) solver.start(Bp, X0);
+      solve(which, Bp, X0, iterations);
+      if (project && learn_after) solver.learn(X0);
       for (Eigen::Index i = 0; i < n_free; ++i)
         for (std::size_t k = 0; k < which.size(); ++k)
           for (int c = 0; c < dim; ++c)
-            X(i, static_cast<Eigen::Index>(which[k] - first) * dim + c) = Xp(i, static_cast<Eigen::Index>(k) * dim + c);
+            X(i, static_cast<Eigen::Index>(which[k] - first) * dim + c) = X0(i, static_cast<Eigen::Index>(k) * dim + c);
     };
     if (warm_start == ArapWarmStart::projection) {
-      // The first and last frame, then halfway between solved ones, each pass projected onto those before it.
-      for (const FramePass& p : bisection_schedule(first, count, n_frames)) {
-        learn_after = p.more_follow;
+      // The first and last frame, then halfway between solved ones, each pass projected onto those before it;
+      // once a projected pass needs few iterations, the frames between solved ones need no more, and the rest go
+      // in one pass (each pass has costs of its own: a projection, a true residual in double, device launches).
+      std::vector<FramePass> schedule = bisection_schedule(first, count, n_frames);
+      for (std::size_t p = 0; p < schedule.size(); ++p) {
+        learn_after = schedule[p].more_follow;
+        const bool cold = schedule[p].first_of_run;
         int iterations = 0;
-        pass(p.frames, false, iterations);
+        pass(schedule[p].frames, false, iterations);
         st.iterations += iterations;
-        if (!p.first_of_run) st.second_pass_iterations += iterations;
+        if (!cold) st.second_pass_iterations += iterations;
+        if (!cold && iterations <= kFewIterations) schedule = merge_passes_from(std::move(schedule), p + 1);
       }
     } else if (warm_start == ArapWarmStart::neighbours && count >= 3) {
       // Every other frame (and the block's last) first; then each frame between two solved ones.
@@ -497,7 +516,7 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
       for (int f = first; f < first + count; ++f) all.push_back(f);
       pass(all, false, st.iterations);
     }
-    st.solve_seconds += seconds_since(solve_start);
+    st.solve_seconds += seconds_since(solve_start) - assembling;
     st.columns += static_cast<int>(m);
 
     const auto place_start = std::chrono::steady_clock::now();

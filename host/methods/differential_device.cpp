@@ -209,7 +209,7 @@ void differential_frames_device(const Device& device, Precision precision, const
             }
         }
       }
-      if (warm_start == WarmStart::projection) X0 = solver->start(B, X0);
+      if (warm_start == WarmStart::projection) solver->start(B, X0);
       int pass_iterations = 0;
       solve_block(*solver, plan, which, B, X0, solve, st, pass_iterations);
       // The run's last frame needs no basis after it.

@@ -21,6 +21,7 @@ FrameSolver::FrameSolver(const Device& device, Precision precision, const HostMa
     : device_(device), host_K_(K) {
   if (equilibrate) {
     scale_ = equilibration(K);
+    inverse_scale_ = scale_.cwiseInverse();
     scaled_ = scale_.asDiagonal() * K * scale_.asDiagonal();
   }
   // S K S has the near-null vector S^-1 1 where K has the constant.
@@ -45,12 +46,13 @@ bool FrameSolver::promote() {
 }
 
 PcgResult FrameSolver::solve(const Eigen::Ref<const HostBlock>& B, Eigen::Ref<HostBlock> X,
-                             const PcgOptions& options) {
+                             const PcgOptions& options, bool from_zero) {
   const bool scaled = scale_.size() > 0;
-  // (Not `scaled ? HostBlock(S B) : B`: the conditional's result is a new HostBlock, a copy of B.)
-  const auto b = scaled ? backend_->upload_block(HostBlock(scale_.asDiagonal() * B)) : backend_->upload_block(B);
-  auto x = scaled ? backend_->upload_block(HostBlock(scale_.cwiseInverse().asDiagonal() * X))
-                  : backend_->upload_block(X);
+  // Scaled as they are converted: no host block of their own.
+  const auto b = scaled ? backend_->upload_block(B, scale_) : backend_->upload_block(B);
+  auto x = from_zero ? backend_->make_block(X.rows(), X.cols())
+           : scaled  ? backend_->upload_block(X, inverse_scale_)
+                     : backend_->upload_block(X);
   const PcgResult result =
       amg_ ? batched_pcg(*backend_, K_, b, x, options, amg_.get()) : batched_pcg(*backend_, K_, b, x, options);
   backend_->download_into(x, X);
@@ -63,8 +65,8 @@ void FrameSolver::reserve(int columns) {
   backend_->reserve_blocks(host_K_.rows(), columns, 7);
 }
 
-FrameSolver::HostBlock FrameSolver::start(const HostBlock& B, const HostBlock& L) const {
-  return projection_ ? projection_->guess(B, L) : L;
+void FrameSolver::start(const Eigen::Ref<const HostBlock>& B, Eigen::Ref<HostBlock> X) const {
+  if (projection_) projection_->improve(B, X);
 }
 
 void FrameSolver::learn(const HostBlock& X) {

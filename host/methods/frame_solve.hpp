@@ -29,10 +29,13 @@ class FrameSolver {
   /// Readies the device memory of solves of up to `columns` columns (see OpenclPcgBackend::reserve_blocks): the
   /// first solve of a width then finds its blocks' pages touched already.
   void reserve(int columns);
-  /// K X = B on the device from X (the start), to options; X becomes the solution.
-  PcgResult solve(const Eigen::Ref<const HostBlock>& B, Eigen::Ref<HostBlock> X, const PcgOptions& options);
-  /// The start of frames with right-hand sides B and linear blends L: L + W W^T (B - K L) once frames are known.
-  HostBlock start(const HostBlock& B, const HostBlock& L) const;
+  /// K X = B on the device from X (the start; zero, whatever X holds, where from_zero), to options; X becomes the
+  /// solution.
+  PcgResult solve(const Eigen::Ref<const HostBlock>& B, Eigen::Ref<HostBlock> X, const PcgOptions& options,
+                  bool from_zero = false);
+  /// The start of frames with right-hand sides B from X, their linear blends, in place: X + W W^T (B - K X) once
+  /// frames are known.
+  void start(const Eigen::Ref<const HostBlock>& B, Eigen::Ref<HostBlock> X) const;
   /// Adds solved frames to the projection's basis.
   void learn(const HostBlock& X);
   bool projects() const { return projection_.has_value(); }
@@ -54,7 +57,7 @@ class FrameSolver {
   HostMatrix scaled_;  // S K S when equilibrating, else empty (the device solves host_K_ itself)
   const HostMatrix& system() const { return scale_.size() > 0 ? scaled_ : host_K_; }
   const HostMatrix& host_K_;
-  Eigen::VectorXd scale_;  // S's diagonal; empty without equilibration
+  Eigen::VectorXd scale_, inverse_scale_;  // S's diagonal and its inverse; empty without equilibration
   std::optional<AmgHierarchy> hierarchy_;
   std::unique_ptr<AmgPreconditioner<OpenclPcgBackend>> amg_;
   std::optional<KProjection> projection_;

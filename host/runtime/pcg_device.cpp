@@ -206,6 +206,38 @@ OpenclPcgBackend::Block OpenclPcgBackend::upload_block(const Eigen::Ref<const Ho
   return B;
 }
 
+OpenclPcgBackend::Block OpenclPcgBackend::upload_block(const Eigen::Ref<const HostBlock>& X,
+                                                       const Eigen::VectorXd& row_scale) const {
+  if (row_scale.size() != X.rows())
+    throw Error(Exit::software, "OpenclPcgBackend::upload_block: " + std::to_string(row_scale.size()) +
+                                    " row scales for " + std::to_string(X.rows()) + " rows");
+  Block B;
+  B.rows = X.rows();
+  B.cols = X.cols();
+  const auto count = static_cast<std::size_t>(X.size());
+  B.data = allocate(count * real_size());
+  if (count == 0) return B;
+  // Straight into the mapped buffer, as write_reals (on a CPU device the map is the buffer itself).
+  const auto scale_into = [&](auto* to) {
+    for (Index i = 0; i < X.rows(); ++i) {
+      const double s = row_scale(i);
+      for (Index j = 0; j < X.cols(); ++j) *to++ = static_cast<std::remove_pointer_t<decltype(to)>>(s * X(i, j));
+    }
+  };
+  with_cl_errors("uploading a block to " + device_.info().name, [&] {
+    auto& queue = device_.impl().queue;
+    void* mapped =
+        queue.enqueueMapBuffer(B.data->buffer, CL_TRUE, CL_MAP_WRITE_INVALIDATE_REGION, 0, count * real_size());
+    if (precision_ == Precision::f64)
+      scale_into(static_cast<double*>(mapped));
+    else
+      scale_into(static_cast<float*>(mapped));
+    queue.enqueueUnmapMemObject(B.data->buffer, mapped);
+    queue.finish();
+  });
+  return B;
+}
+
 OpenclPcgBackend::HostBlock OpenclPcgBackend::download_block(const Block& X) const {
   HostBlock out(X.rows, X.cols);
   download_into(X, out);

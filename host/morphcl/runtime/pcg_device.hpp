@@ -62,6 +62,8 @@ class OpenclPcgBackend {
   /// A (rows need not be sorted: Eigen keeps each compressed row's indices in order) in CSR on the device.
   Matrix upload_matrix(const HostMatrix& A) const;
   Block upload_block(const Eigen::Ref<const HostBlock>& X) const;
+  /// diag(row_scale) X on the device, scaled as it is converted (no host block of its own).
+  Block upload_block(const Eigen::Ref<const HostBlock>& X, const Eigen::VectorXd& row_scale) const;
   HostBlock download_block(const Block& X) const;
   /// X into `out`, which has X's shape, with no new host memory.
   void download_into(const Block& X, Eigen::Ref<HostBlock> out) const;

@@ -1,5 +1,6 @@
 #pragma once
 // The order in which a run's frames are solved when each pass starts from the frames solved before it.
+#include <algorithm>
 #include <utility>
 #include <vector>
 
@@ -47,6 +48,22 @@ inline std::vector<FramePass> bisection_schedule(int first, int count, int n_fra
     pass.more_follow = p + 1 < passes.size() || first + count < n_frames;
     schedule.push_back(std::move(pass));
   }
+  return schedule;
+}
+
+/// The schedule with its passes from `from` on merged into one (their frames in increasing order, `first_of_run`
+/// the first one's, `more_follow` the last one's): for when the frames solved so far start the rest so well that more passes would add only each
+/// pass's own costs. A schedule with at most one pass from `from` on is returned as it is.
+inline std::vector<FramePass> merge_passes_from(std::vector<FramePass> schedule, std::size_t from) {
+  if (from + 1 >= schedule.size()) return schedule;
+  FramePass rest;
+  for (std::size_t p = from; p < schedule.size(); ++p)
+    rest.frames.insert(rest.frames.end(), schedule[p].frames.begin(), schedule[p].frames.end());
+  std::sort(rest.frames.begin(), rest.frames.end());
+  rest.first_of_run = schedule[from].first_of_run;
+  rest.more_follow = schedule.back().more_follow;
+  schedule.resize(from);
+  schedule.push_back(std::move(rest));
   return schedule;
 }
 

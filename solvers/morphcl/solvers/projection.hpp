@@ -24,14 +24,21 @@ class KProjection {
   int add(const Block& X);
   /// X0 = L + W W^T (B - K L), #n by #m (L = zero when it is empty).
   Block guess(const Block& B, const Block& L) const;
+  /// X += W W^T (B - K X) in place: guess with L = X, without a block of its own.
+  void improve(const Eigen::Ref<const Block>& B, Eigen::Ref<Block> X) const;
   /// Number of basis vectors.
-  int size() const { return static_cast<int>(W_.cols()); }
+  int size() const { return static_cast<int>(size_); }
   int capacity() const { return max_vectors_; }
 
  private:
   const Matrix& K_;
   int max_vectors_;
-  Eigen::MatrixXd W_, KW_;  // #n by size(): the basis and K times it
+  // #n by capacity() once the first vectors are added, of which the first size() columns are the basis and K times
+  // it.
+  Eigen::MatrixXd W_, KW_;
+  Eigen::Index size_ = 0;
+  auto W() const { return W_.leftCols(size_); }
+  auto KW() const { return KW_.leftCols(size_); }
 };
 
 }  // namespace morphcl
