@@ -7,7 +7,7 @@
 #include <string>
 
 #include "morphcl/error.hpp"
-#include "morphcl/solvers/parallel_rows.hpp"
+#include "morphcl/parallel_rows.hpp"
 
 namespace morphcl {
 

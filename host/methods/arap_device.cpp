@@ -13,7 +13,7 @@
 #include "methods/frame_solve.hpp"
 #include "morphcl/check.hpp"
 #include "morphcl/solvers/frame_order.hpp"
-#include "morphcl/solvers/parallel_rows.hpp"
+#include "morphcl/parallel_rows.hpp"
 #include "morphcl/methods/arap.hpp"
 #include "morphcl/runtime/pcg_device.hpp"
 
@@ -197,16 +197,20 @@ void deliver(const ArapPlan& plan, const Renumbered& rn, const HostBlock& X, con
              int count, const FrameSink& sink) {
   const std::size_t per_frame = static_cast<std::size_t>(plan.n_vertices) * static_cast<std::size_t>(plan.output_dim);
   std::vector<double> values(per_frame * static_cast<std::size_t>(count));
-  Eigen::MatrixXd free_positions(plan.n_free(), plan.dim);
-  for (int f = 0; f < count; ++f) {
-    for (int r = 0; r < plan.n_free(); ++r)
-      for (int d = 0; d < plan.dim; ++d)
-        free_positions(rn.order[static_cast<std::size_t>(r)], d) = X(r, static_cast<Eigen::Index>(f) * plan.dim + d);
-    const Eigen::MatrixXd frame = arap_place(plan, free_positions, ts[static_cast<std::size_t>(first + f)]);
-    double* out = values.data() + per_frame * static_cast<std::size_t>(f);
-    for (int i = 0; i < plan.n_vertices; ++i)
-      for (int c = 0; c < plan.output_dim; ++c) out[static_cast<std::size_t>(i) * plan.output_dim + c] = frame(i, c);
-  }
+  // A frame at a time on each of the host's threads (every frame is placed whole by one: the same sums every run).
+  parallel_rows(count, static_cast<Eigen::Index>(per_frame), host_threads(), [&](Eigen::Index begin, Eigen::Index end,
+                                                                                 int) {
+    Eigen::MatrixXd free_positions(plan.n_free(), plan.dim);
+    for (auto f = begin; f < end; ++f) {
+      for (int r = 0; r < plan.n_free(); ++r)
+        for (int d = 0; d < plan.dim; ++d)
+          free_positions(rn.order[static_cast<std::size_t>(r)], d) = X(r, f * plan.dim + d);
+      const Eigen::MatrixXd frame = arap_place(plan, free_positions, ts[static_cast<std::size_t>(first + f)]);
+      double* out = values.data() + per_frame * static_cast<std::size_t>(f);
+      for (int i = 0; i < plan.n_vertices; ++i)
+        for (int c = 0; c < plan.output_dim; ++c) out[static_cast<std::size_t>(i) * plan.output_dim + c] = frame(i, c);
+    }
+  });
   FrameBlock block;
   block.first_frame = first;
   block.n_frames = count;
@@ -482,10 +486,12 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
       if (project) solver.start(Bp, X0);
       solve(which, Bp, X0, iterations);
       if (project && learn_after) solver.learn(X0);
-      for (Eigen::Index i = 0; i < n_free; ++i)
-        for (std::size_t k = 0; k < which.size(); ++k)
-          for (int c = 0; c < dim; ++c)
-            X(i, static_cast<Eigen::Index>(which[k] - first) * dim + c) = X0(i, static_cast<Eigen::Index>(k) * dim + c);
+      parallel_rows(n_free, X0.cols(), host_threads(), [&](Eigen::Index begin, Eigen::Index end, int) {
+        for (Eigen::Index i = begin; i < end; ++i)
+          for (std::size_t k = 0; k < which.size(); ++k)
+            for (int c = 0; c < dim; ++c)
+              X(i, static_cast<Eigen::Index>(which[k] - first) * dim + c) = X0(i, static_cast<Eigen::Index>(k) * dim + c);
+      });
     };
     if (warm_start == ArapWarmStart::projection) {
       // The first and last frame, then halfway between solved ones, each pass projected onto those before it;

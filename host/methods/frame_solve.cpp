@@ -3,6 +3,8 @@
 
 #include <cmath>
 
+#include "morphcl/parallel_rows.hpp"
+
 namespace morphcl {
 
 namespace {
@@ -56,7 +58,10 @@ PcgResult FrameSolver::solve(const Eigen::Ref<const HostBlock>& B, Eigen::Ref<Ho
   const PcgResult result =
       amg_ ? batched_pcg(*backend_, K_, b, x, options, amg_.get()) : batched_pcg(*backend_, K_, b, x, options);
   backend_->download_into(x, X);
-  if (scaled) X = scale_.asDiagonal() * X;
+  if (scaled)
+    parallel_rows(X.rows(), X.cols(), host_threads(), [&](Eigen::Index begin, Eigen::Index end, int) {
+      X.middleRows(begin, end - begin) = scale_.segment(begin, end - begin).asDiagonal() * X.middleRows(begin, end - begin);
+    });
   return result;
 }
 

@@ -13,6 +13,7 @@
 
 #include "morphcl/runtime/device.hpp"
 #include "morphcl/error.hpp"
+#include "morphcl/parallel_rows.hpp"
 
 namespace morphcl {
 
@@ -51,6 +52,15 @@ auto with_cl_errors(const std::string& context, F&& body) -> decltype(body()) {
   }
 }
 
+/// to[k] = from[k] for k < count, converted, on the host's threads (a block of 10^7 values takes tens of
+/// milliseconds on one).
+template <typename From, typename To>
+void convert_values(const From* from, To* to, std::size_t count) {
+  parallel_rows(static_cast<Eigen::Index>(count), 1, host_threads(), [&](Eigen::Index begin, Eigen::Index end, int) {
+    std::copy(from + begin, from + end, to + begin);
+  });
+}
+
 /// Blocking write of `count` values (float or double) to the start of `buffer`, whose elements are of `precision`:
 /// written as they are when the types agree, converted on the host otherwise, straight into the mapped buffer (no
 /// temporary: on a CPU device the map is the buffer itself). Every upload of reals goes through here, so the device
@@ -65,7 +75,7 @@ void write_reals(cl::CommandQueue& queue, const cl::Buffer& buffer, Precision pr
     return;
   }
   const auto convert = [&](auto* to) {
-    std::copy(values, values + count, to);
+    convert_values(values, to, count);
     queue.enqueueUnmapMemObject(buffer, to);
     queue.finish();
   };
@@ -87,7 +97,7 @@ inline void read_reals(cl::CommandQueue& queue, const cl::Buffer& buffer, Precis
   } else {
     auto* from =
         static_cast<const float*>(queue.enqueueMapBuffer(buffer, CL_TRUE, CL_MAP_READ, 0, count * sizeof(float)));
-    std::copy(from, from + count, values);
+    convert_values(from, values, count);
     queue.enqueueUnmapMemObject(buffer, const_cast<float*>(from));
     queue.finish();
   }

@@ -219,10 +219,14 @@ OpenclPcgBackend::Block OpenclPcgBackend::upload_block(const Eigen::Ref<const Ho
   if (count == 0) return B;
   // Straight into the mapped buffer, as write_reals (on a CPU device the map is the buffer itself).
   const auto scale_into = [&](auto* to) {
-    for (Index i = 0; i < X.rows(); ++i) {
-      const double s = row_scale(i);
-      for (Index j = 0; j < X.cols(); ++j) *to++ = static_cast<std::remove_pointer_t<decltype(to)>>(s * X(i, j));
-    }
+    using To = std::remove_pointer_t<decltype(to)>;
+    parallel_rows(X.rows(), X.cols(), host_threads(), [&](Index begin, Index end, int) {
+      for (Index i = begin; i < end; ++i) {
+        const double s = row_scale(i);
+        To* row = to + i * X.cols();
+        for (Index j = 0; j < X.cols(); ++j) row[j] = static_cast<To>(s * X(i, j));
+      }
+    });
   };
   with_cl_errors("uploading a block to " + device_.info().name, [&] {
     auto& queue = device_.impl().queue;

@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "morphcl/solvers/batched_pcg.hpp"
-#include "morphcl/solvers/parallel_rows.hpp"
+#include "morphcl/parallel_rows.hpp"
 
 namespace morphcl {
 
