@@ -20,16 +20,18 @@
 //   ts           #frames
 //   start0/1     #rows by dim
 //   rhs, guess   #rows by #frames * dim
-// Global size: (#frames, #rows); frames vary fastest, so neighbouring work-items write neighbouring values.
+// Global size: #rows * #frames rounded up to the work-group size (one dimension, item q is frame q % #frames of
+// row q / #frames; items past the end do nothing); frames vary fastest, so neighbouring work-items write
+// neighbouring values.
 
 // turns[face][f] = (cos, sin) of t_f angle_face; `stride` is a face's row length in `faces` (4 or 10). Global size
-// (#frames, #faces).
+// #faces * #frames rounded up, as the right-hand sides' (item q is frame q % #frames of face q / #frames).
 __kernel void arap_turns(__global const real* restrict faces, const int stride, __global const real* restrict ts,
                          __global real* restrict turns, const int n_faces, const int n_frames) {
-  const uint f = (uint)get_global_id(0);
-  const uint face = (uint)get_global_id(1);
-  if (f >= (uint)n_frames || face >= (uint)n_faces) return;
-  vstore2(cos_sin(ts[f] * faces[(size_t)face * (size_t)stride]), (size_t)face * (size_t)n_frames + f, turns);
+  const size_t q = get_global_id(0);
+  if (q >= (size_t)n_faces * (size_t)n_frames) return;
+  const size_t face = q / (size_t)n_frames, f = q - face * (size_t)n_frames;
+  vstore2(cos_sin(ts[f] * faces[face * (size_t)stride]), q, turns);
 }
 
 __kernel void arap_rhs_2d(__global const int* restrict corner_ptr, __global const int* restrict corner_face,
@@ -38,9 +40,9 @@ __kernel void arap_rhs_2d(__global const int* restrict corner_ptr, __global cons
                           __global const real* restrict start0, __global const real* restrict start1,
                           __global real* restrict rhs, __global real* restrict guess, const int n_rows,
                           const int n_frames) {
-  const uint f = (uint)get_global_id(0);
-  const uint r = (uint)get_global_id(1);
-  if (f >= (uint)n_frames || r >= (uint)n_rows) return;
+  const size_t q = get_global_id(0);
+  if (q >= (size_t)n_rows * (size_t)n_frames) return;
+  const size_t r = q / (size_t)n_frames, f = q - r * (size_t)n_frames;
   const real t = ts[f], u = (real)1 - t;
   real bx = 0, by = 0;
   const int end = corner_ptr[r + 1];
@@ -68,9 +70,9 @@ __kernel void arap_rhs_3d(__global const int* restrict corner_ptr, __global cons
                           __global const real* restrict start0, __global const real* restrict start1,
                           __global real* restrict rhs, __global real* restrict guess, const int n_rows,
                           const int n_frames) {
-  const uint f = (uint)get_global_id(0);
-  const uint r = (uint)get_global_id(1);
-  if (f >= (uint)n_frames || r >= (uint)n_rows) return;
+  const size_t q = get_global_id(0);
+  if (q >= (size_t)n_rows * (size_t)n_frames) return;
+  const size_t r = q / (size_t)n_frames, f = q - r * (size_t)n_frames;
   const real t = ts[f], u = (real)1 - t;
   // Scalars, not real3: a 3-vector of doubles is wider than an SSE register, and passing one to a builtin
   // (vload3, cross, dot) changes the x86 calling convention on targets without AVX (clang's -Wpsabi).

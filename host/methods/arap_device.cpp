@@ -30,6 +30,8 @@ namespace {
 constexpr int kPasses = 5, kMaxPasses = 20;
 constexpr double kInnerTolerance = 1e-3;
 constexpr double kMargin = 0.3, kCoarsest = 0.1;
+// The right-hand-side kernels' work-group size (runtime/cl_runtime.hpp's group_size).
+constexpr std::size_t kGroup = 64;
 // A projected pass that needed no more iterations than this leaves the block's remaining frames to one pass.
 constexpr int kFewIterations = 3;
 
@@ -433,10 +435,11 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
       turns_kernel.setArg(arg++, turns);
       turns_kernel.setArg(arg++, plan.n_faces());
       turns_kernel.setArg(arg++, w);
+      const std::size_t turns_group = group_size(device.impl(), turns_kernel, kGroup);
       device.impl().queue.enqueueNDRangeKernel(
           turns_kernel, cl::NullRange,
-          cl::NDRange(static_cast<std::size_t>(w), static_cast<std::size_t>(plan.n_faces())), cl::NullRange, nullptr,
-          &turns_event);
+          cl::NDRange(round_up(static_cast<std::size_t>(w) * static_cast<std::size_t>(plan.n_faces()), turns_group)),
+          cl::NDRange(turns_group), nullptr, &turns_event);
       arg = 0;
       const std::initializer_list<const cl::Buffer*> buffers{&in.corner_ptr, &in.corner_face, &in.corner_g,
                                                              &in.faces,      &turns,          &t_values,
@@ -445,9 +448,11 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
       for (const cl::Buffer* b : buffers) kernel.setArg(arg++, *b);
       kernel.setArg(arg++, n_free);
       kernel.setArg(arg++, w);
+      const std::size_t group = group_size(device.impl(), kernel, kGroup);
       device.impl().queue.enqueueNDRangeKernel(
-          kernel, cl::NullRange, cl::NDRange(static_cast<std::size_t>(w), static_cast<std::size_t>(n_free)),
-          cl::NullRange, nullptr, &event);
+          kernel, cl::NullRange,
+          cl::NDRange(round_up(static_cast<std::size_t>(w) * static_cast<std::size_t>(n_free), group)),
+          cl::NDRange(group), nullptr, &event);
       event.wait();
     });
     st.rhs_seconds += event_seconds(turns_event) + event_seconds(event);

@@ -159,7 +159,7 @@ double DeviceBlend::compute(int first, int count) {
     m.kernel.setArg(arg++, count);
     m.kernel.setArg(arg++, p.mask.size() != 0 ? 1 : 0);
     // One work-item per whole vector of a frame plus one for its head and tail, by tiles of frames; a multiple
-    // of 256 work-items so that the runtime can pick a large work-group for any size.
+    // of 256 work-items, the work-group size DeviceFrames::launch names.
     const std::size_t chunks = static_cast<std::size_t>(m.frames.n_values() / m.frames.vector_width()) + 1;
     const std::size_t tiles = static_cast<std::size_t>((count + kFramesPerItem - 1) / kFramesPerItem);
     return m.frames.launch(m.kernel, first, count, cl::NDRange((chunks + 255) / 256 * 256, tiles));

@@ -163,7 +163,8 @@ FrameBlock FrameNormals::add_normals(const FrameBlock& block) {
     s.kernel.setArg(5, static_cast<cl_uint>(block.n_vertices));
     s.kernel.setArg(6, static_cast<cl_uint>(block.n_frames));
     const std::size_t items = static_cast<std::size_t>(block.n_frames) * block.n_vertices;
-    queue.enqueueNDRangeKernel(s.kernel, cl::NullRange, cl::NDRange((items + 255) / 256 * 256), cl::NullRange);
+    const std::size_t group = group_size(s.backend.device.impl(), s.kernel, 256);
+    queue.enqueueNDRangeKernel(s.kernel, cl::NullRange, cl::NDRange(round_up(items, group)), cl::NDRange(group));
     if (s.backend.precision == Precision::f32) {
       std::vector<float> values(n);
       queue.enqueueReadBuffer(s.normals, CL_TRUE, 0, n * sizeof(float), values.data());

@@ -100,4 +100,11 @@ double event_seconds(const cl::Event& event) {
   return static_cast<double>(end - start) * 1e-9;
 }
 
+std::size_t group_size(const Device::Impl& impl, const cl::Kernel& kernel, std::size_t wanted) {
+  const auto limit = kernel.getWorkGroupInfo<CL_KERNEL_WORK_GROUP_SIZE>(impl.device);
+  std::size_t group = std::max<std::size_t>(1, wanted);
+  while (group > 1 && group > limit) group /= 2;
+  return group;
+}
+
 }  // namespace morphcl

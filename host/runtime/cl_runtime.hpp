@@ -103,6 +103,16 @@ inline void read_reals(cl::CommandQueue& queue, const cl::Buffer& buffer, Precis
   }
 }
 
+/// The work-group size to launch `kernel` with: `wanted` (a power of two), halved while the kernel cannot run
+/// groups that large on impl's device. Every launch names its work-group size: left to choose, PoCL picks one from
+/// the global size and compiles a work-group function for each size it picks (tens of milliseconds each, the first
+/// time a mesh or frame count is seen; 0.5-0.8 s on the first run of a new mesh), and a GPU may pick badly.
+/// Global sizes are then rounded up to a multiple of it, and the kernels skip the work-items past their ends.
+std::size_t group_size(const Device::Impl& impl, const cl::Kernel& kernel, std::size_t wanted);
+
+/// n rounded up to a multiple of group.
+inline std::size_t round_up(std::size_t n, std::size_t group) { return (n + group - 1) / group * group; }
+
 /// Seconds between an event's start and end, from the queue's profiling.
 double event_seconds(const cl::Event& event);
 

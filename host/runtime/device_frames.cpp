@@ -88,7 +88,15 @@ double DeviceFrames::launch(cl::Kernel& kernel, int first, int count, const cl::
   check_block(first, count);
   return with_cl_errors("computing frames on " + device_.info().name, [&] {
     cl::Event done;
-    device_.impl().queue.enqueueNDRangeKernel(kernel, cl::NullRange, global, local, nullptr, &done);
+    // A named work-group size (see group_size): 256 work-items along the first dimension, which every global
+    // range here is a multiple of, unless the caller names its own.
+    cl::NDRange group = local;
+    if (local.dimensions() == 0) {
+      const std::size_t size = group_size(device_.impl(), kernel, 256);
+      group = global.dimensions() == 1 ? cl::NDRange(size) : global.dimensions() == 2 ? cl::NDRange(size, 1)
+                                                                                       : cl::NDRange(size, 1, 1);
+    }
+    device_.impl().queue.enqueueNDRangeKernel(kernel, cl::NullRange, global, group, nullptr, &done);
     done.wait();
     last_first_ = first;
     last_count_ = count;

@@ -318,8 +318,9 @@ void launch_entries(const Device& device, cl::Kernel& kernel, Eigen::Index n, Ei
   const auto entries = static_cast<std::size_t>(n * m);
   if (entries == 0) return;
   with_cl_errors(std::string("running ") + name + " on " + device.info().name, [&] {
-    device.impl().queue.enqueueNDRangeKernel(kernel, cl::NullRange,
-                                             cl::NDRange((entries + kEntryGroup - 1) / kEntryGroup * kEntryGroup));
+    const std::size_t group = group_size(device.impl(), kernel, kEntryGroup);
+    device.impl().queue.enqueueNDRangeKernel(kernel, cl::NullRange, cl::NDRange(round_up(entries, group)),
+                                             cl::NDRange(group));
   });
 }
 
