@@ -99,3 +99,28 @@ TEST_CASE("device: double precision is refused on devices without fp64", "[devic
   }
   CHECK_NOTHROW(device.require(Precision::f32));
 }
+
+TEST_CASE("device: launches name a work-group size the kernel can run, a power of two that divides the rounded "
+          "global size", "[device]") {
+  const Device& device = test_device();
+  const cl::Program& program = device.impl().program("pcg.cl", Precision::f32);
+  for (const char* name : {"cg_copy_columns", "cg_rows_csr"}) {
+    INFO("kernel " << name);
+    const cl::Kernel kernel(program, name);
+    const auto limit = kernel.getWorkGroupInfo<CL_KERNEL_WORK_GROUP_SIZE>(device.impl().device);
+    for (const std::size_t wanted : {std::size_t(1), std::size_t(64), std::size_t(256), std::size_t(1) << 20}) {
+      INFO("wanted " << wanted);
+      const std::size_t group = group_size(device.impl(), kernel, wanted);
+      CHECK(group >= 1);
+      CHECK(group <= std::max<std::size_t>(1, limit));
+      CHECK(group <= wanted);
+      CHECK((group & (group - 1)) == 0);
+      if (wanted <= limit) CHECK(group == wanted);
+      for (const std::size_t n : {std::size_t(1), std::size_t(7), std::size_t(93), std::size_t(100003)}) {
+        CHECK(round_up(n, group) % group == 0);
+        CHECK(round_up(n, group) >= n);
+        CHECK(round_up(n, group) < n + group);
+      }
+    }
+  }
+}
