@@ -51,6 +51,7 @@ add_executable(morphcl_tests_host
   test_preview.cpp
   test_progress.cpp
   test_projection.cpp
+  test_refinement.cpp
 )
 target_compile_options(morphcl_tests_host PRIVATE ${MORPHCL_WARNINGS})
 if(MORPHCL_SANITIZE)

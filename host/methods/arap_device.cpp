@@ -13,6 +13,7 @@
 #include "methods/frame_solve.hpp"
 #include "morphcl/check.hpp"
 #include "morphcl/solvers/frame_order.hpp"
+#include "morphcl/solvers/refinement.hpp"
 #include "morphcl/parallel_rows.hpp"
 #include "morphcl/methods/arap.hpp"
 #include "morphcl/runtime/pcg_device.hpp"
@@ -34,47 +35,6 @@ constexpr double kMargin = 0.3, kCoarsest = 0.1;
 constexpr std::size_t kGroup = 64;
 // A projected pass that needed no more iterations than this leaves the block's remaining frames to one pass.
 constexpr int kFewIterations = 3;
-
-// ||X_j|| for every column of a row-major block, in one pass over its rows (a column at a time would stride
-// through the whole block once per column).
-std::vector<double> column_norms(const OpenclPcgBackend::HostBlock& X) {
-  std::vector<double> sums(static_cast<std::size_t>(X.cols()), 0.0);
-  for (Eigen::Index i = 0; i < X.rows(); ++i) {
-    const double* row = X.data() + i * X.cols();
-    for (std::size_t j = 0; j < sums.size(); ++j) sums[j] += row[j] * row[j];
-  }
-  for (double& s : sums) s = std::sqrt(s);
-  return sums;
-}
-
-// R = B - K X, and the column norms of R, in one pass over the rows on the host's threads (the device is idle while
-// the host refines). Partial sums are added in the parts' order, so a run rounds like the one before it.
-std::vector<double> residual_into(const Eigen::SparseMatrix<double, Eigen::RowMajor>& K,
-                                  const OpenclPcgBackend::HostBlock& B, const OpenclPcgBackend::HostBlock& X,
-                                  OpenclPcgBackend::HostBlock& R) {
-  const Eigen::Index m = B.cols();
-  const int threads = host_threads();
-  std::vector<std::vector<double>> partial(static_cast<std::size_t>(threads), std::vector<double>(m, 0.0));
-  parallel_rows(B.rows(), m, threads, [&](Eigen::Index begin, Eigen::Index end, int part) {
-    double* sums = partial[static_cast<std::size_t>(part)].data();
-    for (Eigen::Index i = begin; i < end; ++i) {
-      double* r = R.data() + i * m;
-      const double* b = B.data() + i * m;
-      std::copy(b, b + m, r);
-      for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(K, i); it; ++it) {
-        const double v = it.value();
-        const double* x = X.data() + static_cast<Eigen::Index>(it.col()) * m;
-        for (Eigen::Index j = 0; j < m; ++j) r[j] -= v * x[j];
-      }
-      for (Eigen::Index j = 0; j < m; ++j) sums[j] += r[j] * r[j];
-    }
-  });
-  std::vector<double> norms(static_cast<std::size_t>(m), 0.0);
-  for (const auto& sums : partial)
-    for (std::size_t j = 0; j < norms.size(); ++j) norms[j] += sums[j];
-  for (double& n : norms) n = std::sqrt(n);
-  return norms;
-}
 
 double seconds_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -361,22 +321,12 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
         }
         worst = std::max(worst, relative[j]);
       }
-      // One pass over the rows (the blocks are row-major) undoes the columns that got worse (X less the last
-      // correction dx, and R their previous residual, B - K (X - dx) = R + K dx) and zeroes the finished columns'
-      // residuals (the inner solve skips them as zero right-hand sides).
+      // One pass over the rows undoes the columns that got worse (their last correction, and their residual) and
+      // zeroes the finished columns' residuals (the inner solve skips them as zero right-hand sides).
       std::vector<Eigen::Index> worse;
       for (Eigen::Index j = 0; j < m; ++j)
         if (!better[static_cast<std::size_t>(j)]) worse.push_back(j);
-      parallel_rows(n_free, m, threads, [&](Eigen::Index begin, Eigen::Index end, int) {
-        for (Eigen::Index i = begin; i < end; ++i) {
-          for (const Eigen::Index j : worse) X(i, j) -= dx(i, j);
-          if (!worse.empty())
-            for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(rn.K, i); it; ++it)
-              for (const Eigen::Index j : worse) R(i, j) += it.value() * dx(it.col(), j);
-          for (Eigen::Index j = 0; j < m; ++j)
-            if (finished[static_cast<std::size_t>(j)]) R(i, j) = 0.0;
-        }
-      });
+      undo_corrections(rn.K, dx, worse, finished, X, R);
       // kPasses passes, and more while each still halves the worst residual, up to kMaxPasses. Where float stops
       // gaining (a system it cannot resolve, such as one with a tiny triangle), the corrections go on in double
       // on a device with fp64.
