@@ -236,6 +236,35 @@ TEST_CASE("batched_pcg: warm starts", "[solver]") {
   CHECK(worst_of(true_residuals(A, B, X_warm)).value <= kTrueResidualTol);
 }
 
+TEST_CASE("batched_pcg: a zero start declared as such takes B as its first residual, one product fewer, the same "
+          "iterates", "[solver]") {
+  const unsigned seed = test_seed(505);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  EigenBackend backend;
+  for (const int n : {1, 7, 93, 1000})
+    for (const int m : {1, 3, 17}) {
+      INFO("n " << n << ", m " << m);
+      const Matrix A = grid_laplacian(rng, n);
+      Block B = A * random_block(rng, n, m);
+      if (m > 1) B.col(1).setZero();  // a zero column stays zero_rhs
+      PcgOptions options;
+      options.tolerance = kSolveTol;
+      Block X_plain = Block::Zero(n, m), X_declared = Block::Zero(n, m);
+      const PcgResult plain = batched_pcg(backend, A, B, X_plain, options);
+      options.zero_start = true;
+      const PcgResult declared = batched_pcg(backend, A, B, X_declared, options);
+      CHECK(declared.all_converged());
+      CHECK(declared.spmm_count == plain.spmm_count - 1);
+      for (std::size_t j = 0; j < static_cast<std::size_t>(m); ++j) {
+        CHECK(declared.columns[j].status == plain.columns[j].status);
+        CHECK(std::abs(declared.columns[j].iterations - plain.columns[j].iterations) <= 1);
+      }
+      CHECK((X_declared - X_plain).cwiseAbs().maxCoeff() <= 1e-6 * (1 + X_plain.cwiseAbs().maxCoeff()));
+      CHECK(worst_of(true_residuals(A, B, X_declared)).value <= kTrueResidualTol);
+    }
+}
+
 TEST_CASE("batched_pcg: a singular Laplacian with right-hand sides in its range still converges", "[solver]") {
   const unsigned seed = test_seed(511);
   INFO("seed " << seed);

@@ -55,8 +55,9 @@ PcgResult FrameSolver::solve(const Eigen::Ref<const HostBlock>& B, Eigen::Ref<Ho
   auto x = from_zero ? backend_->make_block(X.rows(), X.cols())
            : scaled  ? backend_->upload_block(X, inverse_scale_)
                      : backend_->upload_block(X);
-  const PcgResult result =
-      amg_ ? batched_pcg(*backend_, K_, b, x, options, amg_.get()) : batched_pcg(*backend_, K_, b, x, options);
+  PcgOptions o = options;
+  o.zero_start = o.zero_start || from_zero;
+  const PcgResult result = amg_ ? batched_pcg(*backend_, K_, b, x, o, amg_.get()) : batched_pcg(*backend_, K_, b, x, o);
   backend_->download_into(x, X);
   if (scaled)
     parallel_rows(X.rows(), X.cols(), host_threads(), [&](Eigen::Index begin, Eigen::Index end, int) {

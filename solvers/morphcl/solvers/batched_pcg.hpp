@@ -77,6 +77,7 @@ struct PcgOptions {
   bool jacobi = true;                 // false: no preconditioner (plain CG), for comparisons
   int stagnation_window = 50;         // iterations; 0 disables the check
   double stagnation_decrease = 0.99;  // the best ‖r_j‖ must fall below this factor of itself within a window
+  bool zero_start = false;            // X is zero on entry: the first residual is B itself, with no product
 };
 
 struct PcgColumnResult {
@@ -296,9 +297,15 @@ PcgResult batched_pcg(Backend& backend, const typename Backend::Matrix& A, const
   }
   if (n_active == 0) return result;
 
-  backend.residual(A, B, X, R);
-  count_product();
-  backend.dots(R, R, rr, active);
+  if (options.zero_start) {
+    // R = B - A 0: B's columns, whose norms are known.
+    backend.copy_columns(B, R, active);
+    for (std::size_t j = 0; j < mc; ++j) rr[j] = active[j] ? b_norm[j] * b_norm[j] : 0.0;
+  } else {
+    backend.residual(A, B, X, R);
+    count_product();
+    backend.dots(R, R, rr, active);
+  }
   for (std::size_t j = 0; j < mc; ++j) {
     if (!active[j]) continue;
     const double rel = std::sqrt(rr[j]) / b_norm[j];
