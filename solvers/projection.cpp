@@ -117,14 +117,11 @@ void KProjection::improve(const Eigen::Ref<const Block>& B, Eigen::Ref<Block> X)
   if (B.rows() != K_.rows() || X.rows() != B.rows() || X.cols() != B.cols())
     throw Error(Exit::software, "KProjection::improve: blocks of the wrong shape");
   if (size() == 0) return;
-  // r = B - K X in one pass over the rows (row-major throughout, see add), then X += W (W^T r).
-  Block r(B.rows(), B.cols());
-  parallel_rows(K_.rows(), B.cols(), host_threads(), [&](Eigen::Index begin, Eigen::Index end, int) {
-    auto rows = r.middleRows(begin, end - begin);
-    rows = B.middleRows(begin, end - begin);
-    rows.noalias() -= K_.middleRows(begin, end - begin) * X;
-  });
-  times_into(W(), transpose_times(W(), r), X, Into::add);
+  // X += W W^T (B - K X), with W^T K X = (K W)^T X since K is symmetric: two thin products with the stored K W
+  // and no block for B - K X (rounding in C is eps |W^T B|, which moves X by eps |X|, below what any solve resolves).
+  Eigen::MatrixXd C = transpose_times(W(), B);
+  C -= transpose_times(KW(), X);
+  times_into(W(), C, X, Into::add);
 }
 
 }  // namespace morphcl

@@ -154,32 +154,40 @@ RhsInputs upload_inputs(const RealUploader& up, const ArapPlan& plan, const Renu
 }
 
 // Frames [first, first + count) placed from the block's solution (#free by count * dim, device rows) and handed
-// to sink.
+// to sink in blocks of at most kMaxBlockBytes of doubles (as the reference hands them), one buffer reused.
 void deliver(const ArapPlan& plan, const Renumbered& rn, const HostBlock& X, const std::vector<double>& ts, int first,
              int count, const FrameSink& sink) {
   const std::size_t per_frame = static_cast<std::size_t>(plan.n_vertices) * static_cast<std::size_t>(plan.output_dim);
-  std::vector<double> values(per_frame * static_cast<std::size_t>(count));
-  // A frame at a time on each of the host's threads (every frame is placed whole by one: the same sums every run).
-  parallel_rows(count, static_cast<Eigen::Index>(per_frame), host_threads(), [&](Eigen::Index begin, Eigen::Index end,
-                                                                                 int) {
-    Eigen::MatrixXd free_positions(plan.n_free(), plan.dim);
-    for (auto f = begin; f < end; ++f) {
-      for (int r = 0; r < plan.n_free(); ++r)
-        for (int d = 0; d < plan.dim; ++d)
-          free_positions(rn.order[static_cast<std::size_t>(r)], d) = X(r, f * plan.dim + d);
-      const Eigen::MatrixXd frame = arap_place(plan, free_positions, ts[static_cast<std::size_t>(first + f)]);
-      double* out = values.data() + per_frame * static_cast<std::size_t>(f);
-      for (int i = 0; i < plan.n_vertices; ++i)
-        for (int c = 0; c < plan.output_dim; ++c) out[static_cast<std::size_t>(i) * plan.output_dim + c] = frame(i, c);
-    }
-  });
-  FrameBlock block;
-  block.first_frame = first;
-  block.n_frames = count;
-  block.n_vertices = plan.n_vertices;
-  block.dim = plan.output_dim;
-  block.f64 = values.data();
-  sink(block);
+  const int chunk = static_cast<int>(std::clamp<std::size_t>(
+      kMaxBlockBytes / std::max<std::size_t>(1, per_frame * sizeof(double)), 1, static_cast<std::size_t>(count)));
+  std::vector<double> values(per_frame * static_cast<std::size_t>(chunk));
+  for (int at = 0; at < count; at += chunk) {
+    const int n = std::min(chunk, count - at);
+    // A frame at a time on each of the host's threads (every frame is placed whole by one: the same sums every
+    // run).
+    parallel_rows(n, static_cast<Eigen::Index>(per_frame), host_threads(), [&](Eigen::Index begin, Eigen::Index end,
+                                                                               int) {
+      Eigen::MatrixXd free_positions(plan.n_free(), plan.dim);
+      for (auto k = begin; k < end; ++k) {
+        const Eigen::Index f = at + k;
+        for (int r = 0; r < plan.n_free(); ++r)
+          for (int d = 0; d < plan.dim; ++d)
+            free_positions(rn.order[static_cast<std::size_t>(r)], d) = X(r, f * plan.dim + d);
+        const Eigen::MatrixXd frame = arap_place(plan, free_positions, ts[static_cast<std::size_t>(first + f)]);
+        double* out = values.data() + per_frame * static_cast<std::size_t>(k);
+        for (int i = 0; i < plan.n_vertices; ++i)
+          for (int c = 0; c < plan.output_dim; ++c)
+            out[static_cast<std::size_t>(i) * plan.output_dim + c] = frame(i, c);
+      }
+    });
+    FrameBlock block;
+    block.first_frame = first + at;
+    block.n_frames = n;
+    block.n_vertices = plan.n_vertices;
+    block.dim = plan.output_dim;
+    block.f64 = values.data();
+    sink(block);
+  }
 }
 
 }  // namespace
