@@ -47,7 +47,7 @@ void times_into(const MA& A, const Eigen::MatrixXd& C, Out&& out, Into into) {
   });
 }
 // K X for a row-major X, by row ranges: a row-major sparse product reads each row of X whole.
-KProjection::Block sparse_times(const KProjection::Matrix& K, const KProjection::Block& X) {
+KProjection::Block sparse_times(const KProjection::Matrix& K, const Eigen::Ref<const KProjection::Block>& X) {
   KProjection::Block Y(K.rows(), X.cols());
   parallel_rows(K.rows(), X.cols(), host_threads(), [&](Eigen::Index begin, Eigen::Index end, int) {
     Y.middleRows(begin, end - begin).noalias() = K.middleRows(begin, end - begin) * X;
@@ -61,7 +61,7 @@ KProjection::KProjection(const Matrix& K, int max_vectors)
   if (K.rows() != K.cols()) throw Error(Exit::data, "KProjection: K is not square");
 }
 
-int KProjection::add(const Block& X) {
+int KProjection::add(const Eigen::Ref<const Block>& X) {
   if (X.rows() != K_.rows())
     throw Error(Exit::software, "KProjection::add: " + std::to_string(X.rows()) + " rows, K has " +
                                     std::to_string(K_.rows()));

@@ -147,6 +147,29 @@ TEST_CASE("arap: every warm start gives the reference's frames, in float and dou
   }
 }
 
+TEST_CASE("arap: a run whose later frames go in several passes, on a mesh large enough, gives the reference's frames",
+          "[kernel][arap]") {
+  // 12 100 vertices in the plane: a pass of double blocks of at most 8 MiB holds 43 frames, so once the projection
+  // needs few iterations the 61-frame run's remaining frames go in more than one pass, each handed over in order.
+  const unsigned seed = test_seed(204);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  const Shape a = jittered_grid(rng, 110, 110);
+  const ArapPlan plan = make_arap_plan(a, smoothly_deformed(rng, a));
+  const auto ts = ts_of(61);
+  const auto reference = arap_frames_reference(plan, ts);
+  ArapSolveStats stats;
+  const auto frames = collect(Backend{test_device(), Precision::f32}, plan, ts, &stats, ArapWarmStart::projection);
+  const double difference = max_relative_difference(frames, reference);
+  INFO(stats.passes << " passes, the widest " << stats.widest_pass << " frames, " << stats.iterations
+                    << " iterations, difference " << difference);
+  CHECK(difference <= arap_frames_tolerance(Precision::f32));
+  CHECK(stats.worst_residual <= 1e-5 * 1.0001);
+  CHECK(stats.columns == 61 * plan.dim);
+  CHECK(stats.widest_pass <= 43);
+  CHECK(stats.passes >= 5);
+}
+
 TEST_CASE("arap: device frames keep a rigid turn of 270 degrees rigid and land on the target", "[kernel][arap]") {
   const unsigned seed = test_seed(202);
   INFO("seed " << seed);

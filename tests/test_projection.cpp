@@ -127,6 +127,39 @@ TEST_CASE("frame order: merging the passes from one on keeps every frame once, i
       }
 }
 
+TEST_CASE("frame order: a pass cut into parts keeps its frames in order, each part at most the size asked",
+          "[projection]") {
+  for (const int count : {1, 3, 17, 64})
+    for (const int first : {0, 5})
+      for (const int blocks_after : {0, 1}) {
+        const auto merged = merge_passes_from(bisection_schedule(first, count, first + count + blocks_after * 7), 1);
+        for (const int max_frames : {1, 2, 7, 100}) {
+          for (std::size_t index = 0; index < merged.size(); ++index) {
+            INFO("count " << count << ", first " << first << ", more blocks " << blocks_after << ", max " << max_frames
+                          << ", index " << index);
+            const auto split = split_pass(merged, index, max_frames);
+            for (std::size_t p = 0; p < index; ++p) CHECK(split[p].frames == merged[p].frames);
+            const std::size_t parts = split.size() - merged.size() + 1;
+            const auto& whole = merged[index];
+            CHECK(parts == std::max<std::size_t>(1, (whole.frames.size() + max_frames - 1) / max_frames));
+            std::vector<int> joined;
+            for (std::size_t p = index; p < index + parts; ++p) {
+              CHECK(split[p].frames.size() <= static_cast<std::size_t>(std::max<int>(
+                                                   max_frames, static_cast<int>(whole.frames.size()))));
+              if (parts > 1) CHECK(split[p].frames.size() <= static_cast<std::size_t>(max_frames));
+              CHECK(split[p].first_of_run == (p == index && whole.first_of_run));
+              CHECK(split[p].more_follow == (p + 1 < index + parts || whole.more_follow));
+              joined.insert(joined.end(), split[p].frames.begin(), split[p].frames.end());
+            }
+            CHECK(joined == whole.frames);
+            for (std::size_t p = index + 1; p < merged.size(); ++p) CHECK(split[p + parts - 1].frames == merged[p].frames);
+          }
+        }
+        CHECK(split_pass(merged, merged.size(), 1).size() == merged.size());
+        CHECK(split_pass(merged, 0, 0).size() == merged.size());
+      }
+}
+
 TEST_CASE("frame order: bisection passes take every frame once, the ends first", "[projection]") {
   for (const int count : {1, 2, 3, 7, 17, 64, 65}) {
     INFO("count " << count);

@@ -24,7 +24,7 @@ TEST_CASE("refinement: residuals and their column norms match Eigen's", "[refine
       INFO("n " << n << ", m " << m);
       const RowSparse K = grid_laplacian(rng, n);
       const RowBlock B = random_matrix(rng, n, m, -1, 1), X = random_matrix(rng, n, m, -1, 1);
-      RowBlock R;
+      RowBlock R(n, m);
       const std::vector<double> norms = residual_into(K, B, X, R);
       const Eigen::MatrixXd expected = Eigen::MatrixXd(B) - K * Eigen::MatrixXd(X);
       CHECK((Eigen::MatrixXd(R) - expected).cwiseAbs().maxCoeff() <= kRounding * (1 + expected.cwiseAbs().maxCoeff()));
@@ -49,7 +49,7 @@ TEST_CASE("refinement: an undone correction gives back the iterate and the resid
       const RowSparse K = grid_laplacian(rng, n);
       const RowBlock B = random_matrix(rng, n, m, -1, 1), X_old = random_matrix(rng, n, m, -1, 1);
       const RowBlock dx = random_matrix(rng, n, m, -0.1, 0.1);
-      RowBlock R_old, R;
+      RowBlock R_old(n, m), R(n, m);
       residual_into(K, B, X_old, R_old);
       RowBlock X = X_old + dx;
       residual_into(K, B, X, R);

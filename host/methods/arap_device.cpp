@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <memory>
 #include <morphcl/solvers/batched_pcg.hpp>
 #include <morphcl/solvers/reorder.hpp>
 #include <string>
@@ -33,8 +34,10 @@ constexpr double kInnerTolerance = 1e-3;
 constexpr double kMargin = 0.3, kCoarsest = 0.1;
 // The right-hand-side kernels' work-group size (runtime/cl_runtime.hpp's group_size).
 constexpr std::size_t kGroup = 64;
-// A projected pass that needed no more iterations than this leaves the block's remaining frames to one pass.
+// A projected pass that needed no more iterations than this leaves the block's remaining frames to passes of at
+// most kPassBytes of double per block.
 constexpr int kFewIterations = 3;
+constexpr std::size_t kPassBytes = std::size_t(8) << 20;
 
 double seconds_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -72,13 +75,10 @@ class RealUploader {
       return cl::Buffer(device_.impl().context, CL_MEM_READ_WRITE, std::max<std::size_t>(1, n) * real_size());
     });
   }
-  /// `count` values of `buffer` as a rows by cols row-major double block.
-  OpenclPcgBackend::HostBlock read_block(const cl::Buffer& buffer, Eigen::Index rows, Eigen::Index cols) const {
-    OpenclPcgBackend::HostBlock block(rows, cols);
-    const std::size_t count = static_cast<std::size_t>(rows * cols);
+  /// The first `count` values of `buffer`, widened to double, into `to`.
+  void read_into(const cl::Buffer& buffer, double* to, std::size_t count) const {
     with_cl_errors("reading the ARAP right-hand sides from " + device_.info().name,
-                   [&] { read_reals(device_.impl().queue, buffer, precision_, block.data(), count); });
-    return block;
+                   [&] { read_reals(device_.impl().queue, buffer, precision_, to, count); });
   }
 
  private:
@@ -87,6 +87,26 @@ class RealUploader {
 };
 
 using HostBlock = OpenclPcgBackend::HostBlock;
+using BlockMap = Eigen::Map<HostBlock>;
+
+// Host memory that the passes of a run reuse: a pass's blocks are maps of its front, so passes of the same width
+// touch no new pages (a fresh page costs about a microsecond), whatever the allocator does with large blocks.
+class Space {
+ public:
+  /// A rows by cols block over this space (uninitialised), which grows it if it is too small.
+  BlockMap block(Eigen::Index rows, Eigen::Index cols) {
+    const auto n = static_cast<std::size_t>(rows * cols);
+    if (n > size_) {
+      data_.reset(new double[n]);
+      size_ = n;
+    }
+    return BlockMap(data_.get(), rows, cols);
+  }
+
+ private:
+  std::unique_ptr<double[]> data_;
+  std::size_t size_ = 0;
+};
 
 // The device's numbering of the free vertices: row r of the solved system is free vertex free[order[r]] (reverse
 // Cuthill–McKee, so that a row's neighbours are nearby rows and the product reads them from cache), and K in it.
@@ -279,7 +299,9 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
   };
   // Solves the frames `which` (run indices; column k * dim + c of B and X is coordinate c of frame which[k]) from
   // X, refined in float; X becomes the solution, and the passes' iterations are added to `iterations`.
-  const auto solve = [&](const std::vector<int>& which, const HostBlock& B, HostBlock& X, int& iterations) {
+  Space r_space, dx_space;
+  const auto solve = [&](const std::vector<int>& which, const Eigen::Ref<const HostBlock>& B, Eigen::Ref<HostBlock> X,
+                         int& iterations) {
     const Eigen::Index m = B.cols();
     const auto fail = [&](Eigen::Index j, const std::string& what) {
       const int frame = which[static_cast<std::size_t>(j / dim)];
@@ -305,7 +327,8 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
     const std::vector<double> b_norm = column_norms(B);
     std::vector<double> relative(static_cast<std::size_t>(m), HUGE_VAL);
     // dx: the last correction (none yet), which undoing a column subtracts again.
-    HostBlock R(n_free, m), dx = HostBlock::Zero(n_free, m);
+    BlockMap R = r_space.block(n_free, m), dx = dx_space.block(n_free, m);
+    dx.setZero();
     std::vector<unsigned char> better(static_cast<std::size_t>(m)), finished(static_cast<std::size_t>(m));
     double previous_worst = HUGE_VAL;
     int passes = 0;
@@ -375,10 +398,15 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
     }
   };
 
+  // The merged rest of a block goes in passes of at most kPassBytes of double per block: measured on the bent tube
+  // (26 000 vertices, 64 frames), passes of 11 to 14 frames ran 10% faster than one of 55 (3 iterations each, but
+  // 64 000 page faults instead of 133 000, and 298 MiB at the peak instead of 518).
+  const int pass_frames = static_cast<int>(std::max<std::size_t>(
+      1, kPassBytes / (static_cast<std::size_t>(n_free) * static_cast<std::size_t>(dim) * sizeof(double))));
   // Each pass's right-hand sides and linear blends are made for its own frames, in its own layout (#free by
   // #frames * dim): the solver takes them as they are read, and no block of every frame is kept beside X.
   double assembling = 0;  // wall time in assemble, which solve_seconds leaves out
-  const auto assemble = [&](const std::vector<int>& which, HostBlock& B, HostBlock& L) {
+  const auto assemble = [&](const std::vector<int>& which, BlockMap& B, BlockMap& L) {
     const int w = static_cast<int>(which.size());
     std::vector<double> t(which.size());
     for (std::size_t k = 0; k < which.size(); ++k) t[k] = ts[static_cast<std::size_t>(which[k])];
@@ -414,11 +442,12 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
       event.wait();
     });
     st.rhs_seconds += event_seconds(turns_event) + event_seconds(event);
-    B = up.read_block(rhs, n_free, static_cast<Eigen::Index>(w) * dim);
-    L = up.read_block(guess, n_free, static_cast<Eigen::Index>(w) * dim);
+    up.read_into(rhs, B.data(), static_cast<std::size_t>(B.size()));
+    up.read_into(guess, L.data(), static_cast<std::size_t>(L.size()));
     assembling += seconds_since(start);
   };
 
+  Space b_space, x_space;
   for (int first = 0; first < n_frames; first += block_frames) {
     const int count = std::min(block_frames, n_frames - first);
     const Eigen::Index m = static_cast<Eigen::Index>(count) * dim;
@@ -430,8 +459,11 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
     bool learn_after = true;  // projection: whether frames solved after this pass will use its solutions
     const auto pass = [&](const std::vector<int>& which, bool between, int& iterations) {
       if (which.empty()) return;
+      ++st.passes;
+      st.widest_pass = std::max(st.widest_pass, static_cast<int>(which.size()));
       const bool project = warm_start == ArapWarmStart::projection;
-      HostBlock Bp, X0;
+      const Eigen::Index w = static_cast<Eigen::Index>(which.size()) * dim;
+      BlockMap Bp = b_space.block(n_free, w), X0 = x_space.block(n_free, w);
       assemble(which, Bp, X0);
       if (between)
         for (Eigen::Index i = 0; i < n_free; ++i)
@@ -461,14 +493,19 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
       // once a projected pass needs few iterations, the frames between solved ones need no more, and the rest go
       // in one pass (each pass has costs of its own: a projection, a true residual in double, device launches).
       std::vector<FramePass> schedule = bisection_schedule(first, count, n_frames);
+      std::size_t merged = schedule.size();  // the first of the merged rest's passes, which teach the basis nothing
       for (std::size_t p = 0; p < schedule.size(); ++p) {
-        learn_after = schedule[p].more_follow;
+        // The merged rest's passes start from the same basis: only the last teaches it, for a next block.
+        learn_after = schedule[p].more_follow && (p < merged || p + 1 == schedule.size());
         const bool cold = schedule[p].first_of_run;
         int iterations = 0;
         pass(schedule[p].frames, false, iterations);
         st.iterations += iterations;
         if (!cold) st.second_pass_iterations += iterations;
-        if (!cold && iterations <= kFewIterations) schedule = merge_passes_from(std::move(schedule), p + 1);
+        if (!cold && iterations <= kFewIterations && p + 1 < merged) {
+          schedule = split_pass(merge_passes_from(std::move(schedule), p + 1), p + 1, pass_frames);
+          merged = p + 1;
+        }
       }
     } else if (warm_start == ArapWarmStart::neighbours && count >= 3) {
       // Every other frame (and the block's last) first; then each frame between two solved ones.

@@ -75,7 +75,7 @@ void FrameSolver::start(const Eigen::Ref<const HostBlock>& B, Eigen::Ref<HostBlo
   if (projection_) projection_->improve(B, X);
 }
 
-void FrameSolver::learn(const HostBlock& X) {
+void FrameSolver::learn(const Eigen::Ref<const HostBlock>& X) {
   if (projection_ && projection_->size() < projection_->capacity()) projection_->add(X);
 }
 

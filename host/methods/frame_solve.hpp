@@ -37,7 +37,7 @@ class FrameSolver {
   /// frames are known.
   void start(const Eigen::Ref<const HostBlock>& B, Eigen::Ref<HostBlock> X) const;
   /// Adds solved frames to the projection's basis.
-  void learn(const HostBlock& X);
+  void learn(const Eigen::Ref<const HostBlock>& X);
   bool projects() const { return projection_.has_value(); }
   /// Goes on in double (a new backend, K and hierarchy on the same device) where the device has fp64 and the
   /// solver works in float; false otherwise.

@@ -145,6 +145,8 @@ struct ArapSolveStats {
   double place_seconds = 0;  ///< placing the frames on the host and handing them to the sink
   std::string solver;        ///< the preconditioner: "Jacobi", or the AMG hierarchy's levels and setup
   int promoted = 0;          ///< float solves whose corrections went on in double (float stopped gaining)
+  int passes = 0;            ///< solves of frames one after another (the warm start's passes, over every block)
+  int widest_pass = 0;       ///< the most frames one pass solved together
 };
 
 /// Every frame (one per t in ts) on `backend`, in order. On a device, kernels/arap.cl assembles every frame's

@@ -67,4 +67,26 @@ inline std::vector<FramePass> merge_passes_from(std::vector<FramePass> schedule,
   return schedule;
 }
 
+/// The schedule with its pass `index` cut into passes of at most max_frames consecutive frames of it (in its
+/// order): the first keeps `first_of_run`, the last `more_follow`, and those between have frames after them.
+inline std::vector<FramePass> split_pass(std::vector<FramePass> schedule, std::size_t index, int max_frames) {
+  if (index >= schedule.size() || max_frames < 1 ||
+      schedule[index].frames.size() <= static_cast<std::size_t>(max_frames))
+    return schedule;
+  const FramePass whole = schedule[index];
+  std::vector<FramePass> parts;
+  for (std::size_t at = 0; at < whole.frames.size(); at += static_cast<std::size_t>(max_frames)) {
+    FramePass part;
+    const std::size_t end = std::min(whole.frames.size(), at + static_cast<std::size_t>(max_frames));
+    part.frames.assign(whole.frames.begin() + static_cast<std::ptrdiff_t>(at),
+                       whole.frames.begin() + static_cast<std::ptrdiff_t>(end));
+    part.first_of_run = at == 0 && whole.first_of_run;
+    part.more_follow = end < whole.frames.size() || whole.more_follow;
+    parts.push_back(std::move(part));
+  }
+  schedule.erase(schedule.begin() + static_cast<std::ptrdiff_t>(index));
+  schedule.insert(schedule.begin() + static_cast<std::ptrdiff_t>(index), parts.begin(), parts.end());
+  return schedule;
+}
+
 }  // namespace morphcl

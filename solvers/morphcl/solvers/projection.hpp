@@ -21,7 +21,7 @@ class KProjection {
   /// against it twice, then K-orthonormalised by the eigenvectors of their Gram matrix, dropping directions whose
   /// K-norm falls below 1e-6 of the largest column's (already in the span, to rounding); while the basis is full
   /// it adds nothing. Returns how many vectors were added.
-  int add(const Block& X);
+  int add(const Eigen::Ref<const Block>& X);
   /// X0 = L + W W^T (B - K L), #n by #m (L = zero when it is empty).
   Block guess(const Block& B, const Block& L) const;
   /// X += W W^T (B - K X) in place: guess with L = X, without a block of its own.
