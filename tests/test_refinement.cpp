@@ -1,6 +1,8 @@
 // The host's double steps of a refined float solve (solvers/morphcl/solvers/refinement.hpp): residuals and their
 // column norms against Eigen's products, and undone corrections against the iterate and residual before them.
+#include <algorithm>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "morphcl/solvers/refinement.hpp"
@@ -71,6 +73,36 @@ TEST_CASE("refinement: an undone correction gives back the iterate and the resid
           const RowBlock& R_want = undone ? R_old : R_new;
           CHECK((R.col(j) - R_want.col(j)).cwiseAbs().maxCoeff() <= kRounding * (1 + R_want.col(j).cwiseAbs().maxCoeff()));
         }
+      }
+    }
+}
+
+TEST_CASE("parallel_rows: every row in exactly one part, and an exception of any part reaches the caller",
+          "[refinement]") {
+  for (const Eigen::Index n : {Eigen::Index(1), Eigen::Index(7), Eigen::Index(93), Eigen::Index(100003)})
+    for (const int threads : {1, 3, 4}) {
+      INFO("n " << n << ", threads " << threads);
+      std::vector<int> seen(static_cast<std::size_t>(n), 0);
+      std::vector<int> parts(static_cast<std::size_t>(threads), 0);
+      // 8 columns: at 100 003 rows there are enough entries for every thread.
+      parallel_rows(n, 8, threads, [&](Eigen::Index begin, Eigen::Index end, int part) {
+        parts[static_cast<std::size_t>(part)] = 1;
+        for (Eigen::Index i = begin; i < end; ++i) ++seen[static_cast<std::size_t>(i)];
+      });
+      CHECK(std::all_of(seen.begin(), seen.end(), [](int s) { return s == 1; }));
+      const int used = static_cast<int>(std::count(parts.begin(), parts.end(), 1));
+      CHECK(used == (n == 100003 ? threads : 1));
+      for (int failing = 0; failing < threads; ++failing) {
+        INFO("part " << failing << " throws");
+        const auto run = [&] {
+          parallel_rows(n, 8, threads, [&](Eigen::Index, Eigen::Index, int part) {
+            if (part == failing) throw Error(Exit::software, "part " + std::to_string(part));
+          });
+        };
+        if (failing < used)
+          CHECK_THROWS_WITH(run(), "part " + std::to_string(failing));
+        else
+          CHECK_NOTHROW(run());
       }
     }
 }
