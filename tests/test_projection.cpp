@@ -152,7 +152,8 @@ TEST_CASE("frame order: a pass cut into parts keeps its frames in order, each pa
               joined.insert(joined.end(), split[p].frames.begin(), split[p].frames.end());
             }
             CHECK(joined == whole.frames);
-            for (std::size_t p = index + 1; p < merged.size(); ++p) CHECK(split[p + parts - 1].frames == merged[p].frames);
+            for (std::size_t p = index + 1; p < merged.size(); ++p)
+              CHECK(split[p + parts - 1].frames == merged[p].frames);
           }
         }
         CHECK(split_pass(merged, merged.size(), 1).size() == merged.size());

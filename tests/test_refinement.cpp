@@ -71,7 +71,8 @@ TEST_CASE("refinement: an undone correction gives back the iterate and the resid
           CHECK(R.col(j).cwiseAbs().maxCoeff() == 0);
         } else {
           const RowBlock& R_want = undone ? R_old : R_new;
-          CHECK((R.col(j) - R_want.col(j)).cwiseAbs().maxCoeff() <= kRounding * (1 + R_want.col(j).cwiseAbs().maxCoeff()));
+          const double scale = 1 + R_want.col(j).cwiseAbs().maxCoeff();
+          CHECK((R.col(j) - R_want.col(j)).cwiseAbs().maxCoeff() <= kRounding * scale);
         }
       }
     }

@@ -485,7 +485,8 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
         for (Eigen::Index i = begin; i < end; ++i)
           for (std::size_t k = 0; k < which.size(); ++k)
             for (int c = 0; c < dim; ++c)
-              X(i, static_cast<Eigen::Index>(which[k] - first) * dim + c) = X0(i, static_cast<Eigen::Index>(k) * dim + c);
+              X(i, static_cast<Eigen::Index>(which[k] - first) * dim + c) =
+                  X0(i, static_cast<Eigen::Index>(k) * dim + c);
       });
     };
     if (warm_start == ArapWarmStart::projection) {

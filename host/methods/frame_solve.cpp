@@ -61,7 +61,8 @@ PcgResult FrameSolver::solve(const Eigen::Ref<const HostBlock>& B, Eigen::Ref<Ho
   backend_->download_into(x, X);
   if (scaled)
     parallel_rows(X.rows(), X.cols(), host_threads(), [&](Eigen::Index begin, Eigen::Index end, int) {
-      X.middleRows(begin, end - begin) = scale_.segment(begin, end - begin).asDiagonal() * X.middleRows(begin, end - begin);
+      auto rows = X.middleRows(begin, end - begin);
+      rows = scale_.segment(begin, end - begin).asDiagonal() * rows;
     });
   return result;
 }

@@ -52,8 +52,9 @@ inline std::vector<FramePass> bisection_schedule(int first, int count, int n_fra
 }
 
 /// The schedule with its passes from `from` on merged into one (their frames in increasing order, `first_of_run`
-/// the first one's, `more_follow` the last one's): for when the frames solved so far start the rest so well that more passes would add only each
-/// pass's own costs. A schedule with at most one pass from `from` on is returned as it is.
+/// the first one's, `more_follow` the last one's): for when the frames solved so far start the rest so well that
+/// more passes would add only each pass's own costs. A schedule with at most one pass from `from` on is returned as
+/// it is.
 inline std::vector<FramePass> merge_passes_from(std::vector<FramePass> schedule, std::size_t from) {
   if (from + 1 >= schedule.size()) return schedule;
   FramePass rest;
