@@ -372,7 +372,8 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
       }
       PcgOptions inner_options = options;
       inner_options.tolerance = std::max(solver.promoted() ? 1e-8 : kInnerTolerance, needed);
-      const PcgResult inner = solver.solve(R, dx, inner_options, true);
+      inner_options.zero_start = true;  // a correction starts from zero
+      const PcgResult inner = solver.solve(R, dx, inner_options);
       // A correction is only a step: the true residual in double decides. So a float breakdown of p^T K p (a
       // direction float can no longer resolve, as next to a tiny triangle) keeps the iterate it reached, and only
       // a correction that is not finite fails.
@@ -399,8 +400,8 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
   };
 
   // The merged rest of a block goes in passes of at most kPassBytes of double per block: measured on the bent tube
-  // (26 000 vertices, 64 frames), passes of 11 to 14 frames ran 10% faster than one of 55 (3 iterations each, but
-  // 64 000 page faults instead of 133 000, and 298 MiB at the peak instead of 518).
+  // (26 000 vertices, 64 frames), passes of 11 to 14 frames ran about 10% faster than one of 55 (3 iterations
+  // each, but half the page faults and 295-324 MiB at the peak instead of 518).
   const int pass_frames = static_cast<int>(std::max<std::size_t>(
       1, kPassBytes / (static_cast<std::size_t>(n_free) * static_cast<std::size_t>(dim) * sizeof(double))));
   // Each pass's right-hand sides and linear blends are made for its own frames, in its own layout (#free by
@@ -492,7 +493,8 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
     if (warm_start == ArapWarmStart::projection) {
       // The first and last frame, then halfway between solved ones, each pass projected onto those before it;
       // once a projected pass needs few iterations, the frames between solved ones need no more, and the rest go
-      // in one pass (each pass has costs of its own: a projection, a true residual in double, device launches).
+      // in passes of pass_frames (each pass has costs of its own: a projection, true residuals in double, device
+      // launches, and the memory its blocks touch).
       std::vector<FramePass> schedule = bisection_schedule(first, count, n_frames);
       std::size_t merged = schedule.size();  // the first of the merged rest's passes, which teach the basis nothing
       for (std::size_t p = 0; p < schedule.size(); ++p) {

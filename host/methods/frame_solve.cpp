@@ -48,16 +48,15 @@ bool FrameSolver::promote() {
 }
 
 PcgResult FrameSolver::solve(const Eigen::Ref<const HostBlock>& B, Eigen::Ref<HostBlock> X,
-                             const PcgOptions& options, bool from_zero) {
+                             const PcgOptions& options) {
   const bool scaled = scale_.size() > 0;
   // Scaled as they are converted: no host block of their own.
   const auto b = scaled ? backend_->upload_block(B, scale_) : backend_->upload_block(B);
-  auto x = from_zero ? backend_->make_block(X.rows(), X.cols())
+  auto x = options.zero_start ? backend_->make_block(X.rows(), X.cols())
            : scaled  ? backend_->upload_block(X, inverse_scale_)
                      : backend_->upload_block(X);
-  PcgOptions o = options;
-  o.zero_start = o.zero_start || from_zero;
-  const PcgResult result = amg_ ? batched_pcg(*backend_, K_, b, x, o, amg_.get()) : batched_pcg(*backend_, K_, b, x, o);
+  const PcgResult result =
+      amg_ ? batched_pcg(*backend_, K_, b, x, options, amg_.get()) : batched_pcg(*backend_, K_, b, x, options);
   backend_->download_into(x, X);
   if (scaled)
     parallel_rows(X.rows(), X.cols(), host_threads(), [&](Eigen::Index begin, Eigen::Index end, int) {

@@ -29,10 +29,9 @@ class FrameSolver {
   /// Readies the device memory of solves of up to `columns` columns (see OpenclPcgBackend::reserve_blocks): the
   /// first solve of a width then finds its blocks' pages touched already.
   void reserve(int columns);
-  /// K X = B on the device from X (the start; zero, whatever X holds, where from_zero), to options; X becomes the
-  /// solution.
-  PcgResult solve(const Eigen::Ref<const HostBlock>& B, Eigen::Ref<HostBlock> X, const PcgOptions& options,
-                  bool from_zero = false);
+  /// K X = B on the device from X (the start; zero, whatever X holds, with options.zero_start), to options; X
+  /// becomes the solution.
+  PcgResult solve(const Eigen::Ref<const HostBlock>& B, Eigen::Ref<HostBlock> X, const PcgOptions& options);
   /// The start of frames with right-hand sides B from X, their linear blends, in place: X + W W^T (B - K X) once
   /// frames are known.
   void start(const Eigen::Ref<const HostBlock>& B, Eigen::Ref<HostBlock> X) const;
