@@ -92,7 +92,8 @@ TEST_CASE("differential: every warm start converges to the reference, and neighb
   const Shape a = icosphere(3), b = bumpy_copy(a, 0.5);
   Eigen::VectorXd onset(a.n_vertices());
   for (int i = 0; i < a.n_vertices(); ++i) onset(i) = 0.5 * (a.V(i, 0) + 1) * 0.7;
-  for (int n_frames : {1, 3, 17}) {
+  // 61 frames: every order has a level wider than a pass (16 frames), cut into several.
+  for (int n_frames : {1, 3, 17, 61}) {
     const Eigen::MatrixXd state = onset_state(onset, 0.3, n_frames);
     DifferentialOptions options;
     for (int i = 0; i < a.n_vertices(); i += 50) options.anchors.push_back(i);
@@ -108,6 +109,8 @@ TEST_CASE("differential: every warm start converges to the reference, and neighb
       CHECK(difference <= 1e-3);
       CHECK(stats.worst_residual <= 1e-5 * 1.0001);
       CHECK(stats.columns == 3 * n_frames);
+      CHECK(stats.widest_pass <= 16);
+      if (n_frames == 61) CHECK(stats.passes >= 4);
       if (warm == WarmStart::neighbours || warm == WarmStart::bisection)
         if (n_frames >= 17) CHECK(stats.second_pass_iterations < stats.iterations);
       // Projection keeps a basis of the frames solved before the last pass: at least one vector per such frame
@@ -193,7 +196,8 @@ TEST_CASE("differential: the least-squares form on the device matches its refere
   const Shape a = icosphere(2), b = bumpy_copy(a, 0.5);
   Eigen::VectorXd onset(a.n_vertices());
   for (int i = 0; i < a.n_vertices(); ++i) onset(i) = 0.5 * (a.V(i, 0) + 1) * 0.7;
-  for (int n_frames : {1, 3, 17}) {
+  // 61 frames: every order has a level wider than a pass (16 frames), cut into several.
+  for (int n_frames : {1, 3, 17, 61}) {
     const Eigen::MatrixXd state = onset_state(onset, 0.3, n_frames);
     DifferentialOptions options;
     options.solve = Solve::least_squares;

@@ -197,7 +197,14 @@ TEST_CASE("pcg_device: freed blocks' buffers are reused, zeroed where a block is
   INFO("seed " << seed);
   std::mt19937 rng(seed);
   OpenclPcgBackend device(test_device(), Precision::f32);
-  const std::size_t bytes = 93 * 17 * sizeof(float);
+  // Rows of whole vectors in the rows layout (17 columns stored as 32 with 16-wide vectors).
+  const auto pitch = device.pitch_of(17);
+  CHECK(pitch >= 17);
+  if (device.layout() == OpenclPcgBackend::Layout::rows)
+    CHECK(static_cast<std::size_t>(pitch) * sizeof(float) % static_cast<std::size_t>(test_device().info().vector_bytes) == 0);
+  else
+    CHECK(pitch == 17);
+  const std::size_t bytes = 93 * static_cast<std::size_t>(pitch) * sizeof(float);
   const std::size_t before = device.free_bytes();
   device.reserve_blocks(93, 17, 3);
   CHECK(device.free_bytes() == before + 3 * bytes);
@@ -214,7 +221,7 @@ TEST_CASE("pcg_device: freed blocks' buffers are reused, zeroed where a block is
     CHECK(device.free_bytes() == before + 1 * bytes);
     CHECK(max_abs(Eigen::MatrixXd(device.download_block(dZ))) == 0);
     // A block wider than any freed buffer gets a new one.
-    const auto dW = device.make_block(93, 18);
+    const auto dW = device.make_block(93, pitch + 1);
     CHECK(device.free_bytes() == before + 1 * bytes);
   }
   CHECK(device.free_bytes() >= before + 3 * bytes);

@@ -89,25 +89,6 @@ class RealUploader {
 using HostBlock = OpenclPcgBackend::HostBlock;
 using BlockMap = Eigen::Map<HostBlock>;
 
-// Host memory that the passes of a run reuse: a pass's blocks are maps of its front, so passes of the same width
-// touch no new pages (a fresh page costs about a microsecond), whatever the allocator does with large blocks.
-class Space {
- public:
-  /// A rows by cols block over this space (uninitialised), which grows it if it is too small.
-  BlockMap block(Eigen::Index rows, Eigen::Index cols) {
-    const auto n = static_cast<std::size_t>(rows * cols);
-    if (n > size_) {
-      data_.reset(new double[n]);
-      size_ = n;
-    }
-    return BlockMap(data_.get(), rows, cols);
-  }
-
- private:
-  std::unique_ptr<double[]> data_;
-  std::size_t size_ = 0;
-};
-
 // The device's numbering of the free vertices: row r of the solved system is free vertex free[order[r]] (reverse
 // Cuthill–McKee, so that a row's neighbours are nearby rows and the product reads them from cache), and K in it.
 struct Renumbered {

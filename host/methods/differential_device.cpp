@@ -11,6 +11,7 @@
 
 #include "methods/frame_solve.hpp"
 #include "morphcl/methods/differential.hpp"
+#include "morphcl/parallel_rows.hpp"
 #include "morphcl/solvers/frame_order.hpp"
 #include "morphcl/runtime/pcg_device.hpp"
 
@@ -72,11 +73,18 @@ namespace {
 
 using HostBlock = OpenclPcgBackend::HostBlock;
 
+// The most frames a pass solves at once: 48 columns of three coordinates, whole 16-wide vectors. On the level-7 wave
+// (163 842 vertices, 64 frames, bisection) passes of at most 16 frames took 1.63-2.47 s (median 2.26) against
+// 2.53 for passes of up to 31 and 2.40 for 32; at level 6, 0.398 s against 0.413 and 0.408 (11: 0.433): the PCG
+// costs about as much per column at 48 columns as at 96, and the narrower blocks touch half the memory.
+constexpr int kPassFrames = 16;
+
 // The device's numbering of the free vertices: row r of the solved system is free vertex order[r] (reverse
 // Cuthill–McKee, so that a row's neighbours are nearby rows and the product reads them from cache: 2.4x per
 // product at 163k vertices on PoCL), and the pieces of the Dirichlet right-hand side in that numbering.
 struct Renumbered {
   std::vector<int> vertex;  // #free: the mesh vertex of row r
+  std::vector<int> row_of;  // #V: the row of mesh vertex i, -1 for an anchor
   Eigen::SparseMatrix<double, Eigen::RowMajor> K, K_fa;
 };
 
@@ -88,7 +96,22 @@ Renumbered renumber(const DifferentialPlan& plan) {
   r.K = plan.K.twistedBy(to_new);
   if (plan.solve == Solve::dirichlet) r.K_fa = to_new * plan.K_fa;
   for (const int k : order) r.vertex.push_back(plan.free[static_cast<std::size_t>(k)]);
+  r.row_of.assign(static_cast<std::size_t>(plan.n_vertices), -1);
+  for (std::size_t k = 0; k < r.vertex.size(); ++k) r.row_of[static_cast<std::size_t>(r.vertex[k])] = static_cast<int>(k);
   return r;
+}
+
+// body(i, r) for every free mesh vertex i (row r), in the mesh's order, on the host's threads: reads of the plan,
+// the state and the frames then stream through memory, and each vertex's row of a pass's blocks (a few hundred
+// contiguous bytes) is written by one thread.
+template <class F>
+void for_free_vertices(const DifferentialPlan& plan, const Renumbered& rn, Eigen::Index columns, const F& body) {
+  parallel_rows(plan.n_vertices, columns, host_threads(), [&](Eigen::Index begin, Eigen::Index end, int) {
+    for (Eigen::Index i = begin; i < end; ++i) {
+      const int r = rn.row_of[static_cast<std::size_t>(i)];
+      if (r >= 0) body(static_cast<int>(i), r);
+    }
+  });
 }
 
 // Column k * dim + c of a pass holds coordinate c of frame which[k]. Fills row r of B (the right-hand sides) and
@@ -112,8 +135,7 @@ void fill_rows(const DifferentialPlan& plan, const Renumbered& rn, const Eigen::
     }
     return;
   }
-  for (int r = 0; r < n_free; ++r) {
-    const int i = rn.vertex[static_cast<std::size_t>(r)];
+  for_free_vertices(plan, rn, B.cols(), [&](int i, int r) {
     const double d = plan.degree(i);
     for (std::size_t k = 0; k < which.size(); ++k) {
       const double t = state(which[k], i);
@@ -131,7 +153,7 @@ void fill_rows(const DifferentialPlan& plan, const Renumbered& rn, const Eigen::
           B(r, static_cast<Eigen::Index>(k) * dim + c) -= it.value() * ((1 - t) * plan.V0(a, c) + t * plan.V1(a, c));
       }
     }
-  }
+  });
 }
 
 }  // namespace
@@ -168,46 +190,50 @@ void differential_frames_device(const Device& device, Precision precision, const
     st.solver = solver->describe();
   }
   st.setup_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - setup_start).count();
-  std::vector<double> out, b_space, x_space;
+  // The block's frames, and the passes' blocks: uninitialised (every value is written before it is read), reused
+  // by every block and pass, their pages first touched by the threads that fill them.
+  Space out_space, b_space, x_space;
+  int reserved = 0;  // the widest pass the device's blocks are readied for
   for (int first = 0; first < n_frames; first += block) {
     const int count = std::min(block, n_frames - first);
-    // The block's frames, whole: the anchors on their linear paths (Dirichlet), now; each pass writes its frames'
-    // free vertices.
-    out.assign(per_frame * static_cast<std::size_t>(count), 0.0);
-    for (int k = 0; k < count; ++k) {
-      double* frame = out.data() + per_frame * static_cast<std::size_t>(k);
-      for (const int a : plan.solve == Solve::dirichlet ? plan.anchors : std::vector<int>{}) {
-        const double t = state(first + k, a);
-        for (int c = 0; c < dim; ++c)
-          frame[static_cast<std::size_t>(a) * dim + c] = (1 - t) * plan.V0(a, c) + t * plan.V1(a, c);
+    double* const out = out_space.values(per_frame * static_cast<std::size_t>(count));
+    // The anchors on their linear paths (Dirichlet), now; each pass writes its frames' free vertices.
+    if (plan.solve == Solve::dirichlet)
+      for (int k = 0; k < count; ++k) {
+        double* frame = out + per_frame * static_cast<std::size_t>(k);
+        for (const int a : plan.anchors) {
+          const double t = state(first + k, a);
+          for (int c = 0; c < dim; ++c)
+            frame[static_cast<std::size_t>(a) * dim + c] = (1 - t) * plan.V0(a, c) + t * plan.V1(a, c);
+        }
       }
-    }
     // Solves frames `which`; a frame starts from zero, its linear blend, or its linear blend plus the weighted
     // departures of solved frames from theirs (`from`: per frame, the (frame, weight) pairs).
     using Sources = std::vector<std::pair<int, double>>;
     bool learn_after = true;  // projection: whether frames solved after this pass will use its solutions
     const auto pass = [&](const std::vector<int>& which, const std::function<Sources(int)>& from, int& iterations) {
       if (which.empty() || n_free == 0) return;
+      ++st.passes;
+      st.widest_pass = std::max(st.widest_pass, static_cast<int>(which.size()));
       const auto m = static_cast<Eigen::Index>(which.size()) * dim;
-      Eigen::Map<HostBlock> B(b_space.data(), n_free, m), X0(x_space.data(), n_free, m);
+      Space::BlockMap B = b_space.block(n_free, m), X0 = x_space.block(n_free, m);
       fill_rows(plan, rn, state, which, B, X0);
       if (warm_start == WarmStart::zero) X0.setZero();
       if (from) {
-        // X0 += w (solved frame g - linear blend of g), row by row from the frames already in `out`.
+        // X0 += w (solved frame g - linear blend of g), from the frames already in `out`.
         std::vector<Sources> sources;
         for (const int f : which) sources.push_back(from(f));
-        for (int r = 0; r < n_free; ++r) {
-          const int i = rn.vertex[static_cast<std::size_t>(r)];
+        for_free_vertices(plan, rn, m, [&](int i, int r) {
           for (std::size_t k = 0; k < which.size(); ++k)
             for (const auto& [g, w] : sources[k]) {
               const double t = state(g, i);
-              const double* solved = out.data() + per_frame * static_cast<std::size_t>(g - first) +
+              const double* solved = out + per_frame * static_cast<std::size_t>(g - first) +
                                      static_cast<std::size_t>(i) * static_cast<std::size_t>(dim);
               for (int c = 0; c < dim; ++c)
                 X0(r, static_cast<Eigen::Index>(k) * dim + c) +=
                     w * (solved[c] - ((1 - t) * plan.V0(i, c) + t * plan.V1(i, c)));
             }
-        }
+        });
       }
       if (warm_start == WarmStart::projection) solver->start(B, X0);
       int pass_iterations = 0;
@@ -215,14 +241,13 @@ void differential_frames_device(const Device& device, Precision precision, const
       // The run's last frame needs no basis after it.
       if (warm_start == WarmStart::projection && learn_after) solver->learn(X0);
       iterations = std::max(iterations, pass_iterations);
-      for (int r = 0; r < n_free; ++r) {
-        const auto at =
-            static_cast<std::size_t>(rn.vertex[static_cast<std::size_t>(r)]) * static_cast<std::size_t>(dim);
+      for_free_vertices(plan, rn, m, [&](int i, int r) {
         for (std::size_t k = 0; k < which.size(); ++k) {
-          double* frame = out.data() + per_frame * static_cast<std::size_t>(which[k] - first) + at;
+          double* frame = out + per_frame * static_cast<std::size_t>(which[k] - first) +
+                          static_cast<std::size_t>(i) * static_cast<std::size_t>(dim);
           for (int c = 0; c < dim; ++c) frame[c] = X0(r, static_cast<Eigen::Index>(k) * dim + c);
         }
-      }
+      });
     };
     // The passes, each a list of frames and where its frames start from, decided before any is solved, so that
     // the device memory of the widest is readied once.
@@ -268,15 +293,27 @@ void differential_frames_device(const Device& device, Precision precision, const
       for (int f = first; f < first + count; ++f) all.frames.push_back(f);
       passes.push_back(all);
     }
-    std::size_t widest = 0;
-    for (const Pass& p : passes) widest = std::max(widest, p.frames.size());
-    // The host's work space and the device's blocks for the widest pass, once (fresh memory costs its page
-    // faults, about 0.1 s per 100 MB, at every allocation).
-    const std::size_t space = static_cast<std::size_t>(n_free) * widest * static_cast<std::size_t>(dim);
-    if (b_space.size() < space) {
-      b_space.assign(space, 0.0);
-      x_space.assign(space, 0.0);
-      if (solver) solver->reserve(static_cast<int>(widest) * dim);
+    // Wide passes cut into passes of at most kPassFrames frames (their starts are the same: the frames of one
+    // level of the order lie between solved ones, not beside each other; with projection a later part starts
+    // from the earlier parts' solutions too), so that the host's and the device's blocks stay small.
+    std::vector<Pass> cut;
+    for (const Pass& p : passes)
+      for (std::size_t at = 0; at < p.frames.size(); at += static_cast<std::size_t>(kPassFrames)) {
+        const std::size_t end = std::min(p.frames.size(), at + static_cast<std::size_t>(kPassFrames));
+        Pass part = p;
+        part.frames.assign(p.frames.begin() + static_cast<std::ptrdiff_t>(at),
+                           p.frames.begin() + static_cast<std::ptrdiff_t>(end));
+        part.learn = p.learn || end < p.frames.size();
+        cut.push_back(std::move(part));
+      }
+    passes = std::move(cut);
+    // The device's blocks for the widest pass, once (fresh memory costs its page faults, about 1 us a page, at
+    // every allocation).
+    int widest = 0;
+    for (const Pass& p : passes) widest = std::max(widest, static_cast<int>(p.frames.size()) * dim);
+    if (solver && widest > reserved) {
+      solver->reserve(widest);
+      reserved = widest;
     }
     std::vector<char> done(static_cast<std::size_t>(count), 0);
     const auto from_neighbours = [&](int f) {
@@ -298,7 +335,7 @@ void differential_frames_device(const Device& device, Precision precision, const
     b.n_frames = count;
     b.n_vertices = plan.n_vertices;
     b.dim = dim;
-    b.f64 = out.data();
+    b.f64 = out;
     sink(b);
   }
 }

@@ -2,6 +2,7 @@
 // The solver that the differential and ARAP device solves share: K (renumbered) on the device, the preconditioner
 // (smoothed-aggregation AMG by default, or Jacobi), and the K-orthonormal basis of the frames solved so far whose
 // projection starts every later frame (solvers/morphcl/projection.hpp).
+#include <cstddef>
 #include <memory>
 #include <optional>
 #include <string>
@@ -13,6 +14,28 @@
 #include "morphcl/solvers/solve_options.hpp"
 
 namespace morphcl {
+
+/// Host memory that the passes of a run reuse: a pass's blocks are maps of its front, so passes no wider than the
+/// widest so far touch no new pages (a fresh page costs about a microsecond), whatever the allocator does with
+/// large blocks; and none is touched before a pass writes it.
+class Space {
+ public:
+  using BlockMap = Eigen::Map<OpenclPcgBackend::HostBlock>;
+  /// A rows by cols block over this space (uninitialised), which grows it if it is too small.
+  BlockMap block(Eigen::Index rows, Eigen::Index cols) { return BlockMap(values(static_cast<std::size_t>(rows * cols)), rows, cols); }
+  /// n values (uninitialised), growing the space if it is too small.
+  double* values(std::size_t n) {
+    if (n > size_) {
+      data_.reset(new double[n]);
+      size_ = n;
+    }
+    return data_.get();
+  }
+
+ private:
+  std::unique_ptr<double[]> data_;
+  std::size_t size_ = 0;
+};
 
 class FrameSolver {
  public:

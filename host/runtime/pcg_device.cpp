@@ -55,17 +55,18 @@ int checked_int(Eigen::Index value, const char* what) {
 }
 
 void check_same_shape(const OpenclPcgBackend::Block& X, const OpenclPcgBackend::Block& Y, const char* op) {
-  if (X.rows != Y.rows || X.cols != Y.cols)
+  if (X.rows != Y.rows || X.cols != Y.cols || X.pitch != Y.pitch)
     throw Error(Exit::software, std::string("OpenclPcgBackend::") + op + ": blocks are " + std::to_string(X.rows) +
                                     " by " + std::to_string(X.cols) + " and " + std::to_string(Y.rows) + " by " +
                                     std::to_string(Y.cols));
 }
 
-// Checks that X and Y have the same shape and that its sizes fit the kernels' int indices; returns (rows, cols).
+// Checks that X and Y have the same shape and that its sizes fit the kernels' int indices; returns (rows, pitch):
+// the kernels run over every stored column, the padding as inactive ones.
 std::pair<int, int> block_dims(const OpenclPcgBackend::Block& X, const OpenclPcgBackend::Block& Y, const char* op) {
   check_same_shape(X, Y, op);
-  const int n = checked_int(X.rows, "rows"), m = checked_int(X.cols, "columns");
-  checked_int(X.rows * X.cols, "entries");
+  const int n = checked_int(X.rows, "rows"), m = checked_int(X.pitch, "columns");
+  checked_int(X.rows * X.pitch, "entries");
   return {n, m};
 }
 
@@ -80,6 +81,8 @@ OpenclPcgBackend::OpenclPcgBackend(const Device& device, Precision precision, La
   // Free buffers up to a quarter of the device's memory stay for reuse.
   pool_->limit = static_cast<std::size_t>(device.info().global_mem_bytes / 4);
   layout_ = layout != Layout::automatic ? layout : device.info().type == "cpu" ? Layout::rows : Layout::entries;
+  if (layout_ == Layout::rows)
+    vector_width_ = std::max<Index>(1, static_cast<Index>(device.info().vector_bytes / real_size()));
   with_cl_errors("creating the cg_columns kernels on " + device.info().name, [&] {
     cl::Program& program = device_.impl().program("pcg.cl", precision_);
     kernels_->dot = cl::Kernel(program, "cg_dot_columns");
@@ -127,8 +130,16 @@ std::shared_ptr<OpenclPcgBackend::Buffer> OpenclPcgBackend::allocate(std::size_t
 
 std::size_t OpenclPcgBackend::free_bytes() const { return pool_->free_bytes; }
 
+OpenclPcgBackend::Index OpenclPcgBackend::pitch_of(Index m) const {
+  // A row of a few columns runs them one at a time (the kernels' scalar tail) faster than one padded vector: at
+  // 162 203 rows and 16-wide vectors a 3-column block took 47 ms unpadded and 57 ms padded, 4 columns 58-61 both
+  // ways, 5 columns 66 and 56, 27 columns 171 and 91-109 (PCG, four iterations with the AMG V-cycle).
+  if (m <= vector_width_ / 4) return m;
+  return (m + vector_width_ - 1) / vector_width_ * vector_width_;
+}
+
 void OpenclPcgBackend::reserve_blocks(Index n, Index m, int count) const {
-  const std::size_t bytes = static_cast<std::size_t>(n * m) * real_size();
+  const std::size_t bytes = static_cast<std::size_t>(n * pitch_of(m)) * real_size();
   if (bytes == 0) return;
   std::vector<Block> blocks;
   for (int k = 0; k < count; ++k) blocks.push_back(make_block(n, m));  // zero-filled: every page touched once
@@ -147,7 +158,14 @@ std::shared_ptr<OpenclPcgBackend::Buffer> OpenclPcgBackend::upload_reals(const s
   return b;
 }
 
-void OpenclPcgBackend::upload_mask(const Mask& mask) {
+void OpenclPcgBackend::upload_mask(const Mask& given, Index pitch) {
+  const Mask* padded = &given;
+  if (static_cast<Index>(given.size()) < pitch) {
+    padded_mask_.assign(given.begin(), given.end());
+    padded_mask_.resize(static_cast<std::size_t>(pitch), 0);
+    padded = &padded_mask_;
+  }
+  const Mask& mask = *padded;
   // The writes are blocking on an in-order queue, so reusing one buffer never races an earlier kernel.
   if (mask.size() > mask_bytes_ || !mask_) {
     mask_bytes_ = std::max<std::size_t>(1, mask.size());
@@ -162,7 +180,14 @@ void OpenclPcgBackend::upload_mask(const Mask& mask) {
   last_mask_ = mask;
 }
 
-void OpenclPcgBackend::upload_scalars(const Columns& values) {
+void OpenclPcgBackend::upload_scalars(const Columns& given, Index pitch) {
+  const Columns* padded = &given;
+  if (static_cast<Index>(given.size()) < pitch) {
+    padded_scalars_.assign(given.begin(), given.end());
+    padded_scalars_.resize(static_cast<std::size_t>(pitch), 0.0);
+    padded = &padded_scalars_;
+  }
+  const Columns& values = *padded;
   const std::size_t bytes = values.size() * real_size();
   if (bytes > scalars_bytes_ || !scalars_) {
     scalars_bytes_ = std::max<std::size_t>(1, bytes);
@@ -194,15 +219,47 @@ OpenclPcgBackend::Matrix OpenclPcgBackend::upload_matrix(const HostMatrix& A) co
   return M;
 }
 
+void OpenclPcgBackend::write_rows(const Eigen::Ref<const HostBlock>& X, const Eigen::VectorXd* row_scale,
+                                  const Block& Y) const {
+  const auto count = static_cast<std::size_t>(Y.rows * Y.pitch);
+  if (count == 0) return;
+  if (!row_scale && Y.pitch == X.cols() && X.outerStride() == X.cols()) {
+    write_reals(*Y.data, X.data(), count);
+    return;
+  }
+  // Straight into the mapped buffer, as write_reals (on a CPU device the map is the buffer itself), each row
+  // scaled as it is converted and its padding zeroed.
+  const auto rows_into = [&](auto* to) {
+    using To = std::remove_pointer_t<decltype(to)>;
+    parallel_rows(X.rows(), Y.pitch, host_threads(), [&](Index begin, Index end, int) {
+      for (Index i = begin; i < end; ++i) {
+        const double s = row_scale ? (*row_scale)(i) : 1.0;
+        To* row = to + i * Y.pitch;
+        for (Index j = 0; j < X.cols(); ++j) row[j] = static_cast<To>(s * X(i, j));
+        std::fill(row + X.cols(), row + Y.pitch, To(0));
+      }
+    });
+  };
+  with_cl_errors("uploading a block to " + device_.info().name, [&] {
+    auto& queue = device_.impl().queue;
+    void* mapped = queue.enqueueMapBuffer(Y.data->buffer, CL_TRUE, CL_MAP_WRITE_INVALIDATE_REGION, 0,
+                                          count * real_size());
+    if (precision_ == Precision::f64)
+      rows_into(static_cast<double*>(mapped));
+    else
+      rows_into(static_cast<float*>(mapped));
+    queue.enqueueUnmapMemObject(Y.data->buffer, mapped);
+    queue.finish();
+  });
+}
+
 OpenclPcgBackend::Block OpenclPcgBackend::upload_block(const Eigen::Ref<const HostBlock>& X) const {
   Block B;
   B.rows = X.rows();
   B.cols = X.cols();
-  B.data = allocate(static_cast<std::size_t>(X.size()) * real_size());
-  if (X.outerStride() == X.cols())
-    write_reals(*B.data, X.data(), static_cast<std::size_t>(X.size()));
-  else
-    write_reals(*B.data, HostBlock(X).data(), static_cast<std::size_t>(X.size()));
+  B.pitch = pitch_of(X.cols());
+  B.data = allocate(static_cast<std::size_t>(B.rows * B.pitch) * real_size());
+  write_rows(X, nullptr, B);
   return B;
 }
 
@@ -214,31 +271,9 @@ OpenclPcgBackend::Block OpenclPcgBackend::upload_block(const Eigen::Ref<const Ho
   Block B;
   B.rows = X.rows();
   B.cols = X.cols();
-  const auto count = static_cast<std::size_t>(X.size());
-  B.data = allocate(count * real_size());
-  if (count == 0) return B;
-  // Straight into the mapped buffer, as write_reals (on a CPU device the map is the buffer itself).
-  const auto scale_into = [&](auto* to) {
-    using To = std::remove_pointer_t<decltype(to)>;
-    parallel_rows(X.rows(), X.cols(), host_threads(), [&](Index begin, Index end, int) {
-      for (Index i = begin; i < end; ++i) {
-        const double s = row_scale(i);
-        To* row = to + i * X.cols();
-        for (Index j = 0; j < X.cols(); ++j) row[j] = static_cast<To>(s * X(i, j));
-      }
-    });
-  };
-  with_cl_errors("uploading a block to " + device_.info().name, [&] {
-    auto& queue = device_.impl().queue;
-    void* mapped =
-        queue.enqueueMapBuffer(B.data->buffer, CL_TRUE, CL_MAP_WRITE_INVALIDATE_REGION, 0, count * real_size());
-    if (precision_ == Precision::f64)
-      scale_into(static_cast<double*>(mapped));
-    else
-      scale_into(static_cast<float*>(mapped));
-    queue.enqueueUnmapMemObject(B.data->buffer, mapped);
-    queue.finish();
-  });
+  B.pitch = pitch_of(X.cols());
+  B.data = allocate(static_cast<std::size_t>(B.rows * B.pitch) * real_size());
+  write_rows(X, &row_scale, B);
   return B;
 }
 
@@ -253,19 +288,32 @@ void OpenclPcgBackend::download_into(const Block& X, Eigen::Ref<HostBlock> out) 
     throw Error(Exit::software, "OpenclPcgBackend::download_into: the block is " + std::to_string(X.rows) + " by " +
                                     std::to_string(X.cols) + ", the destination " + std::to_string(out.rows()) +
                                     " by " + std::to_string(out.cols()));
-  const auto count = static_cast<std::size_t>(out.size());
+  const auto count = static_cast<std::size_t>(X.rows * X.pitch);
   if (count == 0) return;
-  const auto read = [&](double* to) {
+  if (X.pitch == X.cols && out.outerStride() == out.cols()) {
     with_cl_errors("downloading a block from " + device_.info().name,
-                   [&] { read_reals(device_.impl().queue, X.data->buffer, precision_, to, count); });
-  };
-  if (out.outerStride() == out.cols()) {
-    read(out.data());
-  } else {
-    HostBlock dense(out.rows(), out.cols());
-    read(dense.data());
-    out = dense;
+                   [&] { read_reals(device_.impl().queue, X.data->buffer, precision_, out.data(), count); });
+    return;
   }
+  // From the mapped buffer, row by row, the padding left behind.
+  const auto rows_from = [&](const auto* from) {
+    parallel_rows(out.rows(), X.pitch, host_threads(), [&](Index begin, Index end, int) {
+      for (Index i = begin; i < end; ++i) {
+        const auto* row = from + i * X.pitch;
+        for (Index j = 0; j < out.cols(); ++j) out(i, j) = static_cast<double>(row[j]);
+      }
+    });
+  };
+  with_cl_errors("downloading a block from " + device_.info().name, [&] {
+    auto& queue = device_.impl().queue;
+    void* mapped = queue.enqueueMapBuffer(X.data->buffer, CL_TRUE, CL_MAP_READ, 0, count * real_size());
+    if (precision_ == Precision::f64)
+      rows_from(static_cast<const double*>(mapped));
+    else
+      rows_from(static_cast<const float*>(mapped));
+    queue.enqueueUnmapMemObject(X.data->buffer, mapped);
+    queue.finish();
+  });
 }
 
 OpenclPcgBackend::Index OpenclPcgBackend::rows(const Matrix& A) const {
@@ -279,9 +327,10 @@ OpenclPcgBackend::Block OpenclPcgBackend::make_block(Index n, Index m) const {
   Block B;
   B.rows = n;
   B.cols = m;
-  const std::size_t bytes = static_cast<std::size_t>(n * m) * real_size();
+  B.pitch = pitch_of(m);
+  const std::size_t bytes = static_cast<std::size_t>(n * B.pitch) * real_size();
   B.data = allocate(bytes);
-  if (n * m > 0)
+  if (bytes > 0)
     with_cl_errors("zeroing a block on " + device_.info().name, [&] {
       // Filling a byte pattern of zeros gives 0.0 in float and in double alike.
       const cl_uchar zero = 0;
@@ -330,15 +379,15 @@ std::size_t reduction_groups(Eigen::Index rows) {
 }
 
 // Launches `kernel` (its other arguments set) over reduction_groups(rows) groups with `partial` (at least groups by
-// cols reals) as argument `partial_arg`, and adds the groups' sums into out: #cols, 0 for the inactive columns.
+// pitch reals) as argument `partial_arg`, and adds the groups' sums into out: #cols, 0 for the inactive columns.
 void reduce_columns(const Device& device, Precision precision, cl::Kernel& kernel, cl_uint partial_arg,
-                    OpenclPcgBackend::Buffer& partial, Eigen::Index rows, Eigen::Index cols,
+                    OpenclPcgBackend::Buffer& partial, Eigen::Index rows, Eigen::Index cols, Eigen::Index pitch,
                     const OpenclPcgBackend::Mask& active, OpenclPcgBackend::Columns& out) {
-  const auto m = static_cast<std::size_t>(cols);
+  const auto m = static_cast<std::size_t>(cols), stride = static_cast<std::size_t>(pitch);
   out.assign(m, 0.0);
   if (rows == 0 || cols == 0) return;
   const std::size_t groups = reduction_groups(rows);
-  const std::size_t n_partial = groups * m;
+  const std::size_t n_partial = groups * stride;
   with_cl_errors("running a column reduction on " + device.info().name, [&] {
     kernel.setArg(partial_arg, partial.buffer);
     auto& queue = device.impl().queue;
@@ -347,7 +396,7 @@ void reduce_columns(const Device& device, Precision precision, cl::Kernel& kerne
     const auto add = [&](const auto& sums) {
       for (std::size_t g = 0; g < groups; ++g)
         for (std::size_t j = 0; j < m; ++j)
-          if (active[j]) out[j] += static_cast<double>(sums[g * m + j]);
+          if (active[j]) out[j] += static_cast<double>(sums[g * stride + j]);
     };
     if (precision == Precision::f64) {
       std::vector<double> sums(n_partial);
@@ -386,11 +435,11 @@ Slabs slabs(const Device& device, Eigen::Index rows) {
 
 // Launches a rows-layout kernel whose arguments are set but the partial sums' (argument `partial_arg`, when
 // `sums` > 0), then adds the slabs' sums into out[s][j] for the active columns (the kernel writes `sums` rows of
-// #cols per slab), in slab order, in double: the same result on every run.
+// #pitch per slab), in slab order, in double: the same result on every run.
 void run_rows(const Device& device, Precision precision, cl::Kernel& kernel, const char* name, const Slabs& plan,
-              Eigen::Index cols, cl_uint partial_arg, OpenclPcgBackend::Buffer* partial,
+              Eigen::Index cols, Eigen::Index pitch, cl_uint partial_arg, OpenclPcgBackend::Buffer* partial,
               const std::vector<OpenclPcgBackend::Columns*>& out, const OpenclPcgBackend::Mask& active) {
-  const auto m = static_cast<std::size_t>(cols);
+  const auto m = static_cast<std::size_t>(cols), p = static_cast<std::size_t>(pitch);
   for (auto* o : out) o->assign(m, 0.0);
   if (plan.rows_per_item == 0 || cols == 0) return;
   with_cl_errors(std::string("running ") + name + " on " + device.info().name, [&] {
@@ -400,12 +449,12 @@ void run_rows(const Device& device, Precision precision, cl::Kernel& kernel, con
     // picks larger groups and vectorises across work-items, which made the products 1.8x slower here.
     queue.enqueueNDRangeKernel(kernel, cl::NullRange, cl::NDRange(plan.items), cl::NDRange(1));
     if (out.empty()) return;
-    const std::size_t stride = out.size() * m, count = plan.items * stride;
+    const std::size_t stride = out.size() * p, count = plan.items * stride;
     const auto add = [&](const auto& values) {
       for (std::size_t g = 0; g < plan.items; ++g)
         for (std::size_t s = 0; s < out.size(); ++s)
           for (std::size_t j = 0; j < m; ++j)
-            if (active[j]) (*out[s])[j] += static_cast<double>(values[g * stride + s * m + j]);
+            if (active[j]) (*out[s])[j] += static_cast<double>(values[g * stride + s * p + j]);
     };
     if (precision == Precision::f64) {
       std::vector<double> values(count);
@@ -428,13 +477,13 @@ void OpenclPcgBackend::spmm_dots(const Matrix& A, const Block& P, Block& Q, Colu
     return;
   }
   const auto [n, m] = block_dims(P, Q, "spmm_dots");
-  upload_mask(active);
+  upload_mask(active, m);
   const Slabs plan = slabs(device_, P.rows);
   auto& partial = partial_buffer(plan.items * static_cast<std::size_t>(m) * real_size());
   auto& k = kernels_->rows_spmm_dots;
   set_args(k, "cg_rows_spmm_dots", n, m, plan.rows_per_item, A.row_ptr->buffer, A.col_idx->buffer, A.values->buffer,
            P.data->buffer, Q.data->buffer, mask_->buffer);
-  run_rows(device_, precision_, k, "cg_rows_spmm_dots", plan, P.cols, 9, &partial, {&pq}, active);
+  run_rows(device_, precision_, k, "cg_rows_spmm_dots", plan, P.cols, P.pitch, 9, &partial, {&pq}, active);
 }
 
 void OpenclPcgBackend::update_precondition(const Columns& alpha, const Block& P, const Block& Q, Block& X, Block& R,
@@ -442,8 +491,8 @@ void OpenclPcgBackend::update_precondition(const Columns& alpha, const Block& P,
   check_same_shape(P, Q, "update_precondition");
   check_same_shape(P, X, "update_precondition");
   const auto [n, m] = block_dims(P, R, "update_precondition");
-  upload_mask(active);
-  upload_scalars(alpha);
+  upload_mask(active, m);
+  upload_scalars(alpha, m);
   if (layout_ == Layout::entries) {
     auto& k = kernels_->update_precondition;
     set_args(k, "cg_update_precondition_columns", n, m, scalars_->buffer, P.data->buffer, Q.data->buffer,
@@ -454,7 +503,7 @@ void OpenclPcgBackend::update_precondition(const Columns& alpha, const Block& P,
     Mask both(active);
     both.insert(both.end(), active.begin(), active.end());
     Columns sums;
-    reduce_columns(device_, precision_, k, 9, partial, P.rows, 2 * P.cols, both, sums);
+    reduce_columns(device_, precision_, k, 9, partial, P.rows, 2 * P.cols, 2 * P.pitch, both, sums);
     rr.assign(sums.begin(), sums.begin() + m);
     rz.assign(sums.begin() + m, sums.end());
     return;
@@ -464,26 +513,26 @@ void OpenclPcgBackend::update_precondition(const Columns& alpha, const Block& P,
   auto& k = kernels_->rows_update_precondition;
   set_args(k, "cg_rows_update_precondition", n, m, plan.rows_per_item, scalars_->buffer, P.data->buffer,
            Q.data->buffer, X.data->buffer, R.data->buffer, dinv.data->buffer, mask_->buffer);
-  run_rows(device_, precision_, k, "cg_rows_update_precondition", plan, P.cols, 10, &partial, {&rr, &rz}, active);
+  run_rows(device_, precision_, k, "cg_rows_update_precondition", plan, P.cols, P.pitch, 10, &partial, {&rr, &rz}, active);
 }
 
 void OpenclPcgBackend::precondition_xpay(const Vector& dinv, const Block& R, const Columns& beta, Block& P,
                                          const Mask& active) {
   const auto [n, m] = block_dims(R, P, "precondition_xpay");
-  upload_mask(active);
-  upload_scalars(beta);
+  upload_mask(active, m);
+  upload_scalars(beta, m);
   if (layout_ == Layout::entries) {
     auto& k = kernels_->precondition_xpay;
     set_args(k, "cg_precondition_xpay_columns", n, m, dinv.data->buffer, R.data->buffer, scalars_->buffer,
              P.data->buffer, mask_->buffer);
-    launch_entries(device_, k, R.rows, R.cols, "cg_precondition_xpay_columns");
+    launch_entries(device_, k, R.rows, R.pitch, "cg_precondition_xpay_columns");
     return;
   }
   const Slabs plan = slabs(device_, R.rows);
   auto& k = kernels_->rows_precondition_xpay;
   set_args(k, "cg_rows_precondition_xpay", n, m, plan.rows_per_item, dinv.data->buffer, R.data->buffer,
            scalars_->buffer, P.data->buffer, mask_->buffer);
-  run_rows(device_, precision_, k, "cg_rows_precondition_xpay", plan, R.cols, 0, nullptr, {}, active);
+  run_rows(device_, precision_, k, "cg_rows_precondition_xpay", plan, R.cols, R.pitch, 0, nullptr, {}, active);
 }
 
 void OpenclPcgBackend::spmm(const Matrix& A, const Block& X, Block& Y, const Mask& active) {
@@ -502,19 +551,19 @@ void OpenclPcgBackend::residual(const Matrix& A, const Block& B, const Block& X,
 
 void OpenclPcgBackend::dots(const Block& X, const Block& Y, Columns& out, const Mask& active) {
   const auto [n, m] = block_dims(X, Y, "dots");
-  upload_mask(active);
+  upload_mask(active, m);
   if (layout_ == Layout::rows) {
     const Slabs plan = slabs(device_, X.rows);
     auto& partial = partial_buffer(plan.items * static_cast<std::size_t>(m) * real_size());
     auto& k = kernels_->rows_dots;
     set_args(k, "cg_rows_dots", n, m, plan.rows_per_item, X.data->buffer, Y.data->buffer, mask_->buffer);
-    run_rows(device_, precision_, k, "cg_rows_dots", plan, X.cols, 6, &partial, {&out}, active);
+    run_rows(device_, precision_, k, "cg_rows_dots", plan, X.cols, X.pitch, 6, &partial, {&out}, active);
     return;
   }
   auto& k = kernels_->dot;
   set_args(k, "cg_dot_columns", n, m, X.data->buffer, Y.data->buffer, mask_->buffer);
-  auto& partial = partial_buffer(reduction_groups(X.rows) * static_cast<std::size_t>(X.cols) * real_size());
-  reduce_columns(device_, precision_, k, 5, partial, X.rows, X.cols, active, out);
+  auto& partial = partial_buffer(reduction_groups(X.rows) * static_cast<std::size_t>(X.pitch) * real_size());
+  reduce_columns(device_, precision_, k, 5, partial, X.rows, X.cols, X.pitch, active, out);
 }
 
 void OpenclPcgBackend::update_solution(const Columns& alpha, const Block& P, const Block& Q, Block& X, Block& R,
@@ -522,32 +571,32 @@ void OpenclPcgBackend::update_solution(const Columns& alpha, const Block& P, con
   check_same_shape(P, Q, "update_solution");
   check_same_shape(P, X, "update_solution");
   const auto [n, m] = block_dims(P, R, "update_solution");
-  upload_mask(active);
-  upload_scalars(alpha);
+  upload_mask(active, m);
+  upload_scalars(alpha, m);
   if (layout_ == Layout::rows) {
     const Slabs plan = slabs(device_, P.rows);
     auto& partial = partial_buffer(plan.items * static_cast<std::size_t>(m) * real_size());
     auto& k = kernels_->rows_update;
     set_args(k, "cg_rows_update", n, m, plan.rows_per_item, scalars_->buffer, P.data->buffer, Q.data->buffer,
              X.data->buffer, R.data->buffer, mask_->buffer);
-    run_rows(device_, precision_, k, "cg_rows_update", plan, P.cols, 9, &partial, {&rr}, active);
+    run_rows(device_, precision_, k, "cg_rows_update", plan, P.cols, P.pitch, 9, &partial, {&rr}, active);
     return;
   }
   auto& k = kernels_->update;
   set_args(k, "cg_update_columns",
            n, m, scalars_->buffer, P.data->buffer, Q.data->buffer, X.data->buffer, R.data->buffer, mask_->buffer);
-  auto& partial = partial_buffer(reduction_groups(P.rows) * static_cast<std::size_t>(P.cols) * real_size());
-  reduce_columns(device_, precision_, k, 8, partial, P.rows, P.cols, active, rr);
+  auto& partial = partial_buffer(reduction_groups(P.rows) * static_cast<std::size_t>(P.pitch) * real_size());
+  reduce_columns(device_, precision_, k, 8, partial, P.rows, P.cols, P.pitch, active, rr);
 }
 
 void OpenclPcgBackend::precondition_dots(const Vector& dinv, const Block& R, Block& Z, Columns& rz,
                                          const Mask& active) {
   const auto [n, m] = block_dims(R, Z, "precondition_dots");
-  upload_mask(active);
+  upload_mask(active, m);
   auto& k = kernels_->precondition;
   set_args(k, "cg_precondition_columns", n, m, dinv.data->buffer, R.data->buffer, Z.data->buffer, mask_->buffer);
-  auto& partial = partial_buffer(reduction_groups(R.rows) * static_cast<std::size_t>(R.cols) * real_size());
-  reduce_columns(device_, precision_, k, 6, partial, R.rows, R.cols, active, rz);
+  auto& partial = partial_buffer(reduction_groups(R.rows) * static_cast<std::size_t>(R.pitch) * real_size());
+  reduce_columns(device_, precision_, k, 6, partial, R.rows, R.cols, R.pitch, active, rz);
 }
 
 OpenclPcgBackend::Buffer& OpenclPcgBackend::partial_buffer(std::size_t bytes) {
@@ -560,61 +609,61 @@ OpenclPcgBackend::Buffer& OpenclPcgBackend::partial_buffer(std::size_t bytes) {
 
 void OpenclPcgBackend::axpy_columns(const Columns& alpha, const Block& X, Block& Y, const Mask& active) {
   const auto [n, m] = block_dims(X, Y, "axpy_columns");
-  upload_mask(active);
-  upload_scalars(alpha);
+  upload_mask(active, m);
+  upload_scalars(alpha, m);
   auto& k = kernels_->axpy;
   set_args(k, "cg_axpy_columns", n, m, scalars_->buffer, X.data->buffer, Y.data->buffer, mask_->buffer);
-  launch_entries(device_, k, X.rows, X.cols, "cg_axpy_columns");
+  launch_entries(device_, k, X.rows, X.pitch, "cg_axpy_columns");
 }
 
 void OpenclPcgBackend::xpay_columns(const Block& X, const Columns& beta, Block& Y, const Mask& active) {
   const auto [n, m] = block_dims(X, Y, "xpay_columns");
-  upload_mask(active);
-  upload_scalars(beta);
+  upload_mask(active, m);
+  upload_scalars(beta, m);
   if (layout_ == Layout::rows) {
     const Slabs plan = slabs(device_, X.rows);
     auto& k = kernels_->rows_scale;
     set_args(k, "cg_rows_scale", n, m, plan.rows_per_item, 0, X.data->buffer, scalars_->buffer, scalars_->buffer,
              Y.data->buffer, mask_->buffer);
-    run_rows(device_, precision_, k, "cg_rows_scale", plan, X.cols, 0, nullptr, {}, active);
+    run_rows(device_, precision_, k, "cg_rows_scale", plan, X.cols, X.pitch, 0, nullptr, {}, active);
     return;
   }
   auto& k = kernels_->xpay;
   set_args(k, "cg_xpay_columns", n, m, X.data->buffer, scalars_->buffer, Y.data->buffer, mask_->buffer);
-  launch_entries(device_, k, X.rows, X.cols, "cg_xpay_columns");
+  launch_entries(device_, k, X.rows, X.pitch, "cg_xpay_columns");
 }
 
 void OpenclPcgBackend::apply_jacobi(const Vector& dinv, const Block& R, Block& Z, const Mask& active) {
   const auto [n, m] = block_dims(R, Z, "apply_jacobi");
-  upload_mask(active);
+  upload_mask(active, m);
   if (layout_ == Layout::rows) {
     const Slabs plan = slabs(device_, R.rows);
     auto& k = kernels_->rows_scale;
     set_args(k, "cg_rows_scale", n, m, plan.rows_per_item, 1, R.data->buffer, dinv.data->buffer, dinv.data->buffer,
              Z.data->buffer, mask_->buffer);
-    run_rows(device_, precision_, k, "cg_rows_scale", plan, R.cols, 0, nullptr, {}, active);
+    run_rows(device_, precision_, k, "cg_rows_scale", plan, R.cols, R.pitch, 0, nullptr, {}, active);
     return;
   }
   auto& k = kernels_->jacobi;
   set_args(k, "cg_jacobi_columns", n, m, dinv.data->buffer, R.data->buffer, Z.data->buffer, mask_->buffer);
-  launch_entries(device_, k, R.rows, R.cols, "cg_jacobi_columns");
+  launch_entries(device_, k, R.rows, R.pitch, "cg_jacobi_columns");
 }
 
 void OpenclPcgBackend::copy_columns(const Block& X, Block& Y, const Mask& active) {
   const auto [n, m] = block_dims(X, Y, "copy_columns");
-  upload_mask(active);
+  upload_mask(active, m);
   auto& k = kernels_->copy;
   set_args(k, "cg_copy_columns", n, m, X.data->buffer, Y.data->buffer, mask_->buffer);
-  launch_entries(device_, k, X.rows, X.cols, "cg_copy_columns");
+  launch_entries(device_, k, X.rows, X.pitch, "cg_copy_columns");
 }
 
 void OpenclPcgBackend::zero_columns(Block& X, const Mask& which) {
-  const int n = checked_int(X.rows, "rows"), m = checked_int(X.cols, "columns");
-  checked_int(X.rows * X.cols, "entries");
-  upload_mask(which);
+  const int n = checked_int(X.rows, "rows"), m = checked_int(X.pitch, "columns");
+  checked_int(X.rows * X.pitch, "entries");
+  upload_mask(which, m);
   auto& k = kernels_->zero;
   set_args(k, "cg_zero_columns", n, m, X.data->buffer, mask_->buffer);
-  launch_entries(device_, k, X.rows, X.cols, "cg_zero_columns");
+  launch_entries(device_, k, X.rows, X.pitch, "cg_zero_columns");
 }
 
 OpenclPcgBackend::Vector OpenclPcgBackend::upload_vector(const std::vector<double>& v) const {
@@ -629,21 +678,22 @@ void OpenclPcgBackend::write_block(const HostBlock& X, Block& Y) const {
     throw Error(Exit::software, "OpenclPcgBackend::write_block: " + std::to_string(X.rows()) + " by " +
                                     std::to_string(X.cols()) + " into " + std::to_string(Y.rows) + " by " +
                                     std::to_string(Y.cols));
-  write_reals(*Y.data, X.data(), static_cast<std::size_t>(X.size()));
+  write_rows(X, nullptr, Y);
 }
 
 void OpenclPcgBackend::csr_columns(int mode, const Matrix& A, const Block& X, const Block* B, const Vector* w,
                                    Block& Y, const Mask& active, const char* op) {
-  if (X.rows != A.cols || Y.rows != A.rows || X.cols != Y.cols || (B && (B->rows != Y.rows || B->cols != Y.cols)))
+  if (X.rows != A.cols || Y.rows != A.rows || X.cols != Y.cols || X.pitch != Y.pitch ||
+      (B && (B->rows != Y.rows || B->cols != Y.cols || B->pitch != Y.pitch)))
     throw Error(Exit::software, std::string("OpenclPcgBackend::") + op + ": A is " + std::to_string(A.rows) +
                                     " by " + std::to_string(A.cols) + ", X " + std::to_string(X.rows) + " by " +
                                     std::to_string(X.cols) + ", Y " + std::to_string(Y.rows) + " by " +
                                     std::to_string(Y.cols));
-  const int n = checked_int(Y.rows, "rows"), m = checked_int(Y.cols, "columns");
-  checked_int(Y.rows * Y.cols, "entries");
-  checked_int(X.rows * X.cols, "entries");
+  const int n = checked_int(Y.rows, "rows"), m = checked_int(Y.pitch, "columns");
+  checked_int(Y.rows * Y.pitch, "entries");
+  checked_int(X.rows * X.pitch, "entries");
   if (n == 0 || m == 0) return;
-  upload_mask(active);
+  upload_mask(active, m);
   // Modes that do not read B or w get another buffer in their place: the kernel never touches it.
   const cl::Buffer& b = B ? B->data->buffer : X.data->buffer;
   const cl::Buffer& wv = w ? w->data->buffer : A.values->buffer;
@@ -651,14 +701,14 @@ void OpenclPcgBackend::csr_columns(int mode, const Matrix& A, const Block& X, co
     auto& k = kernels_->csr;
     set_args(k, "cg_csr_columns", n, m, mode, A.row_ptr->buffer, A.col_idx->buffer, A.values->buffer,
              X.data->buffer, b, wv, Y.data->buffer, mask_->buffer);
-    launch_entries(device_, k, Y.rows, Y.cols, "cg_csr_columns");
+    launch_entries(device_, k, Y.rows, Y.pitch, "cg_csr_columns");
     return;
   }
   const Slabs plan = slabs(device_, Y.rows);
   auto& k = kernels_->rows_csr;
   set_args(k, "cg_rows_csr", n, m, plan.rows_per_item, mode, A.row_ptr->buffer, A.col_idx->buffer,
            A.values->buffer, X.data->buffer, b, wv, Y.data->buffer, mask_->buffer);
-  run_rows(device_, precision_, k, "cg_rows_csr", plan, Y.cols, 0, nullptr, {}, active);
+  run_rows(device_, precision_, k, "cg_rows_csr", plan, Y.cols, Y.pitch, 0, nullptr, {}, active);
 }
 
 void OpenclPcgBackend::residual_columns(const Matrix& A, const Block& B, const Block& X, Block& R,

@@ -162,6 +162,8 @@ struct DifferentialSolveStats {
   std::string solver;              ///< the preconditioner: "Jacobi", or the AMG hierarchy's levels and setup
   int basis = 0;                   ///< projection: the basis vectors at the end
   double setup_seconds = 0;        ///< device: renumbering, the preconditioner's setup and K's upload
+  int passes = 0;                  ///< device: solves of frames one after another (over every block)
+  int widest_pass = 0;             ///< device: the most frames one pass solved together
 };
 
 /// Where the iterative solve starts.

@@ -31,9 +31,14 @@ class OpenclPcgBackend {
     std::shared_ptr<Buffer> row_ptr, col_idx, values;
     std::vector<double> diagonal;
   };
-  /// #n by #m row-major on the device. Copies share the buffer (the solver only moves and assigns them).
+  /// #n by #m row-major on the device, each row `pitch` values apart. Copies share the buffer (the solver only
+  /// moves and assigns them).
   struct Block {
     Index rows = 0, cols = 0;
+    /// Values stored per row: in the rows layout #m rounded up to whole vectors of the kernels (the padding stays
+    /// zero and every kernel treats it as inactive columns), so that no row ends in a scalar tail, unless #m is at
+    /// most a quarter of a vector; #m otherwise.
+    Index pitch = 0;
     std::shared_ptr<Buffer> data;
   };
   /// #n inverse diagonal: on the device for the kernels, on the host for first_bad_diagonal.
@@ -71,6 +76,8 @@ class OpenclPcgBackend {
   /// buffers (freed blocks' buffers are kept for reuse while the backend lives, up to a quarter of the device's
   /// memory), whose pages are then touched already.
   void reserve_blocks(Index n, Index m, int count) const;
+  /// The values stored per row of a block of m columns (Block::pitch).
+  Index pitch_of(Index m) const;
   /// Bytes of the freed buffers kept for reuse.
   std::size_t free_bytes() const;
 
@@ -134,10 +141,12 @@ class OpenclPcgBackend {
   void write_reals(Buffer& buffer, const double* values, std::size_t count) const;
   /// The buffer of the column reductions' partial sums, grown to at least `bytes`.
   Buffer& partial_buffer(std::size_t bytes);
-  /// The mask into mask_ (grown as needed).
-  void upload_mask(const Mask& mask);
-  /// The per-column scalars into scalars_ (grown as needed).
-  void upload_scalars(const Columns& values);
+  /// The mask, its padding to `pitch` inactive, into mask_ (grown as needed).
+  void upload_mask(const Mask& mask, Index pitch);
+  /// The per-column scalars, their padding to `pitch` zero, into scalars_ (grown as needed).
+  void upload_scalars(const Columns& values, Index pitch);
+  /// X (diag(row_scale) X when row_scale is given) into Y's buffer, converted, each row at its pitch.
+  void write_rows(const Eigen::Ref<const HostBlock>& X, const Eigen::VectorXd* row_scale, const Block& Y) const;
 
   Device device_;
   Precision precision_;
@@ -146,7 +155,10 @@ class OpenclPcgBackend {
   std::shared_ptr<Pool> pool_;
   std::shared_ptr<Buffer> mask_, scalars_, partial_;
   std::size_t mask_bytes_ = 0, scalars_bytes_ = 0, partial_bytes_ = 0;
-  Mask last_mask_;  // what mask_ holds on the device; empty when unknown
+  Mask last_mask_;    // what mask_ holds on the device; empty when unknown
+  Mask padded_mask_;  // upload_mask's scratch
+  Columns padded_scalars_;
+  Index vector_width_ = 1;  // reals per vector of the rows kernels
 };
 
 }  // namespace morphcl
