@@ -117,9 +117,11 @@ void for_free_vertices(const DifferentialPlan& plan, const Renumbered& rn, Eigen
 // Column k * dim + c of a pass holds coordinate c of frame which[k]. Fills row r of B (the right-hand sides) and
 // of L (the frames' linear blends at the free vertices), both #free by which.size() * dim, in the renumbered rows,
 // straight from the state: the same sums as differential_rhs and linear_warm_start, without a #V by dim temporary
-// per frame.
+// per frame. Then calls then(i, r) for free vertex i in row r (in the same sweep over the vertices where the system
+// is Dirichlet's, so that what it adds to the row finds it in cache).
+template <class Then>
 void fill_rows(const DifferentialPlan& plan, const Renumbered& rn, const Eigen::MatrixXd& state,
-               const std::vector<int>& which, Eigen::Ref<HostBlock> B, Eigen::Ref<HostBlock> L) {
+               const std::vector<int>& which, Eigen::Ref<HostBlock> B, Eigen::Ref<HostBlock> L, const Then& then) {
   const int dim = plan.dim, n_free = plan.n_free();
   if (plan.solve == Solve::least_squares) {
     // Every vertex is free and the right-hand side is L^T delta + w^2 P^T a: the plan's own functions.
@@ -133,6 +135,7 @@ void fill_rows(const DifferentialPlan& plan, const Renumbered& rn, const Eigen::
           L(r, static_cast<Eigen::Index>(k) * dim + c) = lin(k_free, c);
         }
     }
+    for_free_vertices(plan, rn, B.cols(), then);
     return;
   }
   for_free_vertices(plan, rn, B.cols(), [&](int i, int r) {
@@ -153,6 +156,7 @@ void fill_rows(const DifferentialPlan& plan, const Renumbered& rn, const Eigen::
           B(r, static_cast<Eigen::Index>(k) * dim + c) -= it.value() * ((1 - t) * plan.V0(a, c) + t * plan.V1(a, c));
       }
     }
+    then(i, r);
   });
 }
 
@@ -217,24 +221,22 @@ void differential_frames_device(const Device& device, Precision precision, const
       st.widest_pass = std::max(st.widest_pass, static_cast<int>(which.size()));
       const auto m = static_cast<Eigen::Index>(which.size()) * dim;
       Space::BlockMap B = b_space.block(n_free, m), X0 = x_space.block(n_free, m);
-      fill_rows(plan, rn, state, which, B, X0);
-      if (warm_start == WarmStart::zero) X0.setZero();
-      if (from) {
-        // X0 += w (solved frame g - linear blend of g), from the frames already in `out`.
-        std::vector<Sources> sources;
+      // X0 += w (solved frame g - linear blend of g), from the frames already in `out`, as the rows are filled.
+      std::vector<Sources> sources;
+      if (from)
         for (const int f : which) sources.push_back(from(f));
-        for_free_vertices(plan, rn, m, [&](int i, int r) {
-          for (std::size_t k = 0; k < which.size(); ++k)
-            for (const auto& [g, w] : sources[k]) {
-              const double t = state(g, i);
-              const double* solved = out + per_frame * static_cast<std::size_t>(g - first) +
-                                     static_cast<std::size_t>(i) * static_cast<std::size_t>(dim);
-              for (int c = 0; c < dim; ++c)
-                X0(r, static_cast<Eigen::Index>(k) * dim + c) +=
-                    w * (solved[c] - ((1 - t) * plan.V0(i, c) + t * plan.V1(i, c)));
-            }
-        });
-      }
+      fill_rows(plan, rn, state, which, B, X0, [&](int i, int r) {
+        for (std::size_t k = 0; k < sources.size(); ++k)
+          for (const auto& [g, w] : sources[k]) {
+            const double t = state(g, i);
+            const double* solved = out + per_frame * static_cast<std::size_t>(g - first) +
+                                   static_cast<std::size_t>(i) * static_cast<std::size_t>(dim);
+            for (int c = 0; c < dim; ++c)
+              X0(r, static_cast<Eigen::Index>(k) * dim + c) +=
+                  w * (solved[c] - ((1 - t) * plan.V0(i, c) + t * plan.V1(i, c)));
+          }
+      });
+      if (warm_start == WarmStart::zero) X0.setZero();
       if (warm_start == WarmStart::projection) solver->start(B, X0);
       int pass_iterations = 0;
       solve_block(*solver, plan, which, B, X0, solve, st, pass_iterations);
