@@ -8,6 +8,7 @@
 #include <cstdio>
 
 #include "morphcl/error.hpp"
+#include "morphcl/parallel_rows.hpp"
 
 namespace morphcl {
 
@@ -19,6 +20,35 @@ struct AmgCoarseSolver {
 namespace {
 
 using Matrix = AmgLevel::Matrix;
+
+// A B by ranges of A's rows on the host's threads (Eigen's sparse product runs on one), stitched in row order: each
+// row of the product depends on its row of A alone, so the result is A * B's, entry for entry.
+Matrix product(const Matrix& A, const Matrix& B) {
+  const int threads = host_threads();
+  std::vector<Matrix> parts(static_cast<std::size_t>(threads));
+  parallel_rows(A.rows(), std::max<Eigen::Index>(1, A.nonZeros() / std::max<Eigen::Index>(1, A.rows())), threads,
+                [&](Eigen::Index begin, Eigen::Index end, int part) {
+                  parts[static_cast<std::size_t>(part)] = A.middleRows(begin, end - begin) * B;
+                });
+  // One part: the whole product (parallel_rows ran it alone, on this thread).
+  if (parts[0].rows() == A.rows()) return std::move(parts[0]);
+  Eigen::Index nnz = 0;
+  for (const Matrix& p : parts) nnz += p.nonZeros();
+  Matrix C(A.rows(), B.cols());
+  C.resizeNonZeros(nnz);
+  Eigen::Index row = 0, at = 0;
+  C.outerIndexPtr()[0] = 0;
+  for (Matrix& p : parts) {
+    p.makeCompressed();
+    std::copy(p.innerIndexPtr(), p.innerIndexPtr() + p.nonZeros(), C.innerIndexPtr() + at);
+    std::copy(p.valuePtr(), p.valuePtr() + p.nonZeros(), C.valuePtr() + at);
+    for (Eigen::Index i = 0; i < p.rows(); ++i)
+      C.outerIndexPtr()[row + i + 1] = static_cast<int>(at + p.outerIndexPtr()[i + 1]);
+    row += p.rows();
+    at += p.nonZeros();
+  }
+  return C;
+}
 
 // rho(D^-1 A) from below by 20 steps of the power method on the symmetric D^-1/2 A D^-1/2 (the same spectrum),
 // with a 5% margin, capped by Gershgorin's bound max_i sum_j |a_ij| / a_ii, which can never be too small.
@@ -37,8 +67,18 @@ double spectral_radius(const Matrix& A, const Eigen::VectorXd& diagonal) {
   for (Eigen::Index i = 0; i < n; ++i) v(i) = 1.0 + 0.5 * std::sin(0.7 * static_cast<double>(i) + 0.3);
   v.normalize();
   double lambda = 0;
+  Eigen::VectorXd u(n), w(n);
   for (int k = 0; k < 20; ++k) {
-    const Eigen::VectorXd w = s.asDiagonal() * (A * (s.asDiagonal() * v));
+    // w = S A S v, by row ranges on the host's threads (each row's sum as Eigen's, in its order).
+    u = s.cwiseProduct(v);
+    parallel_rows(n, std::max<Eigen::Index>(1, A.nonZeros() / n), host_threads(),
+                  [&](Eigen::Index begin, Eigen::Index end, int) {
+                    for (Eigen::Index i = begin; i < end; ++i) {
+                      double sum = 0;
+                      for (Matrix::InnerIterator it(A, i); it; ++it) sum += it.value() * u(it.col());
+                      w(i) = s(i) * sum;
+                    }
+                  });
     lambda = v.dot(w);
     const double norm = w.norm();
     if (!(norm > 0)) break;
@@ -53,19 +93,34 @@ double spectral_radius(const Matrix& A, const Eigen::VectorXd& diagonal) {
 // neighbours alone). Returns the number of aggregates.
 int aggregate(const Matrix& A, const Eigen::VectorXd& diagonal, double theta, std::vector<int>& agg) {
   const Eigen::Index n = A.rows();
-  std::vector<std::vector<std::pair<int, double>>> strong(static_cast<std::size_t>(n));
-  for (Eigen::Index i = 0; i < n; ++i)
+  // The strong neighbours of every row, in compressed rows: row i's are links[begin[i], begin[i + 1]).
+  std::vector<std::pair<int, double>> links;
+  links.reserve(static_cast<std::size_t>(A.nonZeros()));
+  std::vector<std::size_t> begin(static_cast<std::size_t>(n) + 1, 0);
+  for (Eigen::Index i = 0; i < n; ++i) {
     for (Matrix::InnerIterator it(A, i); it; ++it) {
       const Eigen::Index j = it.col();
       if (j == i) continue;
       const double s = std::abs(it.value());
-      if (s >= theta * std::sqrt(diagonal(i) * diagonal(j)))
-        strong[static_cast<std::size_t>(i)].push_back({static_cast<int>(j), s});
+      if (s >= theta * std::sqrt(diagonal(i) * diagonal(j))) links.push_back({static_cast<int>(j), s});
     }
+    begin[static_cast<std::size_t>(i) + 1] = links.size();
+  }
+  struct Row {
+    const std::pair<int, double>* from;
+    const std::pair<int, double>* to;
+    const std::pair<int, double>* begin() const { return from; }
+    const std::pair<int, double>* end() const { return to; }
+    bool empty() const { return from == to; }
+  };
+  const auto strong = [&](Eigen::Index i) {
+    const auto* base = links.data();
+    return Row{base + begin[static_cast<std::size_t>(i)], base + begin[static_cast<std::size_t>(i) + 1]};
+  };
   agg.assign(static_cast<std::size_t>(n), -1);
   int count = 0;
   for (Eigen::Index i = 0; i < n; ++i) {
-    const auto& nb = strong[static_cast<std::size_t>(i)];
+    const Row nb = strong(i);
     if (agg[static_cast<std::size_t>(i)] >= 0 || nb.empty()) continue;
     bool free = true;
     for (const auto& [j, s] : nb) free = free && agg[static_cast<std::size_t>(j)] < 0;
@@ -78,7 +133,7 @@ int aggregate(const Matrix& A, const Eigen::VectorXd& diagonal, double theta, st
   for (Eigen::Index i = 0; i < n; ++i) {
     if (agg[static_cast<std::size_t>(i)] >= 0) continue;
     double best = -1;
-    for (const auto& [j, s] : strong[static_cast<std::size_t>(i)])
+    for (const auto& [j, s] : strong(i))
       if (first[static_cast<std::size_t>(j)] >= 0 && s > best) {
         best = s;
         agg[static_cast<std::size_t>(i)] = first[static_cast<std::size_t>(j)];
@@ -87,7 +142,7 @@ int aggregate(const Matrix& A, const Eigen::VectorXd& diagonal, double theta, st
   for (Eigen::Index i = 0; i < n; ++i) {
     if (agg[static_cast<std::size_t>(i)] >= 0) continue;
     agg[static_cast<std::size_t>(i)] = count;
-    for (const auto& [j, s] : strong[static_cast<std::size_t>(i)])
+    for (const auto& [j, s] : strong(i))
       if (agg[static_cast<std::size_t>(j)] < 0) agg[static_cast<std::size_t>(j)] = count;
     ++count;
   }
@@ -176,14 +231,14 @@ AmgHierarchy amg_setup(const Matrix& A0, const AmgOptions& options, const Eigen:
     // One damped Jacobi step smooths it: P = (I - omega_p D^-1 A) T.
     const double omega_p = options.prolongator_weight / level.rho;
     const Eigen::VectorXd scale = (omega_p * d.cwiseInverse()).eval();
-    Matrix AT = A * T;
+    Matrix AT = product(A, T);
     Matrix P = T - Matrix(scale.asDiagonal() * AT);
     P.prune(0.0);
     P.makeCompressed();
     Matrix R = P.transpose();
     R.makeCompressed();
-    Matrix AP = A * P;
-    Matrix Ac = R * AP;
+    Matrix AP = product(A, P);
+    Matrix Ac = product(R, AP);
     // The Galerkin product is symmetric in exact arithmetic; make it so in floating point too.
     Matrix Act = Ac.transpose();
     Ac = 0.5 * (Ac + Act);
