@@ -397,6 +397,7 @@ class PrimitiveBackend : private EigenBackend {
   using EigenBackend::Index;
   using EigenBackend::inverse_diagonal;
   using EigenBackend::make_block;
+  using EigenBackend::scratch_block;
   using EigenBackend::Mask;
   using EigenBackend::Matrix;
   using EigenBackend::residual;

@@ -101,24 +101,23 @@ Renumbered renumber(const DifferentialPlan& plan) {
   return r;
 }
 
-// body(i, r) for every free mesh vertex i (row r), in the mesh's order, on the host's threads: reads of the plan,
-// the state and the frames then stream through memory, and each vertex's row of a pass's blocks (a few hundred
-// contiguous bytes) is written by one thread.
+// body(begin, end) for tiles of kTile consecutive mesh vertices, on the host's threads. A body loops over a pass's
+// frames outside and the tile's vertices inside: the rows of the tile's vertices in the pass's blocks (a few hundred
+// bytes each) and their plan data stay in cache from frame to frame, and the frames are read and written a few
+// streams at a time. (Looping over the frames inside, every frame's stream at once, took 2-4x as long at 163 842
+// vertices.)
+constexpr Eigen::Index kTile = 256;
 template <class F>
-void for_free_vertices(const DifferentialPlan& plan, const Renumbered& rn, Eigen::Index columns, const F& body) {
+void for_vertex_tiles(const DifferentialPlan& plan, Eigen::Index columns, const F& body) {
   parallel_rows(plan.n_vertices, columns, host_threads(), [&](Eigen::Index begin, Eigen::Index end, int) {
-    for (Eigen::Index i = begin; i < end; ++i) {
-      const int r = rn.row_of[static_cast<std::size_t>(i)];
-      if (r >= 0) body(static_cast<int>(i), r);
-    }
+    for (Eigen::Index at = begin; at < end; at += kTile) body(at, std::min(end, at + kTile));
   });
 }
 
 // Column k * dim + c of a pass holds coordinate c of frame which[k]. Fills row r of B (the right-hand sides) and
 // of L (the frames' linear blends at the free vertices), both #free by which.size() * dim, in the renumbered rows,
 // straight from the state: the same sums as differential_rhs and linear_warm_start, without a #V by dim temporary
-// per frame. Then calls then(i, r) for free vertex i in row r (in the same sweep over the vertices where the system
-// is Dirichlet's, so that what it adds to the row finds it in cache).
+// per frame. Then calls then(begin, end) for each tile of vertices, while the tile's rows are in cache.
 template <class Then>
 void fill_rows(const DifferentialPlan& plan, const Renumbered& rn, const Eigen::MatrixXd& state,
                const std::vector<int>& which, Eigen::Ref<HostBlock> B, Eigen::Ref<HostBlock> L, const Then& then) {
@@ -135,28 +134,37 @@ void fill_rows(const DifferentialPlan& plan, const Renumbered& rn, const Eigen::
           L(r, static_cast<Eigen::Index>(k) * dim + c) = lin(k_free, c);
         }
     }
-    for_free_vertices(plan, rn, B.cols(), then);
+    for_vertex_tiles(plan, B.cols(), then);
     return;
   }
-  for_free_vertices(plan, rn, B.cols(), [&](int i, int r) {
-    const double d = plan.degree(i);
+  for_vertex_tiles(plan, B.cols(), [&](Eigen::Index begin, Eigen::Index end) {
     for (std::size_t k = 0; k < which.size(); ++k) {
-      const double t = state(which[k], i);
-      for (int c = 0; c < dim; ++c) {
-        const auto col = static_cast<Eigen::Index>(k) * dim + c;
-        B(r, col) = d * (plan.delta0(i, c) + (plan.delta1(i, c) - plan.delta0(i, c)) * t);
-        L(r, col) = (1 - t) * plan.V0(i, c) + t * plan.V1(i, c);
+      const int f = which[k];
+      const auto col = static_cast<Eigen::Index>(k) * dim;
+      for (Eigen::Index i = begin; i < end; ++i) {
+        const int r = rn.row_of[static_cast<std::size_t>(i)];
+        if (r < 0) continue;
+        const double t = state(f, i), d = plan.degree(i);
+        for (int c = 0; c < dim; ++c) {
+          B(r, col + c) = d * (plan.delta0(i, c) + (plan.delta1(i, c) - plan.delta0(i, c)) * t);
+          L(r, col + c) = (1 - t) * plan.V0(i, c) + t * plan.V1(i, c);
+        }
       }
     }
-    for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(rn.K_fa, r); it; ++it) {
-      const int a = plan.anchors[static_cast<std::size_t>(it.col())];
-      for (std::size_t k = 0; k < which.size(); ++k) {
-        const double t = state(which[k], a);
-        for (int c = 0; c < dim; ++c)
-          B(r, static_cast<Eigen::Index>(k) * dim + c) -= it.value() * ((1 - t) * plan.V0(a, c) + t * plan.V1(a, c));
+    for (Eigen::Index i = begin; i < end; ++i) {
+      const int r = rn.row_of[static_cast<std::size_t>(i)];
+      if (r < 0) continue;
+      for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(rn.K_fa, r); it; ++it) {
+        const int a = plan.anchors[static_cast<std::size_t>(it.col())];
+        for (std::size_t k = 0; k < which.size(); ++k) {
+          const double t = state(which[k], a);
+          for (int c = 0; c < dim; ++c)
+            B(r, static_cast<Eigen::Index>(k) * dim + c) -=
+                it.value() * ((1 - t) * plan.V0(a, c) + t * plan.V1(a, c));
+        }
       }
     }
-    then(i, r);
+    then(begin, end);
   });
 }
 
@@ -225,15 +233,18 @@ void differential_frames_device(const Device& device, Precision precision, const
       std::vector<Sources> sources;
       if (from)
         for (const int f : which) sources.push_back(from(f));
-      fill_rows(plan, rn, state, which, B, X0, [&](int i, int r) {
+      fill_rows(plan, rn, state, which, B, X0, [&](Eigen::Index begin, Eigen::Index end) {
         for (std::size_t k = 0; k < sources.size(); ++k)
           for (const auto& [g, w] : sources[k]) {
-            const double t = state(g, i);
-            const double* solved = out + per_frame * static_cast<std::size_t>(g - first) +
-                                   static_cast<std::size_t>(i) * static_cast<std::size_t>(dim);
-            for (int c = 0; c < dim; ++c)
-              X0(r, static_cast<Eigen::Index>(k) * dim + c) +=
-                  w * (solved[c] - ((1 - t) * plan.V0(i, c) + t * plan.V1(i, c)));
+            const double* solved = out + per_frame * static_cast<std::size_t>(g - first);
+            for (Eigen::Index i = begin; i < end; ++i) {
+              const int r = rn.row_of[static_cast<std::size_t>(i)];
+              if (r < 0) continue;
+              const double t = state(g, i);
+              for (int c = 0; c < dim; ++c)
+                X0(r, static_cast<Eigen::Index>(k) * dim + c) +=
+                    w * (solved[i * dim + c] - ((1 - t) * plan.V0(i, c) + t * plan.V1(i, c)));
+            }
           }
       });
       if (warm_start == WarmStart::zero) X0.setZero();
@@ -243,11 +254,14 @@ void differential_frames_device(const Device& device, Precision precision, const
       // The run's last frame needs no basis after it.
       if (warm_start == WarmStart::projection && learn_after) solver->learn(X0);
       iterations = std::max(iterations, pass_iterations);
-      for_free_vertices(plan, rn, m, [&](int i, int r) {
+      for_vertex_tiles(plan, m, [&](Eigen::Index begin, Eigen::Index end) {
         for (std::size_t k = 0; k < which.size(); ++k) {
-          double* frame = out + per_frame * static_cast<std::size_t>(which[k] - first) +
-                          static_cast<std::size_t>(i) * static_cast<std::size_t>(dim);
-          for (int c = 0; c < dim; ++c) frame[c] = X0(r, static_cast<Eigen::Index>(k) * dim + c);
+          double* frame = out + per_frame * static_cast<std::size_t>(which[k] - first);
+          for (Eigen::Index i = begin; i < end; ++i) {
+            const int r = rn.row_of[static_cast<std::size_t>(i)];
+            if (r >= 0)
+              for (int c = 0; c < dim; ++c) frame[i * dim + c] = X0(r, static_cast<Eigen::Index>(k) * dim + c);
+          }
         }
       });
     };

@@ -323,6 +323,15 @@ OpenclPcgBackend::Index OpenclPcgBackend::rows(const Matrix& A) const {
   return A.rows;
 }
 
+OpenclPcgBackend::Block OpenclPcgBackend::scratch_block(Index n, Index m) const {
+  Block B;
+  B.rows = n;
+  B.cols = m;
+  B.pitch = pitch_of(m);
+  B.data = allocate(static_cast<std::size_t>(n * B.pitch) * real_size());
+  return B;
+}
+
 OpenclPcgBackend::Block OpenclPcgBackend::make_block(Index n, Index m) const {
   Block B;
   B.rows = n;

@@ -35,9 +35,9 @@ class OpenclPcgBackend {
   /// moves and assigns them).
   struct Block {
     Index rows = 0, cols = 0;
-    /// Values stored per row: in the rows layout #m rounded up to whole vectors of the kernels (the padding stays
-    /// zero and every kernel treats it as inactive columns), so that no row ends in a scalar tail, unless #m is at
-    /// most a quarter of a vector; #m otherwise.
+    /// Values stored per row: in the rows layout #m rounded up to whole vectors of the kernels (every kernel treats
+    /// the padding as inactive columns), so that no row ends in a scalar tail, unless #m is at most a quarter of a
+    /// vector; #m otherwise.
     Index pitch = 0;
     std::shared_ptr<Buffer> data;
   };
@@ -85,6 +85,9 @@ class OpenclPcgBackend {
   Index rows(const Block& X) const { return X.rows; }
   Index cols(const Block& X) const { return X.cols; }
   Block make_block(Index n, Index m) const;
+  /// A block whose values are unspecified (a recycled buffer as it was): for blocks that are written before they
+  /// are read, which then cost no fill (a pass over the block each).
+  Block scratch_block(Index n, Index m) const;
   Vector inverse_diagonal(const Matrix& A) const;
   Index first_bad_diagonal(const Vector& dinv) const;
 

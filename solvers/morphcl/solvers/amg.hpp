@@ -126,10 +126,11 @@ class AmgPreconditioner {
     for (Level& d : levels_) d.t = d.b = d.x = typename Backend::Block();
     for (std::size_t l = 0; l < levels_.size(); ++l) {
       Level& d = levels_[l];
-      d.t = backend_.make_block(d.rows, m);
+      // Every cycle writes a level's blocks before it reads them.
+      d.t = backend_.scratch_block(d.rows, m);
       if (l > 0) {
-        d.b = backend_.make_block(d.rows, m);
-        d.x = backend_.make_block(d.rows, m);
+        d.b = backend_.scratch_block(d.rows, m);
+        d.x = backend_.scratch_block(d.rows, m);
       }
     }
   }

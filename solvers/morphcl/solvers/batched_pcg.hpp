@@ -16,6 +16,7 @@
 //   Index rows(const Block& X) const;                  // #n
 //   Index cols(const Block& X) const;                  // #m
 //   Block make_block(Index n, Index m) const;          // zero-filled #n by #m
+//   Block scratch_block(Index n, Index m) const;       // #n by #m, its values unspecified (written before read)
 //   Vector inverse_diagonal(const Matrix& A) const;    // 1 / A(i,i); inf or negative where A(i,i) <= 0
 //   Index first_bad_diagonal(const Vector& dinv) const;  // first i where dinv(i) is not finite and positive, or -1
 //   void spmm(const Matrix& A, const Block& X, Block& Y, const Mask& active);       // Y_j = A X_j
@@ -264,7 +265,8 @@ PcgResult batched_pcg(Backend& backend, const typename Backend::Matrix& A, const
 
   Columns b_norm(mc), rr(mc), rz(mc), rz_old(mc), pq(mc), alpha(mc), beta(mc), best(mc);
   std::vector<int> best_at(mc, 0);
-  auto R = backend.make_block(n, m);
+  // Work blocks whose columns are written before they are read (an inactive column's values are never used).
+  auto R = backend.scratch_block(n, m);
   backend.dots(B, B, b_norm, active);
   for (std::size_t j = 0; j < mc; ++j) b_norm[j] = std::sqrt(b_norm[j]);
 
@@ -323,8 +325,9 @@ PcgResult batched_pcg(Backend& backend, const typename Backend::Matrix& A, const
   constexpr bool kFusable = pcg_ops::HasFusedJacobi<Backend>::value && !kCustom;
   const bool fused = kFusable && options.jacobi;
   const bool has_z = kCustom || (options.jacobi && !fused);
-  auto Z = has_z ? backend.make_block(n, m) : backend.make_block(0, m);
+  auto Z = has_z ? backend.scratch_block(n, m) : backend.scratch_block(0, m);
   const auto& Zr = kCustom || options.jacobi ? Z : R;
+  // Zero: the fused Jacobi start below multiplies them by alpha = 0.
   auto P = backend.make_block(n, m);
   auto Q = backend.make_block(n, m);
   Columns rz_next(mc), zeros(mc, 0.0);

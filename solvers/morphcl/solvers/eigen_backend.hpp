@@ -41,6 +41,8 @@ class EigenBackend {
   Index rows(const Block& X) const { return X.rows(); }
   Index cols(const Block& X) const { return X.cols(); }
   Block make_block(Index n, Index m) const { return Block::Zero(n, m); }
+  /// Zero-filled as make_block: the host's fill is cheap beside its products, and a reference stays deterministic.
+  Block scratch_block(Index n, Index m) const { return make_block(n, m); }
 
   Vector inverse_diagonal(const Matrix& A) const {
     Vector d = A.diagonal();
