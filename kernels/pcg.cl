@@ -414,7 +414,8 @@ __kernel void cg_rows_dots(const int n, const int m, const int rows_per_item, __
   }
 }
 
-// mode 0: Y = X + beta Y per column (the new search direction); mode 1: Y = w ∘ X (a diagonal scaling).
+// mode 0: Y = X + beta Y per column (the new search direction); mode 1: Y = w ∘ X (a diagonal scaling); mode 2:
+// Y = X (a copy).
 __kernel void cg_rows_scale(const int n, const int m, const int rows_per_item, const int mode,
                             __global const real* restrict X, __global const real* restrict beta,
                             __global const real* restrict w, __global real* restrict Y,
@@ -427,10 +428,10 @@ __kernel void cg_rows_scale(const int n, const int m, const int rows_per_item, c
     const real wi = mode == 1 ? w[i] : (real)0;
     for (int j0 = 0; j0 < whole; j0 += REALV_WIDTH) {
       const realv y = vload_realv(0, Y + row + j0), x = vload_realv(0, X + row + j0);
-      const realv next = mode == 1 ? wi * x : x + vload_realv(0, beta + j0) * y;
+      const realv next = mode == 1 ? wi * x : mode == 2 ? x : x + vload_realv(0, beta + j0) * y;
       vstore_realv(select(y, next, mask_tile(mask, j0)), 0, Y + row + j0);
     }
     for (int j = whole; j < m; ++j)
-      if (mask[j]) Y[row + j] = mode == 1 ? wi * X[row + j] : X[row + j] + beta[j] * Y[row + j];
+      if (mask[j]) Y[row + j] = mode == 1 ? wi * X[row + j] : mode == 2 ? X[row + j] : X[row + j] + beta[j] * Y[row + j];
   }
 }
