@@ -54,6 +54,7 @@ set(MORPHCL_KERNELS
   kernels/affine_frames.cl
   kernels/arap.cl
   kernels/blend.cl
+  kernels/differential.cl
   kernels/pcg.cl
   kernels/fill_values.cl
   kernels/intrinsic.cl

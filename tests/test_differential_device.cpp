@@ -264,3 +264,42 @@ TEST_CASE("differential: the library method picks the separable, device or refer
     }
   }
 }
+
+TEST_CASE("differential: 2-D polygons on the device match the reference, every order and size", "[kernel][differential]") {
+  const unsigned seed = test_seed(611);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  // A tolerance on positions for a 1e-5 relative residual in float (1e-10 in double) on these cycles.
+  const Precision precision = test_device().info().fp64 ? Precision::f64 : Precision::f32;
+  const double tolerance = precision == Precision::f64 ? 1e-6 : 2e-3;
+  for (int segments : {7, 93, 1000}) {
+    const Shape P = bent_arm(0.0, segments), Q = bent_arm(1.3, segments);
+    const int n = P.n_vertices();
+    // A wave along the arm with a random speed, anchors at random vertices (the first always).
+    std::uniform_real_distribution<double> unit(0, 1);
+    const double speed = 0.5 + unit(rng);
+    Eigen::VectorXd onset(n);
+    for (int i = 0; i < n; ++i) onset(i) = 0.6 * speed * i / n;
+    DifferentialOptions options;
+    options.anchors = {0};
+    for (int i = 1; i < n; ++i)
+      if (unit(rng) < 0.05) options.anchors.push_back(i);
+    for (int n_frames : {1, 3, 17, 40}) {
+      const Eigen::MatrixXd state = onset_state(onset, 0.3, n_frames);
+      const DifferentialPlan plan = make_differential_plan(P, Q, state, options);
+      REQUIRE(plan.dim == 2);
+      const auto reference = differential_frames_reference(plan, state);
+      for (const WarmStart warm : {WarmStart::zero, WarmStart::linear, WarmStart::bisection}) {
+        DifferentialSolveStats stats;
+        const auto frames = differential_frames_device(test_device(), precision, plan, state,
+                                                       precision == Precision::f64 ? 1e-10 : 1e-5, &stats, warm);
+        const double difference = max_relative_difference(frames, reference);
+        INFO(n << " vertices, " << plan.anchors.size() << " anchors, F " << n_frames << ", warm start "
+               << static_cast<int>(warm) << ", difference " << difference);
+        CHECK(frames.size() == reference.size());
+        CHECK(difference <= tolerance);
+        CHECK(stats.columns == 2 * n_frames);
+      }
+    }
+  }
+}

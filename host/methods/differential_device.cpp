@@ -14,25 +14,29 @@
 #include "morphcl/parallel_rows.hpp"
 #include "morphcl/solvers/frame_order.hpp"
 #include "morphcl/runtime/pcg_device.hpp"
+#include "runtime/pcg_buffer.hpp"
 
 namespace morphcl {
 
 namespace {
 
-// Solves the frames `which` (their right-hand sides and starts as columns f * dim + c of one block) on the
-// device; X becomes the free vertices' positions in the same layout; adds to the statistics.
-void solve_block(FrameSolver& solver, const DifferentialPlan& plan, const std::vector<int>& which,
-                 const Eigen::Ref<const OpenclPcgBackend::HostBlock>& B, Eigen::Ref<OpenclPcgBackend::HostBlock> X,
-                 const DifferentialSolveOptions& solve, DifferentialSolveStats& stats, int& iterations) {
-  const int dim = plan.dim;
-  const bool allow_unconverged = solve.allow_unconverged;
+// The PCG's options for a differential solve.
+PcgOptions pcg_options(const DifferentialPlan& plan, const DifferentialSolveOptions& solve) {
   PcgOptions options;
   options.tolerance = solve.tolerance;
   options.max_iterations = solve.max_iterations > 0 ? solve.max_iterations : std::max(1000, 4 * plan.n_free());
   // CG's residual norm is not monotone: on large meshes it plateaus for hundreds of iterations on its way down
   // (seen at 163k vertices in double), so only a window of several times the expected count calls it stagnant.
   options.stagnation_window = std::max(200, static_cast<int>(8 * std::sqrt(static_cast<double>(plan.n_free()))));
-  const PcgResult result = solver.solve(B, X, options);
+  return options;
+}
+
+// The outcome of the solve of frames `which` (columns f * dim + c): an error for a column that stopped short (unless
+// allowed), and the statistics.
+void account(const PcgResult& result, const DifferentialPlan& plan, const std::vector<int>& which,
+             const DifferentialSolveOptions& solve, DifferentialSolveStats& stats, int& iterations) {
+  const int dim = plan.dim;
+  const bool allow_unconverged = solve.allow_unconverged;
   for (std::size_t j = 0; j < result.columns.size(); ++j) {
     const auto& c = result.columns[j];
     const bool short_of_tolerance = c.status == PcgStatus::stagnated || c.status == PcgStatus::max_iterations;
@@ -168,6 +172,194 @@ void fill_rows(const DifferentialPlan& plan, const Renumbered& rn, const Eigen::
   });
 }
 
+// The passes of a Dirichlet system on the device (kernels/differential.cl): each pass's right-hand sides and starts
+// are assembled in the solver's own blocks, in its precision, and its solutions kept in a block of the block's
+// frames on the device, which the later passes' starts read and which goes to the host once, at the block's end. No
+// host block of the pass and no conversion per pass: on the host the same sums took about 0.25 s of a 1.2 s run at
+// 163 842 vertices.
+class DevicePasses {
+ public:
+  using Sources = std::vector<std::pair<int, double>>;  // (frame of the block, weight)
+
+  DevicePasses(const Device& device, FrameSolver& solver, const DifferentialPlan& plan, const Renumbered& rn,
+               int max_frames)
+      : device_(device), solver_(solver), plan_(plan), rn_(rn), precision_(solver.backend().precision()) {
+    const int dim = plan.dim, n = plan.n_free();
+    if (dim < 2 || dim > 3) throw Error(Exit::software, "differential: the device passes take 2 or 3 coordinates");
+    if (static_cast<double>(n) * kPassFrames > 2e9 || static_cast<double>(n) * max_frames * dim > 2e9)
+      throw Error(Exit::data, "differential: " + std::to_string(n) + " free vertices by " +
+                                  std::to_string(max_frames) + " frames do not fit the kernels' int indices");
+    std::vector<double> coef(static_cast<std::size_t>(n) * 4 * dim);
+    for (int r = 0; r < n; ++r) {
+      const int i = rn.vertex[static_cast<std::size_t>(r)];
+      double* c = coef.data() + static_cast<std::size_t>(r) * 4 * dim;
+      for (int j = 0; j < dim; ++j) {
+        c[j] = plan.degree(i) * plan.delta0(i, j);
+        c[dim + j] = plan.degree(i) * (plan.delta1(i, j) - plan.delta0(i, j));
+        c[2 * dim + j] = plan.V0(i, j);
+        c[3 * dim + j] = plan.V1(i, j) - plan.V0(i, j);
+      }
+    }
+    std::vector<int> fa_ptr(static_cast<std::size_t>(n) + 1, 0), fa_anchor;
+    std::vector<double> fa_value, anchor;
+    for (int r = 0; r < n; ++r) {
+      for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(rn.K_fa, r); it; ++it) {
+        fa_anchor.push_back(static_cast<int>(it.col()));
+        fa_value.push_back(it.value());
+      }
+      fa_ptr[static_cast<std::size_t>(r) + 1] = static_cast<int>(fa_anchor.size());
+    }
+    for (const int a : plan.anchors)
+      for (int part = 0; part < 2; ++part)
+        for (int j = 0; j < dim; ++j) anchor.push_back(part == 0 ? plan.V0(a, j) : plan.V1(a, j) - plan.V0(a, j));
+    with_cl_errors("preparing the differential kernels on " + device.info().name, [&] {
+      const cl::Program& program = device.impl().program("differential.cl", precision_);
+      pass_kernel_ = cl::Kernel(program, "differential_pass");
+      keep_kernel_ = cl::Kernel(program, "differential_keep");
+    });
+    coef_ = reals(coef);
+    fa_ptr_ = ints(fa_ptr);
+    fa_anchor_ = ints(fa_anchor);
+    fa_value_ = reals(fa_value);
+    anchor_ = reals(anchor);
+    solved_ = scratch(static_cast<std::size_t>(n) * static_cast<std::size_t>(max_frames) * dim);
+  }
+
+  /// The transition states of the block's frames [first, first + count) of the run.
+  void begin_block(const Eigen::MatrixXd& state, int first, int count) {
+    const int n = plan_.n_free();
+    const auto n_anchors = static_cast<int>(plan_.anchors.size());
+    count_ = count;
+    std::vector<double> rows(static_cast<std::size_t>(n) * count), anchors(static_cast<std::size_t>(count) * n_anchors);
+    parallel_rows(n, count, host_threads(), [&](Eigen::Index begin, Eigen::Index end, int) {
+      for (Eigen::Index r = begin; r < end; ++r) {
+        const int i = rn_.vertex[static_cast<std::size_t>(r)];
+        for (int f = 0; f < count; ++f) rows[static_cast<std::size_t>(r) * count + f] = state(first + f, i);
+      }
+    });
+    for (int f = 0; f < count; ++f)
+      for (int a = 0; a < n_anchors; ++a)
+        anchors[static_cast<std::size_t>(f) * n_anchors + a] = state(first + f, plan_.anchors[static_cast<std::size_t>(a)]);
+    state_ = reals(rows);
+    anchor_state_ = reals(anchors);
+  }
+
+  /// Solves the block's frames `which` from zero (zero_start) or from their linear blends plus the departures
+  /// sources[k] of solved frames; their solutions join the solved ones.
+  PcgResult pass(const std::vector<int>& which, const std::vector<Sources>& sources, bool zero_start,
+                 const PcgOptions& options) {
+    const int dim = plan_.dim, n = plan_.n_free();
+    const auto n_pass = static_cast<int>(which.size());
+    const auto m = static_cast<Eigen::Index>(n_pass) * dim;
+    std::vector<int> src(2 * which.size(), -1);
+    std::vector<double> weights(2 * which.size(), 0.0);
+    for (std::size_t k = 0; k < sources.size(); ++k)
+      for (std::size_t s = 0; s < std::min<std::size_t>(2, sources[k].size()); ++s) {
+        src[2 * k + s] = sources[k][s].first;
+        weights[2 * k + s] = sources[k][s].second;
+      }
+    const cl::Buffer frames = ints(which), src_buffer = ints(src), weight_buffer = reals(weights);
+    OpenclPcgBackend& backend = solver_.backend();
+    auto B = backend.scratch_block(n, m), X = backend.scratch_block(n, m);
+    const int pitch = static_cast<int>(B.pitch), solved_pitch = count_ * dim;
+    const auto n_anchors = static_cast<int>(plan_.anchors.size());
+    launch(pass_kernel_, static_cast<std::size_t>(n) * which.size(), "differential_pass", [&](cl::Kernel& k) {
+      cl_uint a = 0;
+      for (const int v : {n, n_pass, dim, count_, n_anchors, pitch, solved_pitch, zero_start ? 1 : 0}) k.setArg(a++, v);
+      for (const cl::Buffer* b : std::initializer_list<const cl::Buffer*>{
+               &frames, &src_buffer, &weight_buffer, &coef_, &state_, &fa_ptr_, &fa_anchor_, &fa_value_, &anchor_,
+               &anchor_state_, &solved_})
+        k.setArg(a++, *b);
+      k.setArg(a++, device_buffer(B));
+      k.setArg(a++, device_buffer(X));
+    });
+    const PcgResult result = solver_.solve(B, X, options);
+    launch(keep_kernel_, static_cast<std::size_t>(n) * which.size(), "differential_keep", [&](cl::Kernel& k) {
+      cl_uint a = 0;
+      for (const int v : {n, n_pass, dim, pitch, solved_pitch}) k.setArg(a++, v);
+      k.setArg(a++, frames);
+      k.setArg(a++, device_buffer(X));
+      k.setArg(a++, solved_);
+    });
+    return result;
+  }
+
+  /// The block's solved frames into out (count frames of #V by dim, mesh order), at the free vertices.
+  void read_frames(double* out) {
+    const int dim = plan_.dim;
+    const std::size_t per_frame = static_cast<std::size_t>(plan_.n_vertices) * static_cast<std::size_t>(dim);
+    const std::size_t solved_pitch = static_cast<std::size_t>(count_) * static_cast<std::size_t>(dim);
+    const std::size_t values = static_cast<std::size_t>(plan_.n_free()) * solved_pitch;
+    if (values == 0) return;
+    const auto place = [&](const auto* solved) {
+      for_vertex_tiles(plan_, count_ * dim, [&](Eigen::Index begin, Eigen::Index end) {
+        for (int f = 0; f < count_; ++f) {
+          double* frame = out + per_frame * static_cast<std::size_t>(f);
+          for (Eigen::Index i = begin; i < end; ++i) {
+            const int r = rn_.row_of[static_cast<std::size_t>(i)];
+            if (r < 0) continue;
+            const auto* row = solved + static_cast<std::size_t>(r) * solved_pitch + static_cast<std::size_t>(f) * dim;
+            for (int c = 0; c < dim; ++c) frame[i * dim + c] = static_cast<double>(row[c]);
+          }
+        }
+      });
+    };
+    with_cl_errors("reading the differential frames from " + device_.info().name, [&] {
+      auto& queue = device_.impl().queue;
+      void* mapped = queue.enqueueMapBuffer(solved_, CL_TRUE, CL_MAP_READ, 0, values * real_size());
+      if (precision_ == Precision::f64)
+        place(static_cast<const double*>(mapped));
+      else
+        place(static_cast<const float*>(mapped));
+      queue.enqueueUnmapMemObject(solved_, mapped);
+      queue.finish();
+    });
+  }
+
+ private:
+  std::size_t real_size() const { return precision_ == Precision::f64 ? sizeof(double) : sizeof(float); }
+  cl::Buffer reals(const std::vector<double>& values) const {
+    return with_cl_errors("uploading the differential inputs to " + device_.info().name, [&] {
+      cl::Buffer buffer(device_.impl().context, CL_MEM_READ_ONLY, std::max<std::size_t>(1, values.size()) * real_size());
+      write_reals(device_.impl().queue, buffer, precision_, values.data(), values.size());
+      return buffer;
+    });
+  }
+  cl::Buffer ints(const std::vector<int>& values) const {
+    return with_cl_errors("uploading the differential inputs to " + device_.info().name, [&] {
+      cl::Buffer buffer(device_.impl().context, CL_MEM_READ_ONLY, std::max<std::size_t>(1, values.size()) * sizeof(int));
+      if (!values.empty())
+        device_.impl().queue.enqueueWriteBuffer(buffer, CL_TRUE, 0, values.size() * sizeof(int), values.data());
+      return buffer;
+    });
+  }
+  cl::Buffer scratch(std::size_t n) const {
+    return with_cl_errors("allocating the differential frames on " + device_.info().name, [&] {
+      return cl::Buffer(device_.impl().context, CL_MEM_READ_WRITE, std::max<std::size_t>(1, n) * real_size());
+    });
+  }
+  template <class SetArgs>
+  void launch(cl::Kernel& kernel, std::size_t items, const char* name, const SetArgs& set_args) {
+    if (items == 0) return;
+    with_cl_errors(std::string("running ") + name + " on " + device_.info().name, [&] {
+      set_args(kernel);
+      const std::size_t group = group_size(device_.impl(), kernel, kGroup);
+      device_.impl().queue.enqueueNDRangeKernel(kernel, cl::NullRange, cl::NDRange(round_up(items, group)),
+                                                cl::NDRange(group));
+    });
+  }
+
+  static constexpr std::size_t kGroup = 64;
+  Device device_;
+  FrameSolver& solver_;
+  const DifferentialPlan& plan_;
+  const Renumbered& rn_;
+  Precision precision_;
+  cl::Kernel pass_kernel_, keep_kernel_;
+  cl::Buffer coef_, fa_ptr_, fa_anchor_, fa_value_, anchor_, state_, anchor_state_, solved_;
+  int count_ = 0;
+};
+
 }  // namespace
 
 void differential_frames_device(const Device& device, Precision precision, const DifferentialPlan& plan,
@@ -201,6 +393,10 @@ void differential_frames_device(const Device& device, Precision precision, const
                    warm_start == WarmStart::projection ? kProjectionVectors : 0);
     st.solver = solver->describe();
   }
+  // Dirichlet systems without projection assemble and keep their frames on the device.
+  std::optional<DevicePasses> on_device;
+  if (n_free > 0 && plan.solve == Solve::dirichlet && warm_start != WarmStart::projection)
+    on_device.emplace(device, *solver, plan, rn, std::min(block, n_frames));
   st.setup_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - setup_start).count();
   // The block's frames, and the passes' blocks: uninitialised (every value is written before it is read), reused
   // by every block and pass, their pages first touched by the threads that fill them.
@@ -219,6 +415,7 @@ void differential_frames_device(const Device& device, Precision precision, const
             frame[static_cast<std::size_t>(a) * dim + c] = (1 - t) * plan.V0(a, c) + t * plan.V1(a, c);
         }
       }
+    if (on_device) on_device->begin_block(state, first, count);
     // Solves frames `which`; a frame starts from zero, its linear blend, or its linear blend plus the weighted
     // departures of solved frames from theirs (`from`: per frame, the (frame, weight) pairs).
     using Sources = std::vector<std::pair<int, double>>;
@@ -228,11 +425,22 @@ void differential_frames_device(const Device& device, Precision precision, const
       ++st.passes;
       st.widest_pass = std::max(st.widest_pass, static_cast<int>(which.size()));
       const auto m = static_cast<Eigen::Index>(which.size()) * dim;
-      Space::BlockMap B = b_space.block(n_free, m), X0 = x_space.block(n_free, m);
-      // X0 += w (solved frame g - linear blend of g), from the frames already in `out`, as the rows are filled.
       std::vector<Sources> sources;
       if (from)
         for (const int f : which) sources.push_back(from(f));
+      if (on_device) {
+        std::vector<int> in_block(which);
+        for (int& f : in_block) f -= first;
+        for (Sources& frame_sources : sources)
+          for (auto& source : frame_sources) source.first -= first;
+        int pass_iterations = 0;
+        account(on_device->pass(in_block, sources, warm_start == WarmStart::zero, pcg_options(plan, solve)), plan,
+                which, solve, st, pass_iterations);
+        iterations = std::max(iterations, pass_iterations);
+        return;
+      }
+      Space::BlockMap B = b_space.block(n_free, m), X0 = x_space.block(n_free, m);
+      // X0 += w (solved frame g - linear blend of g), from the frames already in `out`, as the rows are filled.
       fill_rows(plan, rn, state, which, B, X0, [&](Eigen::Index begin, Eigen::Index end) {
         for (std::size_t k = 0; k < sources.size(); ++k)
           for (const auto& [g, w] : sources[k]) {
@@ -250,7 +458,7 @@ void differential_frames_device(const Device& device, Precision precision, const
       if (warm_start == WarmStart::zero) X0.setZero();
       if (warm_start == WarmStart::projection) solver->start(B, X0);
       int pass_iterations = 0;
-      solve_block(*solver, plan, which, B, X0, solve, st, pass_iterations);
+      account(solver->solve(B, X0, pcg_options(plan, solve)), plan, which, solve, st, pass_iterations);
       // The run's last frame needs no basis after it.
       if (warm_start == WarmStart::projection && learn_after) solver->learn(X0);
       iterations = std::max(iterations, pass_iterations);
@@ -345,6 +553,7 @@ void differential_frames_device(const Device& device, Precision precision, const
            p.first ? st.iterations : st.second_pass_iterations);
       for (const int f : p.frames) done[static_cast<std::size_t>(f - first)] = 1;
     }
+    if (on_device) on_device->read_frames(out);
     st.basis = solver ? solver->basis_size() : 0;
     FrameBlock b;
     b.first_frame = first;

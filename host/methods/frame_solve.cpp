@@ -66,6 +66,13 @@ PcgResult FrameSolver::solve(const Eigen::Ref<const HostBlock>& B, Eigen::Ref<Ho
   return result;
 }
 
+PcgResult FrameSolver::solve(const OpenclPcgBackend::Block& B, OpenclPcgBackend::Block& X,
+                             const PcgOptions& options) {
+  if (scale_.size() > 0)
+    throw Error(Exit::software, "FrameSolver::solve: device blocks of an equilibrated system");
+  return amg_ ? batched_pcg(*backend_, K_, B, X, options, amg_.get()) : batched_pcg(*backend_, K_, B, X, options);
+}
+
 void FrameSolver::reserve(int columns) {
   // A solve holds B, X and batched_pcg's R, Z, P and Q, and the V-cycle a scratch on the finest level.
   backend_->reserve_blocks(host_K_.rows(), columns, 7);

@@ -55,6 +55,8 @@ class FrameSolver {
   /// K X = B on the device from X (the start; zero, whatever X holds, with options.zero_start), to options; X
   /// becomes the solution.
   PcgResult solve(const Eigen::Ref<const HostBlock>& B, Eigen::Ref<HostBlock> X, const PcgOptions& options);
+  /// The same for blocks already on the device (made by backend()); only for a solver without equilibration.
+  PcgResult solve(const OpenclPcgBackend::Block& B, OpenclPcgBackend::Block& X, const PcgOptions& options);
   /// The start of frames with right-hand sides B from X, their linear blends, in place: X + W W^T (B - K X) once
   /// frames are known.
   void start(const Eigen::Ref<const HostBlock>& B, Eigen::Ref<HostBlock> X) const;

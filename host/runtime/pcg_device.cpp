@@ -8,6 +8,7 @@
 #include <utility>
 
 #include "runtime/cl_runtime.hpp"
+#include "runtime/pcg_buffer.hpp"
 
 namespace morphcl {
 
@@ -104,6 +105,11 @@ OpenclPcgBackend::OpenclPcgBackend(const Device& device, Precision precision, La
     kernels_->rows_dots = cl::Kernel(program, "cg_rows_dots");
     kernels_->rows_scale = cl::Kernel(program, "cg_rows_scale");
   });
+}
+
+const cl::Buffer& device_buffer(const OpenclPcgBackend::Block& block) {
+  if (!block.data) throw Error(Exit::software, "device_buffer: the block has no buffer");
+  return block.data->buffer;
 }
 
 std::shared_ptr<OpenclPcgBackend::Buffer> OpenclPcgBackend::allocate(std::size_t bytes) const {
