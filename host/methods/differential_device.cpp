@@ -7,6 +7,7 @@
 #include <cmath>
 #include <functional>
 #include <optional>
+#include <type_traits>
 #include <utility>
 
 #include "methods/frame_solve.hpp"
@@ -230,17 +231,35 @@ class DevicePasses {
     const int n = plan_.n_free();
     const auto n_anchors = static_cast<int>(plan_.anchors.size());
     count_ = count;
-    std::vector<double> rows(static_cast<std::size_t>(n) * count), anchors(static_cast<std::size_t>(count) * n_anchors);
-    parallel_rows(n, count, host_threads(), [&](Eigen::Index begin, Eigen::Index end, int) {
-      for (Eigen::Index r = begin; r < end; ++r) {
-        const int i = rn_.vertex[static_cast<std::size_t>(r)];
-        for (int f = 0; f < count; ++f) rows[static_cast<std::size_t>(r) * count + f] = state(first + f, i);
-      }
+    // Row r's states straight into the mapped buffer, converted, on the host's threads.
+    const std::size_t values = static_cast<std::size_t>(n) * static_cast<std::size_t>(count);
+    if (values > state_values_) {
+      state_ = scratch(values);
+      state_values_ = values;
+    }
+    const auto rows_into = [&](auto* to) {
+      using To = std::remove_pointer_t<decltype(to)>;
+      parallel_rows(n, count, host_threads(), [&](Eigen::Index begin, Eigen::Index end, int) {
+        for (Eigen::Index r = begin; r < end; ++r) {
+          const int i = rn_.vertex[static_cast<std::size_t>(r)];
+          for (int f = 0; f < count; ++f) to[static_cast<std::size_t>(r) * count + f] = static_cast<To>(state(first + f, i));
+        }
+      });
+    };
+    with_cl_errors("uploading the differential states to " + device_.info().name, [&] {
+      auto& queue = device_.impl().queue;
+      void* mapped = queue.enqueueMapBuffer(state_, CL_TRUE, CL_MAP_WRITE_INVALIDATE_REGION, 0, values * real_size());
+      if (precision_ == Precision::f64)
+        rows_into(static_cast<double*>(mapped));
+      else
+        rows_into(static_cast<float*>(mapped));
+      queue.enqueueUnmapMemObject(state_, mapped);
+      queue.finish();
     });
+    std::vector<double> anchors(static_cast<std::size_t>(count) * n_anchors);
     for (int f = 0; f < count; ++f)
       for (int a = 0; a < n_anchors; ++a)
         anchors[static_cast<std::size_t>(f) * n_anchors + a] = state(first + f, plan_.anchors[static_cast<std::size_t>(a)]);
-    state_ = reals(rows);
     anchor_state_ = reals(anchors);
   }
 
@@ -263,7 +282,7 @@ class DevicePasses {
     auto B = backend.scratch_block(n, m), X = backend.scratch_block(n, m);
     const int pitch = static_cast<int>(B.pitch), solved_pitch = count_ * dim;
     const auto n_anchors = static_cast<int>(plan_.anchors.size());
-    launch(pass_kernel_, static_cast<std::size_t>(n) * which.size(), "differential_pass", [&](cl::Kernel& k) {
+    launch(pass_kernel_, static_cast<std::size_t>(n), "differential_pass", [&](cl::Kernel& k) {
       cl_uint a = 0;
       for (const int v : {n, n_pass, dim, count_, n_anchors, pitch, solved_pitch, zero_start ? 1 : 0}) k.setArg(a++, v);
       for (const cl::Buffer* b : std::initializer_list<const cl::Buffer*>{
@@ -274,7 +293,7 @@ class DevicePasses {
       k.setArg(a++, device_buffer(X));
     });
     const PcgResult result = solver_.solve(B, X, options);
-    launch(keep_kernel_, static_cast<std::size_t>(n) * which.size(), "differential_keep", [&](cl::Kernel& k) {
+    launch(keep_kernel_, static_cast<std::size_t>(n), "differential_keep", [&](cl::Kernel& k) {
       cl_uint a = 0;
       for (const int v : {n, n_pass, dim, pitch, solved_pitch}) k.setArg(a++, v);
       k.setArg(a++, frames);
@@ -358,6 +377,7 @@ class DevicePasses {
   cl::Kernel pass_kernel_, keep_kernel_;
   cl::Buffer coef_, fa_ptr_, fa_anchor_, fa_value_, anchor_, state_, anchor_state_, solved_;
   int count_ = 0;
+  std::size_t state_values_ = 0;  // state_'s size
 };
 
 }  // namespace
