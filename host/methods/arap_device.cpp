@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "runtime/device_frames.hpp"
+#include "runtime/device_uploads.hpp"
 #include "methods/frame_solve.hpp"
 #include "morphcl/check.hpp"
 #include "morphcl/solvers/frame_order.hpp"
@@ -49,43 +50,6 @@ struct RhsInputs {
   std::vector<double> s0, s1;  // start0 and start1 on the host (#rows by dim): the neighbours start's blends
 };
 
-class RealUploader {
- public:
-  RealUploader(const Device& device, Precision precision) : device_(device), precision_(precision) {}
-  std::size_t real_size() const { return precision_ == Precision::f64 ? sizeof(double) : sizeof(float); }
-
-  cl::Buffer reals(const std::vector<double>& values, cl_mem_flags flags = CL_MEM_READ_ONLY) const {
-    return with_cl_errors("uploading the ARAP inputs to " + device_.info().name, [&] {
-      cl::Buffer buffer(device_.impl().context, flags, std::max<std::size_t>(1, values.size()) * real_size());
-      write_reals(device_.impl().queue, buffer, precision_, values.data(), values.size());
-      return buffer;
-    });
-  }
-  cl::Buffer ints(const std::vector<int>& values) const {
-    return with_cl_errors("uploading the ARAP inputs to " + device_.info().name, [&] {
-      cl::Buffer buffer(device_.impl().context, CL_MEM_READ_ONLY,
-                        std::max<std::size_t>(1, values.size()) * sizeof(int));
-      if (!values.empty())
-        device_.impl().queue.enqueueWriteBuffer(buffer, CL_TRUE, 0, values.size() * sizeof(int), values.data());
-      return buffer;
-    });
-  }
-  cl::Buffer scratch(std::size_t n) const {
-    return with_cl_errors("allocating the ARAP blocks on " + device_.info().name, [&] {
-      return cl::Buffer(device_.impl().context, CL_MEM_READ_WRITE, std::max<std::size_t>(1, n) * real_size());
-    });
-  }
-  /// The first `count` values of `buffer`, widened to double, into `to`.
-  void read_into(const cl::Buffer& buffer, double* to, std::size_t count) const {
-    with_cl_errors("reading the ARAP right-hand sides from " + device_.info().name,
-                   [&] { read_reals(device_.impl().queue, buffer, precision_, to, count); });
-  }
-
- private:
-  Device device_;
-  Precision precision_;
-};
-
 using HostBlock = OpenclPcgBackend::HostBlock;
 using BlockMap = Eigen::Map<HostBlock>;
 
@@ -107,7 +71,7 @@ Renumbered renumber(const ArapPlan& plan) {
 
 // The kernel's inputs with its rows in the device numbering: the corner CSR and the linear blend's end points are
 // laid out by device row, so the kernel writes renumbered rows as it is.
-RhsInputs upload_inputs(const RealUploader& up, const ArapPlan& plan, const Renumbered& rn) {
+RhsInputs upload_inputs(const DeviceUploads& up, const ArapPlan& plan, const Renumbered& rn) {
   const int dim = plan.dim;
   RhsInputs in;
   std::vector<int> corner_ptr{0}, corner_face;
@@ -239,7 +203,7 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
   }
   const double tol = tolerance > 0 ? tolerance : solve_tolerance(backend.precision);
   const bool refine = backend.precision == Precision::f32 && tolerance <= 0;
-  const RealUploader up(device, backend.precision);
+  const DeviceUploads up(device, backend.precision, "ARAP");
   // Frames per solve: a block of #free by frames * dim stays within kMaxSolveBlockBytes (the solver keeps six).
   const std::size_t frame_bytes = static_cast<std::size_t>(n_free) * dim * up.real_size();
   const int block_frames = std::min(

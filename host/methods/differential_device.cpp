@@ -15,6 +15,7 @@
 #include "morphcl/parallel_rows.hpp"
 #include "morphcl/solvers/frame_order.hpp"
 #include "morphcl/runtime/pcg_device.hpp"
+#include "runtime/device_uploads.hpp"
 #include "runtime/pcg_buffer.hpp"
 
 namespace morphcl {
@@ -184,7 +185,12 @@ class DevicePasses {
 
   DevicePasses(const Device& device, FrameSolver& solver, const DifferentialPlan& plan, const Renumbered& rn,
                int max_frames)
-      : device_(device), solver_(solver), plan_(plan), rn_(rn), precision_(solver.backend().precision()) {
+      : device_(device),
+        solver_(solver),
+        plan_(plan),
+        rn_(rn),
+        precision_(solver.backend().precision()),
+        up_(device, precision_, "differential") {
     const int dim = plan.dim, n = plan.n_free();
     if (dim < 2 || dim > 3) throw Error(Exit::software, "differential: the device passes take 2 or 3 coordinates");
     if (static_cast<double>(n) * kPassFrames > 2e9 || static_cast<double>(n) * max_frames * dim > 2e9)
@@ -218,12 +224,12 @@ class DevicePasses {
       pass_kernel_ = cl::Kernel(program, "differential_pass");
       keep_kernel_ = cl::Kernel(program, "differential_keep");
     });
-    coef_ = reals(coef);
-    fa_ptr_ = ints(fa_ptr);
-    fa_anchor_ = ints(fa_anchor);
-    fa_value_ = reals(fa_value);
-    anchor_ = reals(anchor);
-    solved_ = scratch(static_cast<std::size_t>(n) * static_cast<std::size_t>(max_frames) * dim);
+    coef_ = up_.reals(coef);
+    fa_ptr_ = up_.ints(fa_ptr);
+    fa_anchor_ = up_.ints(fa_anchor);
+    fa_value_ = up_.reals(fa_value);
+    anchor_ = up_.reals(anchor);
+    solved_ = up_.scratch(static_cast<std::size_t>(n) * static_cast<std::size_t>(max_frames) * dim);
   }
 
   /// The transition states of the block's frames [first, first + count) of the run.
@@ -234,7 +240,7 @@ class DevicePasses {
     // Row r's states straight into the mapped buffer, converted, on the host's threads.
     const std::size_t values = static_cast<std::size_t>(n) * static_cast<std::size_t>(count);
     if (values > state_values_) {
-      state_ = scratch(values);
+      state_ = up_.scratch(values);
       state_values_ = values;
     }
     const auto rows_into = [&](auto* to) {
@@ -260,7 +266,7 @@ class DevicePasses {
     for (int f = 0; f < count; ++f)
       for (int a = 0; a < n_anchors; ++a)
         anchors[static_cast<std::size_t>(f) * n_anchors + a] = state(first + f, plan_.anchors[static_cast<std::size_t>(a)]);
-    anchor_state_ = reals(anchors);
+    anchor_state_ = up_.reals(anchors);
   }
 
   /// Solves the block's frames `which` from zero (zero_start) or from their linear blends plus the departures
@@ -277,7 +283,7 @@ class DevicePasses {
         src[2 * k + s] = sources[k][s].first;
         weights[2 * k + s] = sources[k][s].second;
       }
-    const cl::Buffer frames = ints(which), src_buffer = ints(src), weight_buffer = reals(weights);
+    const cl::Buffer frames = up_.ints(which), src_buffer = up_.ints(src), weight_buffer = up_.reals(weights);
     OpenclPcgBackend& backend = solver_.backend();
     auto B = backend.scratch_block(n, m), X = backend.scratch_block(n, m);
     const int pitch = static_cast<int>(B.pitch), solved_pitch = count_ * dim;
@@ -336,27 +342,7 @@ class DevicePasses {
   }
 
  private:
-  std::size_t real_size() const { return precision_ == Precision::f64 ? sizeof(double) : sizeof(float); }
-  cl::Buffer reals(const std::vector<double>& values) const {
-    return with_cl_errors("uploading the differential inputs to " + device_.info().name, [&] {
-      cl::Buffer buffer(device_.impl().context, CL_MEM_READ_ONLY, std::max<std::size_t>(1, values.size()) * real_size());
-      write_reals(device_.impl().queue, buffer, precision_, values.data(), values.size());
-      return buffer;
-    });
-  }
-  cl::Buffer ints(const std::vector<int>& values) const {
-    return with_cl_errors("uploading the differential inputs to " + device_.info().name, [&] {
-      cl::Buffer buffer(device_.impl().context, CL_MEM_READ_ONLY, std::max<std::size_t>(1, values.size()) * sizeof(int));
-      if (!values.empty())
-        device_.impl().queue.enqueueWriteBuffer(buffer, CL_TRUE, 0, values.size() * sizeof(int), values.data());
-      return buffer;
-    });
-  }
-  cl::Buffer scratch(std::size_t n) const {
-    return with_cl_errors("allocating the differential frames on " + device_.info().name, [&] {
-      return cl::Buffer(device_.impl().context, CL_MEM_READ_WRITE, std::max<std::size_t>(1, n) * real_size());
-    });
-  }
+  std::size_t real_size() const { return up_.real_size(); }
   template <class SetArgs>
   void launch(cl::Kernel& kernel, std::size_t items, const char* name, const SetArgs& set_args) {
     if (items == 0) return;
@@ -374,6 +360,7 @@ class DevicePasses {
   const DifferentialPlan& plan_;
   const Renumbered& rn_;
   Precision precision_;
+  DeviceUploads up_;
   cl::Kernel pass_kernel_, keep_kernel_;
   cl::Buffer coef_, fa_ptr_, fa_anchor_, fa_value_, anchor_, state_, anchor_state_, solved_;
   int count_ = 0;
