@@ -432,6 +432,7 @@ __kernel void cg_rows_scale(const int n, const int m, const int rows_per_item, c
       vstore_realv(select(y, next, mask_tile(mask, j0)), 0, Y + row + j0);
     }
     for (int j = whole; j < m; ++j)
-      if (mask[j]) Y[row + j] = mode == 1 ? wi * X[row + j] : mode == 2 ? X[row + j] : X[row + j] + beta[j] * Y[row + j];
+      if (mask[j])
+        Y[row + j] = mode == 1 ? wi * X[row + j] : mode == 2 ? X[row + j] : X[row + j] + beta[j] * Y[row + j];
   }
 }

@@ -265,7 +265,8 @@ TEST_CASE("differential: the library method picks the separable, device or refer
   }
 }
 
-TEST_CASE("differential: 2-D polygons on the device match the reference, every order and size", "[kernel][differential]") {
+TEST_CASE("differential: 2-D polygons on the device match the reference, every order and size",
+          "[kernel][differential]") {
   const unsigned seed = test_seed(611);
   INFO("seed " << seed);
   std::mt19937 rng(seed);

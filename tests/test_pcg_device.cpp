@@ -201,7 +201,9 @@ TEST_CASE("pcg_device: freed blocks' buffers are reused, zeroed where a block is
   const auto pitch = device.pitch_of(17);
   CHECK(pitch >= 17);
   if (device.layout() == OpenclPcgBackend::Layout::rows)
-    CHECK(static_cast<std::size_t>(pitch) * sizeof(float) % static_cast<std::size_t>(test_device().info().vector_bytes) == 0);
+    CHECK(static_cast<std::size_t>(pitch) * sizeof(float) %
+              static_cast<std::size_t>(test_device().info().vector_bytes) ==
+          0);
   else
     CHECK(pitch == 17);
   const std::size_t bytes = 93 * static_cast<std::size_t>(pitch) * sizeof(float);

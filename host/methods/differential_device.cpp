@@ -103,7 +103,8 @@ Renumbered renumber(const DifferentialPlan& plan) {
   if (plan.solve == Solve::dirichlet) r.K_fa = to_new * plan.K_fa;
   for (const int k : order) r.vertex.push_back(plan.free[static_cast<std::size_t>(k)]);
   r.row_of.assign(static_cast<std::size_t>(plan.n_vertices), -1);
-  for (std::size_t k = 0; k < r.vertex.size(); ++k) r.row_of[static_cast<std::size_t>(r.vertex[k])] = static_cast<int>(k);
+  for (std::size_t k = 0; k < r.vertex.size(); ++k)
+    r.row_of[static_cast<std::size_t>(r.vertex[k])] = static_cast<int>(k);
   return r;
 }
 
@@ -248,7 +249,8 @@ class DevicePasses {
       parallel_rows(n, count, host_threads(), [&](Eigen::Index begin, Eigen::Index end, int) {
         for (Eigen::Index r = begin; r < end; ++r) {
           const int i = rn_.vertex[static_cast<std::size_t>(r)];
-          for (int f = 0; f < count; ++f) to[static_cast<std::size_t>(r) * count + f] = static_cast<To>(state(first + f, i));
+          for (int f = 0; f < count; ++f)
+            to[static_cast<std::size_t>(r) * count + f] = static_cast<To>(state(first + f, i));
         }
       });
     };
@@ -265,7 +267,8 @@ class DevicePasses {
     std::vector<double> anchors(static_cast<std::size_t>(count) * n_anchors);
     for (int f = 0; f < count; ++f)
       for (int a = 0; a < n_anchors; ++a)
-        anchors[static_cast<std::size_t>(f) * n_anchors + a] = state(first + f, plan_.anchors[static_cast<std::size_t>(a)]);
+        anchors[static_cast<std::size_t>(f) * n_anchors + a] =
+            state(first + f, plan_.anchors[static_cast<std::size_t>(a)]);
     anchor_state_ = up_.reals(anchors);
   }
 

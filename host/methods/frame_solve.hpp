@@ -22,7 +22,9 @@ class Space {
  public:
   using BlockMap = Eigen::Map<OpenclPcgBackend::HostBlock>;
   /// A rows by cols block over this space (uninitialised), which grows it if it is too small.
-  BlockMap block(Eigen::Index rows, Eigen::Index cols) { return BlockMap(values(static_cast<std::size_t>(rows * cols)), rows, cols); }
+  BlockMap block(Eigen::Index rows, Eigen::Index cols) {
+    return BlockMap(values(static_cast<std::size_t>(rows * cols)), rows, cols);
+  }
   /// n values (uninitialised), growing the space if it is too small.
   double* values(std::size_t n) {
     if (n > size_) {

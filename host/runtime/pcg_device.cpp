@@ -528,7 +528,8 @@ void OpenclPcgBackend::update_precondition(const Columns& alpha, const Block& P,
   auto& k = kernels_->rows_update_precondition;
   set_args(k, "cg_rows_update_precondition", n, m, plan.rows_per_item, scalars_->buffer, P.data->buffer,
            Q.data->buffer, X.data->buffer, R.data->buffer, dinv.data->buffer, mask_->buffer);
-  run_rows(device_, precision_, k, "cg_rows_update_precondition", plan, P.cols, P.pitch, 10, &partial, {&rr, &rz}, active);
+  run_rows(device_, precision_, k, "cg_rows_update_precondition", plan, P.cols, P.pitch, 10, &partial, {&rr, &rz},
+           active);
 }
 
 void OpenclPcgBackend::precondition_xpay(const Vector& dinv, const Block& R, const Columns& beta, Block& P,
