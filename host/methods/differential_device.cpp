@@ -64,8 +64,10 @@ void account(const PcgResult& result, const DifferentialPlan& plan, const std::v
 }  // namespace
 
 int differential_block_frames(const Device& device, Precision precision, const DifferentialPlan& plan) {
-  // The solver holds five blocks (B, X, R, P, Q) of #free by 3 * frames; a quarter of the device's memory (at
-  // most 2 GiB) for them, and no buffer past the device's allocation limit.
+  // A block's frames are kept whole on the device (the solved frames the passes start from, #free by dim each) and
+  // on the host (the frames handed to the sink); the solver's own blocks are a pass's, at most kPassFrames frames.
+  // Five frames' worth per frame of a quarter of the device's memory (at most 2 GiB) bounds the block, which keeps
+  // the host's frames of a long run near a gigabyte, and no buffer passes the device's allocation limit.
   const std::size_t real = precision == Precision::f64 ? sizeof(double) : sizeof(float);
   const std::size_t per_frame = std::max<std::size_t>(1, static_cast<std::size_t>(plan.n_free()) *
                                                              static_cast<std::size_t>(plan.dim) * real);
@@ -194,9 +196,6 @@ class DevicePasses {
         up_(device, precision_, "differential") {
     const int dim = plan.dim, n = plan.n_free();
     if (dim < 2 || dim > 3) throw Error(Exit::software, "differential: the device passes take 2 or 3 coordinates");
-    if (static_cast<double>(n) * kPassFrames > 2e9 || static_cast<double>(n) * max_frames * dim > 2e9)
-      throw Error(Exit::data, "differential: " + std::to_string(n) + " free vertices by " +
-                                  std::to_string(max_frames) + " frames do not fit the kernels' int indices");
     std::vector<double> coef(static_cast<std::size_t>(n) * 4 * dim);
     for (int r = 0; r < n; ++r) {
       const int i = rn.vertex[static_cast<std::size_t>(r)];
