@@ -196,6 +196,12 @@ class DevicePasses {
         up_(device, precision_, "differential") {
     const int dim = plan.dim, n = plan.n_free();
     if (dim < 2 || dim > 3) throw Error(Exit::software, "differential: the device passes take 2 or 3 coordinates");
+    // Enough slabs for every core several times over, at least 16 rows each.
+    const auto wanted = static_cast<std::size_t>(16) * std::max(1u, device.info().compute_units);
+    items_ = std::max<std::size_t>(1, std::min(wanted, (static_cast<std::size_t>(n) + 15) / 16));
+    rows_per_item_ = static_cast<int>((static_cast<std::size_t>(n) + items_ - 1) / items_);
+    items_ = (static_cast<std::size_t>(n) + static_cast<std::size_t>(rows_per_item_) - 1) /
+             static_cast<std::size_t>(std::max(1, rows_per_item_));
     std::vector<double> coef(static_cast<std::size_t>(n) * 4 * dim);
     for (int r = 0; r < n; ++r) {
       const int i = rn.vertex[static_cast<std::size_t>(r)];
@@ -290,9 +296,10 @@ class DevicePasses {
     auto B = backend.scratch_block(n, m), X = backend.scratch_block(n, m);
     const int pitch = static_cast<int>(B.pitch), solved_pitch = count_ * dim;
     const auto n_anchors = static_cast<int>(plan_.anchors.size());
-    launch(pass_kernel_, static_cast<std::size_t>(n), "differential_pass", [&](cl::Kernel& k) {
+    launch(pass_kernel_, "differential_pass", [&](cl::Kernel& k) {
       cl_uint a = 0;
-      for (const int v : {n, n_pass, dim, count_, n_anchors, pitch, solved_pitch, zero_start ? 1 : 0}) k.setArg(a++, v);
+      for (const int v : {n, rows_per_item_, n_pass, dim, count_, n_anchors, pitch, solved_pitch, zero_start ? 1 : 0})
+        k.setArg(a++, v);
       for (const cl::Buffer* b : std::initializer_list<const cl::Buffer*>{
                &frames, &src_buffer, &weight_buffer, &coef_, &state_, &fa_ptr_, &fa_anchor_, &fa_value_, &anchor_,
                &anchor_state_, &solved_})
@@ -301,9 +308,9 @@ class DevicePasses {
       k.setArg(a++, device_buffer(X));
     });
     const PcgResult result = solver_.solve(B, X, options);
-    launch(keep_kernel_, static_cast<std::size_t>(n), "differential_keep", [&](cl::Kernel& k) {
+    launch(keep_kernel_, "differential_keep", [&](cl::Kernel& k) {
       cl_uint a = 0;
-      for (const int v : {n, n_pass, dim, pitch, solved_pitch}) k.setArg(a++, v);
+      for (const int v : {n, rows_per_item_, n_pass, dim, pitch, solved_pitch}) k.setArg(a++, v);
       k.setArg(a++, frames);
       k.setArg(a++, device_buffer(X));
       k.setArg(a++, solved_);
@@ -345,18 +352,17 @@ class DevicePasses {
 
  private:
   std::size_t real_size() const { return up_.real_size(); }
+  // A work-item per slab of rows_per_item_ rows, one per work-group: each runs its rows as written. (Work-items of a
+  // row each, in groups of 64, let PoCL vectorise across rows, and each vector's stores then went to 64 rows.)
   template <class SetArgs>
-  void launch(cl::Kernel& kernel, std::size_t items, const char* name, const SetArgs& set_args) {
-    if (items == 0) return;
+  void launch(cl::Kernel& kernel, const char* name, const SetArgs& set_args) {
+    if (items_ == 0) return;
     with_cl_errors(std::string("running ") + name + " on " + device_.info().name, [&] {
       set_args(kernel);
-      const std::size_t group = group_size(device_.impl(), kernel, kGroup);
-      device_.impl().queue.enqueueNDRangeKernel(kernel, cl::NullRange, cl::NDRange(round_up(items, group)),
-                                                cl::NDRange(group));
+      device_.impl().queue.enqueueNDRangeKernel(kernel, cl::NullRange, cl::NDRange(items_), cl::NDRange(1));
     });
   }
 
-  static constexpr std::size_t kGroup = 64;
   Device device_;
   FrameSolver& solver_;
   const DifferentialPlan& plan_;
@@ -367,6 +373,8 @@ class DevicePasses {
   cl::Buffer coef_, fa_ptr_, fa_anchor_, fa_value_, anchor_, state_, anchor_state_, solved_;
   int count_ = 0;
   std::size_t state_values_ = 0;  // state_'s size
+  std::size_t items_ = 0;         // the kernels' work-items
+  int rows_per_item_ = 1;
 };
 
 }  // namespace
