@@ -304,3 +304,27 @@ TEST_CASE("differential: 2-D polygons on the device match the reference, every o
     }
   }
 }
+
+TEST_CASE("differential: on the device, a mask of zeros (nothing free) keeps the source exactly",
+          "[kernel][differential]") {
+  const Shape A = icosphere(2), B = bumpy_copy(A, 0.5);
+  const int n = A.n_vertices();
+  for (int n_frames : {1, 3, 17}) {
+    const Eigen::MatrixXd state = mask_state(Eigen::VectorXd::Zero(n), n_frames);
+    const DifferentialPlan plan = make_differential_plan(A, B, state);
+    REQUIRE(plan.n_free() == 0);
+    for (const WarmStart warm : {WarmStart::bisection, WarmStart::projection}) {
+      INFO("F " << n_frames << ", warm start " << static_cast<int>(warm));
+      const std::vector<double> frames =
+          differential_frames_device(test_device(), Precision::f32, plan, state, 1e-5, nullptr, warm);
+      REQUIRE(frames.size() == static_cast<std::size_t>(n_frames) * n * 3);
+      // Every value of every frame is the source's, exactly.
+      double worst = 0;
+      for (int f = 0; f < n_frames; ++f)
+        for (int i = 0; i < n; ++i)
+          for (int c = 0; c < 3; ++c)
+            worst = std::max(worst, std::abs(frames[(static_cast<std::size_t>(f) * n + i) * 3 + c] - A.V(i, c)));
+      CHECK(worst == 0);
+    }
+  }
+}

@@ -123,6 +123,19 @@ void for_vertex_tiles(const DifferentialPlan& plan, Eigen::Index columns, const 
   });
 }
 
+// The anchors among the mesh vertices [begin, end) on their linear paths in the run's frame f, into `frame` (#V by
+// dim): the vertices without a row of the system (a Dirichlet system's anchors; every vertex when nothing is free,
+// and nothing was renumbered).
+void place_anchors(const DifferentialPlan& plan, const Renumbered& rn, const Eigen::MatrixXd& state, int f,
+                   Eigen::Index begin, Eigen::Index end, double* frame) {
+  const int dim = plan.dim;
+  for (Eigen::Index i = begin; i < end; ++i) {
+    if (!rn.row_of.empty() && rn.row_of[static_cast<std::size_t>(i)] >= 0) continue;
+    const double t = state(f, i);
+    for (int c = 0; c < dim; ++c) frame[i * dim + c] = (1 - t) * plan.V0(i, c) + t * plan.V1(i, c);
+  }
+}
+
 // Column k * dim + c of a pass holds coordinate c of frame which[k]. Fills row r of B (the right-hand sides) and
 // of L (the frames' linear blends at the free vertices), both #free by which.size() * dim, in the renumbered rows,
 // straight from the state: the same sums as differential_rhs and linear_warm_start, without a #V by dim temporary
@@ -241,6 +254,8 @@ class DevicePasses {
   /// The transition states of the block's frames [first, first + count) of the run.
   void begin_block(const Eigen::MatrixXd& state, int first, int count) {
     const int n = plan_.n_free();
+    state_of_ = &state;
+    first_ = first;
     const auto n_anchors = static_cast<int>(plan_.anchors.size());
     count_ = count;
     // Row r's states straight into the mapped buffer, converted, on the host's threads.
@@ -318,7 +333,8 @@ class DevicePasses {
     return result;
   }
 
-  /// The block's solved frames into out (count frames of #V by dim, mesh order), at the free vertices.
+  /// The block's frames into out (count frames of #V by dim, mesh order): the solved ones at the free vertices, and
+  /// the anchors on their paths.
   void read_frames(double* out) {
     const int dim = plan_.dim;
     const std::size_t per_frame = static_cast<std::size_t>(plan_.n_vertices) * static_cast<std::size_t>(dim);
@@ -331,10 +347,11 @@ class DevicePasses {
           double* frame = out + per_frame * static_cast<std::size_t>(f);
           for (Eigen::Index i = begin; i < end; ++i) {
             const int r = rn_.row_of[static_cast<std::size_t>(i)];
-            if (r < 0) continue;
+            if (r < 0) continue;  // an anchor, placed below
             const auto* row = solved + static_cast<std::size_t>(r) * solved_pitch + static_cast<std::size_t>(f) * dim;
             for (int c = 0; c < dim; ++c) frame[i * dim + c] = static_cast<double>(row[c]);
           }
+          place_anchors(plan_, rn_, *state_of_, first_ + f, begin, end, frame);
         }
       });
     };
@@ -371,7 +388,8 @@ class DevicePasses {
   DeviceUploads up_;
   cl::Kernel pass_kernel_, keep_kernel_;
   cl::Buffer coef_, fa_ptr_, fa_anchor_, fa_value_, anchor_, state_, anchor_state_, solved_;
-  int count_ = 0;
+  int count_ = 0, first_ = 0;        // the block's frames
+  const Eigen::MatrixXd* state_of_ = nullptr;  // the run's transition states
   std::size_t state_values_ = 0;  // state_'s size
   std::size_t items_ = 0;         // the kernels' work-items
   int rows_per_item_ = 1;
@@ -422,16 +440,8 @@ void differential_frames_device(const Device& device, Precision precision, const
   for (int first = 0; first < n_frames; first += block) {
     const int count = std::min(block, n_frames - first);
     double* const out = out_space.values(per_frame * static_cast<std::size_t>(count));
-    // The anchors on their linear paths (Dirichlet), now; each pass writes its frames' free vertices.
-    if (plan.solve == Solve::dirichlet)
-      for (int k = 0; k < count; ++k) {
-        double* frame = out + per_frame * static_cast<std::size_t>(k);
-        for (const int a : plan.anchors) {
-          const double t = state(first + k, a);
-          for (int c = 0; c < dim; ++c)
-            frame[static_cast<std::size_t>(a) * dim + c] = (1 - t) * plan.V0(a, c) + t * plan.V1(a, c);
-        }
-      }
+    // Each pass writes its frames' free vertices; the anchors go on their linear paths at the block's end, in the
+    // same sweep as the frames' read-back on the device (the first touch of the frames' pages, on every thread).
     if (on_device) on_device->begin_block(state, first, count);
     // Solves frames `which`; a frame starts from zero, its linear blend, or its linear blend plus the weighted
     // departures of solved frames from theirs (`from`: per frame, the (frame, weight) pairs).
@@ -570,7 +580,13 @@ void differential_frames_device(const Device& device, Precision precision, const
            p.first ? st.iterations : st.second_pass_iterations);
       for (const int f : p.frames) done[static_cast<std::size_t>(f - first)] = 1;
     }
-    if (on_device) on_device->read_frames(out);
+    if (on_device)
+      on_device->read_frames(out);
+    else if (plan.solve == Solve::dirichlet)
+      for_vertex_tiles(plan, count * dim, [&](Eigen::Index begin, Eigen::Index end) {
+        for (int f = 0; f < count; ++f)
+          place_anchors(plan, rn, state, first + f, begin, end, out + per_frame * static_cast<std::size_t>(f));
+      });
     st.basis = solver ? solver->basis_size() : 0;
     FrameBlock b;
     b.first_frame = first;
