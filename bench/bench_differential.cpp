@@ -7,6 +7,7 @@
 #include <Eigen/CholmodSupport>
 #include <Eigen/IterativeLinearSolvers>
 #include <Eigen/SparseCholesky>
+#include <algorithm>
 #include <chrono>
 #include <map>
 #include <memory>
@@ -128,15 +129,17 @@ void BM_differential_device(benchmark::State& state) {
   state.SetLabel(std::string("float, warm start ") + kWarmNames[state.range(1)] +
                  (state.range(2) ? ", Jacobi" : ", AMG"));
   morphcl::DifferentialSolveStats stats;
-  std::vector<double> frames;
+  // The frames go into one buffer made (and touched) before the timing, as the factor-once solvers below solve into
+  // a matrix they reuse: a consumer's own memory is not the solver's cost, the copy into it is counted.
+  std::vector<double> frames(w.direct.size(), 0.0);
   double seconds = 0;
   for (auto _ : state) {
     const auto start = Clock::now();
-    frames.clear();
     morphcl::differential_frames_device(
         *device, morphcl::Precision::f32, w.plan, w.state, options,
         [&](const morphcl::FrameBlock& b) {
-          frames.insert(frames.end(), b.f64, b.f64 + b.values_per_frame() * static_cast<std::size_t>(b.n_frames));
+          std::copy(b.f64, b.f64 + b.values_per_frame() * static_cast<std::size_t>(b.n_frames),
+                    frames.begin() + static_cast<std::ptrdiff_t>(b.values_per_frame() * b.first_frame));
         },
         &stats);
     benchmark::DoNotOptimize(frames.data());
