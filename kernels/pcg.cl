@@ -303,6 +303,9 @@ __kernel void cg_precondition_xpay_columns(const int n, const int m, __global co
 #define CG_CSR_RESIDUAL 1
 #define CG_CSR_ADD 2
 #define CG_CSR_SWEEP 3
+// Y = B - A (w o X) with X = B: the residual of a Jacobi sweep from zero; Y = w o B + A X: that sweep, corrected.
+#define CG_CSR_JACOBI_RESIDUAL 4
+#define CG_CSR_JACOBI_ADD 5
 
 // The rows layout: work-item g owns rows [g * rows_per_item, ...) and every column, as the kernels above.
 __kernel void cg_rows_csr(const int n, const int m, const int rows_per_item, const int mode,
@@ -316,25 +319,34 @@ __kernel void cg_rows_csr(const int n, const int m, const int rows_per_item, con
   for (int i = i0; i < i1; ++i) {
     const int k0 = row_ptr[i], k1 = row_ptr[i + 1];
     const size_t row = (size_t)i * m;
-    const real wi = mode == CG_CSR_SWEEP ? w[i] : (real)0;
+    const real wi = mode == CG_CSR_SWEEP || mode == CG_CSR_JACOBI_ADD ? w[i] : (real)0;
     for (int j0 = 0; j0 < whole; j0 += REALV_WIDTH) {
       realv s = 0;
-      for (int k = k0; k < k1; ++k) s += values[k] * vload_realv(0, X + (size_t)col_idx[k] * m + j0);
+      if (mode == CG_CSR_JACOBI_RESIDUAL)
+        for (int k = k0; k < k1; ++k)
+          s += values[k] * w[col_idx[k]] * vload_realv(0, X + (size_t)col_idx[k] * m + j0);
+      else
+        for (int k = k0; k < k1; ++k) s += values[k] * vload_realv(0, X + (size_t)col_idx[k] * m + j0);
       const realv old = vload_realv(0, Y + row + j0);
       realv y = s;
-      if (mode == CG_CSR_RESIDUAL) y = vload_realv(0, B + row + j0) - s;
+      if (mode == CG_CSR_RESIDUAL || mode == CG_CSR_JACOBI_RESIDUAL) y = vload_realv(0, B + row + j0) - s;
       else if (mode == CG_CSR_ADD) y = old + s;
       else if (mode == CG_CSR_SWEEP) y = vload_realv(0, X + row + j0) + wi * (vload_realv(0, B + row + j0) - s);
+      else if (mode == CG_CSR_JACOBI_ADD) y = wi * vload_realv(0, B + row + j0) + s;
       vstore_realv(select(old, y, mask_tile(mask, j0)), 0, Y + row + j0);
     }
     for (int j = whole; j < m; ++j) {
       if (!mask[j]) continue;
       real s = 0;
-      for (int k = k0; k < k1; ++k) s += values[k] * X[(size_t)col_idx[k] * m + j];
+      if (mode == CG_CSR_JACOBI_RESIDUAL)
+        for (int k = k0; k < k1; ++k) s += values[k] * w[col_idx[k]] * X[(size_t)col_idx[k] * m + j];
+      else
+        for (int k = k0; k < k1; ++k) s += values[k] * X[(size_t)col_idx[k] * m + j];
       real y = s;
-      if (mode == CG_CSR_RESIDUAL) y = B[row + j] - s;
+      if (mode == CG_CSR_RESIDUAL || mode == CG_CSR_JACOBI_RESIDUAL) y = B[row + j] - s;
       else if (mode == CG_CSR_ADD) y = Y[row + j] + s;
       else if (mode == CG_CSR_SWEEP) y = X[row + j] + wi * (B[row + j] - s);
+      else if (mode == CG_CSR_JACOBI_ADD) y = wi * B[row + j] + s;
       Y[row + j] = y;
     }
   }
@@ -351,12 +363,53 @@ __kernel void cg_csr_columns(const int n, const int m, const int mode, __global 
   const int i = q / m, j = q - i * m;
   if (!mask[j]) return;
   real s = 0;
-  for (int k = row_ptr[i]; k < row_ptr[i + 1]; ++k) s += values[k] * X[(size_t)col_idx[k] * m + j];
+  if (mode == CG_CSR_JACOBI_RESIDUAL)
+    for (int k = row_ptr[i]; k < row_ptr[i + 1]; ++k) s += values[k] * w[col_idx[k]] * X[(size_t)col_idx[k] * m + j];
+  else
+    for (int k = row_ptr[i]; k < row_ptr[i + 1]; ++k) s += values[k] * X[(size_t)col_idx[k] * m + j];
   real y = s;
-  if (mode == CG_CSR_RESIDUAL) y = B[q] - s;
+  if (mode == CG_CSR_RESIDUAL || mode == CG_CSR_JACOBI_RESIDUAL) y = B[q] - s;
   else if (mode == CG_CSR_ADD) y = Y[q] + s;
   else if (mode == CG_CSR_SWEEP) y = X[q] + w[i] * (B[q] - s);
+  else if (mode == CG_CSR_JACOBI_ADD) y = w[i] * B[q] + s;
   Y[q] = y;
+}
+
+// The rows layout's Jacobi sweep Y = X + w o (B - A X) with by(j) = sum_i B(i, j) Y(i, j) over the work-item's rows
+// into partial[g * m + j]: the V-cycle's last sweep, which yields CG's r^T z as it writes z.
+__kernel void cg_rows_sweep_dots(const int n, const int m, const int rows_per_item,
+                                 __global const int* restrict row_ptr, __global const int* restrict col_idx,
+                                 __global const real* restrict values, __global const real* restrict X,
+                                 __global const real* restrict B, __global const real* restrict w,
+                                 __global real* restrict Y, __global const uchar* restrict mask,
+                                 __global real* restrict partial) {
+  const int g = (int)get_global_id(0);
+  const int i0 = g * rows_per_item, i1 = min(n, i0 + rows_per_item);
+  __global real* acc = partial + (size_t)g * m;
+  const int whole = m - m % REALV_WIDTH;
+  for (int j = 0; j < m; ++j) acc[j] = 0;
+  for (int i = i0; i < i1; ++i) {
+    const int k0 = row_ptr[i], k1 = row_ptr[i + 1];
+    const size_t row = (size_t)i * m;
+    const real wi = w[i];
+    for (int j0 = 0; j0 < whole; j0 += REALV_WIDTH) {
+      realv s = 0;
+      for (int k = k0; k < k1; ++k) s += values[k] * vload_realv(0, X + (size_t)col_idx[k] * m + j0);
+      const realv b = vload_realv(0, B + row + j0);
+      const realv y = vload_realv(0, X + row + j0) + wi * (b - s);
+      const maskv on = mask_tile(mask, j0);
+      vstore_realv(select(vload_realv(0, Y + row + j0), y, on), 0, Y + row + j0);
+      vstore_realv(vload_realv(0, acc + j0) + select((realv)0, b * y, on), 0, acc + j0);
+    }
+    for (int j = whole; j < m; ++j) {
+      if (!mask[j]) continue;
+      real s = 0;
+      for (int k = k0; k < k1; ++k) s += values[k] * X[(size_t)col_idx[k] * m + j];
+      const real y = X[row + j] + wi * (B[row + j] - s);
+      Y[row + j] = y;
+      acc[j] += B[row + j] * y;
+    }
+  }
 }
 
 // ---- The rows layout of the unfused operations (what a preconditioner other than Jacobi needs) -----------------

@@ -238,6 +238,39 @@ TEST_CASE("pcg_device: freed blocks' buffers are reused, zeroed where a block is
   CHECK_THROWS_WITH(device.download_into(d, wrong), Catch::Contains("the block is 11 by 5, the destination 11 by 4"));
 }
 
+TEST_CASE("pcg_device: the device keeps freed buffers for later backends until they are released",
+          "[kernel][solver]") {
+  const unsigned seed = test_seed(608);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  const Device& dev = test_device();
+  dev.release_kept_buffers();
+  CHECK(dev.kept_bytes() == 0);
+  std::size_t bytes = 0;
+  {
+    OpenclPcgBackend first(dev, Precision::f32);
+    bytes = 1001 * static_cast<std::size_t>(first.pitch_of(17)) * sizeof(float);
+    first.reserve_blocks(1001, 17, 2);
+    CHECK(dev.kept_bytes() >= 2 * bytes);
+  }
+  // The backend is gone; its blocks' buffers stay with the device, and the next backend's blocks take them.
+  const std::size_t kept = dev.kept_bytes();
+  CHECK(kept >= 2 * bytes);
+  {
+    OpenclPcgBackend second(dev, Precision::f32);
+    const HostBlock X = random_block(rng, 1001, 17);
+    const auto dX = second.upload_block(X);
+    CHECK(dev.kept_bytes() == kept - bytes);
+    CHECK(max_abs(Eigen::MatrixXd(second.download_block(dX) - X)) <= 1e-7);
+    const auto dZ = second.make_block(1001, 17);  // the other kept buffer, zeroed
+    CHECK(dev.kept_bytes() == kept - 2 * bytes);
+    CHECK(max_abs(Eigen::MatrixXd(second.download_block(dZ))) == 0);
+  }
+  CHECK(dev.kept_bytes() >= 2 * bytes);
+  dev.release_kept_buffers();
+  CHECK(dev.kept_bytes() == 0);
+}
+
 TEST_CASE("pcg_device: manufactured solutions, and agreement with the Eigen backend", "[kernel][solver]") {
   const unsigned seed = test_seed(602);
   INFO("seed " << seed);

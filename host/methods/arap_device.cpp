@@ -218,9 +218,10 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
     turns_kernel = cl::Kernel(program, "arap_turns");
   });
   const std::size_t block_values = static_cast<std::size_t>(n_free) * block_frames * dim;
-  cl::Buffer rhs = up.scratch(block_values), guess = up.scratch(block_values);
+  const auto rhs_block = up.scratch(block_values), guess_block = up.scratch(block_values);
   // Every face's (cos, sin) of its turn in every frame of a block, made once per block rather than per corner.
-  cl::Buffer turns = up.scratch(static_cast<std::size_t>(plan.n_faces()) * block_frames * 2);
+  const auto turns_block = up.scratch(static_cast<std::size_t>(plan.n_faces()) * block_frames * 2);
+  const cl::Buffer &rhs = rhs_block->buffer, &guess = guess_block->buffer, &turns = turns_block->buffer;
 
   // Float corrections are checked against the true residual in double: the device may solve them equilibrated.
   FrameSolver solver(device, backend.precision, rn.K, preconditioner,

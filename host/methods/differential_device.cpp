@@ -276,12 +276,13 @@ class DevicePasses {
     };
     with_cl_errors("uploading the differential states to " + device_.info().name, [&] {
       auto& queue = device_.impl().queue;
-      void* mapped = queue.enqueueMapBuffer(state_, CL_TRUE, CL_MAP_WRITE_INVALIDATE_REGION, 0, values * real_size());
+      void* mapped =
+          queue.enqueueMapBuffer(state_->buffer, CL_TRUE, CL_MAP_WRITE_INVALIDATE_REGION, 0, values * real_size());
       if (precision_ == Precision::f64)
         rows_into(static_cast<double*>(mapped));
       else
         rows_into(static_cast<float*>(mapped));
-      queue.enqueueUnmapMemObject(state_, mapped);
+      queue.enqueueUnmapMemObject(state_->buffer, mapped);
       queue.finish();
     });
     std::vector<double> anchors(static_cast<std::size_t>(count) * n_anchors);
@@ -316,8 +317,8 @@ class DevicePasses {
       for (const int v : {n, rows_per_item_, n_pass, dim, count_, n_anchors, pitch, solved_pitch, zero_start ? 1 : 0})
         k.setArg(a++, v);
       for (const cl::Buffer* b : std::initializer_list<const cl::Buffer*>{
-               &frames, &src_buffer, &weight_buffer, &coef_, &state_, &fa_ptr_, &fa_anchor_, &fa_value_, &anchor_,
-               &anchor_state_, &solved_})
+               &frames, &src_buffer, &weight_buffer, &coef_, &state_->buffer, &fa_ptr_, &fa_anchor_, &fa_value_,
+               &anchor_, &anchor_state_, &solved_->buffer})
         k.setArg(a++, *b);
       k.setArg(a++, device_buffer(B));
       k.setArg(a++, device_buffer(X));
@@ -328,7 +329,7 @@ class DevicePasses {
       for (const int v : {n, rows_per_item_, n_pass, dim, pitch, solved_pitch}) k.setArg(a++, v);
       k.setArg(a++, frames);
       k.setArg(a++, device_buffer(X));
-      k.setArg(a++, solved_);
+      k.setArg(a++, solved_->buffer);
     });
     return result;
   }
@@ -357,12 +358,12 @@ class DevicePasses {
     };
     with_cl_errors("reading the differential frames from " + device_.info().name, [&] {
       auto& queue = device_.impl().queue;
-      void* mapped = queue.enqueueMapBuffer(solved_, CL_TRUE, CL_MAP_READ, 0, values * real_size());
+      void* mapped = queue.enqueueMapBuffer(solved_->buffer, CL_TRUE, CL_MAP_READ, 0, values * real_size());
       if (precision_ == Precision::f64)
         place(static_cast<const double*>(mapped));
       else
         place(static_cast<const float*>(mapped));
-      queue.enqueueUnmapMemObject(solved_, mapped);
+      queue.enqueueUnmapMemObject(solved_->buffer, mapped);
       queue.finish();
     });
   }
@@ -387,7 +388,8 @@ class DevicePasses {
   Precision precision_;
   DeviceUploads up_;
   cl::Kernel pass_kernel_, keep_kernel_;
-  cl::Buffer coef_, fa_ptr_, fa_anchor_, fa_value_, anchor_, state_, anchor_state_, solved_;
+  cl::Buffer coef_, fa_ptr_, fa_anchor_, fa_value_, anchor_, anchor_state_;
+  std::shared_ptr<PooledBuffer> state_, solved_;  // the block's states and solved frames, from the device's pool
   int count_ = 0, first_ = 0;        // the block's frames
   const Eigen::MatrixXd* state_of_ = nullptr;  // the run's transition states
   std::size_t state_values_ = 0;  // state_'s size

@@ -6,7 +6,10 @@
 #define CL_HPP_ENABLE_EXCEPTIONS
 #include <CL/opencl.hpp>
 #include <algorithm>
+#include <cstdint>
 #include <map>
+#include <memory>
+#include <mutex>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -24,12 +27,58 @@ const char* cl_error_name(cl_int code);
 /// Error(software or unavailable) that carries the failed call and the error's name.
 [[noreturn]] void throw_cl_error(const cl::Error& e, const std::string& context);
 
+/// A device buffer from a BufferPool: back to the pool, not released, when its last handle goes.
+struct PooledBuffer {
+  cl::Buffer buffer;
+  std::size_t bytes = 0;  // the buffer's size, which may exceed what its user asked for
+};
+
+/// The buffers that a device's solves and methods no longer use, kept for their next requests: a fresh buffer
+/// costs its first touch (on a CPU device the pages are faulted in at a few microseconds each, about 0.2 s for the
+/// 190 000 pages of a 64-frame differential run at 163 842 vertices), and every run makes its blocks anew. Best
+/// fit: a request takes the smallest free buffer that holds it. Free buffers beyond `limit` bytes go, the longest
+/// unused first.
+class BufferPool {
+ public:
+  static std::shared_ptr<BufferPool> make(cl::Context context, std::size_t limit) {
+    std::shared_ptr<BufferPool> pool(new BufferPool(std::move(context), limit));
+    pool->self_ = pool;
+    return pool;
+  }
+  /// A buffer of at least `bytes` (at least one), its values unspecified: a free one, else a new one (cl::Error
+  /// when the runtime has none).
+  std::shared_ptr<PooledBuffer> take(std::size_t bytes);
+  std::size_t free_bytes() const;
+  /// Releases every free buffer.
+  void release();
+
+ private:
+  struct Free {
+    cl::Buffer buffer;
+    std::uint64_t returned = 0;  // when it came back, in give_backs
+  };
+  BufferPool(cl::Context context, std::size_t limit) : context_(std::move(context)), limit_(limit) {}
+  void give_back(std::size_t bytes, cl::Buffer&& buffer);
+
+  cl::Context context_;
+  std::size_t limit_ = 0;
+  mutable std::mutex mutex_;
+  std::multimap<std::size_t, Free> free_;
+  std::size_t free_bytes_ = 0;
+  std::uint64_t returns_ = 0;
+  std::weak_ptr<BufferPool> self_;
+};
+
 struct Device::Impl {
   DeviceInfo info;
   cl::Device device;
   cl::Context context;
   cl::CommandQueue queue;
   std::map<std::string, cl::Program> programs;
+  /// Free buffers for every solve and method on this device, up to a quarter of its memory.
+  std::shared_ptr<BufferPool> buffers;
+  /// A buffer of at least `bytes` from `buffers`.
+  std::shared_ptr<PooledBuffer> take_buffer(std::size_t bytes);
 
   /// The program of kernels/<file> built for `precision` (cached); build failures throw with the whole log.
   /// vector_bytes: the realv width to build with (0: info.vector_bytes, the device's own).

@@ -218,7 +218,66 @@ Device Device::open(const std::string& spec) {
     impl.context = cl::Context(impl.device);
     impl.queue = cl::CommandQueue(impl.context, impl.device, CL_QUEUE_PROFILING_ENABLE);
   });
+  impl.buffers = BufferPool::make(impl.context, static_cast<std::size_t>(impl.info.global_mem_bytes / 4));
   return result;
+}
+
+std::shared_ptr<PooledBuffer> BufferPool::take(std::size_t bytes) {
+  bytes = std::max<std::size_t>(1, bytes);
+  auto b = std::make_unique<PooledBuffer>();
+  {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    const auto fit = free_.lower_bound(bytes);
+    if (fit != free_.end()) {
+      b->bytes = fit->first;
+      b->buffer = std::move(fit->second.buffer);
+      free_bytes_ -= fit->first;
+      free_.erase(fit);
+    }
+  }
+  if (b->bytes == 0) {
+    b->buffer = cl::Buffer(context_, CL_MEM_READ_WRITE, bytes);
+    b->bytes = bytes;
+  }
+  // The last handle hands the buffer back while the pool lives.
+  return std::shared_ptr<PooledBuffer>(b.release(), [pool = self_](PooledBuffer* buffer) {
+    if (const auto p = pool.lock()) p->give_back(buffer->bytes, std::move(buffer->buffer));
+    delete buffer;
+  });
+}
+
+void BufferPool::give_back(std::size_t bytes, cl::Buffer&& buffer) {
+  const std::lock_guard<std::mutex> lock(mutex_);
+  if (bytes > limit_) return;  // released
+  // The longest unused go first until this one fits.
+  while (free_bytes_ + bytes > limit_ && !free_.empty()) {
+    auto oldest = free_.begin();
+    for (auto it = free_.begin(); it != free_.end(); ++it)
+      if (it->second.returned < oldest->second.returned) oldest = it;
+    free_bytes_ -= oldest->first;
+    free_.erase(oldest);
+  }
+  free_.emplace(bytes, Free{std::move(buffer), ++returns_});
+  free_bytes_ += bytes;
+}
+
+std::size_t BufferPool::free_bytes() const {
+  const std::lock_guard<std::mutex> lock(mutex_);
+  return free_bytes_;
+}
+
+void BufferPool::release() {
+  const std::lock_guard<std::mutex> lock(mutex_);
+  free_.clear();
+  free_bytes_ = 0;
+}
+
+std::shared_ptr<PooledBuffer> Device::Impl::take_buffer(std::size_t bytes) { return buffers->take(bytes); }
+
+std::size_t Device::kept_bytes() const { return impl_ ? impl_->buffers->free_bytes() : 0; }
+
+void Device::release_kept_buffers() const {
+  if (impl_) impl_->buffers->release();
 }
 
 const DeviceInfo& Device::info() const { return impl_->info; }

@@ -2,6 +2,7 @@
 // Buffers of a method's inputs in the device precision, for the methods whose kernels assemble what the batched
 // PCG solves (kernels/arap.cl, kernels/differential.cl); errors name the method and the device.
 #include <algorithm>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -34,11 +35,10 @@ class DeviceUploads {
       return buffer;
     });
   }
-  /// A buffer of n reals, its values unspecified.
-  cl::Buffer scratch(std::size_t n) const {
-    return with_cl_errors("allocating the " + what_ + " blocks on " + device_.info().name, [&] {
-      return cl::Buffer(device_.impl().context, CL_MEM_READ_WRITE, std::max<std::size_t>(1, n) * real_size());
-    });
+  /// A buffer of n reals from the device's pool (back to it with its last handle), its values unspecified.
+  std::shared_ptr<PooledBuffer> scratch(std::size_t n) const {
+    return with_cl_errors("allocating the " + what_ + " blocks on " + device_.info().name,
+                          [&] { return device_.impl().take_buffer(std::max<std::size_t>(1, n) * real_size()); });
   }
   /// The first `count` values of `buffer`, widened to double, into `to`.
   void read_into(const cl::Buffer& buffer, double* to, std::size_t count) const {

@@ -12,30 +12,11 @@
 
 namespace morphcl {
 
-struct OpenclPcgBackend::Buffer {
-  cl::Buffer buffer;
-  std::size_t bytes = 0;  // the buffer's size, which may exceed what its block uses
-};
-
-// Buffers that blocks no longer use, kept for the next blocks: a fresh buffer costs its first touch (on a CPU
-// device the pages are faulted in at about 1 GB/s, 0.1-0.2 s for a block of 163 842 rows by 192 floats), and the
-// solver makes blocks on every call. Best fit: a request takes the smallest free buffer that holds it.
-struct OpenclPcgBackend::Pool {
-  std::multimap<std::size_t, cl::Buffer> free;
-  std::size_t free_bytes = 0, limit = 0;
-
-  void give_back(std::size_t bytes, cl::Buffer&& buffer) {
-    if (free_bytes + bytes > limit) return;  // released
-    free.emplace(bytes, std::move(buffer));
-    free_bytes += bytes;
-  }
-};
-
 struct OpenclPcgBackend::Kernels {
   cl::Kernel dot, axpy, xpay, jacobi, copy, zero, update, precondition;
   cl::Kernel update_precondition, precondition_xpay;                            // entries layout
   cl::Kernel rows_spmm_dots, rows_update_precondition, rows_precondition_xpay;  // rows layout
-  cl::Kernel rows_csr, csr;                                                     // multigrid products
+  cl::Kernel rows_csr, csr, rows_sweep_dots;                                    // multigrid products
   cl::Kernel rows_update, rows_dots, rows_scale;                                // rows layout, unfused
 };
 
@@ -46,7 +27,8 @@ constexpr std::size_t kDotGroup = 128;
 constexpr std::size_t kDotRows = 16;
 constexpr std::size_t kEntryGroup = 256;
 // Must match CG_CSR_* of kernels/pcg.cl.
-constexpr int kCsrProduct = 0, kCsrResidual = 1, kCsrAdd = 2, kCsrSweep = 3;
+constexpr int kCsrProduct = 0, kCsrResidual = 1, kCsrAdd = 2, kCsrSweep = 3, kCsrJacobiResidual = 4,
+              kCsrJacobiAdd = 5;
 
 int checked_int(Eigen::Index value, const char* what) {
   if (value < 0 || value > std::numeric_limits<int>::max())
@@ -77,10 +59,8 @@ OpenclPcgBackend::OpenclPcgBackend(const Device& device)
     : OpenclPcgBackend(device, device.info().fp64 ? Precision::f64 : Precision::f32) {}
 
 OpenclPcgBackend::OpenclPcgBackend(const Device& device, Precision precision, Layout layout)
-    : device_(device), precision_(precision), kernels_(std::make_shared<Kernels>()), pool_(std::make_shared<Pool>()) {
+    : device_(device), precision_(precision), kernels_(std::make_shared<Kernels>()) {
   device.require(precision);
-  // Free buffers up to a quarter of the device's memory stay for reuse.
-  pool_->limit = static_cast<std::size_t>(device.info().global_mem_bytes / 4);
   layout_ = layout != Layout::automatic ? layout : device.info().type == "cpu" ? Layout::rows : Layout::entries;
   if (layout_ == Layout::rows)
     vector_width_ = std::max<Index>(1, static_cast<Index>(device.info().vector_bytes / real_size()));
@@ -101,6 +81,7 @@ OpenclPcgBackend::OpenclPcgBackend(const Device& device, Precision precision, La
     kernels_->rows_precondition_xpay = cl::Kernel(program, "cg_rows_precondition_xpay");
     kernels_->rows_csr = cl::Kernel(program, "cg_rows_csr");
     kernels_->csr = cl::Kernel(program, "cg_csr_columns");
+    kernels_->rows_sweep_dots = cl::Kernel(program, "cg_rows_sweep_dots");
     kernels_->rows_update = cl::Kernel(program, "cg_rows_update");
     kernels_->rows_dots = cl::Kernel(program, "cg_rows_dots");
     kernels_->rows_scale = cl::Kernel(program, "cg_rows_scale");
@@ -113,28 +94,11 @@ const cl::Buffer& device_buffer(const OpenclPcgBackend::Block& block) {
 }
 
 std::shared_ptr<OpenclPcgBackend::Buffer> OpenclPcgBackend::allocate(std::size_t bytes) const {
-  bytes = std::max<std::size_t>(1, bytes);
-  auto b = std::make_unique<Buffer>();
-  const auto fit = pool_->free.lower_bound(bytes);
-  if (fit != pool_->free.end()) {
-    b->bytes = fit->first;
-    b->buffer = std::move(fit->second);
-    pool_->free_bytes -= fit->first;
-    pool_->free.erase(fit);
-  } else {
-    with_cl_errors("allocating a PCG buffer on " + device_.info().name, [&] {
-      b->buffer = cl::Buffer(device_.impl().context, CL_MEM_READ_WRITE, bytes);
-    });
-    b->bytes = bytes;
-  }
-  // The last handle on a block hands its buffer back to the pool, while the backend lives.
-  return std::shared_ptr<Buffer>(b.release(), [pool = std::weak_ptr<Pool>(pool_)](Buffer* buffer) {
-    if (const auto p = pool.lock()) p->give_back(buffer->bytes, std::move(buffer->buffer));
-    delete buffer;
-  });
+  return with_cl_errors("allocating a PCG buffer on " + device_.info().name,
+                        [&] { return device_.impl().take_buffer(bytes); });
 }
 
-std::size_t OpenclPcgBackend::free_bytes() const { return pool_->free_bytes; }
+std::size_t OpenclPcgBackend::free_bytes() const { return device_.kept_bytes(); }
 
 OpenclPcgBackend::Index OpenclPcgBackend::pitch_of(Index m) const {
   // A row of a few columns runs them one at a time (the kernels' scalar tail) faster than one padded vector: at
@@ -734,7 +698,7 @@ void OpenclPcgBackend::csr_columns(int mode, const Matrix& A, const Block& X, co
   auto& k = kernels_->rows_csr;
   set_args(k, "cg_rows_csr", n, m, plan.rows_per_item, mode, A.row_ptr->buffer, A.col_idx->buffer,
            A.values->buffer, X.data->buffer, b, wv, Y.data->buffer, mask_->buffer);
-  run_rows(device_, precision_, k, "cg_rows_csr", plan, Y.cols, Y.pitch, 0, nullptr, {}, active);
+  run_rows(device_, precision_, k, op, plan, Y.cols, Y.pitch, 0, nullptr, {}, active);
 }
 
 void OpenclPcgBackend::residual_columns(const Matrix& A, const Block& B, const Block& X, Block& R,
@@ -754,6 +718,44 @@ void OpenclPcgBackend::restrict_columns(const Matrix& R, const Block& X, Block& 
 
 void OpenclPcgBackend::prolong_add(const Matrix& P, const Block& Xc, Block& X, const Mask& active) {
   csr_columns(kCsrAdd, P, Xc, nullptr, nullptr, X, active, "prolong_add");
+}
+
+void OpenclPcgBackend::jacobi_residual(const Matrix& A, const Vector& w, const Block& B, Block& R,
+                                       const Mask& active) {
+  if (B.data == R.data) throw Error(Exit::software, "OpenclPcgBackend::jacobi_residual: B and R are the same block");
+  csr_columns(kCsrJacobiResidual, A, B, &B, &w, R, active, "jacobi_residual");
+}
+
+void OpenclPcgBackend::prolong_jacobi(const Matrix& P, const Block& Xc, const Vector& w, const Block& B, Block& X,
+                                      const Mask& active) {
+  csr_columns(kCsrJacobiAdd, P, Xc, &B, &w, X, active, "prolong_jacobi");
+}
+
+void OpenclPcgBackend::jacobi_sweep_dots(const Matrix& A, const Vector& w, const Block& B, const Block& X, Block& Y,
+                                         Columns& by, const Mask& active) {
+  if (layout_ == Layout::entries) {
+    jacobi_sweep(A, w, B, X, Y, active);
+    dots(B, Y, by, active);
+    return;
+  }
+  if (X.data == Y.data) throw Error(Exit::software, "OpenclPcgBackend::jacobi_sweep_dots: X and Y are the same block");
+  if (X.rows != A.cols || Y.rows != A.rows || A.rows != A.cols)
+    throw Error(Exit::software, "OpenclPcgBackend::jacobi_sweep_dots: A is " + std::to_string(A.rows) + " by " +
+                                    std::to_string(A.cols) + ", X has " + std::to_string(X.rows) + " rows, Y " +
+                                    std::to_string(Y.rows));
+  check_same_shape(X, Y, "jacobi_sweep_dots");
+  const auto [n, m] = block_dims(B, Y, "jacobi_sweep_dots");
+  if (n == 0 || m == 0) {
+    by.assign(static_cast<std::size_t>(Y.cols), 0.0);
+    return;
+  }
+  upload_mask(active, m);
+  const Slabs plan = slabs(device_, Y.rows);
+  auto& partial = partial_buffer(plan.items * static_cast<std::size_t>(m) * real_size());
+  auto& k = kernels_->rows_sweep_dots;
+  set_args(k, "cg_rows_sweep_dots", n, m, plan.rows_per_item, A.row_ptr->buffer, A.col_idx->buffer,
+           A.values->buffer, X.data->buffer, B.data->buffer, w.data->buffer, Y.data->buffer, mask_->buffer);
+  run_rows(device_, precision_, k, "cg_rows_sweep_dots", plan, Y.cols, Y.pitch, 11, &partial, {&by}, active);
 }
 
 }  // namespace morphcl

@@ -53,6 +53,11 @@ class Device {
   bool is_cpu() const { return info().type == "cpu"; }
   /// Throws Error(unavailable) when `precision` is f64 and the device lacks fp64.
   void require(Precision precision) const;
+  /// The device memory kept for the next solves and methods on this device (and every copy of it): the buffers a
+  /// run no longer uses stay, up to a quarter of the device's memory, so that the next run finds its pages touched.
+  std::size_t kept_bytes() const;
+  /// Releases the kept buffers (a program done with its runs can give the memory back; the next run allocates anew).
+  void release_kept_buffers() const;
 
   struct Impl;
   Impl& impl() const { return *impl_; }

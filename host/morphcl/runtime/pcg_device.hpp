@@ -14,10 +14,13 @@
 
 namespace morphcl {
 
+/// A buffer of a device's pool (defined in runtime/cl_runtime.hpp).
+struct PooledBuffer;
+
 class OpenclPcgBackend {
  public:
-  /// One device buffer (defined in pcg_device.cpp).
-  struct Buffer;
+  /// One device buffer, from the device's pool of free buffers (Device::kept_bytes).
+  using Buffer = PooledBuffer;
 
   using Index = Eigen::Index;
   using Columns = std::vector<double>;
@@ -73,12 +76,12 @@ class OpenclPcgBackend {
   /// X into `out`, which has X's shape, with no new host memory.
   void download_into(const Block& X, Eigen::Ref<HostBlock> out) const;
   /// Makes `count` blocks of #n by #m and frees them: the blocks a solve makes later, up to that size, reuse their
-  /// buffers (freed blocks' buffers are kept for reuse while the backend lives, up to a quarter of the device's
-  /// memory), whose pages are then touched already.
+  /// buffers (freed buffers stay in the device's pool, up to a quarter of its memory, for every later solve on the
+  /// device), whose pages are then touched already.
   void reserve_blocks(Index n, Index m, int count) const;
   /// The values stored per row of a block of m columns (Block::pitch).
   Index pitch_of(Index m) const;
-  /// Bytes of the freed buffers kept for reuse.
+  /// Bytes of the freed buffers kept for reuse (the device's pool: Device::kept_bytes).
   std::size_t free_bytes() const;
 
   Index rows(const Matrix& A) const;
@@ -128,10 +131,17 @@ class OpenclPcgBackend {
   void restrict_columns(const Matrix& R, const Block& X, Block& Y, const Mask& active);
   /// X_j += P Xc_j, P rectangular.
   void prolong_add(const Matrix& P, const Block& Xc, Block& X, const Mask& active);
+  /// R_j = B_j - A (w ∘ B_j): the residual of a Jacobi sweep from zero.
+  void jacobi_residual(const Matrix& A, const Vector& w, const Block& B, Block& R, const Mask& active);
+  /// X_j = w ∘ B_j + P Xc_j, P rectangular.
+  void prolong_jacobi(const Matrix& P, const Block& Xc, const Vector& w, const Block& B, Block& X,
+                      const Mask& active);
+  /// jacobi_sweep, and by_j = B_jᵀ Y_j (one pass in the rows layout).
+  void jacobi_sweep_dots(const Matrix& A, const Vector& w, const Block& B, const Block& X, Block& Y, Columns& by,
+                         const Mask& active);
 
  private:
   struct Kernels;
-  struct Pool;
   /// One launch of kernels/pcg.cl's cg_rows_csr or cg_csr_columns (mode as there).
   void csr_columns(int mode, const Matrix& A, const Block& X, const Block* B, const Vector* w, Block& Y,
                    const Mask& active, const char* op);
@@ -155,7 +165,6 @@ class OpenclPcgBackend {
   Precision precision_;
   Layout layout_ = Layout::rows;
   std::shared_ptr<Kernels> kernels_;
-  std::shared_ptr<Pool> pool_;
   std::shared_ptr<Buffer> mask_, scalars_, partial_;
   std::size_t mask_bytes_ = 0, scalars_bytes_ = 0, partial_bytes_ = 0;
   Mask last_mask_;    // what mask_ holds on the device; empty when unknown

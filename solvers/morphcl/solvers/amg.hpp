@@ -25,6 +25,13 @@
 //       // Y_j = R X_j, R rectangular (#coarse by #fine)
 //   void prolong_add(const Matrix& P, const Block& Xc, Block& X, const Mask& active);
 //       // X_j += P Xc_j, P rectangular (#fine by #coarse)
+// and, for the cycle of one sweep a side, the same operations fused so that fewer blocks pass through memory:
+//   void jacobi_residual(const Matrix& A, const Vector& w, const Block& B, Block& R, const Mask& active);
+//       // R_j = B_j - A (w ∘ B_j): the residual of the first sweep from zero, without that sweep's iterate
+//   void prolong_jacobi(const Matrix& P, const Block& Xc, const Vector& w, const Block& B, Block& X,
+//                       const Mask& active);            // X_j = w ∘ B_j + P Xc_j: that iterate, corrected
+//   void jacobi_sweep_dots(const Matrix& A, const Vector& w, const Block& B, const Block& X, Block& Y,
+//                          Columns& by, const Mask& active);  // jacobi_sweep, and by_j = B_jᵀ Y_j
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
 #include <memory>
@@ -108,7 +115,14 @@ class AmgPreconditioner {
   void apply(const typename Backend::Block& R, typename Backend::Block& Z, const typename Backend::Mask& active) {
     const auto m = backend_.cols(R);
     prepare(m);
-    cycle(0, R, Z, active);
+    cycle(0, R, Z, active, nullptr);
+  }
+  /// apply, and rz_j = R_jᵀ Z_j (CG's r^T z) from the cycle's last sweep, which reads R and writes Z anyway.
+  void apply_dots(const typename Backend::Block& R, typename Backend::Block& Z, typename Backend::Columns& rz,
+                  const typename Backend::Mask& active) {
+    const auto m = backend_.cols(R);
+    prepare(m);
+    cycle(0, R, Z, active, &rz);
   }
 
  private:
@@ -135,30 +149,43 @@ class AmgPreconditioner {
     }
   }
 
-  // x = V-cycle(level l) applied to b.
+  // x = V-cycle(level l) applied to b; bx_j = b_jᵀ x_j when bx is given.
   void cycle(std::size_t l, const typename Backend::Block& b, typename Backend::Block& x,
-             const typename Backend::Mask& active) {
+             const typename Backend::Mask& active, typename Backend::Columns* bx) {
     Level& d = levels_[l];
     if (l + 1 == levels_.size()) {
       const auto B = backend_.download_block(b);
       const Eigen::MatrixXd X = hierarchy_.coarse_solve(B);
       backend_.write_block(typename Backend::HostBlock(X), x);
+      if (bx) backend_.dots(b, x, *bx, active);
       return;
     }
-    // Pre-smoothing from zero: the first sweep is x = w ∘ b.
-    backend_.apply_jacobi(d.w, b, x, active);
-    for (int s = 1; s < sweeps_; ++s) sweep(d, b, x, active);
     Level& c = levels_[l + 1];
-    backend_.residual_columns(d.A, b, x, d.t, active);
+    // Pre-smoothing from zero: the first sweep is x = w ∘ b. With one sweep a side that iterate is never stored
+    // before the correction: the residual takes w ∘ b at each neighbour, the prolongation adds P x_c to it (three
+    // passes of the level's blocks fewer: 16 instead of 19 at the finest level, with the outer iteration's).
+    if (sweeps_ == 1) {
+      backend_.jacobi_residual(d.A, d.w, b, d.t, active);
+    } else {
+      backend_.apply_jacobi(d.w, b, x, active);
+      for (int s = 1; s < sweeps_; ++s) sweep(d, b, x, active, nullptr);
+      backend_.residual_columns(d.A, b, x, d.t, active);
+    }
     backend_.restrict_columns(d.R, d.t, c.b, active);
-    cycle(l + 1, c.b, c.x, active);
-    backend_.prolong_add(d.P, c.x, x, active);
-    for (int s = 0; s < sweeps_; ++s) sweep(d, b, x, active);
+    cycle(l + 1, c.b, c.x, active, nullptr);
+    if (sweeps_ == 1)
+      backend_.prolong_jacobi(d.P, c.x, d.w, b, x, active);
+    else
+      backend_.prolong_add(d.P, c.x, x, active);
+    for (int s = 0; s < sweeps_; ++s) sweep(d, b, x, active, s + 1 == sweeps_ ? bx : nullptr);
   }
 
   void sweep(Level& d, const typename Backend::Block& b, typename Backend::Block& x,
-             const typename Backend::Mask& active) {
-    backend_.jacobi_sweep(d.A, d.w, b, x, d.t, active);
+             const typename Backend::Mask& active, typename Backend::Columns* bx) {
+    if (bx)
+      backend_.jacobi_sweep_dots(d.A, d.w, b, x, d.t, *bx, active);
+    else
+      backend_.jacobi_sweep(d.A, d.w, b, x, d.t, active);
     // The scratch now holds the new iterate; the old one becomes the scratch (the inactive columns move along
     // with it, which the contract allows).
     std::swap(x, d.t);

@@ -168,6 +168,15 @@ struct HasFusedJacobi<B, std::void_t<decltype(std::declval<B&>().update_precondi
                              std::declval<const typename B::Mask&>()))>> : std::true_type {};
 
 /// Q_j = A P_j and pq_j = P_jᵀ Q_j.
+// A preconditioner M with apply_dots(R, Z, rz, active): Z = M^-1 R and rz_j = R_jᵀ Z_j in one call.
+template <class M, class B, class = void>
+struct HasApplyDots : std::false_type {};
+template <class M, class B>
+struct HasApplyDots<M, B, std::void_t<decltype(std::declval<M&>().apply_dots(
+                              std::declval<const typename B::Block&>(), std::declval<typename B::Block&>(),
+                              std::declval<typename B::Columns&>(), std::declval<const typename B::Mask&>()))>>
+    : std::true_type {};
+
 template <class B>
 void spmm_dots(B& b, const typename B::Matrix& A, const typename B::Block& P, typename B::Block& Q,
                typename B::Columns& pq, const typename B::Mask& active) {
@@ -333,8 +342,12 @@ PcgResult batched_pcg(Backend& backend, const typename Backend::Matrix& A, const
   Columns rz_next(mc), zeros(mc, 0.0);
   auto precondition = [&]() {
     if constexpr (kCustom) {
-      preconditioner->apply(R, Z, active);
-      backend.dots(R, Z, rz, active);
+      if constexpr (pcg_ops::HasApplyDots<Preconditioner, Backend>::value) {
+        preconditioner->apply_dots(R, Z, rz, active);
+      } else {
+        preconditioner->apply(R, Z, active);
+        backend.dots(R, Z, rz, active);
+      }
       return;
     }
     if (fused)

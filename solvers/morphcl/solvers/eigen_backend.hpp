@@ -173,6 +173,25 @@ class EigenBackend {
     product(P, Xc, T, active, nullptr);
     for_each_entry(X, active, no_sums_, [&](Index i, Index j, double*) { X(i, j) += T(i, j); });
   }
+  /// R_j = B_j - A (w ∘ B_j) for the active columns: the residual of one damped Jacobi sweep from zero.
+  void jacobi_residual(const Matrix& A, const Vector& w, const Block& B, Block& R, const Mask& active) {
+    const Block start = w.asDiagonal() * B;
+    product(A, start, R, active, nullptr);
+    for_each_entry(R, active, no_sums_, [&](Index i, Index j, double*) { R(i, j) = B(i, j) - R(i, j); });
+  }
+  /// X_j = w ∘ B_j + P Xc_j for the active columns, P rectangular: that sweep's iterate, corrected.
+  void prolong_jacobi(const Matrix& P, const Block& Xc, const Vector& w, const Block& B, Block& X,
+                      const Mask& active) {
+    Block T = Block::Zero(P.rows(), Xc.cols());
+    product(P, Xc, T, active, nullptr);
+    for_each_entry(X, active, no_sums_, [&](Index i, Index j, double*) { X(i, j) = w(i) * B(i, j) + T(i, j); });
+  }
+  /// jacobi_sweep, and by_j = B_jᵀ Y_j.
+  void jacobi_sweep_dots(const Matrix& A, const Vector& w, const Block& B, const Block& X, Block& Y, Columns& by,
+                         const Mask& active) {
+    jacobi_sweep(A, w, B, X, Y, active);
+    dots(B, Y, by, active);
+  }
 
  private:
   struct ActiveColumns {
