@@ -161,6 +161,10 @@ void BM_differential_device(benchmark::State& state) {
 // A direct solver of Eigen's interface: factor K once (timed apart), then all 192 right-hand sides per iteration.
 template <class Factorization>
 void bench_factor_once(benchmark::State& state, const char* label) {
+  // The device's kept buffers (Device::kept_bytes) go back first: on a virtual machine that hands freed memory to
+  // its host, the solver's fresh blocks would otherwise come from memory the host must back anew (CHOLMOD's level-7
+  // solves measured 44-60 frames/s after the device's runs, against 52-69 on their own).
+  if (const auto& device = morphcl::bench::bench_device()) device->release_kept_buffers();
   const Workload& w = workload(static_cast<int>(state.range(0)));
   const Eigen::SparseMatrix<double> K = w.plan.K;
   const auto start = Clock::now();
