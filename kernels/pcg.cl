@@ -181,10 +181,16 @@ __kernel void cg_rows_spmm_dots(const int n, const int m, const int rows_per_ite
       vstore_realv(select(vload_realv(0, q_i + j0), q, on), 0, q_i + j0);
       vstore_realv(vload_realv(0, acc + j0) + select((realv)0, vload_realv(0, p_i + j0) * q, on), 0, acc + j0);
     }
+    if (whole == m) continue;
+    real tail[REALV_WIDTH];  // the tail's sums, each entry of the row read once for all of its columns
+    for (int j = whole; j < m; ++j) tail[j - whole] = 0;
+    for (int k = k0; k < k1; ++k) {
+      __global const real* pk = P + (size_t)col_idx[k] * m;
+      for (int j = whole; j < m; ++j) tail[j - whole] += values[k] * pk[j];
+    }
     for (int j = whole; j < m; ++j) {
       if (!mask[j]) continue;
-      real q = 0;
-      for (int k = k0; k < k1; ++k) q += values[k] * P[(size_t)col_idx[k] * m + j];
+      const real q = tail[j - whole];
       q_i[j] = q;
       acc[j] += p_i[j] * q;
     }
@@ -335,13 +341,19 @@ __kernel void cg_rows_csr(const int n, const int m, const int rows_per_item, con
       else if (mode == CG_CSR_JACOBI_ADD) y = wi * vload_realv(0, B + row + j0) + s;
       vstore_realv(select(old, y, mask_tile(mask, j0)), 0, Y + row + j0);
     }
+    if (whole == m) continue;
+    // The tail of fewer than REALV_WIDTH columns (all of a narrow block): each entry of the row read once for all of
+    // them, not once per column.
+    real tail[REALV_WIDTH];
+    for (int j = whole; j < m; ++j) tail[j - whole] = 0;
+    for (int k = k0; k < k1; ++k) {
+      const real a = mode == CG_CSR_JACOBI_RESIDUAL ? values[k] * w[col_idx[k]] : values[k];
+      __global const real* xk = X + (size_t)col_idx[k] * m;
+      for (int j = whole; j < m; ++j) tail[j - whole] += a * xk[j];
+    }
     for (int j = whole; j < m; ++j) {
       if (!mask[j]) continue;
-      real s = 0;
-      if (mode == CG_CSR_JACOBI_RESIDUAL)
-        for (int k = k0; k < k1; ++k) s += values[k] * w[col_idx[k]] * X[(size_t)col_idx[k] * m + j];
-      else
-        for (int k = k0; k < k1; ++k) s += values[k] * X[(size_t)col_idx[k] * m + j];
+      const real s = tail[j - whole];
       real y = s;
       if (mode == CG_CSR_RESIDUAL || mode == CG_CSR_JACOBI_RESIDUAL) y = B[row + j] - s;
       else if (mode == CG_CSR_ADD) y = Y[row + j] + s;
@@ -401,11 +413,16 @@ __kernel void cg_rows_sweep_dots(const int n, const int m, const int rows_per_it
       vstore_realv(select(vload_realv(0, Y + row + j0), y, on), 0, Y + row + j0);
       vstore_realv(vload_realv(0, acc + j0) + select((realv)0, b * y, on), 0, acc + j0);
     }
+    if (whole == m) continue;
+    real tail[REALV_WIDTH];  // the tail's sums, each entry of the row read once for all of its columns
+    for (int j = whole; j < m; ++j) tail[j - whole] = 0;
+    for (int k = k0; k < k1; ++k) {
+      __global const real* xk = X + (size_t)col_idx[k] * m;
+      for (int j = whole; j < m; ++j) tail[j - whole] += values[k] * xk[j];
+    }
     for (int j = whole; j < m; ++j) {
       if (!mask[j]) continue;
-      real s = 0;
-      for (int k = k0; k < k1; ++k) s += values[k] * X[(size_t)col_idx[k] * m + j];
-      const real y = X[row + j] + wi * (B[row + j] - s);
+      const real y = X[row + j] + wi * (B[row + j] - tail[j - whole]);
       Y[row + j] = y;
       acc[j] += B[row + j] * y;
     }
