@@ -159,6 +159,18 @@ __kernel void cg_precondition_columns(const int n, const int m, __global const r
 typedef realv_mask maskv;
 #define mask_tile(mask, j0) (-convert_realv_mask(vload_realv(0, (mask) + (j0))))
 
+// tail[j - whole] = sum over the entries k0 .. k1 - 1 of a row of values[k] X(col_idx[k], j), for the columns
+// [whole, m) past the last whole vector: each entry read once for all of them, not once per column.
+inline void cg_tail_sums(const int k0, const int k1, __global const int* restrict col_idx,
+                         __global const real* restrict values, __global const real* restrict X, const int m,
+                         const int whole, real* tail) {
+  for (int j = whole; j < m; ++j) tail[j - whole] = 0;
+  for (int k = k0; k < k1; ++k) {
+    __global const real* xk = X + (size_t)col_idx[k] * m;
+    for (int j = whole; j < m; ++j) tail[j - whole] += values[k] * xk[j];
+  }
+}
+
 // Q = A P and pq(j) = sum_i P(i, j) Q(i, j) over the work-item's rows, into partial[g * m + j].
 __kernel void cg_rows_spmm_dots(const int n, const int m, const int rows_per_item,
                                 __global const int* restrict row_ptr, __global const int* restrict col_idx,
@@ -182,12 +194,8 @@ __kernel void cg_rows_spmm_dots(const int n, const int m, const int rows_per_ite
       vstore_realv(vload_realv(0, acc + j0) + select((realv)0, vload_realv(0, p_i + j0) * q, on), 0, acc + j0);
     }
     if (whole == m) continue;
-    real tail[REALV_WIDTH];  // the tail's sums, each entry of the row read once for all of its columns
-    for (int j = whole; j < m; ++j) tail[j - whole] = 0;
-    for (int k = k0; k < k1; ++k) {
-      __global const real* pk = P + (size_t)col_idx[k] * m;
-      for (int j = whole; j < m; ++j) tail[j - whole] += values[k] * pk[j];
-    }
+    real tail[REALV_WIDTH];
+    cg_tail_sums(k0, k1, col_idx, values, P, m, whole, tail);
     for (int j = whole; j < m; ++j) {
       if (!mask[j]) continue;
       const real q = tail[j - whole];
@@ -414,12 +422,8 @@ __kernel void cg_rows_sweep_dots(const int n, const int m, const int rows_per_it
       vstore_realv(vload_realv(0, acc + j0) + select((realv)0, b * y, on), 0, acc + j0);
     }
     if (whole == m) continue;
-    real tail[REALV_WIDTH];  // the tail's sums, each entry of the row read once for all of its columns
-    for (int j = whole; j < m; ++j) tail[j - whole] = 0;
-    for (int k = k0; k < k1; ++k) {
-      __global const real* xk = X + (size_t)col_idx[k] * m;
-      for (int j = whole; j < m; ++j) tail[j - whole] += values[k] * xk[j];
-    }
+    real tail[REALV_WIDTH];
+    cg_tail_sums(k0, k1, col_idx, values, X, m, whole, tail);
     for (int j = whole; j < m; ++j) {
       if (!mask[j]) continue;
       const real y = X[row + j] + wi * (B[row + j] - tail[j - whole]);
