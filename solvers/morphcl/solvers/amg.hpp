@@ -163,7 +163,7 @@ class AmgPreconditioner {
     Level& c = levels_[l + 1];
     // Pre-smoothing from zero: the first sweep is x = w ∘ b. With one sweep a side that iterate is never stored
     // before the correction: the residual takes w ∘ b at each neighbour, the prolongation adds P x_c to it (three
-    // passes of the level's blocks fewer: 16 instead of 19 at the finest level, with the outer iteration's).
+    // passes of the level's blocks fewer: 8 instead of 11, and at the finest level 19 instead of 24 with CG's own).
     if (sweeps_ == 1) {
       backend_.jacobi_residual(d.A, d.w, b, d.t, active);
     } else {
