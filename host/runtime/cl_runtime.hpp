@@ -77,7 +77,7 @@ struct Device::Impl {
   std::map<std::string, cl::Program> programs;
   /// Free buffers for every solve and method on this device, up to a quarter of its memory.
   std::shared_ptr<BufferPool> buffers;
-  /// A buffer of at least `bytes` from `buffers`.
+  /// A buffer of at least `bytes` from `buffers`; a failure throws Error naming the size and the device.
   std::shared_ptr<PooledBuffer> take_buffer(std::size_t bytes);
 
   /// The program of kernels/<file> built for `precision` (cached); build failures throw with the whole log.

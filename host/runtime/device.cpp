@@ -272,7 +272,14 @@ void BufferPool::release() {
   free_bytes_ = 0;
 }
 
-std::shared_ptr<PooledBuffer> Device::Impl::take_buffer(std::size_t bytes) { return buffers->take(bytes); }
+std::shared_ptr<PooledBuffer> Device::Impl::take_buffer(std::size_t bytes) {
+  // The message is made only for a failure: this runs for every block a solve makes.
+  try {
+    return buffers->take(bytes);
+  } catch (const cl::Error& e) {
+    throw_cl_error(e, "allocating a buffer of " + std::to_string(bytes) + " bytes on " + info.name);
+  }
+}
 
 std::size_t Device::kept_bytes() const { return impl_ ? impl_->buffers->free_bytes() : 0; }
 

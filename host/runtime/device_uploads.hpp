@@ -37,8 +37,7 @@ class DeviceUploads {
   }
   /// A buffer of n reals from the device's pool (back to it with its last handle), its values unspecified.
   std::shared_ptr<PooledBuffer> scratch(std::size_t n) const {
-    return with_cl_errors("allocating the " + what_ + " blocks on " + device_.info().name,
-                          [&] { return device_.impl().take_buffer(std::max<std::size_t>(1, n) * real_size()); });
+    return device_.impl().take_buffer(std::max<std::size_t>(1, n) * real_size());
   }
   /// The first `count` values of `buffer`, widened to double, into `to`.
   void read_into(const cl::Buffer& buffer, double* to, std::size_t count) const {

@@ -94,8 +94,7 @@ const cl::Buffer& device_buffer(const OpenclPcgBackend::Block& block) {
 }
 
 std::shared_ptr<OpenclPcgBackend::Buffer> OpenclPcgBackend::allocate(std::size_t bytes) const {
-  return with_cl_errors("allocating a PCG buffer on " + device_.info().name,
-                        [&] { return device_.impl().take_buffer(bytes); });
+  return device_.impl().take_buffer(bytes);
 }
 
 std::size_t OpenclPcgBackend::free_bytes() const { return device_.kept_bytes(); }
@@ -596,16 +595,20 @@ void OpenclPcgBackend::axpy_columns(const Columns& alpha, const Block& X, Block&
   launch_entries(device_, k, X.rows, X.pitch, "cg_axpy_columns");
 }
 
+void OpenclPcgBackend::rows_scale(int mode, const Block& X, const Buffer& scale, Block& Y, const Mask& active) {
+  const Slabs plan = slabs(device_, X.rows);
+  auto& k = kernels_->rows_scale;
+  set_args(k, "cg_rows_scale", static_cast<int>(X.rows), static_cast<int>(X.pitch), plan.rows_per_item, mode,
+           X.data->buffer, scale.buffer, scale.buffer, Y.data->buffer, mask_->buffer);
+  run_rows(device_, precision_, k, "cg_rows_scale", plan, X.cols, X.pitch, 0, nullptr, {}, active);
+}
+
 void OpenclPcgBackend::xpay_columns(const Block& X, const Columns& beta, Block& Y, const Mask& active) {
   const auto [n, m] = block_dims(X, Y, "xpay_columns");
   upload_mask(active, m);
   upload_scalars(beta, m);
   if (layout_ == Layout::rows) {
-    const Slabs plan = slabs(device_, X.rows);
-    auto& k = kernels_->rows_scale;
-    set_args(k, "cg_rows_scale", n, m, plan.rows_per_item, 0, X.data->buffer, scalars_->buffer, scalars_->buffer,
-             Y.data->buffer, mask_->buffer);
-    run_rows(device_, precision_, k, "cg_rows_scale", plan, X.cols, X.pitch, 0, nullptr, {}, active);
+    rows_scale(0, X, *scalars_, Y, active);
     return;
   }
   auto& k = kernels_->xpay;
@@ -617,11 +620,7 @@ void OpenclPcgBackend::apply_jacobi(const Vector& dinv, const Block& R, Block& Z
   const auto [n, m] = block_dims(R, Z, "apply_jacobi");
   upload_mask(active, m);
   if (layout_ == Layout::rows) {
-    const Slabs plan = slabs(device_, R.rows);
-    auto& k = kernels_->rows_scale;
-    set_args(k, "cg_rows_scale", n, m, plan.rows_per_item, 1, R.data->buffer, dinv.data->buffer, dinv.data->buffer,
-             Z.data->buffer, mask_->buffer);
-    run_rows(device_, precision_, k, "cg_rows_scale", plan, R.cols, R.pitch, 0, nullptr, {}, active);
+    rows_scale(1, R, *dinv.data, Z, active);
     return;
   }
   auto& k = kernels_->jacobi;
@@ -635,11 +634,7 @@ void OpenclPcgBackend::copy_columns(const Block& X, Block& Y, const Mask& active
   if (layout_ == Layout::rows) {
     // The rows kernel's copy: ten copies of 162 203 by 48 floats took 85 ms with the entries kernel (an index
     // division per value), 33 ms with this one.
-    const Slabs plan = slabs(device_, X.rows);
-    auto& k = kernels_->rows_scale;
-    set_args(k, "cg_rows_scale", n, m, plan.rows_per_item, 2, X.data->buffer, mask_->buffer, mask_->buffer,
-             Y.data->buffer, mask_->buffer);
-    run_rows(device_, precision_, k, "cg_rows_scale", plan, X.cols, X.pitch, 0, nullptr, {}, active);
+    rows_scale(2, X, *mask_, Y, active);
     return;
   }
   auto& k = kernels_->copy;
@@ -671,8 +666,12 @@ void OpenclPcgBackend::write_block(const HostBlock& X, Block& Y) const {
   write_rows(X, nullptr, Y);
 }
 
-void OpenclPcgBackend::csr_columns(int mode, const Matrix& A, const Block& X, const Block* B, const Vector* w,
-                                   Block& Y, const Mask& active, const char* op) {
+namespace {
+
+// Checks Y = f(A X, B) for a CSR product: X has A's columns as rows, Y (and B) A's rows, all the same columns;
+// returns (rows, pitch) of Y, which fit the kernels' int indices.
+std::pair<int, int> csr_dims(const OpenclPcgBackend::Matrix& A, const OpenclPcgBackend::Block& X,
+                             const OpenclPcgBackend::Block* B, const OpenclPcgBackend::Block& Y, const char* op) {
   if (X.rows != A.cols || Y.rows != A.rows || X.cols != Y.cols || X.pitch != Y.pitch ||
       (B && (B->rows != Y.rows || B->cols != Y.cols || B->pitch != Y.pitch)))
     throw Error(Exit::software, std::string("OpenclPcgBackend::") + op + ": A is " + std::to_string(A.rows) +
@@ -682,6 +681,14 @@ void OpenclPcgBackend::csr_columns(int mode, const Matrix& A, const Block& X, co
   const int n = checked_int(Y.rows, "rows"), m = checked_int(Y.pitch, "columns");
   checked_int(Y.rows * Y.pitch, "entries");
   checked_int(X.rows * X.pitch, "entries");
+  return {n, m};
+}
+
+}  // namespace
+
+void OpenclPcgBackend::csr_columns(int mode, const Matrix& A, const Block& X, const Block* B, const Vector* w,
+                                   Block& Y, const Mask& active, const char* op) {
+  const auto [n, m] = csr_dims(A, X, B, Y, op);
   if (n == 0 || m == 0) return;
   upload_mask(active, m);
   // Modes that do not read B or w get another buffer in their place: the kernel never touches it.
@@ -739,12 +746,7 @@ void OpenclPcgBackend::jacobi_sweep_dots(const Matrix& A, const Vector& w, const
     return;
   }
   if (X.data == Y.data) throw Error(Exit::software, "OpenclPcgBackend::jacobi_sweep_dots: X and Y are the same block");
-  if (X.rows != A.cols || Y.rows != A.rows || A.rows != A.cols)
-    throw Error(Exit::software, "OpenclPcgBackend::jacobi_sweep_dots: A is " + std::to_string(A.rows) + " by " +
-                                    std::to_string(A.cols) + ", X has " + std::to_string(X.rows) + " rows, Y " +
-                                    std::to_string(Y.rows));
-  check_same_shape(X, Y, "jacobi_sweep_dots");
-  const auto [n, m] = block_dims(B, Y, "jacobi_sweep_dots");
+  const auto [n, m] = csr_dims(A, X, &B, Y, "jacobi_sweep_dots");
   if (n == 0 || m == 0) {
     by.assign(static_cast<std::size_t>(Y.cols), 0.0);
     return;

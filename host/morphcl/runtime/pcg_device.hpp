@@ -142,6 +142,9 @@ class OpenclPcgBackend {
 
  private:
   struct Kernels;
+  /// kernels/pcg.cl's cg_rows_scale in `mode` (0: Y = X + scale ∘ Y per column, 1: Y = scale ∘ X per row, 2: Y = X)
+  /// over blocks whose shapes and mask are checked and uploaded already.
+  void rows_scale(int mode, const Block& X, const Buffer& scale, Block& Y, const Mask& active);
   /// One launch of kernels/pcg.cl's cg_rows_csr or cg_csr_columns (mode as there).
   void csr_columns(int mode, const Matrix& A, const Block& X, const Block* B, const Vector* w, Block& Y,
                    const Mask& active, const char* op);
