@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <utility>
 
 #include "morphcl/error.hpp"
 #include "morphcl/parallel_rows.hpp"
@@ -56,8 +57,8 @@ KProjection::Block sparse_times(const KProjection::Matrix& K, const Eigen::Ref<c
 }
 }  // namespace
 
-KProjection::KProjection(const Matrix& K, int max_vectors)
-    : K_(K), max_vectors_(std::max(0, max_vectors)) {
+KProjection::KProjection(const Matrix& K, int max_vectors, Storage storage)
+    : K_(K), max_vectors_(std::max(0, max_vectors)), storage_(std::move(storage)) {
   if (K.rows() != K.cols()) throw Error(Exit::data, "KProjection: K is not square");
 }
 
@@ -95,12 +96,17 @@ int KProjection::add(const Eigen::Ref<const Block>& X) {
     V.col(k) = eig.eigenvectors().col(s - 1 - k) / std::sqrt(eig.eigenvalues()(s - 1 - k));
   // The basis's storage is made whole at the first addition, so that growing it never moves it (its pages are
   // touched only as columns are written).
-  if (W_.cols() == 0) {
-    W_.resize(K_.rows(), max_vectors_);
-    KW_.resize(K_.rows(), max_vectors_);
+  if (!basis_) {
+    const std::size_t values = 2 * static_cast<std::size_t>(K_.rows()) * static_cast<std::size_t>(max_vectors_);
+    if (storage_) {
+      basis_ = storage_(values);
+    } else {
+      own_.resize(static_cast<Eigen::Index>(values));
+      basis_ = own_.data();
+    }
   }
-  times_into(Y, V, W_.middleCols(size_, added), Into::assign);
-  times_into(KY, V, KW_.middleCols(size_, added), Into::assign);
+  times_into(Y, V, block(0).middleCols(size_, added), Into::assign);
+  times_into(KY, V, block(1).middleCols(size_, added), Into::assign);
   size_ += added;
   return added;
 }

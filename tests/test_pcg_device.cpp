@@ -9,6 +9,7 @@
 
 #include "morphcl/solvers/batched_pcg.hpp"
 #include "morphcl/solvers/eigen_backend.hpp"
+#include "methods/frame_solve.hpp"
 #include "morphcl/runtime/pcg_device.hpp"
 #include "test_spd.hpp"
 #include "test_util.hpp"
@@ -267,6 +268,54 @@ TEST_CASE("pcg_device: the device keeps freed buffers for later backends until t
     CHECK(max_abs(Eigen::MatrixXd(second.download_block(dZ))) == 0);
   }
   CHECK(dev.kept_bytes() >= 2 * bytes);
+  dev.release_kept_buffers();
+  CHECK(dev.kept_bytes() == 0);
+}
+
+TEST_CASE("pcg_device: host blocks made for a CPU device lie in its kept buffers, and go back to them",
+          "[kernel][solver]") {
+  const unsigned seed = test_seed(609);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> uniform(-1, 1);
+  const Device& dev = test_device();
+  dev.release_kept_buffers();
+  constexpr std::size_t n = 100003;
+  {
+    Space space(dev);
+    double* values = space.values(n);
+    std::vector<double> expected(n);
+    for (std::size_t i = 0; i < n; ++i) values[i] = expected[i] = uniform(rng);
+    // A block is a map of the space's front, and a smaller request keeps what the space holds.
+    const Space::BlockMap B = space.block(7, 3);
+    CHECK(B.data() == values);
+    CHECK(space.values(93) == values);
+    CHECK(std::equal(expected.begin(), expected.end(), values));
+    CHECK(dev.kept_bytes() == 0);  // held by the space
+    double* grown = space.values(2 * n);
+    for (std::size_t i = 0; i < 2 * n; ++i) grown[i] = static_cast<double>(i);
+    CHECK(grown[2 * n - 1] == static_cast<double>(2 * n - 1));
+    // The smaller buffer went back when the space grew (on a CPU device; elsewhere the space is host memory).
+    CHECK(dev.kept_bytes() >= (dev.is_cpu() ? n * sizeof(double) : 0));
+    if (!dev.is_cpu()) CHECK(dev.kept_bytes() == 0);
+  }
+  if (dev.is_cpu()) {
+    const std::size_t kept = dev.kept_bytes();
+    CHECK(kept >= 3 * n * sizeof(double));
+    // The next space of that size takes the larger buffer back, its pages touched already.
+    Space again(dev);
+    double* values = again.values(2 * n);
+    values[2 * n - 1] = 1;
+    CHECK(dev.kept_bytes() <= kept - 2 * n * sizeof(double));
+    CHECK(dev.kept_bytes() >= n * sizeof(double));
+  } else {
+    CHECK(dev.kept_bytes() == 0);  // host memory: nothing for the device to keep
+  }
+  // A space without a device is host memory.
+  Space host;
+  double* one = host.values(1);
+  one[0] = 7;
+  CHECK(host.values(1)[0] == 7);
   dev.release_kept_buffers();
   CHECK(dev.kept_bytes() == 0);
 }

@@ -100,6 +100,38 @@ TEST_CASE("projection: improve is guess in place, and leaves a start alone while
   }
 }
 
+TEST_CASE("projection: a basis in the caller's storage is asked for once and gives the same starts",
+          "[projection]") {
+  const unsigned seed = test_seed(924);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  for (const int n : {1, 7, 93}) {
+    INFO("n " << n);
+    const Matrix K = grid_laplacian(rng, n);
+    std::vector<double> storage;
+    int asked = 0;
+    std::size_t asked_for = 0;
+    KProjection own(K, 6), given(K, 6, [&](std::size_t values) {
+      ++asked;
+      asked_for = values;
+      storage.assign(values, std::nan(""));  // what the basis does not write must not be read
+      return storage.data();
+    });
+    CHECK(asked == 0);  // nothing before the first addition
+    for (int k = 0; k < 3; ++k) {
+      const Block X = exact_solve(K, random_matrix(rng, n, 2, -1, 1));
+      CHECK(given.add(X) == own.add(X));
+    }
+    CHECK(asked == 1);
+    CHECK(asked_for == 2 * static_cast<std::size_t>(n) * 6);
+    CHECK(given.size() == own.size());
+    const Block B = random_matrix(rng, n, 3, -1, 1), L = random_matrix(rng, n, 3, -1, 1);
+    const Block expected = own.guess(B, L), got = given.guess(B, L);
+    CHECK(got.allFinite());
+    CHECK((got - expected).norm() <= 1e-12 * std::max(1.0, expected.norm()));
+  }
+}
+
 TEST_CASE("frame order: merging the passes from one on keeps every frame once, in order, the passes before as they "
           "were", "[projection]") {
   for (const int count : {1, 3, 17, 64})

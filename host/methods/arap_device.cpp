@@ -119,13 +119,13 @@ RhsInputs upload_inputs(const DeviceUploads& up, const ArapPlan& plan, const Ren
 }
 
 // Frames [first, first + count) placed from the block's solution (#free by count * dim, device rows) and handed
-// to sink in blocks of at most kMaxBlockBytes of doubles (as the reference hands them), one buffer reused.
-void deliver(const ArapPlan& plan, const Renumbered& rn, const HostBlock& X, const std::vector<double>& ts, int first,
-             int count, const FrameSink& sink) {
+// to sink in blocks of at most kMaxBlockBytes of doubles (as the reference hands them), in `space`.
+void deliver(const ArapPlan& plan, const Renumbered& rn, const Eigen::Ref<const HostBlock>& X,
+             const std::vector<double>& ts, int first, int count, const FrameSink& sink, Space& space) {
   const std::size_t per_frame = static_cast<std::size_t>(plan.n_vertices) * static_cast<std::size_t>(plan.output_dim);
   const int chunk = static_cast<int>(std::clamp<std::size_t>(
       kMaxBlockBytes / std::max<std::size_t>(1, per_frame * sizeof(double)), 1, static_cast<std::size_t>(count)));
-  std::vector<double> values(per_frame * static_cast<std::size_t>(chunk));
+  double* const values = space.values(per_frame * static_cast<std::size_t>(chunk));
   for (int at = 0; at < count; at += chunk) {
     const int n = std::min(chunk, count - at);
     // A frame at a time on each of the host's threads (every frame is placed whole by one: the same sums every
@@ -139,7 +139,7 @@ void deliver(const ArapPlan& plan, const Renumbered& rn, const HostBlock& X, con
           for (int d = 0; d < plan.dim; ++d)
             free_positions(rn.order[static_cast<std::size_t>(r)], d) = X(r, f * plan.dim + d);
         const Eigen::MatrixXd frame = arap_place(plan, free_positions, ts[static_cast<std::size_t>(first + f)]);
-        double* out = values.data() + per_frame * static_cast<std::size_t>(k);
+        double* out = values + per_frame * static_cast<std::size_t>(k);
         for (int i = 0; i < plan.n_vertices; ++i)
           for (int c = 0; c < plan.output_dim; ++c)
             out[static_cast<std::size_t>(i) * plan.output_dim + c] = frame(i, c);
@@ -150,7 +150,7 @@ void deliver(const ArapPlan& plan, const Renumbered& rn, const HostBlock& X, con
     block.n_frames = n;
     block.n_vertices = plan.n_vertices;
     block.dim = plan.output_dim;
-    block.f64 = values.data();
+    block.f64 = values;
     sink(block);
   }
 }
@@ -198,7 +198,9 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
   device.require(backend.precision);
   const int dim = plan.dim, n_free = plan.n_free();
   if (n_free == 0) {
-    for (int first = 0; first < n_frames; ++first) deliver(plan, Renumbered{}, HostBlock(0, dim), ts, first, 1, sink);
+    Space out_space;
+    for (int first = 0; first < n_frames; ++first)
+      deliver(plan, Renumbered{}, HostBlock(0, dim), ts, first, 1, sink, out_space);
     return;
   }
   const double tol = tolerance > 0 ? tolerance : solve_tolerance(backend.precision);
@@ -245,7 +247,7 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
   };
   // Solves the frames `which` (run indices; column k * dim + c of B and X is coordinate c of frame which[k]) from
   // X, refined in float; X becomes the solution, and the passes' iterations are added to `iterations`.
-  Space r_space, dx_space;
+  Space r_space(device), dx_space(device);
   const auto solve = [&](const std::vector<int>& which, const Eigen::Ref<const HostBlock>& B, Eigen::Ref<HostBlock> X,
                          int& iterations) {
     const Eigen::Index m = B.cols();
@@ -394,13 +396,14 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
     assembling += seconds_since(start);
   };
 
-  Space b_space, x_space;
+  // On a CPU device every host block of a run lies in the device's pool (see Space), which keeps it for the next.
+  Space b_space(device), x_space(device), solved_space(device), out_space(device);
   for (int first = 0; first < n_frames; first += block_frames) {
     const int count = std::min(block_frames, n_frames - first);
     const Eigen::Index m = static_cast<Eigen::Index>(count) * dim;
     const auto solve_start = std::chrono::steady_clock::now();
     assembling = 0;
-    HostBlock X(n_free, m);
+    Space::BlockMap X = solved_space.block(n_free, m);
     // Solves the block's frames `which` (run indices) from their linear blends plus, for a frame f of `between`,
     // the mean of frames f - 1's and f + 1's departures from theirs (both solved already).
     bool learn_after = true;  // projection: whether frames solved after this pass will use its solutions
@@ -475,7 +478,7 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
     st.columns += static_cast<int>(m);
 
     const auto place_start = std::chrono::steady_clock::now();
-    deliver(plan, rn, X, ts, first, count, sink);
+    deliver(plan, rn, X, ts, first, count, sink, out_space);
     st.place_seconds += seconds_since(place_start);
   }
 }

@@ -397,55 +397,6 @@ class DevicePasses {
   int rows_per_item_ = 1;
 };
 
-// The frames of a block, handed to the sink. On a CPU device they lie in a mapped buffer of the device's pool (its
-// memory is the host's), which stays with the device for the next run, whose first touches of 250 MB of frames
-// (61 000 pages at 163 842 vertices and 64 frames) are then gone; elsewhere in host memory.
-class FrameSpace {
- public:
-  explicit FrameSpace(const Device& device) : device_(device), pooled_(device.is_cpu()) {}
-  FrameSpace(const FrameSpace&) = delete;
-  FrameSpace& operator=(const FrameSpace&) = delete;
-  ~FrameSpace() {
-    try {
-      unmap();
-    } catch (...) {  // an unmap that fails leaves nothing to clean up here
-    }
-  }
-
-  /// n values (uninitialised), valid until the next call.
-  double* values(std::size_t n) {
-    if (!pooled_) return host_.values(n);
-    unmap();
-    const std::size_t bytes = std::max<std::size_t>(1, n) * sizeof(double);
-    with_cl_errors("mapping the differential frames on " + device_.info().name, [&] {
-      if (!buffer_ || buffer_->bytes < bytes) {
-        buffer_.reset();
-        buffer_ = device_.impl().take_buffer(bytes);
-      }
-      mapped_ = device_.impl().queue.enqueueMapBuffer(buffer_->buffer, CL_TRUE, CL_MAP_WRITE_INVALIDATE_REGION, 0,
-                                                     bytes);
-    });
-    return static_cast<double*>(mapped_);
-  }
-
- private:
-  void unmap() {
-    if (!mapped_) return;
-    void* mapped = mapped_;
-    mapped_ = nullptr;
-    with_cl_errors("unmapping the differential frames on " + device_.info().name, [&] {
-      device_.impl().queue.enqueueUnmapMemObject(buffer_->buffer, mapped);
-      device_.impl().queue.finish();
-    });
-  }
-
-  Device device_;
-  bool pooled_;
-  Space host_;
-  std::shared_ptr<PooledBuffer> buffer_;
-  void* mapped_ = nullptr;
-};
-
 }  // namespace
 
 void differential_frames_device(const Device& device, Precision precision, const DifferentialPlan& plan,
@@ -486,8 +437,9 @@ void differential_frames_device(const Device& device, Precision precision, const
   st.setup_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - setup_start).count();
   // The block's frames, and the passes' blocks: uninitialised (every value is written before it is read), reused
   // by every block and pass, their pages first touched by the threads that fill them.
-  FrameSpace out_space(device);
-  Space b_space, x_space;
+  // The frames of a block, handed to the sink: on a CPU device in the device's pool, which keeps them for the next
+  // run (250 MB, 61 000 pages, at 163 842 vertices and 64 frames).
+  Space out_space(device), b_space(device), x_space(device);
   int reserved = 0;  // the widest pass the device's blocks are readied for
   for (int first = 0; first < n_frames; first += block) {
     const int count = std::min(block, n_frames - first);

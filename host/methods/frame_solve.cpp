@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "morphcl/parallel_rows.hpp"
+#include "runtime/cl_runtime.hpp"
 
 namespace morphcl {
 
@@ -18,6 +19,43 @@ Eigen::VectorXd equilibration(const FrameSolver::HostMatrix& K) {
 
 }  // namespace
 
+Space::Space(const Device& device) {
+  if (device.is_cpu()) device_ = device;
+}
+
+Space::~Space() { unmap(); }
+
+void Space::unmap() noexcept {
+  if (!buffer_ || !data_) return;
+  void* mapped = data_;
+  data_ = nullptr;
+  try {
+    device_->impl().queue.enqueueUnmapMemObject(buffer_->buffer, mapped);
+    device_->impl().queue.finish();
+  } catch (...) {  // an unmap that fails leaves the buffer to the pool as it is
+  }
+}
+
+void Space::grow(std::size_t n) {
+  const std::size_t count = std::max<std::size_t>(1, n);
+  if (!device_) {
+    host_.reset(new double[count]);
+    data_ = host_.get();
+    size_ = n;
+    return;
+  }
+  unmap();
+  buffer_.reset();
+  size_ = 0;
+  const std::size_t bytes = count * sizeof(double);
+  with_cl_errors("mapping " + std::to_string(bytes) + " bytes of host blocks on " + device_->info().name, [&] {
+    buffer_ = device_->impl().take_buffer(bytes);
+    data_ = static_cast<double*>(device_->impl().queue.enqueueMapBuffer(
+        buffer_->buffer, CL_TRUE, CL_MAP_READ | CL_MAP_WRITE, 0, buffer_->bytes));
+  });
+  size_ = buffer_->bytes / sizeof(double);
+}
+
 FrameSolver::FrameSolver(const Device& device, Precision precision, const HostMatrix& K,
                          Preconditioner preconditioner, int projection_vectors, bool equilibrate)
     : device_(device), host_K_(K) {
@@ -30,7 +68,11 @@ FrameSolver::FrameSolver(const Device& device, Precision precision, const HostMa
   if (preconditioner == Preconditioner::amg)
     hierarchy_ = equilibrate ? amg_setup(scaled_, AmgOptions{}, scale_.cwiseInverse()) : amg_setup(K);
   upload(precision);
-  if (projection_vectors > 0) projection_.emplace(host_K_, projection_vectors);
+  // The basis (up to 2 #n by projection_vectors doubles) in the device's pool too, on a CPU device (see Space).
+  if (projection_vectors > 0) {
+    auto space = std::make_shared<Space>(device_);
+    projection_.emplace(host_K_, projection_vectors, [space](std::size_t n) { return space->values(n); });
+  }
 }
 
 void FrameSolver::upload(Precision precision) {

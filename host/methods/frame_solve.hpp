@@ -15,27 +15,40 @@
 
 namespace morphcl {
 
+struct PooledBuffer;
+
 /// Host memory that the passes of a run reuse: a pass's blocks are maps of its front, so passes no wider than the
 /// widest so far touch no new pages (a fresh page costs about a microsecond), whatever the allocator does with
-/// large blocks; and none is touched before a pass writes it.
+/// large blocks; and none is touched before a pass writes it. Made for a CPU device, the space is a mapped buffer
+/// of the device's pool (Device::kept_bytes), which the next run on the device takes again with its pages in place
+/// (a run's host blocks would otherwise come from fresh memory every run, and on a virtual machine that returns
+/// freed memory to its host, at several times the cost of a fault); on other devices, host memory.
 class Space {
  public:
   using BlockMap = Eigen::Map<OpenclPcgBackend::HostBlock>;
+  Space() = default;
+  explicit Space(const Device& device);
+  Space(const Space&) = delete;
+  Space& operator=(const Space&) = delete;
+  ~Space();
   /// A rows by cols block over this space (uninitialised), which grows it if it is too small.
   BlockMap block(Eigen::Index rows, Eigen::Index cols) {
     return BlockMap(values(static_cast<std::size_t>(rows * cols)), rows, cols);
   }
-  /// n values (uninitialised), growing the space if it is too small.
+  /// n values (uninitialised), growing the space if it is too small; what it held is kept unless it grows.
   double* values(std::size_t n) {
-    if (n > size_) {
-      data_.reset(new double[n]);
-      size_ = n;
-    }
-    return data_.get();
+    if (n > size_ || !data_) grow(n);
+    return data_;
   }
 
  private:
-  std::unique_ptr<double[]> data_;
+  void grow(std::size_t n);
+  void unmap() noexcept;
+
+  std::optional<Device> device_;  // a CPU device whose pool holds the space
+  std::unique_ptr<double[]> host_;
+  std::shared_ptr<PooledBuffer> buffer_;
+  double* data_ = nullptr;
   std::size_t size_ = 0;
 };
 

@@ -6,6 +6,8 @@
 // few solved frames leave the rest a few iterations, or none. On the host, in double (solvers/projection.cpp).
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
+#include <cstddef>
+#include <functional>
 
 namespace morphcl {
 
@@ -14,8 +16,12 @@ class KProjection {
   using Matrix = Eigen::SparseMatrix<double, Eigen::RowMajor, int>;
   using Block = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
+  /// Where the basis lies: storage(n) returns n doubles (uninitialised) that stay valid while the projection
+  /// lives; asked once, at the first addition. Empty: the projection's own memory.
+  using Storage = std::function<double*(std::size_t)>;
+
   /// K: #n by #n symmetric positive definite, kept by reference; at most max_vectors basis vectors.
-  explicit KProjection(const Matrix& K, int max_vectors = 96);
+  explicit KProjection(const Matrix& K, int max_vectors = 96, Storage storage = {});
 
   /// Adds the directions of X's columns (#n by #s, solutions K X = B) that the basis lacks: K-orthogonalised
   /// against it twice, then K-orthonormalised by the eigenvectors of their Gram matrix, dropping directions whose
@@ -33,12 +39,18 @@ class KProjection {
  private:
   const Matrix& K_;
   int max_vectors_;
-  // #n by capacity() once the first vectors are added, of which the first size() columns are the basis and K times
-  // it.
-  Eigen::MatrixXd W_, KW_;
+  Storage storage_;
+  Eigen::VectorXd own_;  // the basis's values without a storage
+  // Two #n by capacity() blocks once the first vectors are added, of which the first size() columns are the basis
+  // (which = 0) and K times it (which = 1).
+  double* basis_ = nullptr;
   Eigen::Index size_ = 0;
-  auto W() const { return W_.leftCols(size_); }
-  auto KW() const { return KW_.leftCols(size_); }
+  Eigen::Map<Eigen::MatrixXd> block(int which) const {
+    const Eigen::Index n = K_.rows(), cols = basis_ ? max_vectors_ : 0;
+    return {basis_ ? basis_ + which * n * cols : nullptr, n, cols};
+  }
+  auto W() const { return block(0).leftCols(size_); }
+  auto KW() const { return block(1).leftCols(size_); }
 };
 
 }  // namespace morphcl
