@@ -155,6 +155,7 @@ void BM_differential_device(benchmark::State& state) {
   // What the factor-once solvers' frames_per_second leaves out (their factorisation): the setup, and the rate
   // without it.
   state.counters["setup_seconds"] = stats.setup_seconds;
+  state.counters["rhs_seconds"] = stats.rhs_seconds;
   state.counters["frames_per_second_after_setup"] = kFrames / (seconds / static_cast<double>(state.iterations()) - stats.setup_seconds);
 }
 

@@ -120,6 +120,11 @@ TEST_CASE("differential: every warm start converges to the reference, and neighb
         CHECK(stats.basis <= kProjectionVectors);
       }
       CHECK(stats.solver.rfind("AMG: ", 0) == 0);
+      // Without projection the passes' right-hand sides and starts are made on the device, and timed there.
+      if (warm == WarmStart::projection)
+        CHECK(stats.rhs_seconds == 0);
+      else
+        CHECK(stats.rhs_seconds > 0);
     }
   }
 }

@@ -334,6 +334,13 @@ class DevicePasses {
     return result;
   }
 
+  /// The device time of the passes' kernels so far (they have finished: read_frames waits for them).
+  double kernel_seconds() {
+    for (const cl::Event& event : events_) seconds_ += event_seconds(event);
+    events_.clear();
+    return seconds_;
+  }
+
   /// The block's frames into out (count frames of #V by dim, mesh order): the solved ones at the free vertices, and
   /// the anchors on their paths.
   void read_frames(double* out) {
@@ -377,7 +384,10 @@ class DevicePasses {
     if (items_ == 0) return;
     with_cl_errors(std::string("running ") + name + " on " + device_.info().name, [&] {
       set_args(kernel);
-      device_.impl().queue.enqueueNDRangeKernel(kernel, cl::NullRange, cl::NDRange(items_), cl::NDRange(1));
+      cl::Event event;
+      device_.impl().queue.enqueueNDRangeKernel(kernel, cl::NullRange, cl::NDRange(items_), cl::NDRange(1), nullptr,
+                                                &event);
+      events_.push_back(std::move(event));
     });
   }
 
@@ -395,6 +405,8 @@ class DevicePasses {
   std::size_t state_values_ = 0;  // state_'s size
   std::size_t items_ = 0;         // the kernels' work-items
   int rows_per_item_ = 1;
+  std::vector<cl::Event> events_;  // the kernels launched since kernel_seconds last summed them
+  double seconds_ = 0;
 };
 
 }  // namespace
@@ -584,8 +596,10 @@ void differential_frames_device(const Device& device, Precision precision, const
            p.first ? st.iterations : st.second_pass_iterations);
       for (const int f : p.frames) done[static_cast<std::size_t>(f - first)] = 1;
     }
-    if (on_device)
+    if (on_device) {
       on_device->read_frames(out);
+      st.rhs_seconds = on_device->kernel_seconds();
+    }
     else if (plan.solve == Solve::dirichlet)
       for_vertex_tiles(plan, count * dim, [&](Eigen::Index begin, Eigen::Index end) {
         for (int f = 0; f < count; ++f)

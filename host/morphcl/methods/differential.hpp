@@ -164,6 +164,9 @@ struct DifferentialSolveStats {
   double setup_seconds = 0;        ///< device: renumbering, the preconditioner's setup and K's upload
   int passes = 0;                  ///< device: solves of frames one after another (over every block)
   int widest_pass = 0;             ///< device: the most frames one pass solved together
+  /// device, Dirichlet systems without projection: the kernels that make the passes' right-hand sides and starts
+  /// and keep their solutions (device event time)
+  double rhs_seconds = 0;
 };
 
 /// Where the iterative solve starts.
