@@ -511,6 +511,72 @@ TEST_CASE("batched_pcg: n = 100003, m = 3 from zero and from 1% off", "[solver][
   CHECK(worst_of(true_residuals(A, B, X_warm)).value <= 10 * options.tolerance);
 }
 
+namespace {
+// Reverse Cuthill-McKee as the textbook states it: adjacency lists, the start of each part a vertex of least degree
+// (ties by index), each vertex's unseen neighbours appended in order of degree (ties as listed), then reversed.
+std::vector<int> textbook_rcm(const Eigen::SparseMatrix<double, Eigen::RowMajor>& A) {
+  const int n = static_cast<int>(A.rows());
+  std::vector<std::vector<int>> adjacent(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i)
+    for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(A, i); it; ++it)
+      if (it.col() != i) adjacent[static_cast<std::size_t>(i)].push_back(static_cast<int>(it.col()));
+  const auto degree = [&](int v) { return adjacent[static_cast<std::size_t>(v)].size(); };
+  std::vector<int> starts(static_cast<std::size_t>(n));
+  for (int v = 0; v < n; ++v) starts[static_cast<std::size_t>(v)] = v;
+  std::stable_sort(starts.begin(), starts.end(), [&](int a, int b) { return degree(a) < degree(b); });
+  std::vector<bool> seen(static_cast<std::size_t>(n), false);
+  std::vector<int> order;
+  for (const int s : starts) {
+    if (seen[static_cast<std::size_t>(s)]) continue;
+    seen[static_cast<std::size_t>(s)] = true;
+    std::size_t head = order.size();
+    order.push_back(s);
+    for (; head < order.size(); ++head) {
+      std::vector<int> next;
+      for (const int u : adjacent[static_cast<std::size_t>(order[head])])
+        if (!seen[static_cast<std::size_t>(u)]) {
+          seen[static_cast<std::size_t>(u)] = true;
+          next.push_back(u);
+        }
+      std::stable_sort(next.begin(), next.end(), [&](int a, int b) { return degree(a) < degree(b); });
+      order.insert(order.end(), next.begin(), next.end());
+    }
+  }
+  std::reverse(order.begin(), order.end());
+  return order;
+}
+}  // namespace
+
+TEST_CASE("reorder: reverse Cuthill-McKee gives the textbook order", "[solver][reorder]") {
+  const unsigned seed = test_seed(72);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  for (int n : {1, 7, 93, 100003}) {
+    INFO("n " << n);
+    const auto A = grid_laplacian(rng, n);
+    std::vector<int> shuffle(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) shuffle[static_cast<std::size_t>(i)] = i;
+    std::shuffle(shuffle.begin(), shuffle.end(), rng);
+    Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> scramble(n);
+    for (int i = 0; i < n; ++i) scramble.indices()(i) = shuffle[static_cast<std::size_t>(i)];
+    Eigen::SparseMatrix<double, Eigen::RowMajor> S;
+    S = A.twistedBy(scramble);
+    S.makeCompressed();
+    const std::vector<int> order = reverse_cuthill_mckee(S);
+    CHECK(order == textbook_rcm(S));
+    // Two parts (the grid twice, the copy's unknowns interleaved with the first's): each numbered in turn.
+    std::vector<Eigen::Triplet<double>> entries;
+    for (int i = 0; i < n; ++i)
+      for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(S, i); it; ++it) {
+        entries.emplace_back(2 * i, 2 * static_cast<int>(it.col()), it.value());
+        entries.emplace_back(2 * i + 1, 2 * static_cast<int>(it.col()) + 1, it.value());
+      }
+    Eigen::SparseMatrix<double, Eigen::RowMajor> twice(2 * n, 2 * n);
+    twice.setFromTriplets(entries.begin(), entries.end());
+    CHECK(reverse_cuthill_mckee(twice) == textbook_rcm(twice));
+  }
+}
+
 TEST_CASE("reorder: reverse Cuthill-McKee is a permutation that narrows a shuffled grid and keeps the solution",
           "[solver][reorder]") {
   const unsigned seed = test_seed(71);

@@ -14,15 +14,31 @@ namespace morphcl {
 template <class Matrix>
 std::vector<int> reverse_cuthill_mckee(const Matrix& A) {
   const int n = static_cast<int>(A.rows());
-  // The pattern as adjacency lists (either storage order works for a symmetric pattern).
-  std::vector<std::vector<int>> adjacent(static_cast<std::size_t>(n));
+  // The pattern as compressed adjacency lists, each in the order A's entries are met (either storage order works
+  // for a symmetric pattern): no list of its own per vertex.
+  std::vector<int> ptr(static_cast<std::size_t>(n) + 1, 0), adjacent;
   for (Eigen::Index o = 0; o < A.outerSize(); ++o)
     for (typename Matrix::InnerIterator it(A, o); it; ++it)
-      if (it.row() != it.col()) adjacent[static_cast<std::size_t>(it.row())].push_back(static_cast<int>(it.col()));
-  const auto degree = [&](int v) { return adjacent[static_cast<std::size_t>(v)].size(); };
-  std::vector<int> by_degree(static_cast<std::size_t>(n));
-  for (int v = 0; v < n; ++v) by_degree[static_cast<std::size_t>(v)] = v;
-  std::stable_sort(by_degree.begin(), by_degree.end(), [&](int a, int b) { return degree(a) < degree(b); });
+      if (it.row() != it.col()) ++ptr[static_cast<std::size_t>(it.row()) + 1];
+  for (int v = 0; v < n; ++v) ptr[static_cast<std::size_t>(v) + 1] += ptr[static_cast<std::size_t>(v)];
+  adjacent.resize(static_cast<std::size_t>(ptr[static_cast<std::size_t>(n)]));
+  {
+    std::vector<int> fill(ptr.begin(), ptr.end() - 1);
+    for (Eigen::Index o = 0; o < A.outerSize(); ++o)
+      for (typename Matrix::InnerIterator it(A, o); it; ++it)
+        if (it.row() != it.col())
+          adjacent[static_cast<std::size_t>(fill[static_cast<std::size_t>(it.row())]++)] = static_cast<int>(it.col());
+  }
+  const auto degree = [&](int v) {
+    return ptr[static_cast<std::size_t>(v) + 1] - ptr[static_cast<std::size_t>(v)];
+  };
+  // The vertices by degree, ties in index order (a counting sort: stable).
+  int max_degree = 0;
+  for (int v = 0; v < n; ++v) max_degree = std::max(max_degree, degree(v));
+  std::vector<int> first(static_cast<std::size_t>(max_degree) + 2, 0), by_degree(static_cast<std::size_t>(n));
+  for (int v = 0; v < n; ++v) ++first[static_cast<std::size_t>(degree(v)) + 1];
+  for (int d = 0; d <= max_degree; ++d) first[static_cast<std::size_t>(d) + 1] += first[static_cast<std::size_t>(d)];
+  for (int v = 0; v < n; ++v) by_degree[static_cast<std::size_t>(first[static_cast<std::size_t>(degree(v))]++)] = v;
   std::vector<char> seen(static_cast<std::size_t>(n), 0);
   std::vector<int> order;
   order.reserve(static_cast<std::size_t>(n));
@@ -33,14 +49,17 @@ std::vector<int> reverse_cuthill_mckee(const Matrix& A) {
     order.push_back(start);
     while (head < order.size()) {
       const int v = order[head++];
-      std::vector<int> next;
-      for (const int u : adjacent[static_cast<std::size_t>(v)])
-        if (!seen[static_cast<std::size_t>(u)]) {
-          seen[static_cast<std::size_t>(u)] = 1;
-          next.push_back(u);
-        }
-      std::stable_sort(next.begin(), next.end(), [&](int a, int b) { return degree(a) < degree(b); });
-      order.insert(order.end(), next.begin(), next.end());
+      // v's unseen neighbours join in order of degree, ties as met (an insertion sort: stable, and the lists are
+      // short).
+      const std::size_t begin = order.size();
+      for (int k = ptr[static_cast<std::size_t>(v)]; k < ptr[static_cast<std::size_t>(v) + 1]; ++k) {
+        const int u = adjacent[static_cast<std::size_t>(k)];
+        if (seen[static_cast<std::size_t>(u)]) continue;
+        seen[static_cast<std::size_t>(u)] = 1;
+        order.push_back(u);
+        for (std::size_t j = order.size() - 1; j > begin && degree(order[j - 1]) > degree(order[j]); --j)
+          std::swap(order[j - 1], order[j]);
+      }
     }
   }
   std::reverse(order.begin(), order.end());
