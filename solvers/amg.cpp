@@ -31,7 +31,11 @@ Matrix product(const Matrix& A, const Matrix& B) {
                   parts[static_cast<std::size_t>(part)] = A.middleRows(begin, end - begin) * B;
                 });
   // One part: the whole product (parallel_rows ran it alone, on this thread).
-  if (parts[0].rows() == A.rows()) return std::move(parts[0]);
+  if (parts[0].rows() == A.rows()) {
+    Matrix C;
+    C.swap(parts[0]);  // not std::move: a copy for Eigen's sparse matrices
+    return C;
+  }
   Eigen::Index nnz = 0;
   for (const Matrix& p : parts) nnz += p.nonZeros();
   Matrix C(A.rows(), B.cols());
@@ -196,11 +200,16 @@ AmgHierarchy amg_setup(const Matrix& A0, const AmgOptions& options, const Eigen:
     throw Error(Exit::data, "amg_setup: a near-null vector of " + std::to_string(near_null.size()) + " values for " +
                                 std::to_string(A0.rows()) + " rows");
   AmgHierarchy h;
+  // Eigen 3.4's sparse matrices have no move constructor: std::move copies them. So the levels are filled where
+  // they lie (room for any likely depth: a vector that grew would copy every level), and matrices change hands by
+  // swap.
+  h.levels.reserve(static_cast<std::size_t>(std::min(options.max_levels, 64)));
   Matrix A = A0;
   A.makeCompressed();
   Eigen::VectorXd b = near_null.size() ? near_null : Eigen::VectorXd::Ones(A0.rows());
   for (;;) {
-    AmgLevel level;
+    h.levels.emplace_back();
+    AmgLevel& level = h.levels.back();
     const Eigen::VectorXd d = checked_diagonal(A);
     level.rho = spectral_radius(A, d);
     const double omega = options.smoother_weight / level.rho;
@@ -212,8 +221,7 @@ AmgHierarchy amg_setup(const Matrix& A0, const AmgOptions& options, const Eigen:
     // Coarsening that no longer shrinks the level (below 90%) would only add levels: factor this one instead.
     level.near_null = b;
     if (last || n_coarse == 0 || n_coarse > 0.9 * static_cast<double>(A.rows())) {
-      level.A = A;
-      h.levels.push_back(std::move(level));
+      level.A.swap(A);
       break;
     }
     // The tentative prolongator: the near-null vector on each aggregate, normalised (for the constant,
@@ -244,12 +252,11 @@ AmgHierarchy amg_setup(const Matrix& A0, const AmgOptions& options, const Eigen:
     Ac = 0.5 * (Ac + Act);
     Ac.prune(0.0);
     Ac.makeCompressed();
-    level.A = std::move(A);
-    level.P = std::move(P);
-    level.R = std::move(R);
+    level.A.swap(A);
+    level.P.swap(P);
+    level.R.swap(R);
     level.aggregate = std::move(agg);
-    h.levels.push_back(std::move(level));
-    A = std::move(Ac);
+    A.swap(Ac);
     b = coarse_b;
   }
   auto coarse = std::make_shared<AmgCoarseSolver>();

@@ -434,10 +434,10 @@ void differential_frames_device(const Device& device, Precision precision, const
   st = DifferentialSolveStats{};
   const int block = max_block_frames > 0 ? max_block_frames : differential_block_frames(device, precision, plan);
   std::optional<FrameSolver> solver;
-  Renumbered rn;
   const auto setup_start = std::chrono::steady_clock::now();
+  // Made in place: assigning it would copy its matrices (Eigen 3.4's sparse matrices cannot be moved).
+  const Renumbered rn = n_free > 0 ? renumber(plan) : Renumbered{};
   if (n_free > 0) {
-    rn = renumber(plan);
     solver.emplace(device, precision, rn.K, solve.preconditioner,
                    warm_start == WarmStart::projection ? kProjectionVectors : 0);
     st.solver = solver->describe();
