@@ -93,17 +93,14 @@ __kernel void differential_pass(const int n_rows, const int rows_per_item, const
   }
 }
 
-// The pass's frames into solved from the pass's solutions X, by tiles of rows as above.
+// The pass's frames into solved from the pass's solutions X, a row at a time (all of a row's writes together: by
+// tiles, as differential_pass, each row's lines of solved were fetched for every pass frame).
 __kernel void differential_keep(const int n_rows, const int rows_per_item, const int n_pass, const int dim,
                                 const int pitch, const int solved_pitch, __global const int* restrict frames,
                                 __global const real* restrict X, __global real* restrict solved) {
   const int r0 = (int)get_global_id(0) * rows_per_item, r1 = min(n_rows, r0 + rows_per_item);
-  for (int t0 = r0; t0 < r1; t0 += DIFFERENTIAL_TILE) {
-    const int t1 = min(r1, t0 + DIFFERENTIAL_TILE);
-    for (int k = 0; k < n_pass; ++k) {
-      for (int r = t0; r < t1; ++r)
-        for (int c = 0; c < dim; ++c)
-          solved[(size_t)r * solved_pitch + frames[k] * dim + c] = X[(size_t)r * pitch + k * dim + c];
-    }
-  }
+  for (int r = r0; r < r1; ++r)
+    for (int k = 0; k < n_pass; ++k)
+      for (int c = 0; c < dim; ++c)
+        solved[(size_t)r * solved_pitch + frames[k] * dim + c] = X[(size_t)r * pitch + k * dim + c];
 }
