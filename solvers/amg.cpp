@@ -54,6 +54,67 @@ Matrix product(const Matrix& A, const Matrix& B) {
   return C;
 }
 
+// The smoothed prolongator P = (I - diag(scale) A) T for the tentative T whose row j holds t(j) in column agg[j]
+// (no entry where has_t[j] is 0), row by row on the host's threads: row i sums a_ij t(j) per aggregate over its
+// neighbours j, in A's order (the sums of the sparse product A T), and entries that are exactly zero are dropped,
+// as prune(0) drops them. One pass over A, without A T, T - diag(scale) A T and their copies.
+Matrix smoothed_prolongator(const Matrix& A, const std::vector<int>& agg, const Eigen::VectorXd& t,
+                            const std::vector<char>& has_t, const Eigen::VectorXd& scale, Eigen::Index n_coarse) {
+  struct Part {
+    std::vector<int> ptr{0}, col;
+    std::vector<double> value;
+  };
+  const int threads = host_threads();
+  std::vector<Part> parts(static_cast<std::size_t>(threads));
+  parallel_rows(A.rows(), std::max<Eigen::Index>(1, A.nonZeros() / std::max<Eigen::Index>(1, A.rows())), threads,
+                [&](Eigen::Index begin, Eigen::Index end, int part) {
+                  Part& out = parts[static_cast<std::size_t>(part)];
+                  std::vector<std::pair<int, double>> row;  // (aggregate, sum of a_ij t(j))
+                  for (Eigen::Index i = begin; i < end; ++i) {
+                    row.clear();
+                    for (Matrix::InnerIterator it(A, i); it; ++it) {
+                      const auto j = static_cast<std::size_t>(it.col());
+                      if (!has_t[j]) continue;
+                      const int a = agg[j];
+                      auto at = std::find_if(row.begin(), row.end(), [a](const auto& e) { return e.first == a; });
+                      if (at == row.end()) {
+                        row.emplace_back(a, 0.0);
+                        at = row.end() - 1;
+                      }
+                      at->second += it.value() * t(static_cast<Eigen::Index>(j));
+                    }
+                    const auto own = static_cast<std::size_t>(i);
+                    if (has_t[own] && std::none_of(row.begin(), row.end(),
+                                                   [&](const auto& e) { return e.first == agg[own]; }))
+                      row.emplace_back(agg[own], 0.0);  // t(i) alone: a row of A without its diagonal
+                    std::sort(row.begin(), row.end());
+                    for (const auto& [a, sum] : row) {
+                      const double tentative = has_t[own] && a == agg[own] ? t(i) : 0.0;
+                      const double value = tentative - scale(i) * sum;
+                      if (value == 0) continue;
+                      out.col.push_back(a);
+                      out.value.push_back(value);
+                    }
+                    out.ptr.push_back(static_cast<int>(out.col.size()));
+                  }
+                });
+  Eigen::Index nnz = 0;
+  for (const Part& p : parts) nnz += static_cast<Eigen::Index>(p.col.size());
+  Matrix P(A.rows(), n_coarse);
+  P.resizeNonZeros(nnz);
+  P.outerIndexPtr()[0] = 0;
+  Eigen::Index row = 0, at = 0;
+  for (const Part& p : parts) {
+    std::copy(p.col.begin(), p.col.end(), P.innerIndexPtr() + at);
+    std::copy(p.value.begin(), p.value.end(), P.valuePtr() + at);
+    for (std::size_t k = 1; k < p.ptr.size(); ++k)
+      P.outerIndexPtr()[row + static_cast<Eigen::Index>(k)] = static_cast<int>(at + p.ptr[k]);
+    row += static_cast<Eigen::Index>(p.ptr.size()) - 1;
+    at += static_cast<Eigen::Index>(p.col.size());
+  }
+  return P;
+}
+
 // rho(D^-1 A) from below by 20 steps of the power method on the symmetric D^-1/2 A D^-1/2 (the same spectrum),
 // with a 5% margin, capped by Gershgorin's bound max_i sum_j |a_ij| / a_ii, which can never be too small.
 double spectral_radius(const Matrix& A, const Eigen::VectorXd& diagonal) {
@@ -229,20 +290,16 @@ AmgHierarchy amg_setup(const Matrix& A0, const AmgOptions& options, const Eigen:
     Eigen::VectorXd norm2 = Eigen::VectorXd::Zero(n_coarse);
     for (std::size_t i = 0; i < agg.size(); ++i) norm2(agg[i]) += b(static_cast<Eigen::Index>(i)) * b(static_cast<Eigen::Index>(i));
     const Eigen::VectorXd coarse_b = norm2.cwiseSqrt();
-    std::vector<Eigen::Triplet<double>> entries;
-    entries.reserve(agg.size());
-    for (std::size_t i = 0; i < agg.size(); ++i)
-      if (coarse_b(agg[i]) > 0)
-        entries.emplace_back(static_cast<int>(i), agg[i], b(static_cast<Eigen::Index>(i)) / coarse_b(agg[i]));
-    Matrix T(A.rows(), n_coarse);
-    T.setFromTriplets(entries.begin(), entries.end());
+    Eigen::VectorXd t(A.rows());
+    std::vector<char> has_t(agg.size());
+    for (std::size_t i = 0; i < agg.size(); ++i) {
+      has_t[i] = coarse_b(agg[i]) > 0;
+      t(static_cast<Eigen::Index>(i)) = has_t[i] ? b(static_cast<Eigen::Index>(i)) / coarse_b(agg[i]) : 0.0;
+    }
     // One damped Jacobi step smooths it: P = (I - omega_p D^-1 A) T.
     const double omega_p = options.prolongator_weight / level.rho;
     const Eigen::VectorXd scale = (omega_p * d.cwiseInverse()).eval();
-    Matrix AT = product(A, T);
-    Matrix P = T - Matrix(scale.asDiagonal() * AT);
-    P.prune(0.0);
-    P.makeCompressed();
+    Matrix P = smoothed_prolongator(A, agg, t, has_t, scale, n_coarse);
     Matrix R = P.transpose();
     R.makeCompressed();
     Matrix AP = product(A, P);

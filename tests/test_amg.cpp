@@ -67,6 +67,48 @@ TEST_CASE("amg: every prolongator reproduces its near-null vector where A annihi
   }
 }
 
+TEST_CASE("amg: every prolongator is its tentative one after one damped Jacobi step, entry for entry", "[amg]") {
+  const unsigned seed = test_seed(931);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  // A grid with one anchor, and a scaled system whose near-null vector is not the constant.
+  for (const int side : {7, 40, 90}) {
+    const Matrix A = one_anchor_grid(side);
+    std::uniform_real_distribution<double> unit(0.5, 2.0);
+    Eigen::VectorXd s(A.rows());
+    for (Eigen::Index i = 0; i < s.size(); ++i) s(i) = unit(rng);
+    const Matrix S = Matrix(s.asDiagonal() * A * s.asDiagonal());
+    for (const bool scaled : {false, true}) {
+      INFO("grid " << side << (scaled ? ", scaled" : ""));
+      const AmgOptions options;
+      const AmgHierarchy h = scaled ? amg_setup(S, options, s.cwiseInverse()) : amg_setup(A, options);
+      for (int l = 0; l + 1 < h.n_levels(); ++l) {
+        INFO("level " << l);
+        const AmgLevel& level = h.levels[static_cast<std::size_t>(l)];
+        const Eigen::Index n = level.A.rows(), nc = level.P.cols();
+        // T: the near-null vector on each aggregate over its norm there.
+        Eigen::VectorXd norm2 = Eigen::VectorXd::Zero(nc);
+        for (Eigen::Index i = 0; i < n; ++i)
+          norm2(level.aggregate[static_cast<std::size_t>(i)]) += level.near_null(i) * level.near_null(i);
+        std::vector<Eigen::Triplet<double>> entries;
+        for (Eigen::Index i = 0; i < n; ++i) {
+          const int a = level.aggregate[static_cast<std::size_t>(i)];
+          entries.emplace_back(static_cast<int>(i), a, level.near_null(i) / std::sqrt(norm2(a)));
+        }
+        Matrix T(n, nc);
+        T.setFromTriplets(entries.begin(), entries.end());
+        const Eigen::VectorXd scale = options.prolongator_weight / level.rho * level.A.diagonal().cwiseInverse();
+        const Matrix expected = Matrix(T - Matrix(scale.asDiagonal() * Matrix(level.A * T)));
+        CHECK((Matrix(level.P - expected)).norm() <= kRounding * expected.norm());
+        // No stored zeros.
+        int zeros = 0;
+        for (Eigen::Index k = 0; k < level.P.nonZeros(); ++k) zeros += level.P.valuePtr()[k] == 0;
+        CHECK(zeros == 0);
+      }
+    }
+  }
+}
+
 TEST_CASE("amg: coarse operators are symmetric and positive semidefinite, and coarsening shrinks", "[amg]") {
   const unsigned seed = test_seed(901);
   INFO("seed " << seed);
