@@ -512,6 +512,21 @@ TEST_CASE("batched_pcg: n = 100003, m = 3 from zero and from 1% off", "[solver][
 }
 
 namespace {
+// A with its unknowns in a random order.
+template <class Matrix>
+Eigen::SparseMatrix<double, Eigen::RowMajor> shuffled(std::mt19937& rng, const Matrix& A) {
+  const int n = static_cast<int>(A.rows());
+  std::vector<int> shuffle(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) shuffle[static_cast<std::size_t>(i)] = i;
+  std::shuffle(shuffle.begin(), shuffle.end(), rng);
+  Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> scramble(n);
+  for (int i = 0; i < n; ++i) scramble.indices()(i) = shuffle[static_cast<std::size_t>(i)];
+  Eigen::SparseMatrix<double, Eigen::RowMajor> S;
+  S = A.twistedBy(scramble);
+  S.makeCompressed();
+  return S;
+}
+
 // Reverse Cuthill-McKee as the textbook states it: adjacency lists, the start of each part a vertex of least degree
 // (ties by index), each vertex's unseen neighbours appended in order of degree (ties as listed), then reversed.
 std::vector<int> textbook_rcm(const Eigen::SparseMatrix<double, Eigen::RowMajor>& A) {
@@ -553,15 +568,7 @@ TEST_CASE("reorder: reverse Cuthill-McKee gives the textbook order", "[solver][r
   std::mt19937 rng(seed);
   for (int n : {1, 7, 93, 100003}) {
     INFO("n " << n);
-    const auto A = grid_laplacian(rng, n);
-    std::vector<int> shuffle(static_cast<std::size_t>(n));
-    for (int i = 0; i < n; ++i) shuffle[static_cast<std::size_t>(i)] = i;
-    std::shuffle(shuffle.begin(), shuffle.end(), rng);
-    Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> scramble(n);
-    for (int i = 0; i < n; ++i) scramble.indices()(i) = shuffle[static_cast<std::size_t>(i)];
-    Eigen::SparseMatrix<double, Eigen::RowMajor> S;
-    S = A.twistedBy(scramble);
-    S.makeCompressed();
+    const Eigen::SparseMatrix<double, Eigen::RowMajor> S = shuffled(rng, grid_laplacian(rng, n));
     const std::vector<int> order = reverse_cuthill_mckee(S);
     CHECK(order == textbook_rcm(S));
     // Two parts (the grid twice, the copy's unknowns interleaved with the first's): each numbered in turn.
@@ -583,15 +590,8 @@ TEST_CASE("reorder: reverse Cuthill-McKee is a permutation that narrows a shuffl
   INFO("seed " << seed);
   std::mt19937 rng(seed);
   for (int n : {1, 7, 93, 10000}) {
-    const auto A = grid_laplacian(rng, n);
     // Shuffle the unknowns: a random numbering has a bandwidth of about n.
-    std::vector<int> shuffle(static_cast<std::size_t>(n));
-    for (int i = 0; i < n; ++i) shuffle[static_cast<std::size_t>(i)] = i;
-    std::shuffle(shuffle.begin(), shuffle.end(), rng);
-    Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> scramble(n);
-    for (int i = 0; i < n; ++i) scramble.indices()(i) = shuffle[static_cast<std::size_t>(i)];
-    Eigen::SparseMatrix<double, Eigen::RowMajor> S;
-    S = A.twistedBy(scramble);
+    const Eigen::SparseMatrix<double, Eigen::RowMajor> S = shuffled(rng, grid_laplacian(rng, n));
     const std::vector<int> order = reverse_cuthill_mckee(S);
     std::vector<int> sorted = order;
     std::sort(sorted.begin(), sorted.end());
