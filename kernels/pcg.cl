@@ -159,6 +159,16 @@ __kernel void cg_precondition_columns(const int n, const int m, __global const r
 typedef realv_mask maskv;
 #define mask_tile(mask, j0) (-convert_realv_mask(vload_realv(0, (mask) + (j0))))
 
+// The sum over the entries k0 .. k1 - 1 of a row of values[k] X(col_idx[k], j0 .. j0 + REALV_WIDTH - 1): a row's
+// product with one whole vector of X's columns (m values per row of X).
+inline realv cg_row_sum(const int k0, const int k1, __global const int* restrict col_idx,
+                        __global const real* restrict values, __global const real* restrict X, const int m,
+                        const int j0) {
+  realv s = 0;
+  for (int k = k0; k < k1; ++k) s += values[k] * vload_realv(0, X + (size_t)col_idx[k] * m + j0);
+  return s;
+}
+
 // tail[j - whole] = sum over the entries k0 .. k1 - 1 of a row of values[k] X(col_idx[k], j), for the columns
 // [whole, m) past the last whole vector: each entry read once for all of them, not once per column.
 inline void cg_tail_sums(const int k0, const int k1, __global const int* restrict col_idx,
@@ -187,8 +197,7 @@ __kernel void cg_rows_spmm_dots(const int n, const int m, const int rows_per_ite
     __global const real* p_i = P + (size_t)i * m;
     __global real* q_i = Q + (size_t)i * m;
     for (int j0 = 0; j0 < whole; j0 += REALV_WIDTH) {
-      realv q = 0;
-      for (int k = k0; k < k1; ++k) q += values[k] * vload_realv(0, P + (size_t)col_idx[k] * m + j0);
+      const realv q = cg_row_sum(k0, k1, col_idx, values, P, m, j0);
       const maskv on = mask_tile(mask, j0);
       vstore_realv(select(vload_realv(0, q_i + j0), q, on), 0, q_i + j0);
       vstore_realv(vload_realv(0, acc + j0) + select((realv)0, vload_realv(0, p_i + j0) * q, on), 0, acc + j0);
@@ -340,7 +349,7 @@ __kernel void cg_rows_csr(const int n, const int m, const int rows_per_item, con
         for (int k = k0; k < k1; ++k)
           s += values[k] * w[col_idx[k]] * vload_realv(0, X + (size_t)col_idx[k] * m + j0);
       else
-        for (int k = k0; k < k1; ++k) s += values[k] * vload_realv(0, X + (size_t)col_idx[k] * m + j0);
+        s = cg_row_sum(k0, k1, col_idx, values, X, m, j0);
       const realv old = vload_realv(0, Y + row + j0);
       realv y = s;
       if (mode == CG_CSR_RESIDUAL || mode == CG_CSR_JACOBI_RESIDUAL) y = vload_realv(0, B + row + j0) - s;
@@ -413,8 +422,7 @@ __kernel void cg_rows_sweep_dots(const int n, const int m, const int rows_per_it
     const size_t row = (size_t)i * m;
     const real wi = w[i];
     for (int j0 = 0; j0 < whole; j0 += REALV_WIDTH) {
-      realv s = 0;
-      for (int k = k0; k < k1; ++k) s += values[k] * vload_realv(0, X + (size_t)col_idx[k] * m + j0);
+      const realv s = cg_row_sum(k0, k1, col_idx, values, X, m, j0);
       const realv b = vload_realv(0, B + row + j0);
       const realv y = vload_realv(0, X + row + j0) + wi * (b - s);
       const maskv on = mask_tile(mask, j0);

@@ -22,6 +22,14 @@ namespace {
 using Layout = OpenclPcgBackend::Layout;
 
 const char* layout_name(Layout l) { return l == Layout::rows ? "rows" : "entries"; }
+const char* precision_name(Precision p) { return p == Precision::f64 ? "double" : "float"; }
+
+// m columns, every third one off (column 0 on).
+EigenBackend::Mask every_third_off(int m) {
+  EigenBackend::Mask mask(static_cast<std::size_t>(m), 1);
+  for (std::size_t j = 1; j < mask.size(); j += 3) mask[j] = 0;
+  return mask;
+}
 
 // A V-cycle is a few dozen sparse products deep; each rounds once per entry in the device precision, and the
 // coarse correction amplifies that by at most cond(A_c) of a well-conditioned system.
@@ -49,13 +57,12 @@ TEST_CASE("amg_device: the device V-cycle equals the host V-cycle on random bloc
       EigenBackend host(2);
       AmgPreconditioner<EigenBackend> reference(host, h, options);
       EigenBackend::Block expected = host.make_block(n, m);
-      EigenBackend::Mask mask(static_cast<std::size_t>(m), 1);
-      for (std::size_t j = 1; j < mask.size(); j += 3) mask[j] = 0;  // every third column off, column 0 on
+      const EigenBackend::Mask mask = every_third_off(m);
       reference.apply(R, expected, mask);
       const double scale = std::max(1e-300, expected.cwiseAbs().maxCoeff());
       for (const Precision p : precisions())
         for (const Layout layout : {Layout::rows, Layout::entries}) {
-          INFO("n " << n << ", m " << m << ", " << (p == Precision::f64 ? "double" : "float") << ", layout "
+          INFO("n " << n << ", m " << m << ", " << precision_name(p) << ", layout "
                     << layout_name(layout) << ", " << h.describe());
           OpenclPcgBackend device(test_device(), p, layout);
           AmgPreconditioner<OpenclPcgBackend> M(device, h, options);
@@ -85,7 +92,7 @@ TEST_CASE("amg_device: AMG-PCG on the device solves a one-anchor grid in few ite
     for (const Layout layout : {Layout::rows, Layout::entries}) {
       // Float's rounding floor on this system lies near 1e-5 (see arap_device.cpp): ask for 1e-4 there.
       const double tolerance = p == Precision::f64 ? 1e-8 : 1e-4;
-      INFO((p == Precision::f64 ? "double" : "float") << ", layout " << layout_name(layout) << ", "
+      INFO(precision_name(p) << ", layout " << layout_name(layout) << ", "
                                                        << h.describe() << ", tolerance " << tolerance);
       OpenclPcgBackend device(test_device(), p, layout);
       AmgPreconditioner<OpenclPcgBackend> M(device, h);
@@ -128,11 +135,10 @@ TEST_CASE("amg_device: the fused cycle operations equal their definitions", "[am
       const EigenBackend::Block residual = B - A * EigenBackend::Block(wv.asDiagonal() * B);
       const EigenBackend::Block prolonged = wv.asDiagonal() * B + P * Xc;
       const EigenBackend::Block swept = X + wv.asDiagonal() * EigenBackend::Block(B - A * X);
-      EigenBackend::Mask mask(static_cast<std::size_t>(m), 1);
-      for (std::size_t j = 1; j < mask.size(); j += 3) mask[j] = 0;
+      const EigenBackend::Mask mask = every_third_off(m);
       for (const Precision p : precisions())
         for (const Layout layout : {Layout::rows, Layout::entries}) {
-          INFO("n " << n << ", m " << m << ", " << (p == Precision::f64 ? "double" : "float") << ", layout "
+          INFO("n " << n << ", m " << m << ", " << precision_name(p) << ", layout "
                     << layout_name(layout));
           const double tolerance = p == Precision::f64 ? 1e-12 : 2e-6;
           OpenclPcgBackend device(test_device(), p, layout);
@@ -179,11 +185,10 @@ TEST_CASE("amg_device: the cycle's r^T z from its last sweep equals the dot of i
     const AmgHierarchy h = amg_setup(A, options);
     for (const int m : {1, 17}) {
       const EigenBackend::Block R = random_matrix(rng, n, m, -1, 1);
-      EigenBackend::Mask mask(static_cast<std::size_t>(m), 1);
-      for (std::size_t j = 1; j < mask.size(); j += 3) mask[j] = 0;
+      const EigenBackend::Mask mask = every_third_off(m);
       for (const Precision p : precisions())
         for (const Layout layout : {Layout::rows, Layout::entries}) {
-          INFO("n " << n << ", m " << m << ", " << (p == Precision::f64 ? "double" : "float") << ", layout "
+          INFO("n " << n << ", m " << m << ", " << precision_name(p) << ", layout "
                     << layout_name(layout) << ", " << h.describe());
           OpenclPcgBackend device(test_device(), p, layout);
           AmgPreconditioner<OpenclPcgBackend> M(device, h, options);

@@ -208,26 +208,26 @@ TEST_CASE("pcg_device: freed blocks' buffers are reused, zeroed where a block is
   else
     CHECK(pitch == 17);
   const std::size_t bytes = 93 * static_cast<std::size_t>(pitch) * sizeof(float);
-  const std::size_t before = device.free_bytes();
+  const std::size_t before = test_device().kept_bytes();
   device.reserve_blocks(93, 17, 3);
-  CHECK(device.free_bytes() == before + 3 * bytes);
+  CHECK(test_device().kept_bytes() == before + 3 * bytes);
   {
     // A block as wide or narrower takes a freed buffer (the pool shrinks) and still reads back as written.
     const HostBlock X = random_block(rng, 93, 17);
     const auto dX = device.upload_block(X);
-    CHECK(device.free_bytes() == before + 2 * bytes);
+    CHECK(test_device().kept_bytes() == before + 2 * bytes);
     CHECK(max_abs(Eigen::MatrixXd(device.download_block(dX) - X)) <= 1e-7);
     // make_block in a recycled buffer that held X: zeros.
     const HostBlock Y = random_block(rng, 93, 17);
     { const auto dY = device.upload_block(Y); }
     const auto dZ = device.make_block(7, 3);
-    CHECK(device.free_bytes() == before + 1 * bytes);
+    CHECK(test_device().kept_bytes() == before + 1 * bytes);
     CHECK(max_abs(Eigen::MatrixXd(device.download_block(dZ))) == 0);
     // A block wider than any freed buffer gets a new one.
     const auto dW = device.make_block(93, pitch + 1);
-    CHECK(device.free_bytes() == before + 1 * bytes);
+    CHECK(test_device().kept_bytes() == before + 1 * bytes);
   }
-  CHECK(device.free_bytes() >= before + 3 * bytes);
+  CHECK(test_device().kept_bytes() >= before + 3 * bytes);
   // Views: a block uploaded from part of a larger matrix (strided rows) and downloaded into one.
   const HostBlock big = random_block(rng, 20, 9);
   const auto d = device.upload_block(big.block(3, 2, 11, 5));

@@ -447,10 +447,9 @@ void differential_frames_device(const Device& device, Precision precision, const
   if (n_free > 0 && plan.solve == Solve::dirichlet && warm_start != WarmStart::projection)
     on_device.emplace(device, *solver, plan, rn, std::min(block, n_frames));
   st.setup_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - setup_start).count();
-  // The block's frames, and the passes' blocks: uninitialised (every value is written before it is read), reused
-  // by every block and pass, their pages first touched by the threads that fill them.
-  // The frames of a block, handed to the sink: on a CPU device in the device's pool, which keeps them for the next
-  // run (250 MB, 61 000 pages, at 163 842 vertices and 64 frames).
+  // The block's frames, handed to the sink, and the passes' blocks: uninitialised (every value is written before it
+  // is read), reused by every block and pass; on a CPU device in the device's pool, which keeps them for the next
+  // run (the frames alone 250 MB, 61 000 pages, at 163 842 vertices and 64 frames).
   Space out_space(device), b_space(device), x_space(device);
   int reserved = 0;  // the widest pass the device's blocks are readied for
   for (int first = 0; first < n_frames; first += block) {

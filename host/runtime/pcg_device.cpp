@@ -97,8 +97,6 @@ std::shared_ptr<OpenclPcgBackend::Buffer> OpenclPcgBackend::allocate(std::size_t
   return device_.impl().take_buffer(bytes);
 }
 
-std::size_t OpenclPcgBackend::free_bytes() const { return device_.kept_bytes(); }
-
 OpenclPcgBackend::Index OpenclPcgBackend::pitch_of(Index m) const {
   // A row of a few columns runs them one at a time (the kernels' scalar tail) faster than one padded vector: at
   // 162 203 rows and 16-wide vectors a 3-column block took 47 ms unpadded and 57 ms padded, 4 columns 58-61 both

@@ -81,8 +81,6 @@ class OpenclPcgBackend {
   void reserve_blocks(Index n, Index m, int count) const;
   /// The values stored per row of a block of m columns (Block::pitch).
   Index pitch_of(Index m) const;
-  /// Bytes of the freed buffers kept for reuse (the device's pool: Device::kept_bytes).
-  std::size_t free_bytes() const;
 
   Index rows(const Matrix& A) const;
   Index rows(const Block& X) const { return X.rows; }

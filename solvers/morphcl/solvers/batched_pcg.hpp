@@ -167,7 +167,6 @@ struct HasFusedJacobi<B, std::void_t<decltype(std::declval<B&>().update_precondi
                              std::declval<const typename B::Columns&>(), std::declval<typename B::Block&>(),
                              std::declval<const typename B::Mask&>()))>> : std::true_type {};
 
-/// Q_j = A P_j and pq_j = P_jᵀ Q_j.
 // A preconditioner M with apply_dots(R, Z, rz, active): Z = M^-1 R and rz_j = R_jᵀ Z_j in one call.
 template <class M, class B, class = void>
 struct HasApplyDots : std::false_type {};
@@ -177,6 +176,7 @@ struct HasApplyDots<M, B, std::void_t<decltype(std::declval<M&>().apply_dots(
                               std::declval<typename B::Columns&>(), std::declval<const typename B::Mask&>()))>>
     : std::true_type {};
 
+/// Q_j = A P_j and pq_j = P_jᵀ Q_j.
 template <class B>
 void spmm_dots(B& b, const typename B::Matrix& A, const typename B::Block& P, typename B::Block& Q,
                typename B::Columns& pq, const typename B::Mask& active) {
