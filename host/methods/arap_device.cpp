@@ -15,7 +15,6 @@
 #include "methods/frame_solve.hpp"
 #include "morphcl/check.hpp"
 #include "morphcl/solvers/frame_order.hpp"
-#include "morphcl/solvers/refinement.hpp"
 #include "morphcl/parallel_rows.hpp"
 #include "morphcl/methods/arap.hpp"
 #include "morphcl/runtime/pcg_device.hpp"
@@ -23,16 +22,6 @@
 namespace morphcl {
 namespace {
 
-// In float, K applied to positions of size |x| rounds each row by about eps |K| |x|, while b's rows at interior
-// vertices are only O(h^2): on fine meshes float CG stalls above a relative residual of 1e-5 (a 224 by 224 grid near
-// 4.5e-4), and its iterate may drift off again. So a float solve is a sequence of corrections refined in double on
-// the host, starting from the warm start: the true residual R = B - K X is formed in double, K D = R is solved on
-// the device in float, X += D; each pass gains up to three digits (kInnerTolerance) because D is small, and no more
-// than the column furthest from the goal needs (so a good warm start saves iterations), until every column's true
-// relative residual is within tolerance, in at most kPasses passes.
-constexpr int kPasses = 5, kMaxPasses = 20;
-constexpr double kInnerTolerance = 1e-3;
-constexpr double kMargin = 0.3, kCoarsest = 0.1;
 // The right-hand-side kernels' work-group size (runtime/cl_runtime.hpp's group_size).
 constexpr std::size_t kGroup = 64;
 // A projected pass that needed no more iterations than this leaves the block's remaining frames to passes of at
@@ -237,20 +226,14 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
   // One pinned vertex per component leaves K with cond ~ #V log #V, and CG's residual norm then plateaus for
   // hundreds of iterations while the error still falls (a 224 by 224 grid: no 1% gain in 100 iterations at 4.5e-4,
   // in double as in float): a stagnation test would stop it there. Double runs to the tolerance; float, whose
-  // residual has a floor (see kPasses), stops after a window without gain and is refined.
+  // residual has a floor (see frame_solve.cpp's refine), stops after a window without gain and is refined.
   options.stagnation_window = refine ? 600 : 0;
 
-  const auto status_text = [](const PcgColumnResult& c) {
-    return std::string(to_string(c.status)) + (c.reason.empty() ? "" : " (" + c.reason + ")") + " after " +
-           std::to_string(c.iterations) + " iterations at a relative residual of " +
-           pcg_ops::number(c.relative_residual);
-  };
   // Solves the frames `which` (run indices; column k * dim + c of B and X is coordinate c of frame which[k]) from
   // X, refined in float; X becomes the solution, and the passes' iterations are added to `iterations`.
   Space r_space(device), dx_space(device);
   const auto solve = [&](const std::vector<int>& which, const Eigen::Ref<const HostBlock>& B, Eigen::Ref<HostBlock> X,
                          int& iterations) {
-    const Eigen::Index m = B.cols();
     const auto fail = [&](Eigen::Index j, const std::string& what) {
       const int frame = which[static_cast<std::size_t>(j / dim)];
       throw Error(Exit::software, "the ARAP solve of frame " + std::to_string(frame + 1) + " (t = " +
@@ -265,85 +248,25 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
       for (std::size_t j = 0; j < result.columns.size(); ++j) {
         const auto& c = result.columns[j];
         if (c.status != PcgStatus::converged && c.status != PcgStatus::zero_rhs)
-          fail(static_cast<Eigen::Index>(j), status_text(c));
+          fail(static_cast<Eigen::Index>(j), column_status(c));
         st.worst_residual = std::max(st.worst_residual, c.relative_residual);
       }
       return;
     }
     // Float: every pass, the first included, solves for a correction of the current X (the warm start first), so
     // that float's rounding floor scales with the correction rather than with the positions.
-    const std::vector<double> b_norm = column_norms(B);
-    std::vector<double> relative(static_cast<std::size_t>(m), HUGE_VAL);
-    // dx: the last correction (none yet), which undoing a column subtracts again.
-    BlockMap R = r_space.block(n_free, m), dx = dx_space.block(n_free, m);
-    dx.setZero();
-    std::vector<unsigned char> better(static_cast<std::size_t>(m)), finished(static_cast<std::size_t>(m));
-    double previous_worst = HUGE_VAL;
-    int passes = 0;
-    const int threads = host_threads();
-    for (int pass = 0;; ++pass) {
-      const std::vector<double> r_norm = residual_into(rn.K, B, X, R);
-      bool done = true;
-      double worst = 0;
-      // The correction's tolerance: what the column furthest from the goal needs (with a margin of kMargin), but
-      // no finer than float reaches (kInnerTolerance) and no coarser than kCoarsest.
-      double needed = kCoarsest;
-      for (std::size_t j = 0; j < static_cast<std::size_t>(m); ++j) {
-        const double r = b_norm[j] > 0 ? r_norm[j] / b_norm[j] : 0.0;
-        // A correction that made a column worse is undone: every pass keeps each column's best.
-        better[j] = r <= relative[j];
-        if (better[j]) relative[j] = r;
-        finished[j] = relative[j] <= tol;
-        if (!finished[j]) {
-          done = false;
-          needed = std::min(needed, kMargin * tol / relative[j]);
-        }
-        worst = std::max(worst, relative[j]);
-      }
-      // One pass over the rows undoes the columns that got worse (their last correction, and their residual) and
-      // zeroes the finished columns' residuals (the inner solve skips them as zero right-hand sides).
-      std::vector<Eigen::Index> worse;
-      for (Eigen::Index j = 0; j < m; ++j)
-        if (!better[static_cast<std::size_t>(j)]) worse.push_back(j);
-      undo_corrections(rn.K, dx, worse, finished, X, R);
-      // kPasses passes, and more while each still halves the worst residual, up to kMaxPasses. Where float stops
-      // gaining (a system it cannot resolve, such as one with a tiny triangle), the corrections go on in double
-      // on a device with fp64.
-      const bool progressing = worst <= 0.5 * previous_worst;
-      previous_worst = worst;
-      passes = pass;
-      if (done || pass == kMaxPasses) break;
-      if (!progressing && pass >= 1 && !solver.promoted() && solver.promote()) {
-        ++st.promoted;
-      } else if (pass >= kPasses && !progressing) {
-        break;
-      }
-      PcgOptions inner_options = options;
-      inner_options.tolerance = std::max(solver.promoted() ? 1e-8 : kInnerTolerance, needed);
-      inner_options.zero_start = true;  // a correction starts from zero
-      const PcgResult inner = solver.solve(R, dx, inner_options);
-      // A correction is only a step: the true residual in double decides. So a float breakdown of p^T K p (a
-      // direction float can no longer resolve, as next to a tiny triangle) keeps the iterate it reached, and only
-      // a correction that is not finite fails.
-      for (std::size_t j = 0; j < inner.columns.size(); ++j)
-        if (inner.columns[j].status == PcgStatus::breakdown && !dx.col(static_cast<Eigen::Index>(j)).allFinite())
-          fail(static_cast<Eigen::Index>(j),
-               "breakdown in refinement pass " + std::to_string(pass + 1) + ": " + status_text(inner.columns[j]));
-      parallel_rows(n_free, m, threads, [&](Eigen::Index begin, Eigen::Index end, int) {
-        X.middleRows(begin, end - begin) += dx.middleRows(begin, end - begin);
-      });
-      iterations += inner.iterations;
-      st.products += inner.spmm_count;
-      st.column_products += inner.spmm_columns;
-      ++st.refinements;
-    }
-    for (std::size_t j = 0; j < relative.size(); ++j) {
-      if (relative[j] > tol)
-        fail(static_cast<Eigen::Index>(j), "the true relative residual is " + pcg_ops::number(relative[j]) +
-                                               " after " + std::to_string(passes) +
-                                               " passes in float; try --precision double or "
-                                               "--device reference");
-      st.worst_residual = std::max(st.worst_residual, relative[j]);
+    const Refinement refined = morphcl::refine(solver, rn.K, B, X, options, tol, r_space, dx_space, fail);
+    iterations += refined.iterations;
+    st.products += refined.products;
+    st.column_products += refined.column_products;
+    st.refinements += refined.corrections;
+    st.promoted += refined.promoted ? 1 : 0;
+    for (std::size_t j = 0; j < refined.relative.size(); ++j) {
+      if (refined.relative[j] > tol)
+        fail(static_cast<Eigen::Index>(j), "the true relative residual is " + pcg_ops::number(refined.relative[j]) +
+                                               " after " + std::to_string(refined.passes) +
+                                               " passes in float; try --precision double or --device reference");
+      st.worst_residual = std::max(st.worst_residual, refined.relative[j]);
     }
   };
 

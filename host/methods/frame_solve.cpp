@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "morphcl/parallel_rows.hpp"
+#include "morphcl/solvers/refinement.hpp"
 #include "runtime/cl_runtime.hpp"
 
 namespace morphcl {
@@ -16,6 +17,19 @@ Eigen::VectorXd equilibration(const FrameSolver::HostMatrix& K) {
   for (Eigen::Index i = 0; i < s.size(); ++i) s(i) = s(i) > 0 && std::isfinite(s(i)) ? 1 / std::sqrt(s(i)) : 1.0;
   return s;
 }
+
+// In float, K applied to positions of size |x| rounds each row by about eps |K| |x|, while b's rows at interior
+// vertices are only O(h^2): on fine meshes float CG stalls above a relative residual of 1e-5 (a 224 by 224 grid near
+// 4.5e-4), and its iterate may drift off again (its recursive residual goes on falling while the true one does
+// not); even the exact solution rounded to float has a true relative residual of 2e-5 to 2e-4 on a 26 000-vertex
+// tube, so X stays in double. A float solve is a sequence of corrections refined in double, starting from the
+// warm start: the true residual R = B - K X is formed in double, K D = R is solved on the device in float, X += D;
+// each pass gains up to three digits (kInnerTolerance) because D is small, and no more than the column furthest
+// from the goal needs (so a good warm start saves iterations), until every column's true relative residual is
+// within tolerance, in at most kPasses passes (up to kMaxPasses while each halves the worst).
+constexpr int kPasses = 5, kMaxPasses = 20;
+constexpr double kInnerTolerance = 1e-3;
+constexpr double kMargin = 0.3, kCoarsest = 0.1;
 
 }  // namespace
 
@@ -130,6 +144,86 @@ void FrameSolver::learn(const Eigen::Ref<const HostBlock>& X) {
 
 std::string FrameSolver::describe() const {
   return hierarchy_ ? "AMG: " + hierarchy_->describe() : std::string("Jacobi");
+}
+
+
+std::string column_status(const PcgColumnResult& c) {
+  return std::string(to_string(c.status)) + (c.reason.empty() ? "" : " (" + c.reason + ")") + " after " +
+         std::to_string(c.iterations) + " iterations at a relative residual of " + pcg_ops::number(c.relative_residual);
+}
+
+Refinement refine(FrameSolver& solver, const FrameSolver::HostMatrix& K,
+                  const Eigen::Ref<const OpenclPcgBackend::HostBlock>& B, Eigen::Ref<OpenclPcgBackend::HostBlock> X,
+                  const PcgOptions& options, double tolerance, Space& r_space, Space& dx_space,
+                  const std::function<void(Eigen::Index, const std::string&)>& fail) {
+  const Eigen::Index n = B.rows(), m = B.cols();
+  Refinement out;
+  const std::vector<double> b_norm = column_norms(B);
+  std::vector<double>& relative = out.relative;
+  relative.assign(static_cast<std::size_t>(m), HUGE_VAL);
+  // dx: the last correction (none yet), which undoing a column subtracts again.
+  Space::BlockMap R = r_space.block(n, m), dx = dx_space.block(n, m);
+  dx.setZero();
+  std::vector<unsigned char> better(static_cast<std::size_t>(m)), finished(static_cast<std::size_t>(m));
+  double previous_worst = HUGE_VAL;
+  const int threads = host_threads();
+  for (int pass = 0;; ++pass) {
+    const std::vector<double> r_norm = residual_into(K, B, X, R);
+    bool done = true;
+    double worst = 0;
+    // The correction's tolerance: what the column furthest from the goal needs (with a margin of kMargin), but no
+    // finer than float reaches (kInnerTolerance) and no coarser than kCoarsest.
+    double needed = kCoarsest;
+    for (std::size_t j = 0; j < static_cast<std::size_t>(m); ++j) {
+      const double r = b_norm[j] > 0 ? r_norm[j] / b_norm[j] : 0.0;
+      // A correction that made a column worse is undone: every pass keeps each column's best.
+      better[j] = r <= relative[j];
+      if (better[j]) relative[j] = r;
+      finished[j] = relative[j] <= tolerance;
+      if (!finished[j]) {
+        done = false;
+        needed = std::min(needed, kMargin * tolerance / relative[j]);
+      }
+      worst = std::max(worst, relative[j]);
+    }
+    // One pass over the rows undoes the columns that got worse (their last correction, and their residual) and
+    // zeroes the finished columns' residuals (the inner solve skips them as zero right-hand sides).
+    std::vector<Eigen::Index> worse;
+    for (Eigen::Index j = 0; j < m; ++j)
+      if (!better[static_cast<std::size_t>(j)]) worse.push_back(j);
+    undo_corrections(K, dx, worse, finished, X, R);
+    // kPasses passes, and more while each still halves the worst residual, up to kMaxPasses. Where float stops
+    // gaining (a system it cannot resolve, such as one with a tiny triangle), the corrections go on in double on
+    // a device with fp64.
+    const bool progressing = worst <= 0.5 * previous_worst;
+    previous_worst = worst;
+    out.passes = pass;
+    if (done || pass == kMaxPasses) break;
+    if (!progressing && pass >= 1 && !solver.promoted() && solver.promote()) {
+      out.promoted = true;
+    } else if (pass >= kPasses && !progressing) {
+      break;
+    }
+    PcgOptions inner_options = options;
+    inner_options.tolerance = std::max(solver.promoted() ? 1e-8 : kInnerTolerance, needed);
+    inner_options.zero_start = true;  // a correction starts from zero
+    const PcgResult inner = solver.solve(R, dx, inner_options);
+    // A correction is only a step: the true residual in double decides. So a float breakdown of p^T K p (a
+    // direction float can no longer resolve, as next to a tiny triangle) keeps the iterate it reached, and only a
+    // correction that is not finite fails.
+    for (std::size_t j = 0; j < inner.columns.size(); ++j)
+      if (inner.columns[j].status == PcgStatus::breakdown && !dx.col(static_cast<Eigen::Index>(j)).allFinite())
+        fail(static_cast<Eigen::Index>(j),
+             "breakdown in refinement pass " + std::to_string(pass + 1) + ": " + column_status(inner.columns[j]));
+    parallel_rows(n, m, threads, [&](Eigen::Index begin, Eigen::Index end, int) {
+      X.middleRows(begin, end - begin) += dx.middleRows(begin, end - begin);
+    });
+    out.iterations += inner.iterations;
+    out.products += inner.spmm_count;
+    out.column_products += inner.spmm_columns;
+    ++out.corrections;
+  }
+  return out;
 }
 
 }  // namespace morphcl

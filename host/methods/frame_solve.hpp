@@ -3,9 +3,11 @@
 // (smoothed-aggregation AMG by default, or Jacobi), and the K-orthonormal basis of the frames solved so far whose
 // projection starts every later frame (solvers/morphcl/projection.hpp).
 #include <cstddef>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "morphcl/solvers/amg.hpp"
 #include "morphcl/solvers/batched_pcg.hpp"
@@ -102,5 +104,31 @@ class FrameSolver {
   std::optional<KProjection> projection_;
   bool promoted_ = false;
 };
+
+/// What refine() did: per column its true relative residual ||B_j - K X_j|| / ||B_j|| in double (0 for a zero
+/// column), and the work of its correction solves.
+struct Refinement {
+  std::vector<double> relative;
+  int passes = 0;         ///< residuals formed after the start's
+  int corrections = 0;    ///< correction solves
+  bool promoted = false;  ///< the corrections went on in double (float had stopped gaining)
+  int iterations = 0;     ///< over the correction solves, each solve's largest column count
+  long products = 0, column_products = 0;
+};
+
+/// "converged after 7 iterations at a relative residual of 3.1e-06" (and the reason, where there is one).
+std::string column_status(const PcgColumnResult& c);
+
+/// Mixed-precision iterative refinement of K X = B (K the solver's system, on the host in double) from X, for a
+/// solver that works in float: every pass forms the true residual R = B - K X in double, solves K D = R on the
+/// device in float from zero, and adds D to X in double, until every column's true relative residual is within
+/// `tolerance` or float stops gaining (see frame_solve.cpp for the passes' tolerances and limits); the caller
+/// decides what a column left above the tolerance means. options: the correction solves' iteration limits and
+/// stagnation window. r_space and dx_space hold R and D (#n by #m each). fail(j, what) must throw: it is called
+/// for a column whose correction is not finite.
+Refinement refine(FrameSolver& solver, const FrameSolver::HostMatrix& K,
+                  const Eigen::Ref<const OpenclPcgBackend::HostBlock>& B, Eigen::Ref<OpenclPcgBackend::HostBlock> X,
+                  const PcgOptions& options, double tolerance, Space& r_space, Space& dx_space,
+                  const std::function<void(Eigen::Index, const std::string&)>& fail);
 
 }  // namespace morphcl
