@@ -97,6 +97,21 @@ double error_of_frames(const Workload& w, const std::vector<double>& frames) {
   return worst / w.diagonal;
 }
 
+// The largest true relative residual ||b - K x|| / ||b|| of the frames' columns, in double: in float the solver's
+// own is its recurrence's, which can fall on where the true one has stopped.
+double true_residual_of_frames(const Workload& w, const std::vector<double>& frames) {
+  const int n = w.plan.n_vertices;
+  double worst = 0;
+  Eigen::VectorXd x(w.plan.n_free());
+  for (int j = 0; j < 3 * kFrames; ++j) {
+    for (int k = 0; k < w.plan.n_free(); ++k)
+      x(k) = frames[(static_cast<std::size_t>(j / 3) * n + static_cast<std::size_t>(w.plan.free[k])) * 3 + j % 3];
+    const double b = w.B.col(j).norm();
+    if (b > 0) worst = std::max(worst, (w.B.col(j) - w.plan.K * x).norm() / b);
+  }
+  return worst;
+}
+
 // frames/s from the time of `rhs_per_iteration` right-hand sides per benchmark iteration.
 void set_counters(benchmark::State& state, const Workload& w, double rhs_per_iteration, double error) {
   using benchmark::Counter;
@@ -148,6 +163,8 @@ void BM_differential_device(benchmark::State& state) {
   state.counters["basis"] = stats.basis;
   set_counters(state, w, 3.0 * kFrames, error_of_frames(w, frames));
   state.counters["pcg_iterations"] = stats.iterations;
+  state.counters["reported_residual"] = stats.worst_residual;
+  state.counters["true_relative_residual"] = true_residual_of_frames(w, frames);
   if (warm == morphcl::WarmStart::neighbours || warm == morphcl::WarmStart::bisection ||
       warm == morphcl::WarmStart::projection)
     state.counters["later_pass_iterations"] = stats.second_pass_iterations;
