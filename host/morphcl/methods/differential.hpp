@@ -157,7 +157,9 @@ struct DifferentialSolveStats {
   int second_pass_iterations = 0;  ///< neighbours / bisection: the most any column of a later pass took
   long products = 0;               ///< block matrix products
   long column_iterations = 0;      ///< the sum over products of the columns still iterating: the work done
-  double worst_residual = 0;       ///< largest relative residual ||b - K x|| / ||b|| the solver reached
+  /// largest relative residual ||b - K x|| / ||b|| the solver reached: its recurrence's, which in float can stay
+  /// far below the true one on near-Neumann systems (README, the differential method)
+  double worst_residual = 0;
   std::vector<int> unconverged;    ///< with allow_unconverged: the frames (0-based) kept short of the tolerance
   std::string solver;              ///< the preconditioner: "Jacobi", or the AMG hierarchy's levels and setup
   int basis = 0;                   ///< projection: the basis vectors at the end
