@@ -165,6 +165,9 @@ void BM_differential_device(benchmark::State& state) {
   state.counters["pcg_iterations"] = stats.iterations;
   state.counters["reported_residual"] = stats.worst_residual;
   state.counters["true_relative_residual"] = true_residual_of_frames(w, frames);
+  // Float's first pass, checked in double; past float's floor the run went to double.
+  state.counters["checked_residual"] = stats.checked_residual;
+  state.counters["solved_in_double"] = stats.solved_in_double ? 1 : 0;
   if (warm == morphcl::WarmStart::neighbours || warm == morphcl::WarmStart::bisection ||
       warm == morphcl::WarmStart::projection)
     state.counters["later_pass_iterations"] = stats.second_pass_iterations;

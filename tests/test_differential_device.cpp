@@ -333,3 +333,88 @@ TEST_CASE("differential: on the device, a mask of zeros (nothing free) keeps the
     }
   }
 }
+
+namespace {
+
+// Column j (frame j / 3, coordinate j % 3) of `frames` on the plan's free vertices: the unknowns of K x = b.
+Eigen::VectorXd free_values(const DifferentialPlan& plan, const std::vector<double>& frames, int j) {
+  Eigen::VectorXd x(plan.n_free());
+  for (int k = 0; k < plan.n_free(); ++k)
+    x(k) = frames[(static_cast<std::size_t>(j / 3) * plan.n_vertices + plan.free[static_cast<std::size_t>(k)]) * 3 +
+                  static_cast<std::size_t>(j % 3)];
+  return x;
+}
+
+// The largest true relative residual ||b - K x|| / ||b|| of the frames' columns, in double, and the largest
+// distance of a column from the reference's as a fraction of the reference column's norm.
+std::pair<double, double> true_residual_and_error(const DifferentialPlan& plan, const Eigen::MatrixXd& state,
+                                                  const std::vector<double>& frames,
+                                                  const std::vector<double>& reference) {
+  double residual = 0, error = 0;
+  for (int f = 0; f < static_cast<int>(state.rows()); ++f) {
+    const Eigen::MatrixXd B = differential_rhs(plan, state, f);
+    for (int c = 0; c < 3; ++c) {
+      const Eigen::VectorXd x = free_values(plan, frames, 3 * f + c), x_ref = free_values(plan, reference, 3 * f + c);
+      if (B.col(c).norm() > 0) residual = std::max(residual, (B.col(c) - plan.K * x).norm() / B.col(c).norm());
+      if (x_ref.norm() > 0) error = std::max(error, (x - x_ref).norm() / x_ref.norm());
+    }
+  }
+  return {residual, error};
+}
+
+}  // namespace
+
+TEST_CASE("differential: float's first pass is checked in double and a system past float's floor goes to double",
+          "[kernel][differential]") {
+  // A wave over a 40 962-vertex sphere with one anchor (the default: every vertex moves): a near-Neumann system on
+  // which float's recurrence reports 1e-5 while its true residual stops near 2.5e-4 (measured), past
+  // kTrueResidualMargin times the tolerance. The same wave with every 100th vertex anchored (2 562 vertices) is
+  // true to the tolerance in float and stays there.
+  const double tol = 1e-5;
+  for (const bool spread : {false, true}) {
+    const Shape a = icosphere(spread ? 4 : 6), b = bumpy_copy(a, 0.3);
+    Eigen::VectorXd onset(a.n_vertices());
+    for (int i = 0; i < a.n_vertices(); ++i) onset(i) = 0.35 * (a.V(i, 0) + 1);
+    const Eigen::MatrixXd state = onset_state(onset, 0.3, 17);
+    DifferentialOptions options;
+    if (spread)
+      for (int i = 0; i < a.n_vertices(); i += 100) options.anchors.push_back(i);
+    const DifferentialPlan plan = make_differential_plan(a, b, state, options);
+    const auto reference = differential_frames_reference(plan, state);
+    DifferentialSolveStats stats;
+    const auto frames = differential_frames_device(test_device(), Precision::f32, plan, state, tol, &stats);
+    const auto [residual, error] = true_residual_and_error(plan, state, frames, reference);
+    INFO((spread ? "spread anchors" : "one anchor") << ": checked " << stats.checked_residual << ", in double "
+                                                    << stats.solved_in_double << ", true residual " << residual
+                                                    << ", error " << error);
+    CHECK(stats.checked_residual > 0);
+    if (spread) {
+      CHECK_FALSE(stats.solved_in_double);
+      // The first pass is some of the frames: its worst is at most the run's.
+      CHECK(stats.checked_residual <= residual * (1 + 1e-9));
+      CHECK(residual <= kTrueResidualMargin * tol);
+    } else {
+      CHECK(stats.checked_residual > kTrueResidualMargin * tol);
+      CHECK(stats.solved_in_double == test_device().info().fp64);
+      if (stats.solved_in_double) {
+        // Double's recurrence is its true residual; the positions come within 8.5e-7 of their norm here, where
+        // float's floor left 5.3e-5 on the same sphere over 64 frames: 2e-5 leaves room and still tells them apart.
+        CHECK(residual <= tol * 1.0001);
+        CHECK(stats.worst_residual <= tol * 1.0001);
+        CHECK(error <= 2e-5);
+      }
+    }
+  }
+  // Double is not checked.
+  const Shape a = icosphere(2), b = bumpy_copy(a, 0.3);
+  Eigen::VectorXd onset(a.n_vertices());
+  for (int i = 0; i < a.n_vertices(); ++i) onset(i) = 0.35 * (a.V(i, 0) + 1);
+  const Eigen::MatrixXd state = onset_state(onset, 0.3, 3);
+  const DifferentialPlan plan = make_differential_plan(a, b, state);
+  if (test_device().info().fp64) {
+    DifferentialSolveStats stats;
+    differential_frames_device(test_device(), Precision::f64, plan, state, 1e-10, &stats);
+    CHECK(stats.checked_residual == 0);
+    CHECK_FALSE(stats.solved_in_double);
+  }
+}

@@ -94,6 +94,17 @@ int run_differential(const DifferentialArgs& args, const Common& common) {
                        "morphcl: warning: %zu frame%s kept short of the tolerance %.0e (--allow-unconverged): %s\n",
                        stats.unconverged.size(), stats.unconverged.size() == 1 ? "" : "s", tolerance, named.c_str());
         }
+        // Float's first pass checked in double (DifferentialSolveStats::checked_residual).
+        if (stats.solved_in_double)
+          std::fprintf(stderr,
+                       "morphcl: in float the first frames' true relative residual was %.2e (past %g times the "
+                       "tolerance: float's rounding floor on this system): every frame solved in double\n",
+                       stats.checked_residual, kTrueResidualMargin);
+        else if (stats.checked_residual > kTrueResidualMargin * tolerance)
+          std::fprintf(stderr,
+                       "morphcl: warning: in float the first frames' true relative residual is %.2e (the device has "
+                       "no fp64); positions may be off by more than the tolerance suggests: try --device reference\n",
+                       stats.checked_residual);
         std::fprintf(
             stderr,
             "morphcl: batched PCG on %s, %s: %d right-hand sides, warm start %s, %d iterations%s, %ld "

@@ -11,9 +11,11 @@
 #include <utility>
 
 #include "methods/frame_solve.hpp"
+#include "morphcl/check.hpp"
 #include "morphcl/methods/differential.hpp"
 #include "morphcl/parallel_rows.hpp"
 #include "morphcl/solvers/frame_order.hpp"
+#include "morphcl/solvers/refinement.hpp"
 #include "morphcl/runtime/pcg_device.hpp"
 #include "runtime/device_uploads.hpp"
 #include "runtime/pcg_buffer.hpp"
@@ -295,8 +297,10 @@ class DevicePasses {
 
   /// Solves the block's frames `which` from zero (zero_start) or from their linear blends plus the departures
   /// sources[k] of solved frames; their solutions join the solved ones.
+  /// With B_host and X_host, the pass's right-hand sides and solutions go to the host too (for a check in double).
   PcgResult pass(const std::vector<int>& which, const std::vector<Sources>& sources, bool zero_start,
-                 const PcgOptions& options) {
+                 const PcgOptions& options, Eigen::Ref<HostBlock>* B_host = nullptr,
+                 Eigen::Ref<HostBlock>* X_host = nullptr) {
     const int dim = plan_.dim, n = plan_.n_free();
     const auto n_pass = static_cast<int>(which.size());
     const auto m = static_cast<Eigen::Index>(n_pass) * dim;
@@ -331,6 +335,8 @@ class DevicePasses {
       k.setArg(a++, device_buffer(X));
       k.setArg(a++, solved_->buffer);
     });
+    if (B_host) backend.download_into(B, *B_host);
+    if (X_host) backend.download_into(X, *X_host);
     return result;
   }
 
@@ -421,17 +427,24 @@ void differential_frames_device(const Device& device, Precision precision, const
   differential_frames_device(device, precision, plan, state, options, sink, stats);
 }
 
-void differential_frames_device(const Device& device, Precision precision, const DifferentialPlan& plan,
-                                const Eigen::MatrixXd& state, const DifferentialSolveOptions& solve,
-                                const FrameSink& sink, DifferentialSolveStats* stats) {
+namespace {
+
+// Thrown by solve_frames when a float run's first pass is true only to `residual`: float's rounding floor.
+struct FloatFloor {
+  double residual;
+};
+
+// The frames of differential_frames_device in `precision`. check_float: the first pass's true residual is formed in
+// double on the host (st.checked_residual), and FloatFloor thrown, before any frame reaches the sink, where it is
+// past kTrueResidualMargin times the tolerance.
+void solve_frames(const Device& device, Precision precision, const DifferentialPlan& plan, const Eigen::MatrixXd& state,
+                  const DifferentialSolveOptions& solve, const FrameSink& sink, DifferentialSolveStats& st,
+                  bool check_float) {
   const WarmStart warm_start = solve.warm_start;
   const int max_block_frames = solve.max_block_frames;
   const int n_frames = static_cast<int>(state.rows());
   const int dim = plan.dim, n_free = plan.n_free();
   const std::size_t per_frame = static_cast<std::size_t>(plan.n_vertices) * static_cast<std::size_t>(dim);
-  DifferentialSolveStats local;
-  DifferentialSolveStats& st = stats ? *stats : local;
-  st = DifferentialSolveStats{};
   const int block = max_block_frames > 0 ? max_block_frames : differential_block_frames(device, precision, plan);
   std::optional<FrameSolver> solver;
   const auto setup_start = std::chrono::steady_clock::now();
@@ -450,7 +463,18 @@ void differential_frames_device(const Device& device, Precision precision, const
   // The block's frames, handed to the sink, and the passes' blocks: uninitialised (every value is written before it
   // is read), reused by every block and pass; on a CPU device in the device's pool, which keeps them for the next
   // run (the frames alone 250 MB, 61 000 pages, at 163 842 vertices and 64 frames).
-  Space out_space(device), b_space(device), x_space(device);
+  Space out_space(device), b_space(device), x_space(device), r_space(device);
+  // The float check of the first pass (see FloatFloor): its true residuals in double.
+  bool checked = !check_float;
+  const auto check_pass = [&](const Eigen::Ref<const HostBlock>& B, const Eigen::Ref<const HostBlock>& X) {
+    checked = true;
+    Space::BlockMap R = r_space.block(B.rows(), B.cols());
+    const std::vector<double> r = residual_into(rn.K, B, X, R), b = column_norms(B);
+    for (std::size_t j = 0; j < r.size(); ++j)
+      if (b[j] > 0) st.checked_residual = std::max(st.checked_residual, r[j] / b[j]);
+    if (st.checked_residual > kTrueResidualMargin * solve.tolerance && device.info().fp64)
+      throw FloatFloor{st.checked_residual};
+  };
   int reserved = 0;  // the widest pass the device's blocks are readied for
   for (int first = 0; first < n_frames; first += block) {
     const int count = std::min(block, n_frames - first);
@@ -476,8 +500,16 @@ void differential_frames_device(const Device& device, Precision precision, const
         for (Sources& frame_sources : sources)
           for (auto& source : frame_sources) source.first -= first;
         int pass_iterations = 0;
-        account(on_device->pass(in_block, sources, warm_start == WarmStart::zero, pcg_options(plan, solve)), plan,
-                which, solve, st, pass_iterations);
+        if (checked) {
+          account(on_device->pass(in_block, sources, warm_start == WarmStart::zero, pcg_options(plan, solve)),
+                  plan, which, solve, st, pass_iterations);
+        } else {
+          Eigen::Ref<HostBlock> B = b_space.block(n_free, m), X = x_space.block(n_free, m);
+          account(on_device->pass(in_block, sources, warm_start == WarmStart::zero, pcg_options(plan, solve), &B,
+                                  &X),
+                  plan, which, solve, st, pass_iterations);
+          check_pass(B, X);
+        }
         iterations = std::max(iterations, pass_iterations);
         return;
       }
@@ -501,6 +533,7 @@ void differential_frames_device(const Device& device, Precision precision, const
       if (warm_start == WarmStart::projection) solver->start(B, X0);
       int pass_iterations = 0;
       account(solver->solve(B, X0, pcg_options(plan, solve)), plan, which, solve, st, pass_iterations);
+      if (!checked) check_pass(B, X0);
       // The run's last frame needs no basis after it.
       if (warm_start == WarmStart::projection && learn_after) solver->learn(X0);
       iterations = std::max(iterations, pass_iterations);
@@ -612,6 +645,31 @@ void differential_frames_device(const Device& device, Precision precision, const
     b.dim = dim;
     b.f64 = out;
     sink(b);
+  }
+}
+
+}  // namespace
+
+void differential_frames_device(const Device& device, Precision precision, const DifferentialPlan& plan,
+                                const Eigen::MatrixXd& state, const DifferentialSolveOptions& solve,
+                                const FrameSink& sink, DifferentialSolveStats* stats) {
+  DifferentialSolveStats local;
+  DifferentialSolveStats& st = stats ? *stats : local;
+  st = DifferentialSolveStats{};
+  if (precision != Precision::f32 || plan.n_free() == 0) {
+    solve_frames(device, precision, plan, state, solve, sink, st, false);
+    return;
+  }
+  // Float's recurrence can report the tolerance where the true residual stopped far above it (README, the
+  // differential method): where the first pass shows that, and the device has fp64, the run goes again in double
+  // (measured side by side, double beat every float refinement on a CPU device: PERFORMANCE.md).
+  try {
+    solve_frames(device, precision, plan, state, solve, sink, st, true);
+  } catch (const FloatFloor& floor) {
+    st = DifferentialSolveStats{};
+    solve_frames(device, Precision::f64, plan, state, solve, sink, st, false);
+    st.checked_residual = floor.residual;
+    st.solved_in_double = true;
   }
 }
 

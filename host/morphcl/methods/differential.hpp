@@ -157,8 +157,8 @@ struct DifferentialSolveStats {
   int second_pass_iterations = 0;  ///< neighbours / bisection: the most any column of a later pass took
   long products = 0;               ///< block matrix products
   long column_iterations = 0;      ///< the sum over products of the columns still iterating: the work done
-  /// largest relative residual ||b - K x|| / ||b|| the solver reached: its recurrence's, which in float can stay
-  /// far below the true one on near-Neumann systems (README, the differential method)
+  /// largest relative residual ||b - K x|| / ||b|| the solver reached: its recurrence's (in float the true one is
+  /// checked on the first pass: checked_residual)
   double worst_residual = 0;
   std::vector<int> unconverged;    ///< with allow_unconverged: the frames (0-based) kept short of the tolerance
   std::string solver;              ///< the preconditioner: "Jacobi", or the AMG hierarchy's levels and setup
@@ -169,6 +169,11 @@ struct DifferentialSolveStats {
   /// device, Dirichlet systems without projection: the kernels that make the passes' right-hand sides and starts
   /// and keep their solutions (device event time)
   double rhs_seconds = 0;
+  /// float: the first pass's largest true relative residual, recomputed in double from its frames (0: not
+  /// checked). Past kTrueResidualMargin times the tolerance (float's rounding floor: a near-Neumann system such as
+  /// one anchor per component), a device with fp64 solves every frame in double instead (solved_in_double).
+  double checked_residual = 0;
+  bool solved_in_double = false;
 };
 
 /// Where the iterative solve starts.
