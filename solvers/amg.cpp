@@ -2,6 +2,7 @@
 #include "morphcl/solvers/amg.hpp"
 
 #include <Eigen/Cholesky>
+#include <Eigen/SparseCholesky>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -12,8 +13,15 @@
 
 namespace morphcl {
 
+// The coarsest level factored densely up to kDenseCoarseRows rows, sparsely beyond: a level that aggregation could
+// not shrink (a strength under which no connection is strong, say) may be the whole system, whose dense factor
+// would take #n^2 doubles and #n^3 / 3 operations (5 GB and hours at 26 000 rows).
+constexpr Eigen::Index kDenseCoarseRows = 1000;
+
 struct AmgCoarseSolver {
   Eigen::LLT<Eigen::MatrixXd> llt;
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt;
+  bool sparse = false;
   Eigen::Index rows = 0;
 };
 
@@ -237,6 +245,7 @@ Eigen::MatrixXd AmgHierarchy::coarse_solve(const Eigen::MatrixXd& B) const {
     throw Error(Exit::software, "AmgHierarchy::coarse_solve: " + std::to_string(B.rows()) + " rows, the coarsest level has " +
                                     std::to_string(coarse ? coarse->rows : 0));
   if (B.rows() == 0) return B;
+  if (coarse->sparse) return coarse->ldlt.solve(B);
   return coarse->llt.solve(B);
 }
 
@@ -319,7 +328,14 @@ AmgHierarchy amg_setup(const Matrix& A0, const AmgOptions& options, const Eigen:
   auto coarse = std::make_shared<AmgCoarseSolver>();
   const Matrix& Ac = h.levels.back().A;
   coarse->rows = Ac.rows();
-  if (coarse->rows > 0) {
+  coarse->sparse = coarse->rows > kDenseCoarseRows;
+  if (coarse->sparse) {
+    coarse->ldlt.compute(Eigen::SparseMatrix<double>(Ac));
+    // LDLT factors a symmetric indefinite matrix too: positive definite means every pivot is positive.
+    if (coarse->ldlt.info() != Eigen::Success || !(coarse->ldlt.vectorD().array() > 0).all())
+      throw Error(Exit::software, "amg_setup: the coarsest operator (" + std::to_string(Ac.rows()) +
+                                      " rows) is not positive definite: the matrix is not SPD");
+  } else if (coarse->rows > 0) {
     coarse->llt.compute(Eigen::MatrixXd(Ac));
     if (coarse->llt.info() != Eigen::Success)
       throw Error(Exit::software, "amg_setup: the coarsest operator (" + std::to_string(Ac.rows()) +

@@ -230,6 +230,36 @@ TEST_CASE("amg: a system at most coarse_rows is solved exactly, in one iteration
   }
 }
 
+TEST_CASE("amg: a level aggregation cannot shrink is factored sparsely and solved exactly", "[amg][solver]") {
+  // Under a strength of 10 no connection is strong, so nothing aggregates and the system itself is the coarsest
+  // level: 1 599 rows, past the dense factor's 1 000 (a dense factor of a 26 000-row level took gigabytes).
+  AmgOptions options;
+  options.strength = 10;
+  const Matrix A = one_anchor_grid(40);
+  REQUIRE(A.rows() > 1000);
+  const AmgHierarchy h = amg_setup(A, options);
+  CHECK(h.n_levels() == 1);
+  EigenBackend backend(1);
+  AmgPreconditioner<EigenBackend> M(backend, h, options);
+  Block B = Block::Ones(A.rows(), 3), X = backend.make_block(A.rows(), 3);
+  PcgOptions pcg;
+  pcg.tolerance = 1e-10;
+  const PcgResult r = batched_pcg(backend, A, B, X, pcg, &M);
+  CHECK(r.all_converged());
+  CHECK(r.iterations <= 1);
+  // Indefinite with a positive diagonal (600 blocks [1 -2; -2 1], eigenvalues -1 and 3): refused there too.
+  std::vector<Eigen::Triplet<double>> entries;
+  for (int k = 0; k < 600; ++k) {
+    entries.emplace_back(2 * k, 2 * k, 1.0);
+    entries.emplace_back(2 * k + 1, 2 * k + 1, 1.0);
+    entries.emplace_back(2 * k, 2 * k + 1, -2.0);
+    entries.emplace_back(2 * k + 1, 2 * k, -2.0);
+  }
+  Matrix C(1200, 1200);
+  C.setFromTriplets(entries.begin(), entries.end());
+  require_error([&] { amg_setup(C, options); }, Exit::software, {"1200 rows", "not positive definite"});
+}
+
 TEST_CASE("amg: a matrix that is not SPD is refused with its reason", "[amg]") {
   Matrix A(3, 3);
   A.insert(0, 0) = 1;
