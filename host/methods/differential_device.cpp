@@ -667,6 +667,9 @@ void differential_frames_device(const Device& device, Precision precision, const
     solve_frames(device, precision, plan, state, solve, sink, st, true);
   } catch (const FloatFloor& floor) {
     st = DifferentialSolveStats{};
+    // The float attempt's blocks, back in the device's pool, are half the size the double run's take: given back
+    // rather than held beside them (the one-anchor tube's peak RSS: 373 MiB instead of 419).
+    device.release_kept_buffers();
     solve_frames(device, Precision::f64, plan, state, solve, sink, st, false);
     st.checked_residual = floor.residual;
     st.solved_in_double = true;
