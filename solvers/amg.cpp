@@ -21,8 +21,8 @@ constexpr Eigen::Index kDenseCoarseRows = 1000;
 struct AmgCoarseSolver {
   Eigen::LLT<Eigen::MatrixXd> llt;
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt;
-  bool sparse = false;
   Eigen::Index rows = 0;
+  bool sparse() const { return rows > kDenseCoarseRows; }
 };
 
 namespace {
@@ -245,7 +245,7 @@ Eigen::MatrixXd AmgHierarchy::coarse_solve(const Eigen::MatrixXd& B) const {
     throw Error(Exit::software, "AmgHierarchy::coarse_solve: " + std::to_string(B.rows()) + " rows, the coarsest level has " +
                                     std::to_string(coarse ? coarse->rows : 0));
   if (B.rows() == 0) return B;
-  if (coarse->sparse) return coarse->ldlt.solve(B);
+  if (coarse->sparse()) return coarse->ldlt.solve(B);
   return coarse->llt.solve(B);
 }
 
@@ -328,19 +328,18 @@ AmgHierarchy amg_setup(const Matrix& A0, const AmgOptions& options, const Eigen:
   auto coarse = std::make_shared<AmgCoarseSolver>();
   const Matrix& Ac = h.levels.back().A;
   coarse->rows = Ac.rows();
-  coarse->sparse = coarse->rows > kDenseCoarseRows;
-  if (coarse->sparse) {
+  bool factored = true;
+  if (coarse->sparse()) {
     coarse->ldlt.compute(Eigen::SparseMatrix<double>(Ac));
     // LDLT factors a symmetric indefinite matrix too: positive definite means every pivot is positive.
-    if (coarse->ldlt.info() != Eigen::Success || !(coarse->ldlt.vectorD().array() > 0).all())
-      throw Error(Exit::software, "amg_setup: the coarsest operator (" + std::to_string(Ac.rows()) +
-                                      " rows) is not positive definite: the matrix is not SPD");
+    factored = coarse->ldlt.info() == Eigen::Success && (coarse->ldlt.vectorD().array() > 0).all();
   } else if (coarse->rows > 0) {
     coarse->llt.compute(Eigen::MatrixXd(Ac));
-    if (coarse->llt.info() != Eigen::Success)
-      throw Error(Exit::software, "amg_setup: the coarsest operator (" + std::to_string(Ac.rows()) +
-                                      " rows) is not positive definite: the matrix is not SPD");
+    factored = coarse->llt.info() == Eigen::Success;
   }
+  if (!factored)
+    throw Error(Exit::software, "amg_setup: the coarsest operator (" + std::to_string(Ac.rows()) +
+                                    " rows) is not positive definite: the matrix is not SPD");
   h.coarse = std::move(coarse);
   h.setup_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return h;

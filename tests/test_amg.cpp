@@ -213,30 +213,10 @@ TEST_CASE("amg: AMG-PCG and Jacobi-PCG reach the same solution", "[amg][solver]"
                                     kTrueResidualMargin * 1e-10 * B.col(j).norm(), lambda_min));
 }
 
-TEST_CASE("amg: a system at most coarse_rows is solved exactly, in one iteration", "[amg][solver]") {
-  for (const int side : {1, 2, 7, 17}) {
-    INFO("side " << side);
-    const Matrix A = side == 1 ? Matrix(Eigen::MatrixXd::Identity(1, 1).sparseView()) : one_anchor_grid(side);
-    const AmgHierarchy h = amg_setup(A);
-    CHECK(h.n_levels() == 1);
-    EigenBackend backend(1);
-    AmgPreconditioner<EigenBackend> M(backend, h);
-    Block B = Block::Ones(A.rows(), 3), X = backend.make_block(A.rows(), 3);
-    PcgOptions options;
-    options.tolerance = 1e-10;
-    const PcgResult r = batched_pcg(backend, A, B, X, options, &M);
-    CHECK(r.all_converged());
-    CHECK(r.iterations <= 1);
-  }
-}
+namespace {
 
-TEST_CASE("amg: a level aggregation cannot shrink is factored sparsely and solved exactly", "[amg][solver]") {
-  // Under a strength of 10 no connection is strong, so nothing aggregates and the system itself is the coarsest
-  // level: 1 599 rows, past the dense factor's 1 000 (a dense factor of a 26 000-row level took gigabytes).
-  AmgOptions options;
-  options.strength = 10;
-  const Matrix A = one_anchor_grid(40);
-  REQUIRE(A.rows() > 1000);
+// A hierarchy of one level (the system factored) is an exact preconditioner: PCG to 1e-10 in one iteration.
+void check_one_exact_level(const Matrix& A, const AmgOptions& options = {}) {
   const AmgHierarchy h = amg_setup(A, options);
   CHECK(h.n_levels() == 1);
   EigenBackend backend(1);
@@ -247,6 +227,25 @@ TEST_CASE("amg: a level aggregation cannot shrink is factored sparsely and solve
   const PcgResult r = batched_pcg(backend, A, B, X, pcg, &M);
   CHECK(r.all_converged());
   CHECK(r.iterations <= 1);
+}
+
+}  // namespace
+
+TEST_CASE("amg: a system at most coarse_rows is solved exactly, in one iteration", "[amg][solver]") {
+  for (const int side : {1, 2, 7, 17}) {
+    INFO("side " << side);
+    check_one_exact_level(side == 1 ? Matrix(Eigen::MatrixXd::Identity(1, 1).sparseView()) : one_anchor_grid(side));
+  }
+}
+
+TEST_CASE("amg: a level aggregation cannot shrink is factored sparsely and solved exactly", "[amg][solver]") {
+  // Under a strength of 10 no connection is strong, so nothing aggregates and the system itself is the coarsest
+  // level: 1 599 rows, past the dense factor's 1 000 (a dense factor of a 26 000-row level took gigabytes).
+  AmgOptions options;
+  options.strength = 10;
+  const Matrix A = one_anchor_grid(40);
+  REQUIRE(A.rows() > 1000);
+  check_one_exact_level(A, options);
   // Indefinite with a positive diagonal (600 blocks [1 -2; -2 1], eigenvalues -1 and 3): refused there too.
   std::vector<Eigen::Triplet<double>> entries;
   for (int k = 0; k < 600; ++k) {

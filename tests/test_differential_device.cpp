@@ -129,6 +129,36 @@ TEST_CASE("differential: every warm start converges to the reference, and neighb
   }
 }
 
+namespace {
+
+// Column j (frame j / 3, coordinate j % 3) of `frames` on the plan's free vertices: the unknowns of K x = b.
+Eigen::VectorXd free_values(const DifferentialPlan& plan, const std::vector<double>& frames, int j) {
+  Eigen::VectorXd x(plan.n_free());
+  for (int k = 0; k < plan.n_free(); ++k)
+    x(k) = frames[(static_cast<std::size_t>(j / 3) * plan.n_vertices + plan.free[static_cast<std::size_t>(k)]) * 3 +
+                  static_cast<std::size_t>(j % 3)];
+  return x;
+}
+
+// The largest true relative residual ||b - K x|| / ||b|| of the frames' columns, in double, and the largest
+// distance of a column from the reference's as a fraction of the reference column's norm.
+std::pair<double, double> true_residual_and_error(const DifferentialPlan& plan, const Eigen::MatrixXd& state,
+                                                  const std::vector<double>& frames,
+                                                  const std::vector<double>& reference) {
+  double residual = 0, error = 0;
+  for (int f = 0; f < static_cast<int>(state.rows()); ++f) {
+    const Eigen::MatrixXd B = differential_rhs(plan, state, f);
+    for (int c = 0; c < 3; ++c) {
+      const Eigen::VectorXd x = free_values(plan, frames, 3 * f + c), x_ref = free_values(plan, reference, 3 * f + c);
+      if (B.col(c).norm() > 0) residual = std::max(residual, (B.col(c) - plan.K * x).norm() / B.col(c).norm());
+      if (x_ref.norm() > 0) error = std::max(error, (x - x_ref).norm() / x_ref.norm());
+    }
+  }
+  return {residual, error};
+}
+
+}  // namespace
+
 TEST_CASE("differential: streamed blocks of any size give the same frames as one block", "[kernel][differential]") {
   const Shape a = icosphere(2), b = bumpy_copy(a, 0.5);
   Eigen::VectorXd onset(a.n_vertices());
@@ -153,13 +183,6 @@ TEST_CASE("differential: streamed blocks of any size give the same frames as one
     CHECK(next == n_frames);
     return frames;
   };
-  // Frame f, coordinate c of `frames` on the free vertices: the unknowns of K x = b.
-  const auto free_column = [&](const std::vector<double>& frames, int f, int c) {
-    Eigen::VectorXd x(plan.n_free());
-    for (int k = 0; k < plan.n_free(); ++k)
-      x(k) = frames[(static_cast<std::size_t>(f) * plan.n_vertices + plan.free[static_cast<std::size_t>(k)]) * 3 + c];
-    return x;
-  };
   // Blocks change which frames are solved together and so each frame's warm start and iteration count: the runs
   // agree to the solver's tolerance, not bit for bit. Each frame's true residual is at most rho ||b|| (rho the
   // tolerance with kTrueResidualMargin), so two runs differ by at most 2 rho ||b|| / lambda_min(K) per column.
@@ -176,7 +199,7 @@ TEST_CASE("differential: streamed blocks of any size give the same frames as one
       const Eigen::MatrixXd B = differential_rhs(plan, state, f);
       for (int c = 0; c < 3; ++c) {
         INFO("frame " << f << ", coordinate " << c);
-        const Eigen::VectorXd x = free_column(frames, f, c), x1 = free_column(one_block, f, c);
+        const Eigen::VectorXd x = free_values(plan, frames, 3 * f + c), x1 = free_values(plan, one_block, 3 * f + c);
         const double b_norm = B.col(c).norm();
         CHECK((B.col(c) - plan.K * x).norm() <= rho * b_norm);
         CHECK((B.col(c) - plan.K * x1).norm() <= rho * b_norm);
@@ -334,35 +357,6 @@ TEST_CASE("differential: on the device, a mask of zeros (nothing free) keeps the
   }
 }
 
-namespace {
-
-// Column j (frame j / 3, coordinate j % 3) of `frames` on the plan's free vertices: the unknowns of K x = b.
-Eigen::VectorXd free_values(const DifferentialPlan& plan, const std::vector<double>& frames, int j) {
-  Eigen::VectorXd x(plan.n_free());
-  for (int k = 0; k < plan.n_free(); ++k)
-    x(k) = frames[(static_cast<std::size_t>(j / 3) * plan.n_vertices + plan.free[static_cast<std::size_t>(k)]) * 3 +
-                  static_cast<std::size_t>(j % 3)];
-  return x;
-}
-
-// The largest true relative residual ||b - K x|| / ||b|| of the frames' columns, in double, and the largest
-// distance of a column from the reference's as a fraction of the reference column's norm.
-std::pair<double, double> true_residual_and_error(const DifferentialPlan& plan, const Eigen::MatrixXd& state,
-                                                  const std::vector<double>& frames,
-                                                  const std::vector<double>& reference) {
-  double residual = 0, error = 0;
-  for (int f = 0; f < static_cast<int>(state.rows()); ++f) {
-    const Eigen::MatrixXd B = differential_rhs(plan, state, f);
-    for (int c = 0; c < 3; ++c) {
-      const Eigen::VectorXd x = free_values(plan, frames, 3 * f + c), x_ref = free_values(plan, reference, 3 * f + c);
-      if (B.col(c).norm() > 0) residual = std::max(residual, (B.col(c) - plan.K * x).norm() / B.col(c).norm());
-      if (x_ref.norm() > 0) error = std::max(error, (x - x_ref).norm() / x_ref.norm());
-    }
-  }
-  return {residual, error};
-}
-
-}  // namespace
 
 TEST_CASE("differential: float's first pass is checked in double and a system past float's floor goes to double",
           "[kernel][differential]") {

@@ -500,16 +500,16 @@ void solve_frames(const Device& device, Precision precision, const DifferentialP
         for (Sources& frame_sources : sources)
           for (auto& source : frame_sources) source.first -= first;
         int pass_iterations = 0;
-        if (checked) {
-          account(on_device->pass(in_block, sources, warm_start == WarmStart::zero, pcg_options(plan, solve)),
-                  plan, which, solve, st, pass_iterations);
-        } else {
-          Eigen::Ref<HostBlock> B = b_space.block(n_free, m), X = x_space.block(n_free, m);
-          account(on_device->pass(in_block, sources, warm_start == WarmStart::zero, pcg_options(plan, solve), &B,
-                                  &X),
-                  plan, which, solve, st, pass_iterations);
-          check_pass(B, X);
+        // The pass to check comes to the host too.
+        std::optional<Eigen::Ref<HostBlock>> B, X;
+        if (!checked) {
+          B.emplace(b_space.block(n_free, m));
+          X.emplace(x_space.block(n_free, m));
         }
+        account(on_device->pass(in_block, sources, warm_start == WarmStart::zero, pcg_options(plan, solve),
+                                B ? &*B : nullptr, X ? &*X : nullptr),
+                plan, which, solve, st, pass_iterations);
+        if (B) check_pass(*B, *X);
         iterations = std::max(iterations, pass_iterations);
         return;
       }

@@ -146,7 +146,6 @@ std::string FrameSolver::describe() const {
   return hierarchy_ ? "AMG: " + hierarchy_->describe() : std::string("Jacobi");
 }
 
-
 std::string column_status(const PcgColumnResult& c) {
   return std::string(to_string(c.status)) + (c.reason.empty() ? "" : " (" + c.reason + ")") + " after " +
          std::to_string(c.iterations) + " iterations at a relative residual of " + pcg_ops::number(c.relative_residual);
