@@ -12,27 +12,51 @@
 // frame beforehand (a face has three corners, a tetrahedron four, and the trigonometry was most of the gather's
 // work). The warm start is the linear blend of the vertex relative to its component's pin:
 // guess[r][f * dim + c] = (1 - t) start0[r][c] + t start1[r][c].
+// A work-item takes one row (or face) and REALV_WIDTH consecutive frames, a lane each (a chunk; the last chunk's
+// lanes past #frames compute values nobody reads): a CPU device then runs the trigonometry and the gather in its
+// vector registers, where a work-item per frame ran them one value at a time.
 //   corner_ptr   #rows + 1: row r's corners are [corner_ptr[r], corner_ptr[r + 1])
 //   corner_face  #corners face index
 //   corner_g     #corners by dim: area_T times the gradient of the corner's hat function
 //   faces        #faces by 4 (2-D: angle, S00, S01, S11) or by 10 (3-D: angle, axis xyz, S00 S01 S02 S11 S12 S22)
-//   turns        #faces by #frames by 2: (cos, sin) of t_f angle_T, from arap_turns
-//   ts           #frames
+//   turns        #faces by 2 * wp, wp = #frames rounded up to REALV_WIDTH: cos t_f angle_T for f < wp, then
+//                sin t_f angle_T (from arap_turns)
+//   ts           wp (the values past #frames are read, not used)
 //   start0/1     #rows by dim
 //   rhs, guess   #rows by #frames * dim
-// Global size: #rows * #frames rounded up to the work-group size (one dimension, item q is frame q % #frames of
-// row q / #frames; items past the end do nothing); frames vary fastest, so neighbouring work-items write
-// neighbouring values.
+// Global size: #rows * chunks rounded up to the work-group size, chunks = wp / REALV_WIDTH (one dimension, item q
+// is chunk q % chunks of row q / chunks; items past the end do nothing).
 
-// turns[face][f] = (cos, sin) of t_f angle_face; `stride` is a face's row length in `faces` (4 or 10). Global size
-// #faces * #frames rounded up, as the right-hand sides' (item q is frame q % #frames of face q / #frames).
+// The frames' chunks and wp.
+#define ARAP_CHUNKS(n_frames) (((n_frames) + REALV_WIDTH - 1) / REALV_WIDTH)
+
+// Chunk k of face `face`'s turns. Global size #faces * chunks rounded up, as the right-hand sides'.
 __kernel void arap_turns(__global const real* restrict faces, const int stride, __global const real* restrict ts,
                          __global real* restrict turns, const int n_faces, const int n_frames) {
-  const size_t q = get_global_id(0);
-  if (q >= (size_t)n_faces * (size_t)n_frames) return;
-  const size_t face = q / (size_t)n_frames, f = q - face * (size_t)n_frames;
-  vstore2(cos_sin(ts[f] * faces[face * (size_t)stride]), q, turns);
+  const size_t q = get_global_id(0), chunks = (size_t)ARAP_CHUNKS(n_frames);
+  if (q >= (size_t)n_faces * chunks) return;
+  const size_t face = q / chunks, k = q - face * chunks, wp = chunks * REALV_WIDTH;
+  realv c;
+  const realv s = sin_cos_realv(vload_realv(k, ts) * faces[face * (size_t)stride], &c);
+  __global real* row = turns + face * 2 * wp;
+  vstore_realv(c, k, row);
+  vstore_realv(s, k, row + wp);
 }
+
+// The chunk's values of frames f0 + j, j < count, out of lane vectors (rhs and guess rows of `dim` values).
+#define ARAP_STORE_CHUNK(dim, b, rhs, guess, start0, start1, ts, r, f0, count, n_frames)                            \
+  {                                                                                                                 \
+    real lanes[dim][REALV_WIDTH];                                                                                   \
+    for (int d = 0; d < dim; ++d) vstore_realv(b[d], 0, lanes[d]);                                                  \
+    for (int j = 0; j < (count); ++j) {                                                                             \
+      const real t = ts[(f0) + j], u = (real)1 - t;                                                                 \
+      const size_t o = ((size_t)(r) * (size_t)(n_frames) + (size_t)((f0) + j)) * dim;                              \
+      for (int d = 0; d < dim; ++d) {                                                                               \
+        rhs[o + d] = lanes[d][j];                                                                                   \
+        guess[o + d] = u * start0[dim * (r) + d] + t * start1[dim * (r) + d];                                       \
+      }                                                                                                             \
+    }                                                                                                               \
+  }
 
 __kernel void arap_rhs_2d(__global const int* restrict corner_ptr, __global const int* restrict corner_face,
                           __global const real* restrict corner_g, __global const real* restrict faces,
@@ -40,28 +64,25 @@ __kernel void arap_rhs_2d(__global const int* restrict corner_ptr, __global cons
                           __global const real* restrict start0, __global const real* restrict start1,
                           __global real* restrict rhs, __global real* restrict guess, const int n_rows,
                           const int n_frames) {
-  const size_t q = get_global_id(0);
-  if (q >= (size_t)n_rows * (size_t)n_frames) return;
-  const size_t r = q / (size_t)n_frames, f = q - r * (size_t)n_frames;
-  const real t = ts[f], u = (real)1 - t;
-  real bx = 0, by = 0;
+  const size_t q = get_global_id(0), chunks = (size_t)ARAP_CHUNKS(n_frames);
+  if (q >= (size_t)n_rows * chunks) return;
+  const size_t r = q / chunks, k = q - r * chunks, wp = chunks * REALV_WIDTH;
+  const realv t = vload_realv(k, ts), u = (real)1 - t;
+  realv b[2] = {(realv)0, (realv)0};
   const int end = corner_ptr[r + 1];
-  for (int k = corner_ptr[r]; k < end; ++k) {
-    const size_t face = (size_t)corner_face[k];
+  for (int i = corner_ptr[r]; i < end; ++i) {
+    const size_t face = (size_t)corner_face[i];
     __global const real* p = faces + face * 4;
-    const real gx = corner_g[2 * k], gy = corner_g[2 * k + 1];
-    const real hx = u * gx + t * (p[1] * gx + p[2] * gy);
-    const real hy = u * gy + t * (p[2] * gx + p[3] * gy);
-    const real2 cs = vload2(face * (size_t)n_frames + f, turns);
-    const real c = cs.x, s = cs.y;
-    bx += c * hx - s * hy;
-    by += s * hx + c * hy;
+    const real gx = corner_g[2 * i], gy = corner_g[2 * i + 1];
+    const realv hx = u * gx + t * (p[1] * gx + p[2] * gy);
+    const realv hy = u * gy + t * (p[2] * gx + p[3] * gy);
+    __global const real* turn = turns + face * 2 * wp;
+    const realv c = vload_realv(k, turn), s = vload_realv(k, turn + wp);
+    b[0] += c * hx - s * hy;
+    b[1] += s * hx + c * hy;
   }
-  const size_t o = ((size_t)r * (size_t)n_frames + f) * 2;
-  rhs[o] = bx;
-  rhs[o + 1] = by;
-  guess[o] = u * start0[2 * r] + t * start1[2 * r];
-  guess[o + 1] = u * start0[2 * r + 1] + t * start1[2 * r + 1];
+  const int f0 = (int)k * REALV_WIDTH;
+  ARAP_STORE_CHUNK(2, b, rhs, guess, start0, start1, ts, r, f0, min(REALV_WIDTH, n_frames - f0), n_frames)
 }
 
 __kernel void arap_rhs_3d(__global const int* restrict corner_ptr, __global const int* restrict corner_face,
@@ -70,34 +91,29 @@ __kernel void arap_rhs_3d(__global const int* restrict corner_ptr, __global cons
                           __global const real* restrict start0, __global const real* restrict start1,
                           __global real* restrict rhs, __global real* restrict guess, const int n_rows,
                           const int n_frames) {
-  const size_t q = get_global_id(0);
-  if (q >= (size_t)n_rows * (size_t)n_frames) return;
-  const size_t r = q / (size_t)n_frames, f = q - r * (size_t)n_frames;
-  const real t = ts[f], u = (real)1 - t;
-  // Scalars, not real3: a 3-vector of doubles is wider than an SSE register, and passing one to a builtin
-  // (vload3, cross, dot) changes the x86 calling convention on targets without AVX (clang's -Wpsabi).
-  real bx = 0, by = 0, bz = 0;
+  const size_t q = get_global_id(0), chunks = (size_t)ARAP_CHUNKS(n_frames);
+  if (q >= (size_t)n_rows * chunks) return;
+  const size_t r = q / chunks, k = q - r * chunks, wp = chunks * REALV_WIDTH;
+  const realv t = vload_realv(k, ts), u = (real)1 - t;
+  realv b[3] = {(realv)0, (realv)0, (realv)0};
   const int end = corner_ptr[r + 1];
-  for (int k = corner_ptr[r]; k < end; ++k) {
-    const size_t face = (size_t)corner_face[k];
+  for (int i = corner_ptr[r]; i < end; ++i) {
+    const size_t face = (size_t)corner_face[i];
     __global const real* p = faces + face * 10;
-    const real gx = corner_g[3 * k], gy = corner_g[3 * k + 1], gz = corner_g[3 * k + 2];
+    const real gx = corner_g[3 * i], gy = corner_g[3 * i + 1], gz = corner_g[3 * i + 2];
     const real ax = p[1], ay = p[2], az = p[3];
     // S is symmetric: rows (S00 S01 S02), (S01 S11 S12), (S02 S12 S22); h = (1 - t) g + t S g.
-    const real hx = u * gx + t * (p[4] * gx + p[5] * gy + p[6] * gz);
-    const real hy = u * gy + t * (p[5] * gx + p[7] * gy + p[8] * gz);
-    const real hz = u * gz + t * (p[6] * gx + p[8] * gy + p[9] * gz);
+    const realv hx = u * gx + t * (p[4] * gx + p[5] * gy + p[6] * gz);
+    const realv hy = u * gy + t * (p[5] * gx + p[7] * gy + p[8] * gz);
+    const realv hz = u * gz + t * (p[6] * gx + p[8] * gy + p[9] * gz);
     // Rodrigues: h cos + (axis x h) sin + axis (axis . h)(1 - cos).
-    const real2 cs = vload2(face * (size_t)n_frames + f, turns);
-    const real c = cs.x, s = cs.y;
-    const real along = (ax * hx + ay * hy + az * hz) * ((real)1 - c);
-    bx += hx * c + (ay * hz - az * hy) * s + ax * along;
-    by += hy * c + (az * hx - ax * hz) * s + ay * along;
-    bz += hz * c + (ax * hy - ay * hx) * s + az * along;
+    __global const real* turn = turns + face * 2 * wp;
+    const realv c = vload_realv(k, turn), s = vload_realv(k, turn + wp);
+    const realv along = (ax * hx + ay * hy + az * hz) * ((real)1 - c);
+    b[0] += hx * c + (ay * hz - az * hy) * s + ax * along;
+    b[1] += hy * c + (az * hx - ax * hz) * s + ay * along;
+    b[2] += hz * c + (ax * hy - ay * hx) * s + az * along;
   }
-  const size_t o = ((size_t)r * (size_t)n_frames + f) * 3;
-  rhs[o] = bx;
-  rhs[o + 1] = by;
-  rhs[o + 2] = bz;
-  for (int d = 0; d < 3; ++d) guess[o + d] = u * start0[3 * r + d] + t * start1[3 * r + d];
+  const int f0 = (int)k * REALV_WIDTH;
+  ARAP_STORE_CHUNK(3, b, rhs, guess, start0, start1, ts, r, f0, min(REALV_WIDTH, n_frames - f0), n_frames)
 }

@@ -1,5 +1,7 @@
 // As-rigid-as-possible frames on the device (right-hand sides by kernels/arap.cl, batched PCG) against the
 // factor-once reference.
+#include <cstdlib>
+
 #include "arap_test_shapes.hpp"
 #include "morphcl/frames.hpp"
 #include "morphcl/methods/arap.hpp"
@@ -230,5 +232,53 @@ TEST_CASE("arap: float converges where the reference does, a tiny triangle inclu
                   << stats.promoted << " promoted to double, difference " << difference << ", " << stats.solver);
     CHECK(difference <= arap_frames_tolerance(Precision::f32));
     CHECK(stats.worst_residual <= 1e-5 * 1.0001);
+  }
+}
+
+TEST_CASE("arap: the right-hand-side kernels give the reference's frames at every vector width", "[kernel][arap]") {
+  // The kernels take a row's frames a vector of reals at a time (4 to 16 floats, 2 to 8 doubles), the last
+  // vector of a pass only partly used: 1, 3, 17 and 33 frames end it at every lane count, in 2-D, 3-D and on a
+  // tetrahedral mesh (four corners a cell).
+  const unsigned seed = test_seed(205);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  std::vector<std::pair<Shape, Shape>> cases;
+  {
+    const Shape g = jittered_grid(rng, 2, 30);  // 93 vertices
+    cases.push_back({g, smoothly_deformed(rng, g)});
+  }
+  const Shape sphere = icosphere(2);
+  cases.push_back({sphere, bumpy_copy(sphere, 2.8)});
+  cases.push_back({twisting_bar(0, 6, 2, 2), twisting_bar(2.0, 6, 2, 2)});
+  // Restores MORPHCL_VECTOR_BYTES however the test ends.
+  struct Restore {
+    const char* saved = std::getenv("MORPHCL_VECTOR_BYTES");
+    const std::string value = saved ? saved : "";
+    ~Restore() {
+      if (saved) setenv("MORPHCL_VECTOR_BYTES", value.c_str(), 1);
+      else unsetenv("MORPHCL_VECTOR_BYTES");
+    }
+  } restore;
+  for (const char* width : {"16", "32", "64"}) {
+    setenv("MORPHCL_VECTOR_BYTES", width, 1);
+    const Device device = Device::open(device_spec(""));
+    REQUIRE(device.info().vector_bytes == std::atoi(width));
+    for (const Precision precision : {Precision::f32, Precision::f64}) {
+      if (precision == Precision::f64 && !device.info().fp64) continue;
+      for (const auto& [a, b] : cases) {
+        const ArapPlan plan = make_arap_plan(a, b);
+        for (const int n_frames : {1, 3, 17, 33}) {
+          const auto ts = ts_of(n_frames);
+          ArapSolveStats stats;
+          const auto frames = collect(Backend{device, precision}, plan, ts, &stats, ArapWarmStart::projection);
+          const double difference = max_relative_difference(frames, arap_frames_reference(plan, ts));
+          INFO(width << "-byte vectors, " << (precision == Precision::f64 ? "double" : "float") << ", " << a.source
+                     << " (" << a.n_vertices() << " vertices, dim " << plan.dim << "), " << n_frames
+                     << " frames: difference " << difference);
+          CHECK(difference <= arap_frames_tolerance(precision));
+          CHECK(stats.columns == n_frames * plan.dim);
+        }
+      }
+    }
   }
 }

@@ -36,6 +36,7 @@ double seconds_since(std::chrono::steady_clock::time_point start) {
 // The inputs of arap_rhs, in the device precision.
 struct RhsInputs {
   cl::Buffer corner_ptr, corner_face, corner_g, faces, start0, start1;
+  int n_faces = 0;  // faces with a free corner, numbered as the device rows reach them
   std::vector<double> s0, s1;  // start0 and start1 on the host (#rows by dim): the neighbours start's blends
 };
 
@@ -67,11 +68,21 @@ RhsInputs upload_inputs(const DeviceUploads& up, const ArapPlan& plan, const Ren
   std::vector<double> g;
   corner_face.reserve(plan.corner_face.size());
   g.reserve(plan.corner_face.size() * static_cast<std::size_t>(dim));
+  // The faces too are numbered in the order the device rows first reach them (`face_order`: the plan's face of
+  // device face k), so that neighbouring rows read neighbouring faces' parameters and turns: in the plan's order
+  // they lay scattered over a block of turns larger than the caches.
+  std::vector<int> device_face(static_cast<std::size_t>(plan.n_faces()), -1), face_order;
+  face_order.reserve(static_cast<std::size_t>(plan.n_faces()));
   for (const int o : rn.order) {
     for (int k = plan.corner_ptr[static_cast<std::size_t>(o)]; k < plan.corner_ptr[static_cast<std::size_t>(o) + 1];
          ++k) {
       const int face = plan.corner_face[static_cast<std::size_t>(k)];
-      corner_face.push_back(face);
+      int& renumbered = device_face[static_cast<std::size_t>(face)];
+      if (renumbered < 0) {
+        renumbered = static_cast<int>(face_order.size());
+        face_order.push_back(face);
+      }
+      corner_face.push_back(renumbered);
       for (int d = 0; d < dim; ++d) g.push_back(plan.G(face, plan.corner_local[static_cast<std::size_t>(k)] * dim + d));
     }
     corner_ptr.push_back(static_cast<int>(corner_face.size()));
@@ -80,9 +91,12 @@ RhsInputs upload_inputs(const DeviceUploads& up, const ArapPlan& plan, const Ren
   in.corner_face = up.ints(corner_face);
   in.corner_g = up.reals(g);
   const int stride = dim == 2 ? 4 : 10;
-  std::vector<double> faces(static_cast<std::size_t>(plan.n_faces()) * stride);
-  for (int f = 0; f < plan.n_faces(); ++f) {
-    double* p = faces.data() + static_cast<std::size_t>(f) * stride;
+  // Faces no free vertex touches (every corner pinned) have no row to reach them, and need no turns.
+  in.n_faces = static_cast<int>(face_order.size());
+  std::vector<double> faces(face_order.size() * stride);
+  for (std::size_t k = 0; k < face_order.size(); ++k) {
+    const int f = face_order[k];
+    double* p = faces.data() + k * stride;
     *p++ = plan.angle(f);
     if (dim == 3)
       for (int c = 0; c < 3; ++c) *p++ = plan.axis(f, c);
@@ -210,8 +224,12 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
   });
   const std::size_t block_values = static_cast<std::size_t>(n_free) * block_frames * dim;
   const auto rhs_block = up.scratch(block_values), guess_block = up.scratch(block_values);
-  // Every face's (cos, sin) of its turn in every frame of a block, made once per block rather than per corner.
-  const auto turns_block = up.scratch(static_cast<std::size_t>(plan.n_faces()) * block_frames * 2);
+  // The kernels take the frames in chunks of a vector of reals (kernels/arap.cl's ARAP_CHUNKS).
+  const int lanes = std::max(1, device.info().vector_bytes / static_cast<int>(up.real_size()));
+  const auto chunks = [lanes](int frames) { return static_cast<std::size_t>((frames + lanes - 1) / lanes); };
+  // Every face's cosines and sines of its turn in every frame of a pass, made once per pass rather than per corner.
+  const auto turns_block = up.scratch(static_cast<std::size_t>(std::max(1, in.n_faces)) * 2 * chunks(block_frames) *
+                                      static_cast<std::size_t>(lanes));
   const cl::Buffer &rhs = rhs_block->buffer, &guess = guess_block->buffer, &turns = turns_block->buffer;
 
   // Float corrections are checked against the true residual in double: the device may solve them equilibrated.
@@ -280,7 +298,8 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
   double assembling = 0;  // wall time in assemble, which solve_seconds leaves out
   const auto assemble = [&](const std::vector<int>& which, BlockMap& B, BlockMap& L) {
     const int w = static_cast<int>(which.size());
-    std::vector<double> t(which.size());
+    // Padded to whole chunks (the last chunk's extra lanes are computed and not used).
+    std::vector<double> t(chunks(w) * static_cast<std::size_t>(lanes), 0.0);
     for (std::size_t k = 0; k < which.size(); ++k) t[k] = ts[static_cast<std::size_t>(which[k])];
     const auto start = std::chrono::steady_clock::now();
     const cl::Buffer t_values = up.reals(t);
@@ -291,12 +310,12 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
       turns_kernel.setArg(arg++, dim == 2 ? 4 : 10);
       turns_kernel.setArg(arg++, t_values);
       turns_kernel.setArg(arg++, turns);
-      turns_kernel.setArg(arg++, plan.n_faces());
+      turns_kernel.setArg(arg++, in.n_faces);
       turns_kernel.setArg(arg++, w);
       const std::size_t turns_group = group_size(device.impl(), turns_kernel, kGroup);
       device.impl().queue.enqueueNDRangeKernel(
           turns_kernel, cl::NullRange,
-          cl::NDRange(round_up(static_cast<std::size_t>(w) * static_cast<std::size_t>(plan.n_faces()), turns_group)),
+          cl::NDRange(round_up(chunks(w) * static_cast<std::size_t>(in.n_faces), turns_group)),
           cl::NDRange(turns_group), nullptr, &turns_event);
       arg = 0;
       const std::initializer_list<const cl::Buffer*> buffers{&in.corner_ptr, &in.corner_face, &in.corner_g,
@@ -309,7 +328,7 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
       const std::size_t group = group_size(device.impl(), kernel, kGroup);
       device.impl().queue.enqueueNDRangeKernel(
           kernel, cl::NullRange,
-          cl::NDRange(round_up(static_cast<std::size_t>(w) * static_cast<std::size_t>(n_free), group)),
+          cl::NDRange(round_up(chunks(w) * static_cast<std::size_t>(n_free), group)),
           cl::NDRange(group), nullptr, &event);
       event.wait();
     });
