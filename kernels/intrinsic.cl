@@ -178,3 +178,110 @@ __kernel void intrinsic_frames(__global const real* restrict LP, __global const 
   // An open polyline's last vertex follows its last edge, written by the item that owns that edge.
   if (n_vertices > n_edges && begin < end && end == n_edges) vstore2(v + v_comp, n_edges, frame_out);
 }
+
+MORPHCL_COMPENSATED_ADD(realv)
+
+// The same frames with a vector of frames per work-item, for CPU devices: work-item k takes the block's frames
+// k * REALV_WIDTH + j, a lane each, and walks every edge itself, so there is nothing to reduce or scan across
+// work-items and no barrier, and the trigonometry and the compensated sums run in the device's vector registers
+// (the kernel above ran one value at a time there). Each lane's sums are one work-item's sums of the kernel above
+// in a work-group of one. An edge's (cos, sin) and vector are recomputed in each walk rather than parked in the
+// output. ts: the block's frames, padded to whole vectors (lanes past n_frames compute values nobody writes).
+// Global size: the block's chunks, n_frames / REALV_WIDTH rounded up, rounded up to the work-group size.
+__kernel void intrinsic_frames_lanes(__global const real* restrict LP, __global const real* restrict LQ,
+                                     __global const real* restrict alphaP, __global const real* restrict alphaQ,
+                                     __global const real* restrict weights, __global const real* restrict ts,
+                                     __global const real* restrict anchors, __global real* restrict out,
+                                     const int n_edges, const int n_vertices, const int anchor_vertex,
+                                     const int n_frames) {
+  const int k = (int)get_global_id(0);
+  const int f0 = k * REALV_WIDTH;
+  if (f0 >= n_frames) return;
+  const int count = min(REALV_WIDTH, n_frames - f0);
+  const realv t = vload_realv(k, ts), u = (real)1 - t;
+
+  // The closure system's sums, per lane.
+  realv a0 = 0, a1 = 0, a2 = 0, a3 = 0, b = 0, a0_comp = 0, a1_comp = 0, a2_comp = 0, a3_comp = 0, b_comp = 0;
+  for (int i = 0; i < n_edges; ++i) {
+    const realv L = u * LP[i] + t * LQ[i];
+    realv c;
+    const realv s = sin_cos_realv(u * alphaP[i] + t * alphaQ[i], &c);
+    const real w = weights[i];
+    const realv wcc = w * c * c, wsc = w * s * c, wss = w * s * s, Lc = L * c, Ls = L * s;
+    add_compensated_realv(&a0, &a0_comp, &wcc);
+    add_compensated_realv(&a1, &a1_comp, &wsc);
+    add_compensated_realv(&a2, &a2_comp, &wss);
+    add_compensated_realv(&a3, &a3_comp, &Lc);
+    add_compensated_realv(&b, &b_comp, &Ls);
+  }
+  // Each sum rounded once, as reduce_real4 leaves it.
+  const realv m00 = a0 + a0_comp, m01 = a1 + a1_comp, m11 = a2 + a2_comp, Lcos = a3 + a3_comp, Lsin = b + b_comp;
+  const realv det = m00 * m11 - m01 * m01, trace = m00 + m11;
+  // Both branches of the kernel above, each lane taking its own.
+  const realv regular_x = (real)2 * (m11 * Lcos - m01 * Lsin) / det;
+  const realv regular_y = (real)2 * (m00 * Lsin - m01 * Lcos) / det;
+  const realv_mask first_column = m00 >= m11;
+  const realv col_x = select(m01, m00, first_column), col_y = select(m11, m01, first_column);
+  const realv norm = sqrt(col_x * col_x + col_y * col_y);
+  const realv_mask has_norm = norm > (real)0;
+  const realv ux = select((realv)1, col_x / norm, has_norm), uy = select((realv)0, col_y / norm, has_norm);
+  const realv along = select((realv)0, (real)2 * (ux * Lcos + uy * Lsin) / trace, trace > (real)0);
+  const realv_mask regular = fabs(det) > (real)1e-14 * trace * trace;
+  const realv lambda_x = select(along * ux, regular_x, regular), lambda_y = select(along * uy, regular_y, regular);
+
+  // Where the anchor lies relative to vertex 0 (the centroid's sum without the 1 / n, or the edges before K).
+  realv ax = 0, ay = 0, ax_comp = 0, ay_comp = 0;
+  const int anchor_edges = anchor_vertex < 0 ? n_edges : min(anchor_vertex, n_edges);
+  for (int i = 0; i < anchor_edges; ++i) {
+    const realv L = u * LP[i] + t * LQ[i];
+    realv c;
+    const realv s = sin_cos_realv(u * alphaP[i] + t * alphaQ[i], &c);
+    const realv S = (real)-0.5 * weights[i] * (lambda_x * c + lambda_y * s);
+    const real weight = anchor_vertex < 0 ? (real)(n_vertices - 1 - i) : (real)1;
+    const realv ex = weight * ((L + S) * c), ey = weight * ((L + S) * s);
+    add_compensated_realv(&ax, &ax_comp, &ex);
+    add_compensated_realv(&ay, &ay_comp, &ey);
+  }
+  realv anchor_x = ax + ax_comp, anchor_y = ay + ay_comp;
+  if (anchor_vertex < 0) {
+    anchor_x /= (real)n_vertices;
+    anchor_y /= (real)n_vertices;
+  }
+
+  // The walk from where each frame's anchor goes, minus the anchor's place.
+  real lane_x[REALV_WIDTH], lane_y[REALV_WIDTH];
+  for (int j = 0; j < REALV_WIDTH; ++j) {
+    lane_x[j] = j < count ? anchors[2 * (f0 + j)] : (real)0;
+    lane_y[j] = j < count ? anchors[2 * (f0 + j) + 1] : (real)0;
+  }
+  realv vx = vload_realv(0, lane_x), vy = vload_realv(0, lane_y), vx_comp = 0, vy_comp = 0;
+  const realv minus_x = -anchor_x, minus_y = -anchor_y;
+  add_compensated_realv(&vx, &vx_comp, &minus_x);
+  add_compensated_realv(&vy, &vy_comp, &minus_y);
+  const size_t frame_values = (size_t)n_vertices * 2;
+  __global real* frame0 = out + (size_t)f0 * frame_values;
+  for (int i = 0; i < n_edges; ++i) {
+    vstore_realv(vx + vx_comp, 0, lane_x);
+    vstore_realv(vy + vy_comp, 0, lane_y);
+    for (int j = 0; j < count; ++j) {
+      frame0[(size_t)j * frame_values + 2 * (size_t)i] = lane_x[j];
+      frame0[(size_t)j * frame_values + 2 * (size_t)i + 1] = lane_y[j];
+    }
+    const realv L = u * LP[i] + t * LQ[i];
+    realv c;
+    const realv s = sin_cos_realv(u * alphaP[i] + t * alphaQ[i], &c);
+    const realv S = (real)-0.5 * weights[i] * (lambda_x * c + lambda_y * s);
+    const realv ex = (L + S) * c, ey = (L + S) * s;
+    add_compensated_realv(&vx, &vx_comp, &ex);
+    add_compensated_realv(&vy, &vy_comp, &ey);
+  }
+  // An open polyline's last vertex follows its last edge.
+  if (n_vertices > n_edges) {
+    vstore_realv(vx + vx_comp, 0, lane_x);
+    vstore_realv(vy + vy_comp, 0, lane_y);
+    for (int j = 0; j < count; ++j) {
+      frame0[(size_t)j * frame_values + 2 * (size_t)n_edges] = lane_x[j];
+      frame0[(size_t)j * frame_values + 2 * (size_t)n_edges + 1] = lane_y[j];
+    }
+  }
+}

@@ -1,4 +1,6 @@
 // The intrinsic polygon kernel against its Eigen reference, and its frames' closure in float.
+#include <cstdlib>
+
 #include "morphcl/frames.hpp"
 #include "morphcl/methods/affine_frames.hpp"
 #include "morphcl/io/builtin_shapes.hpp"
@@ -128,8 +130,10 @@ TEST_CASE("intrinsic: device frames match reference for odd vertex and frame cou
         const IntrinsicPlan plan = make_intrinsic_plan(P, Q, options);
         for (Precision precision : {Precision::f32, Precision::f64}) {
           if (precision == Precision::f64 && !test_device().info().fp64) continue;
-          // The automatic group (1 work-item per frame on a CPU) and the reductions and scans of larger groups.
-          for (int group : {0, 4, 64, 256}) {
+          // The automatic choice (on a CPU: a vector of frames per work-item for 17 frames, a work-item per frame
+          // for 1 and 3, where a vector would be mostly empty), a work-item per frame, and the reductions and
+          // scans of larger groups.
+          for (int group : {0, 1, 4, 64, 256}) {
             const DeviceRun run = device_vs_reference(plan, frame_times(n_frames), precision, group);
             INFO("group " << group << ", n " << n << ", F " << n_frames << ", anchor "
                           << (anchor == Anchor::centroid ? "centroid" : "vertex") << ", "
@@ -264,7 +268,8 @@ TEST_CASE("intrinsic open: device frames of open polylines match the reference f
         const auto reference = intrinsic_frames_reference(plan, ts);
         for (Precision precision : {Precision::f32, Precision::f64}) {
           if (precision == Precision::f64 && !test_device().info().fp64) continue;
-          for (int group : {0, 4, 64, 256}) {
+          // As for closed polygons: the automatic choice, a work-item per frame and larger groups.
+          for (int group : {0, 1, 4, 64, 256}) {
             Discrepancy d;
             double walk = 0;
             intrinsic(
@@ -290,4 +295,68 @@ TEST_CASE("intrinsic open: device frames of open polylines match the reference f
           }
         }
       }
+}
+
+TEST_CASE("intrinsic: a vector of frames per work-item gives the reference's frames at every vector width",
+          "[kernel][intrinsic]") {
+  // On a CPU device the automatic choice walks a vector of frames per work-item (4 to 16 floats, 2 to 8 doubles)
+  // wherever the block has frames enough (6 or more here), its last vector partly used: 6, 17 and 33 frames end it
+  // at every lane count, closed and open, both anchors.
+  const unsigned seed = test_seed(33);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  struct Restore {  // MORPHCL_VECTOR_BYTES as it was, however the test ends
+    const char* saved = std::getenv("MORPHCL_VECTOR_BYTES");
+    const std::string value = saved ? saved : "";
+    ~Restore() {
+      if (saved) setenv("MORPHCL_VECTOR_BYTES", value.c_str(), 1);
+      else unsetenv("MORPHCL_VECTOR_BYTES");
+    }
+  } restore;
+  std::vector<IntrinsicPlan> plans;
+  for (const int n : {7, 1000})
+    for (const bool open : {false, true})
+      for (const Anchor anchor : {Anchor::centroid, Anchor::vertex}) {
+        IntrinsicOptions options;
+        options.open = open;
+        options.anchor = anchor;
+        options.anchor_vertex = n / 3;
+        plans.push_back(make_intrinsic_plan(star_polygon(rng, n, Eigen::RowVector2d(0, 0)),
+                                            star_polygon(rng, n, Eigen::RowVector2d(1, -2)), options));
+      }
+  for (const char* width : {"16", "32", "64"}) {
+    setenv("MORPHCL_VECTOR_BYTES", width, 1);
+    const Device device = Device::open(device_spec(""));
+    REQUIRE(device.info().vector_bytes == std::atoi(width));
+    for (const Precision precision : {Precision::f32, Precision::f64}) {
+      if (precision == Precision::f64 && !device.info().fp64) continue;
+      for (const IntrinsicPlan& plan : plans)
+        for (const int n_frames : {6, 17, 33}) {
+          const auto ts = frame_times(n_frames);
+          const auto reference = intrinsic_frames_reference(plan, ts);
+          Discrepancy d;
+          double walk = 0;  // the largest sqrt(sum_i L_i^2) of the reference's frames: what walk_tolerance scales with
+          intrinsic(Backend{device, precision}, plan, ts, [&](const FrameBlock& block) {
+            const double* R = reference.data() + block.values_per_frame() * block.first_frame;
+            d.merge(compare(block, R));
+            for (int f = 0; f < block.n_frames; ++f) {
+              const double* frame = R + block.values_per_frame() * f;
+              double squares = 0;
+              for (int i = 0; i < plan.n_edges(); ++i) {
+                const int k = (i + 1) % plan.n;
+                squares += std::pow(frame[2 * k] - frame[2 * i], 2) + std::pow(frame[2 * k + 1] - frame[2 * i + 1], 2);
+              }
+              walk = std::max(walk, std::sqrt(squares));
+            }
+          });
+          INFO(width << "-byte vectors, " << (precision == Precision::f32 ? "float" : "double") << ", n " << plan.n
+                     << (plan.open ? " open" : " closed") << ", anchor "
+                     << (plan.anchor == Anchor::centroid ? "centroid" : "vertex") << ", F " << n_frames << ": "
+                     << d.describe());
+          CHECK(d.compared == static_cast<long long>(plan.n) * n_frames * 2);
+          INFO("walk tolerance " << walk_tolerance(precision, walk, d.scale));
+          CHECK(d.within(walk_tolerance(precision, walk, d.scale)));
+        }
+    }
+  }
 }

@@ -28,18 +28,19 @@ void reference_blocks(int n_frames, int n_vertices, int dim, const ReferenceFram
 }
 
 DeviceFrames::DeviceFrames(const Device& device, Precision precision, int n_vertices, int dim, int n_frames,
-                           int max_block_frames)
+                           int max_block_frames, std::size_t max_block_bytes)
     : device_(device), precision_(precision), n_vertices_(n_vertices), dim_(dim), n_frames_(n_frames),
       n_values_(n_vertices * dim) {
   device.require(precision);
   const std::size_t frame_bytes = static_cast<std::size_t>(n_values_) * real_size();
-  // A block holds as many frames as fit kMaxBlockBytes, and one frame however large, up to the device's largest
-  // buffer (a 16 MiB block is 1.4 million vertices of float, 700 000 of double).
+  // A block holds as many frames as fit max_block_bytes (kMaxBlockBytes unless the method asks), and one frame
+  // however large, up to the device's largest buffer (a 16 MiB block is 1.4 million vertices of float, 700 000 of
+  // double).
   if (frame_bytes > device.info().max_alloc_bytes)
     throw Error(Exit::unavailable, "one frame (" + std::to_string(frame_bytes) +
                                        " bytes) exceeds the device's largest buffer (" +
                                        std::to_string(device.info().max_alloc_bytes) + " bytes)");
-  const std::size_t limit = std::min<std::size_t>(kMaxBlockBytes, device.info().max_alloc_bytes);
+  const std::size_t limit = std::min<std::size_t>(max_block_bytes, device.info().max_alloc_bytes);
   const int fit = static_cast<int>(std::max<std::size_t>(1, limit / frame_bytes));
   block_frames_ = std::max(1, std::min(n_frames, max_block_frames > 0 ? std::min(max_block_frames, fit) : fit));
   // Kernels write whole vectors (at most 64 bytes) at vector-aligned offsets of the output buffer.

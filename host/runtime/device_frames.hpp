@@ -28,8 +28,9 @@ std::vector<double> row_major(const Eigen::MatrixXd& m);
 
 class DeviceFrames {
  public:
-  /// Sizes the block to at most max_block_frames (0: as many as kMaxBlockBytes and the device allow) and n_frames.
-  DeviceFrames(const Device& device, Precision precision, int n_vertices, int dim, int n_frames, int max_block_frames);
+  /// Sizes the block to at most max_block_frames (0: as many as max_block_bytes and the device allow) and n_frames.
+  DeviceFrames(const Device& device, Precision precision, int n_vertices, int dim, int n_frames, int max_block_frames,
+               std::size_t max_block_bytes = kMaxBlockBytes);
 
   const Device& device() const { return device_; }
   Precision precision() const { return precision_; }
