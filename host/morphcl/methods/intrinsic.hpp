@@ -58,8 +58,9 @@ std::vector<double> intrinsic_frames_reference(const IntrinsicPlan& plan, const 
 /// Every frame on `backend`, block by block, in order (kernels/intrinsic.cl on a device, where the sums along
 /// the polygon are compensated too and add no error that grows with the vertex count; what remains is each edge's
 /// own rounding, see walk_tolerance in check.hpp).
-/// work_group: work-items per frame on a device, a power of two; 0 chooses (1 on CPU devices, where one
-/// work-group runs on one core, else up to 256 with at least 8 edges per work-item).
+/// work_group: work-items per frame on a device (kernels/intrinsic.cl's intrinsic_frames), a power of two; 0 chooses:
+/// on CPU devices a vector of frames per work-item (intrinsic_frames_lanes) where the blocks have frames enough to
+/// fill a vector on every core, else 1; on other devices up to 256 with at least 8 edges per work-item.
 void intrinsic(const Backend& backend, const IntrinsicPlan& plan, const std::vector<double>& ts, const FrameSink& sink,
                int work_group = 0);
 
