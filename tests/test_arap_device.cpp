@@ -1,7 +1,5 @@
 // As-rigid-as-possible frames on the device (right-hand sides by kernels/arap.cl, batched PCG) against the
 // factor-once reference.
-#include <cstdlib>
-
 #include "arap_test_shapes.hpp"
 #include "morphcl/frames.hpp"
 #include "morphcl/methods/arap.hpp"
@@ -250,35 +248,20 @@ TEST_CASE("arap: the right-hand-side kernels give the reference's frames at ever
   const Shape sphere = icosphere(2);
   cases.push_back({sphere, bumpy_copy(sphere, 2.8)});
   cases.push_back({twisting_bar(0, 6, 2, 2), twisting_bar(2.0, 6, 2, 2)});
-  // Restores MORPHCL_VECTOR_BYTES however the test ends.
-  struct Restore {
-    const char* saved = std::getenv("MORPHCL_VECTOR_BYTES");
-    const std::string value = saved ? saved : "";
-    ~Restore() {
-      if (saved) setenv("MORPHCL_VECTOR_BYTES", value.c_str(), 1);
-      else unsetenv("MORPHCL_VECTOR_BYTES");
-    }
-  } restore;
-  for (const char* width : {"16", "32", "64"}) {
-    setenv("MORPHCL_VECTOR_BYTES", width, 1);
-    const Device device = Device::open(device_spec(""));
-    REQUIRE(device.info().vector_bytes == std::atoi(width));
-    for (const Precision precision : {Precision::f32, Precision::f64}) {
-      if (precision == Precision::f64 && !device.info().fp64) continue;
-      for (const auto& [a, b] : cases) {
-        const ArapPlan plan = make_arap_plan(a, b);
-        for (const int n_frames : {1, 3, 17, 33}) {
-          const auto ts = ts_of(n_frames);
-          ArapSolveStats stats;
-          const auto frames = collect(Backend{device, precision}, plan, ts, &stats, ArapWarmStart::projection);
-          const double difference = max_relative_difference(frames, arap_frames_reference(plan, ts));
-          INFO(width << "-byte vectors, " << (precision == Precision::f64 ? "double" : "float") << ", " << a.source
-                     << " (" << a.n_vertices() << " vertices, dim " << plan.dim << "), " << n_frames
-                     << " frames: difference " << difference);
-          CHECK(difference <= arap_frames_tolerance(precision));
-          CHECK(stats.columns == n_frames * plan.dim);
-        }
+  at_every_vector_width([&](const Device& device, Precision precision) {
+    for (const auto& [a, b] : cases) {
+      const ArapPlan plan = make_arap_plan(a, b);
+      for (const int n_frames : {1, 3, 17, 33}) {
+        const auto ts = ts_of(n_frames);
+        ArapSolveStats stats;
+        const auto frames = collect(Backend{device, precision}, plan, ts, &stats, ArapWarmStart::projection);
+        const double difference = max_relative_difference(frames, arap_frames_reference(plan, ts));
+        INFO(device.info().vector_bytes << "-byte vectors, " << (precision == Precision::f64 ? "double" : "float")
+                                        << ", " << a.source << " (" << a.n_vertices() << " vertices, dim " << plan.dim
+                                        << "), " << n_frames << " frames: difference " << difference);
+        CHECK(difference <= arap_frames_tolerance(precision));
+        CHECK(stats.columns == n_frames * plan.dim);
       }
     }
-  }
+  });
 }

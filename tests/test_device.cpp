@@ -43,14 +43,10 @@ TEST_CASE("device: a spec that matches nothing lists the devices there are", "[d
 }
 
 TEST_CASE("device: MORPHCL_DEVICE applies unless --device is given", "[device]") {
-  const char* saved = std::getenv("MORPHCL_DEVICE");
-  const std::string restore = saved ? saved : "";
-  setenv("MORPHCL_DEVICE", "reference", 1);
+  const ScopedEnv device("MORPHCL_DEVICE", "reference");
   CHECK(device_spec("") == "reference");
   CHECK(device_spec("0:0") == "0:0");
   CHECK(Backend::open(device_spec(""), Precision::f32).is_reference());
-  if (saved) setenv("MORPHCL_DEVICE", restore.c_str(), 1);
-  else unsetenv("MORPHCL_DEVICE");
 }
 
 TEST_CASE("device: OpenCL errors carry the call and the error's name", "[device]") {

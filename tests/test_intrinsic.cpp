@@ -1,6 +1,4 @@
 // The intrinsic polygon kernel against its Eigen reference, and its frames' closure in float.
-#include <cstdlib>
-
 #include "morphcl/frames.hpp"
 #include "morphcl/methods/affine_frames.hpp"
 #include "morphcl/io/builtin_shapes.hpp"
@@ -305,14 +303,6 @@ TEST_CASE("intrinsic: a vector of frames per work-item gives the reference's fra
   const unsigned seed = test_seed(33);
   INFO("seed " << seed);
   std::mt19937 rng(seed);
-  struct Restore {  // MORPHCL_VECTOR_BYTES as it was, however the test ends
-    const char* saved = std::getenv("MORPHCL_VECTOR_BYTES");
-    const std::string value = saved ? saved : "";
-    ~Restore() {
-      if (saved) setenv("MORPHCL_VECTOR_BYTES", value.c_str(), 1);
-      else unsetenv("MORPHCL_VECTOR_BYTES");
-    }
-  } restore;
   std::vector<IntrinsicPlan> plans;
   for (const int n : {7, 1000})
     for (const bool open : {false, true})
@@ -324,39 +314,33 @@ TEST_CASE("intrinsic: a vector of frames per work-item gives the reference's fra
         plans.push_back(make_intrinsic_plan(star_polygon(rng, n, Eigen::RowVector2d(0, 0)),
                                             star_polygon(rng, n, Eigen::RowVector2d(1, -2)), options));
       }
-  for (const char* width : {"16", "32", "64"}) {
-    setenv("MORPHCL_VECTOR_BYTES", width, 1);
-    const Device device = Device::open(device_spec(""));
-    REQUIRE(device.info().vector_bytes == std::atoi(width));
-    for (const Precision precision : {Precision::f32, Precision::f64}) {
-      if (precision == Precision::f64 && !device.info().fp64) continue;
-      for (const IntrinsicPlan& plan : plans)
-        for (const int n_frames : {6, 17, 33}) {
-          const auto ts = frame_times(n_frames);
-          const auto reference = intrinsic_frames_reference(plan, ts);
-          Discrepancy d;
-          double walk = 0;  // the largest sqrt(sum_i L_i^2) of the reference's frames: what walk_tolerance scales with
-          intrinsic(Backend{device, precision}, plan, ts, [&](const FrameBlock& block) {
-            const double* R = reference.data() + block.values_per_frame() * block.first_frame;
-            d.merge(compare(block, R));
-            for (int f = 0; f < block.n_frames; ++f) {
-              const double* frame = R + block.values_per_frame() * f;
-              double squares = 0;
-              for (int i = 0; i < plan.n_edges(); ++i) {
-                const int k = (i + 1) % plan.n;
-                squares += std::pow(frame[2 * k] - frame[2 * i], 2) + std::pow(frame[2 * k + 1] - frame[2 * i + 1], 2);
-              }
-              walk = std::max(walk, std::sqrt(squares));
+  at_every_vector_width([&](const Device& device, Precision precision) {
+    for (const IntrinsicPlan& plan : plans)
+      for (const int n_frames : {6, 17, 33}) {
+        const auto ts = frame_times(n_frames);
+        const auto reference = intrinsic_frames_reference(plan, ts);
+        Discrepancy d;
+        double walk = 0;  // the largest sqrt(sum_i L_i^2) of the reference's frames: what walk_tolerance scales with
+        intrinsic(Backend{device, precision}, plan, ts, [&](const FrameBlock& block) {
+          const double* R = reference.data() + block.values_per_frame() * block.first_frame;
+          d.merge(compare(block, R));
+          for (int f = 0; f < block.n_frames; ++f) {
+            const double* frame = R + block.values_per_frame() * f;
+            double squares = 0;
+            for (int i = 0; i < plan.n_edges(); ++i) {
+              const int k = (i + 1) % plan.n;
+              squares += std::pow(frame[2 * k] - frame[2 * i], 2) + std::pow(frame[2 * k + 1] - frame[2 * i + 1], 2);
             }
-          });
-          INFO(width << "-byte vectors, " << (precision == Precision::f32 ? "float" : "double") << ", n " << plan.n
-                     << (plan.open ? " open" : " closed") << ", anchor "
-                     << (plan.anchor == Anchor::centroid ? "centroid" : "vertex") << ", F " << n_frames << ": "
-                     << d.describe());
-          CHECK(d.compared == static_cast<long long>(plan.n) * n_frames * 2);
-          INFO("walk tolerance " << walk_tolerance(precision, walk, d.scale));
-          CHECK(d.within(walk_tolerance(precision, walk, d.scale)));
-        }
-    }
-  }
+            walk = std::max(walk, std::sqrt(squares));
+          }
+        });
+        INFO(device.info().vector_bytes << "-byte vectors, " << (precision == Precision::f32 ? "float" : "double")
+                                        << ", n " << plan.n << (plan.open ? " open" : " closed") << ", anchor "
+                                        << (plan.anchor == Anchor::centroid ? "centroid" : "vertex") << ", F "
+                                        << n_frames << ": " << d.describe());
+        CHECK(d.compared == static_cast<long long>(plan.n) * n_frames * 2);
+        INFO("walk tolerance " << walk_tolerance(precision, walk, d.scale));
+        CHECK(d.within(walk_tolerance(precision, walk, d.scale)));
+      }
+  });
 }

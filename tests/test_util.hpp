@@ -3,7 +3,9 @@
 #include <catch2/catch.hpp>
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "morphcl/methods/blend.hpp"
@@ -16,6 +18,42 @@ namespace morphcl_test {
 
 /// Catch's --rng-seed (0 when not given) mixed with a per-test salt; INFO it so a failure can be replayed.
 inline unsigned test_seed(unsigned salt) { return Catch::rngSeed() * 2654435761u + salt; }
+
+/// Sets the environment variable `name` to `value` for its own lifetime, then restores it (or unsets it) however
+/// the test ends.
+class ScopedEnv {
+ public:
+  ScopedEnv(const char* name, const std::string& value) : name_(name) {
+    const char* old = std::getenv(name);
+    had_ = old != nullptr;
+    if (had_) old_ = old;
+    setenv(name, value.c_str(), 1);
+  }
+  ScopedEnv(const ScopedEnv&) = delete;
+  ScopedEnv& operator=(const ScopedEnv&) = delete;
+  ~ScopedEnv() {
+    if (had_) setenv(name_, old_.c_str(), 1);
+    else unsetenv(name_);
+  }
+
+ private:
+  const char* name_;
+  bool had_ = false;
+  std::string old_;
+};
+
+/// Runs body(device, precision) with the device under test opened anew at every kernel vector width (16, 32 and 64
+/// bytes, through MORPHCL_VECTOR_BYTES), in float and, where the device has fp64, in double.
+template <class Body>
+void at_every_vector_width(Body&& body) {
+  for (const char* width : {"16", "32", "64"}) {
+    const ScopedEnv vector_bytes("MORPHCL_VECTOR_BYTES", width);
+    const morphcl::Device device = morphcl::Device::open(morphcl::device_spec(""));
+    REQUIRE(device.info().vector_bytes == std::atoi(width));
+    for (const morphcl::Precision precision : {morphcl::Precision::f32, morphcl::Precision::f64})
+      if (precision == morphcl::Precision::f32 || device.info().fp64) body(device, precision);
+  }
+}
 
 /// The device under test: $MORPHCL_DEVICE, else the default choice; opened once.
 inline const morphcl::Device& test_device() {
