@@ -385,6 +385,35 @@ TEST_CASE("cli: differential keeps unmasked vertices put and reports bad transit
   fs::remove_all(dir);
 }
 
+TEST_CASE("cli: differential says when float's check sends the frames to double and names double in the solve line",
+          "[cli][differential]") {
+  // One anchor on a 40 962-vertex sphere: float's true residual stops near 2.5e-4 (see the library's test of the
+  // check), so on a device with fp64 every frame is solved in double, and stderr says so; without fp64 it warns.
+  const fs::path dir = fresh_dir("differential-double");
+  const Shape sphere = icosphere(6);
+  write_obj(dir / "a.obj", sphere);
+  write_obj(dir / "b.obj", bumpy_copy(sphere, 0.3));
+  {
+    std::ofstream onset(dir / "onset.txt");
+    for (int i = 0; i < sphere.n_vertices(); ++i) onset << 0.35 * (sphere.V(i, 0) + 1) << "\n";
+  }
+  const Run r = run("differential " + q(dir / "a.obj") + " " + q(dir / "b.obj") + " -n 17 --onset " +
+                    q(dir / "onset.txt") + " --duration 0.3 -o " + q(dir / "out.pc2"));
+  INFO(r.output);
+  REQUIRE(r.code == 0);
+  if (morphcl_test::test_device().info().fp64) {
+    CHECK(r.output.find("every frame solved in double") != std::string::npos);
+    const std::size_t line = r.output.find("batched PCG on ");
+    REQUIRE(line != std::string::npos);
+    const std::string solve = r.output.substr(line, r.output.find('\n', line) - line);
+    CHECK(solve.find(", double)") != std::string::npos);
+    CHECK(solve.find(", float)") == std::string::npos);
+  } else {
+    CHECK(r.output.find("the device has no fp64") != std::string::npos);
+  }
+  fs::remove_all(dir);
+}
+
 namespace {
 
 // Runs the command line with stdout and stderr apart.

@@ -109,7 +109,9 @@ int run_differential(const DifferentialArgs& args, const Common& common) {
             stderr,
             "morphcl: batched PCG on %s, %s: %d right-hand sides, warm start %s, %d iterations%s, %ld "
             "block products, worst relative residual %.2e (tolerance %.0e)\n",
-            backend.describe().c_str(), stats.solver.c_str(), stats.columns, args.warm_start.c_str(), stats.iterations,
+            // The precision the frames were solved in: double after float's check sent them there.
+            (stats.solved_in_double ? Backend{backend.device, Precision::f64} : backend).describe().c_str(),
+            stats.solver.c_str(), stats.columns, args.warm_start.c_str(), stats.iterations,
             stats.second_pass_iterations > 0 ? (" then " + std::to_string(stats.second_pass_iterations)).c_str() : "",
             stats.products, stats.worst_residual, tolerance);
       },
