@@ -14,6 +14,7 @@
 #include "morphcl/frames.hpp"
 #include "morphcl/methods/affine_math.hpp"
 #include "morphcl/methods/arap.hpp"
+#include "morphcl/parallel_rows.hpp"
 #include "morphcl/methods/differential.hpp"
 #include "morphcl/error.hpp"
 
@@ -112,6 +113,15 @@ void check_inputs(const Shape& A, const Shape& B, const ArapOptions& options) {
 }
 
 // The edge matrix [e1 e2] of triangle f (dim by 2).
+// The elements a plan refuses, by kind, in increasing order.
+struct BadElements {
+  std::vector<int> degenerate_a, degenerate_b, mirrored;
+};
+
+// An element's map, polar decomposition and gradients cost about as much as a pass over this many values: what
+// parallel_rows weighs against starting threads.
+constexpr Eigen::Index kElementWork = 200;
+
 Eigen::MatrixXd edges(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, int f) {
   Eigen::MatrixXd E(V.cols(), 2);
   E.col(0) = (V.row(F(f, 1)) - V.row(F(f, 0))).transpose();
@@ -277,12 +287,11 @@ ArapPlan make_arap_plan(const Shape& A, const Shape& B, const ArapOptions& optio
   plan.S.resize(n_faces, dim * dim);
   plan.G.resize(n_faces, corners * dim);
   std::vector<Eigen::MatrixXd> R(static_cast<std::size_t>(n_faces));
-  std::vector<int> degenerate_a, degenerate_b, mirrored;
   Eigen::MatrixXd D(3, 2);
   D << -1, -1, 1, 0, 0, 1;
   Eigen::Matrix<double, 4, 3> D4;
   D4 << -1, -1, -1, 1, 0, 0, 0, 1, 0, 0, 0, 1;
-  for (int f = 0; f < n_faces && volume; ++f) {
+  const auto tetrahedron = [&](int f, BadElements& bad) {
     // A tetrahedron fixes its map exactly: A_T = [e1' e2' e3'] [e1 e2 e3]^-1, and its hat functions' gradients
     // are the rows of D4 [e1 e2 e3]^-1.
     bool repeated = false;
@@ -301,12 +310,12 @@ ArapPlan make_arap_plan(const Shape& A, const Shape& B, const ArapOptions& optio
     const double floor = kDegenerate * longest * longest * longest;
     const double d0 = E0.determinant(), d1 = E1.determinant();
     const bool bad0 = repeated || !(std::abs(d0) > floor), bad1 = repeated || !(std::abs(d1) > floor);
-    if (bad0) degenerate_a.push_back(f);
-    if (bad1) degenerate_b.push_back(f);
-    if (bad0 || bad1) continue;
+    if (bad0) bad.degenerate_a.push_back(f);
+    if (bad1) bad.degenerate_b.push_back(f);
+    if (bad0 || bad1) return;
     if (!((d0 > 0) == (d1 > 0))) {
-      mirrored.push_back(f);
-      continue;
+      bad.mirrored.push_back(f);
+      return;
     }
     const Eigen::Matrix3d inverse = E0.inverse();
     const Eigen::Matrix3d M = E1 * inverse;
@@ -321,21 +330,21 @@ ArapPlan make_arap_plan(const Shape& A, const Shape& B, const ArapOptions& optio
       }
     for (int j = 0; j < 4; ++j)
       for (int d = 0; d < 3; ++d) plan.G(f, j * 3 + d) = g(j, d);
-  }
-  for (int f = 0; f < n_faces && !volume; ++f) {
+  };
+  const auto triangle = [&](int f, BadElements& bad) {
     const bool repeated = A.F(f, 0) == A.F(f, 1) || A.F(f, 1) == A.F(f, 2) || A.F(f, 0) == A.F(f, 2);
     const Eigen::MatrixXd E0 = edges(plan.V0, plan.F, f), E1 = edges(plan.V1, plan.F, f);
     const double a0 = doubled_area(E0, repeated), a1 = doubled_area(E1, repeated);
-    if (a0 == 0) degenerate_a.push_back(f);
-    if (a1 == 0) degenerate_b.push_back(f);
-    if (a0 == 0 || a1 == 0) continue;
+    if (a0 == 0) bad.degenerate_a.push_back(f);
+    if (a1 == 0) bad.degenerate_b.push_back(f);
+    if (a0 == 0 || a1 == 0) return;
     Eigen::MatrixXd M, pinv;
     if (dim == 2) {
       pinv = E0.inverse();
       M = E1 * pinv;
       if (!(M.determinant() > 0)) {
-        mirrored.push_back(f);
-        continue;
+        bad.mirrored.push_back(f);
+        return;
       }
     } else {
       Eigen::Matrix3d P, Q;
@@ -355,6 +364,19 @@ ArapPlan make_arap_plan(const Shape& A, const Shape& B, const ArapOptions& optio
       }
     for (int j = 0; j < 3; ++j)
       for (int d = 0; d < dim; ++d) plan.G(f, j * dim + d) = g(j, d);
+  };
+  // The elements are independent: on the host's threads, a contiguous range of them each, whose lists of bad
+  // elements are joined in order (an exception of the first range to fail is the first element's to fail).
+  std::vector<BadElements> bad(static_cast<std::size_t>(host_threads()));
+  parallel_rows(n_faces, kElementWork, host_threads(), [&](Eigen::Index begin, Eigen::Index end, int part) {
+    for (auto f = static_cast<int>(begin); f < static_cast<int>(end); ++f)
+      volume ? tetrahedron(f, bad[static_cast<std::size_t>(part)]) : triangle(f, bad[static_cast<std::size_t>(part)]);
+  });
+  std::vector<int> degenerate_a, degenerate_b, mirrored;
+  for (const BadElements& part : bad) {
+    degenerate_a.insert(degenerate_a.end(), part.degenerate_a.begin(), part.degenerate_a.end());
+    degenerate_b.insert(degenerate_b.end(), part.degenerate_b.begin(), part.degenerate_b.end());
+    mirrored.insert(mirrored.end(), part.mirrored.begin(), part.mirrored.end());
   }
   if (volume && !degenerate_a.empty())
     throw Error(Exit::data, A.source + ": " + std::to_string(degenerate_a.size()) +
