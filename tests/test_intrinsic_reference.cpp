@@ -870,3 +870,33 @@ TEST_CASE("intrinsic open: invalid polylines are refused with the reason", "[int
   require_error([&] { make_intrinsic_plan(two, two); }, Exit::data, {"at least 3 vertices"});
   CHECK(make_intrinsic_plan(two, two, options).n_edges() == 1);
 }
+
+TEST_CASE("intrinsic: a large pair names the polygon that intersects itself and the source first", "[intrinsic]") {
+  // Past 10 000 vertices the source and the target are checked side by side on two threads: the error must still
+  // name the polygon at fault, and the source where both are.
+  const unsigned seed = test_seed(610);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  const int n = 100003, k = 2 * n / 3;
+  const Eigen::MatrixXd good = star_polygon(rng, n);
+  Eigen::MatrixXd bad = star_polygon(rng, n);
+  bad.row(k) = -1.6 * bad.row(k).normalized();
+  for (const bool source_bad : {false, true})
+    for (const bool target_bad : {false, true}) {
+      INFO("source " << (source_bad ? "crosses" : "simple") << ", target " << (target_bad ? "crosses" : "simple"));
+      if (!source_bad && !target_bad) {
+        CHECK(make_intrinsic_plan(good, good).n == n);
+        continue;
+      }
+      try {
+        make_intrinsic_plan(source_bad ? bad : good, target_bad ? bad : good);
+        FAIL("the crossing was not found");
+      } catch (const Error& e) {
+        INFO("message: " << e.what());
+        CHECK(e.code() == Exit::data);
+        const std::string expected =
+            std::string("the ") + (source_bad ? "source" : "target") + " polygon intersects itself";
+        CHECK(std::string(e.what()).find(expected) != std::string::npos);
+      }
+    }
+}

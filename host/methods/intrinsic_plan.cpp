@@ -4,16 +4,19 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <exception>
 #include <iterator>
 #include <set>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <utility>
 #include <vector>
 
 #include "morphcl/frames.hpp"
 #include "morphcl/error.hpp"
 #include "morphcl/methods/intrinsic.hpp"
+#include "morphcl/parallel_rows.hpp"
 
 namespace morphcl {
 namespace {
@@ -242,6 +245,34 @@ void check_simple(const std::vector<Point>& v, const std::string& which) {
   }
 }
 
+// check_simple of the source and of the target, side by side on two threads for large polygons (the sweeps are
+// most of the plan: 0.19 s of CPU at 100 000 vertices); the source's error first where both fail, as in turn.
+constexpr int kThreadedCheck = 10000;
+void check_both_simple(const std::vector<Point>& p, const std::vector<Point>& q) {
+  if (static_cast<int>(p.size()) < kThreadedCheck || host_threads() < 2) {
+    check_simple(p, "source");
+    check_simple(q, "target");
+    return;
+  }
+  std::exception_ptr target_failed;
+  std::thread target([&] {
+    try {
+      check_simple(q, "target");
+    } catch (...) {
+      target_failed = std::current_exception();
+    }
+  });
+  std::exception_ptr source_failed;
+  try {
+    check_simple(p, "source");
+  } catch (...) {
+    source_failed = std::current_exception();
+  }
+  target.join();
+  if (source_failed) std::rethrow_exception(source_failed);
+  if (target_failed) std::rethrow_exception(target_failed);
+}
+
 // +1 counter-clockwise, -1 clockwise: the turn at the leftmost (then lowest) vertex, a corner of the convex hull,
 // which for a simple polygon has the sign of its area and is never straight.
 int orientation_of(const std::vector<Point>& v) {
@@ -425,8 +456,7 @@ IntrinsicPlan make_intrinsic_plan(const Eigen::MatrixXd& P, const Eigen::MatrixX
   check_input(P, Q, options);
   const std::vector<Point> p = points_of(P), q = points_of(Q);
   if (options.open) return make_open_plan(p, q, P, Q, options);
-  check_simple(p, "source");
-  check_simple(q, "target");
+  check_both_simple(p, q);
   const int orientation_p = orientation_of(p), orientation_q = orientation_of(q);
   if (orientation_p != orientation_q) {
     const auto name = [](int o) { return o > 0 ? std::string("counter-clockwise") : std::string("clockwise"); };
