@@ -68,25 +68,44 @@ TEST_CASE("arap: device frames match the reference on random triangulations, 2-D
   const Shape sphere = icosphere(2);
   cases.push_back({sphere, bumpy_copy(sphere, 2.8)});
   cases.push_back({bending_strip(0, 40, 4), bending_strip(150 * kPi / 180, 40, 4)});
+  {
+    // Two components, each placed by its own centroid (and, below, one by an anchor vertex).
+    const Shape g1 = jittered_grid(rng, 3, 4), g2 = jittered_grid(rng, 2, 5);
+    Shape two;
+    two.V.resize(g1.n_vertices() + g2.n_vertices(), 3);
+    two.V << g1.V, (g2.V.rowwise() + Eigen::RowVector3d(5, 0, 0));
+    two.F.resize(g1.n_faces() + g2.n_faces(), 3);
+    two.F << g1.F, (g2.F.array() + g1.n_vertices()).matrix();
+    two.source = "<two grids>";
+    cases.push_back({two, smoothly_deformed(rng, two)});
+  }
   const Device& device = test_device();
   for (const Precision precision : {Precision::f32, Precision::f64}) {
     if (precision == Precision::f64 && !device.info().fp64) continue;
     const Backend backend{device, precision};
     for (const auto& [a, b] : cases) {
-      const ArapPlan plan = make_arap_plan(a, b);
-      for (int n_frames : {1, 3, 17}) {
-        const auto ts = ts_of(n_frames);
-        INFO(a.source << " (" << a.n_vertices() << " vertices), " << n_frames << " frames");
-        ArapSolveStats stats;
-        const auto frames = collect(backend, plan, ts, &stats);
-        const auto reference = arap_frames_reference(plan, ts);
-        const double difference = max_relative_difference(frames, reference);
-        INFO(a.source << " (" << a.n_vertices() << " vertices, dim " << plan.dim << "), " << n_frames << " frames, "
-                      << (precision == Precision::f64 ? "double" : "float") << ": " << stats.iterations
-                      << " iterations, difference " << difference);
-        CHECK(difference <= arap_frames_tolerance(precision));
-        CHECK(stats.worst_residual <= (precision == Precision::f64 ? 1e-10 : 1e-5) * 1.0001);
-        CHECK(stats.columns == n_frames * plan.dim);
+      for (const bool anchored : {false, true}) {
+        ArapOptions options;
+        if (anchored) {
+          options.anchor = Anchor::vertex;
+          options.anchor_vertex = a.n_vertices() - 1;
+        }
+        const ArapPlan plan = make_arap_plan(a, b, options);
+        for (int n_frames : {1, 3, 17}) {
+          const auto ts = ts_of(n_frames);
+          INFO(a.source << " (" << a.n_vertices() << " vertices), " << n_frames << " frames, "
+                        << (anchored ? "the last vertex anchored" : "centroids"));
+          ArapSolveStats stats;
+          const auto frames = collect(backend, plan, ts, &stats);
+          const auto reference = arap_frames_reference(plan, ts);
+          const double difference = max_relative_difference(frames, reference);
+          INFO(a.source << " (" << a.n_vertices() << " vertices, dim " << plan.dim << "), " << n_frames << " frames, "
+                        << (precision == Precision::f64 ? "double" : "float") << ": " << stats.iterations
+                        << " iterations, difference " << difference);
+          CHECK(difference <= arap_frames_tolerance(precision));
+          CHECK(stats.worst_residual <= (precision == Precision::f64 ? 1e-10 : 1e-5) * 1.0001);
+          CHECK(stats.columns == n_frames * plan.dim);
+        }
       }
     }
   }
