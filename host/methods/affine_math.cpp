@@ -155,39 +155,25 @@ AffineFit fit_affine(const Eigen::MatrixXd& V0, const Eigen::MatrixXd& V1, FitMe
   return fit;
 }
 
-namespace {
-
-// polar_svd for a Matrix (fixed 2 by 2 or 3 by 3, or dynamic): the fixed sizes keep the SVD off the heap (the ARAP
-// plan decomposes every element's map: 81 920 of them took 0.1 s in dynamic matrices).
-template <class Matrix>
-PolarDecomposition polar_svd_of(const Matrix& A, const Eigen::MatrixXd& original, ReflectionPolicy reflections) {
-  const Eigen::JacobiSVD<Matrix> svd(A, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Matrix U = svd.matrixU();
-  const Matrix& V = svd.matrixV();
-  auto sigma = svd.singularValues().eval();
+PolarDecomposition polar_svd(const Eigen::MatrixXd& A, ReflectionPolicy reflections) {
+  check_transform(A, "polar_svd");
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(A, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::MatrixXd U = svd.matrixU();
+  const Eigen::MatrixXd& V = svd.matrixV();
+  Eigen::VectorXd sigma = svd.singularValues();
   const Eigen::Index last = A.rows() - 1;
   PolarDecomposition polar;
   if (U.determinant() * V.determinant() < 0) {
     if (sigma(last) > kSingular * sigma(0)) {
-      if (reflections == ReflectionPolicy::refuse) throw mirror_error(original);
+      if (reflections == ReflectionPolicy::refuse) throw mirror_error(A);
       polar.flipped = true;
     }
     U.col(last) *= -1;
     sigma(last) *= -1;
   }
   polar.R = U * V.transpose();
-  const Matrix S = V * sigma.asDiagonal() * V.transpose();
-  polar.S = 0.5 * (S + S.transpose());
+  polar.S = symmetric_part(V * sigma.asDiagonal() * V.transpose());
   return polar;
-}
-
-}  // namespace
-
-PolarDecomposition polar_svd(const Eigen::MatrixXd& A, ReflectionPolicy reflections) {
-  check_transform(A, "polar_svd");
-  if (A.rows() == 2) return polar_svd_of(Eigen::Matrix2d(A), A, reflections);
-  if (A.rows() == 3) return polar_svd_of(Eigen::Matrix3d(A), A, reflections);
-  return polar_svd_of(A, A, reflections);
 }
 
 PolarDecomposition polar_higham(const Eigen::MatrixXd& A, ReflectionPolicy reflections) {
