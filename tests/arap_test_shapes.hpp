@@ -31,6 +31,20 @@ inline morphcl::Shape jittered_grid(std::mt19937& rng, int nx, int ny) {
   return s;
 }
 
+/// Two separate jittered grids in one shape (3 by 4 and, 5 to the right, 2 by 5 squares): two components, 38
+/// vertices; the first grid's vertices come first.
+inline morphcl::Shape two_grids(std::mt19937& rng, int* first_vertices = nullptr) {
+  const morphcl::Shape g1 = jittered_grid(rng, 3, 4), g2 = jittered_grid(rng, 2, 5);
+  morphcl::Shape a;
+  a.V.resize(g1.n_vertices() + g2.n_vertices(), 3);
+  a.V << g1.V, (g2.V.rowwise() + Eigen::RowVector3d(5, 0, 0));
+  a.F.resize(g1.n_faces() + g2.n_faces(), 3);
+  a.F << g1.F, (g2.F.array() + g1.n_vertices()).matrix();
+  a.source = "<two grids>";
+  if (first_vertices) *first_vertices = g1.n_vertices();
+  return a;
+}
+
 /// A hexagon fan in z = 0: a centre and 6 vertices around it, 7 vertices, 6 faces.
 inline morphcl::Shape arap_fan() {
   morphcl::Shape s;

@@ -70,13 +70,7 @@ TEST_CASE("arap: device frames match the reference on random triangulations, 2-D
   cases.push_back({bending_strip(0, 40, 4), bending_strip(150 * kPi / 180, 40, 4)});
   {
     // Two components, each placed by its own centroid (and, below, one by an anchor vertex).
-    const Shape g1 = jittered_grid(rng, 3, 4), g2 = jittered_grid(rng, 2, 5);
-    Shape two;
-    two.V.resize(g1.n_vertices() + g2.n_vertices(), 3);
-    two.V << g1.V, (g2.V.rowwise() + Eigen::RowVector3d(5, 0, 0));
-    two.F.resize(g1.n_faces() + g2.n_faces(), 3);
-    two.F << g1.F, (g2.F.array() + g1.n_vertices()).matrix();
-    two.source = "<two grids>";
+    const Shape two = two_grids(rng);
     cases.push_back({two, smoothly_deformed(rng, two)});
   }
   const Device& device = test_device();

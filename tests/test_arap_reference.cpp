@@ -187,12 +187,9 @@ TEST_CASE("arap: the centroid or the anchor vertex follows its linear path, and 
   INFO("seed " << seed);
   std::mt19937 rng(seed);
   // Two separate grids in one shape: each part's centroid moves linearly.
-  const Shape g1 = jittered_grid(rng, 3, 4), g2 = jittered_grid(rng, 2, 5);
-  Shape a;
-  a.V.resize(g1.n_vertices() + g2.n_vertices(), 3);
-  a.V << g1.V, (g2.V.rowwise() + Eigen::RowVector3d(5, 0, 0));
-  a.F.resize(g1.n_faces() + g2.n_faces(), 3);
-  a.F << g1.F, (g2.F.array() + g1.n_vertices()).matrix();
+  int n1 = 0;
+  const Shape a = two_grids(rng, &n1);
+  const int n2 = a.n_vertices() - n1;
   const Shape b = smoothly_deformed(rng, a);
   const auto ts = ts_of(5);
   {
@@ -201,12 +198,12 @@ TEST_CASE("arap: the centroid or the anchor vertex follows its linear path, and 
     const auto frames = arap_frames_reference(plan, ts);
     for (std::size_t f = 0; f < ts.size(); ++f) {
       const Eigen::MatrixXd V = frame_matrix(frames, f, a.n_vertices(), 3);
-      const Eigen::RowVector3d m1 = V.topRows(g1.n_vertices()).colwise().mean();
-      const Eigen::RowVector3d e1 = (1 - ts[f]) * a.V.topRows(g1.n_vertices()).colwise().mean() +
-                                    ts[f] * b.V.topRows(g1.n_vertices()).colwise().mean();
-      const Eigen::RowVector3d m2 = V.bottomRows(g2.n_vertices()).colwise().mean();
-      const Eigen::RowVector3d e2 = (1 - ts[f]) * a.V.bottomRows(g2.n_vertices()).colwise().mean() +
-                                    ts[f] * b.V.bottomRows(g2.n_vertices()).colwise().mean();
+      const Eigen::RowVector3d m1 = V.topRows(n1).colwise().mean();
+      const Eigen::RowVector3d e1 = (1 - ts[f]) * a.V.topRows(n1).colwise().mean() +
+                                    ts[f] * b.V.topRows(n1).colwise().mean();
+      const Eigen::RowVector3d m2 = V.bottomRows(n2).colwise().mean();
+      const Eigen::RowVector3d e2 = (1 - ts[f]) * a.V.bottomRows(n2).colwise().mean() +
+                                    ts[f] * b.V.bottomRows(n2).colwise().mean();
       CHECK((m1 - e1).norm() <= 1e-12 * (1 + e1.norm()));
       CHECK((m2 - e2).norm() <= 1e-12 * (1 + e2.norm()));
     }
