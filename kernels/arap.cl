@@ -27,7 +27,7 @@
 // Global size: #rows * chunks rounded up to the work-group size, chunks = wp / REALV_WIDTH (one dimension, item q
 // is chunk q % chunks of row q / chunks; items past the end do nothing).
 
-// The frames' chunks and wp.
+// The chunks #frames take (wp = chunks * REALV_WIDTH).
 #define ARAP_CHUNKS(n_frames) (((n_frames) + REALV_WIDTH - 1) / REALV_WIDTH)
 
 // Chunk k of face `face`'s turns. Global size #faces * chunks rounded up, as the right-hand sides'.

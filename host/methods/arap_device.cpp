@@ -91,7 +91,8 @@ RhsInputs upload_inputs(const DeviceUploads& up, const ArapPlan& plan, const Ren
   in.corner_face = up.ints(corner_face);
   in.corner_g = up.reals(g);
   const int stride = dim == 2 ? 4 : 10;
-  // Faces no free vertex touches (every corner pinned) have no row to reach them, and need no turns.
+  // Only faces with a free corner are reached (every face has one: a component keeps a single pin), and only they
+  // need turns.
   in.n_faces = static_cast<int>(face_order.size());
   std::vector<double> faces(face_order.size() * stride);
   for (std::size_t k = 0; k < face_order.size(); ++k) {
@@ -225,8 +226,8 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
   const std::size_t block_values = static_cast<std::size_t>(n_free) * block_frames * dim;
   const auto rhs_block = up.scratch(block_values), guess_block = up.scratch(block_values);
   // The kernels take the frames in chunks of a vector of reals (kernels/arap.cl's ARAP_CHUNKS).
-  const int lanes = std::max(1, device.info().vector_bytes / static_cast<int>(up.real_size()));
-  const auto chunks = [lanes](int frames) { return static_cast<std::size_t>((frames + lanes - 1) / lanes); };
+  const int lanes = realv_width(device, backend.precision);
+  const auto chunks = [lanes](int frames) { return realv_chunks(frames, lanes); };
   // Every face's cosines and sines of its turn in every frame of a pass, made once per pass rather than per corner.
   const auto turns_block = up.scratch(static_cast<std::size_t>(std::max(1, in.n_faces)) * 2 * chunks(block_frames) *
                                       static_cast<std::size_t>(lanes));

@@ -112,7 +112,6 @@ void check_inputs(const Shape& A, const Shape& B, const ArapOptions& options) {
   check_options(A, options);
 }
 
-// The edge matrix [e1 e2] of triangle f (dim by 2).
 // The elements a plan refuses, by kind, in increasing order.
 struct BadElements {
   std::vector<int> degenerate_a, degenerate_b, mirrored;
@@ -122,6 +121,7 @@ struct BadElements {
 // parallel_rows weighs against starting threads.
 constexpr Eigen::Index kElementWork = 200;
 
+// The edge matrix [e1 e2] of triangle f (dim by 2).
 Eigen::MatrixXd edges(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, int f) {
   Eigen::MatrixXd E(V.cols(), 2);
   E.col(0) = (V.row(F(f, 1)) - V.row(F(f, 0))).transpose();

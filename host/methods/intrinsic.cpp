@@ -45,7 +45,7 @@ LaneBlocks lane_blocks(int n_frames, std::size_t frame_bytes, int width, int uni
   const std::size_t block =
       std::min<std::size_t>(static_cast<std::size_t>(n_frames), std::max(fit, std::min(wanted, fit_lanes)));
   const auto rounds = [units](std::size_t items) { return static_cast<double>((items + units - 1) / units); };
-  const std::size_t chunks = (block + static_cast<std::size_t>(width) - 1) / static_cast<std::size_t>(width);
+  const std::size_t chunks = realv_chunks(static_cast<int>(block), width);
   LaneBlocks out;
   out.lanes = kLaneWalkCost * rounds(chunks) < rounds(block);
   out.block_bytes = std::max(kMaxBlockBytes, block * frame_bytes);
@@ -74,12 +74,10 @@ void intrinsic(const Backend& backend, const IntrinsicPlan& plan, const std::vec
     return;
   }
   const auto& device = backend.device;
-  device.require(backend.precision);
   // A vector of frames per work-item on a CPU device (see kernels/intrinsic.cl) where the blocks have frames
   // enough, unless a work-group is asked for.
-  const std::size_t real_size = backend.precision == Precision::f32 ? sizeof(float) : sizeof(double);
-  const int width = std::max(1, device.info().vector_bytes / static_cast<int>(real_size));
-  const std::size_t frame_bytes = static_cast<std::size_t>(plan.n) * 2 * real_size;
+  const int width = realv_width(device, backend.precision);
+  const std::size_t frame_bytes = static_cast<std::size_t>(plan.n) * 2 * real_bytes(backend.precision);
   const int units = static_cast<int>(device.info().compute_units);
   const LaneBlocks choice =
       work_group == 0 && device.is_cpu() ? lane_blocks(n_frames, frame_bytes, width, units) : LaneBlocks{};
@@ -100,7 +98,7 @@ void intrinsic(const Backend& backend, const IntrinsicPlan& plan, const std::vec
   cl::Buffer LP = frames.upload(to_vector(plan.LP)), LQ = frames.upload(to_vector(plan.LQ));
   cl::Buffer alphaP = frames.upload(to_vector(plan.alphaP)), alphaQ = frames.upload(to_vector(plan.alphaQ));
   cl::Buffer weights = frames.upload(to_vector(plan.w));
-  const auto chunks = [width](int count) { return static_cast<std::size_t>((count + width - 1) / width); };
+  const auto chunks = [width](int count) { return realv_chunks(count, width); };
   cl::Buffer block_ts = frames.allocate(chunks(frames.block_frames()) * static_cast<std::size_t>(width));
   cl::Buffer anchors = frames.allocate(static_cast<std::size_t>(frames.block_frames()) * 2);
   for (int first = 0; first < n_frames; first += frames.block_frames()) {

@@ -2,6 +2,8 @@
 // Private to the library: what every frame-generating kernel wrapper shares. Inputs go up once, converted to the
 // device precision; frames are computed a block at a time into one output buffer that leaves by mapping.
 #include <Eigen/Core>
+#include <algorithm>
+#include <cstddef>
 #include <functional>
 #include <vector>
 
@@ -26,6 +28,17 @@ void reference_blocks(int n_frames, int n_vertices, int dim, const ReferenceFram
 /// `m` (rows by cols) as rows * cols values, row by row: #V by dim vertices become the frames' layout.
 std::vector<double> row_major(const Eigen::MatrixXd& m);
 
+/// Bytes of one value in `precision`.
+inline std::size_t real_bytes(Precision precision) {
+  return precision == Precision::f64 ? sizeof(double) : sizeof(float);
+}
+/// Values in one vector (realv) of `precision` on `device`: REALV_WIDTH of kernels/common.clh.
+inline int realv_width(const Device& device, Precision precision) {
+  return std::max(1, device.info().vector_bytes / static_cast<int>(real_bytes(precision)));
+}
+/// Vectors of `width` values that `count` values take (the last one partly used).
+inline std::size_t realv_chunks(int count, int width) { return static_cast<std::size_t>((count + width - 1) / width); }
+
 class DeviceFrames {
  public:
   /// Sizes the block to at most max_block_frames (0: as many as max_block_bytes and the device allow) and n_frames.
@@ -36,7 +49,7 @@ class DeviceFrames {
   Precision precision() const { return precision_; }
   int block_frames() const { return block_frames_; }
   int n_values() const { return n_values_; }
-  std::size_t real_size() const { return precision_ == Precision::f32 ? sizeof(float) : sizeof(double); }
+  std::size_t real_size() const { return real_bytes(precision_); }
   cl::Buffer& out() { return out_; }
   /// One work-item per value, rounded up to a multiple of 256 so prime sizes still get large work-groups.
   cl::NDRange global_range() const;
@@ -56,7 +69,7 @@ class DeviceFrames {
                 const cl::NDRange& local = cl::NullRange);
   double launch(cl::Kernel& kernel, int first, int count) { return launch(kernel, first, count, global_range()); }
   /// Values in one vector (realv) of the device precision: REALV_WIDTH of kernels/common.clh.
-  int vector_width() const { return device_.info().vector_bytes / static_cast<int>(real_size()); }
+  int vector_width() const { return realv_width(device_, precision_); }
   /// Maps the block launched last, hands it to `sink`, unmaps (also when the sink throws).
   void deliver(const FrameSink& sink);
 
