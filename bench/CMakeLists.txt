@@ -49,3 +49,9 @@ target_link_libraries(morphcl_bench_stream PRIVATE morphcl benchmark::benchmark 
 add_executable(morphcl_bench_arap bench_arap.cpp)
 target_compile_options(morphcl_bench_arap PRIVATE ${MORPHCL_WARNINGS})
 target_link_libraries(morphcl_bench_arap PRIVATE morphcl benchmark::benchmark Threads::Threads)
+
+# Per-frame vertex normals: a work-item per (frame, vertex) against a vector of frames per work-item, and the
+# Eigen reference.
+add_executable(morphcl_bench_normals bench_normals.cpp)
+target_compile_options(morphcl_bench_normals PRIVATE ${MORPHCL_WARNINGS})
+target_link_libraries(morphcl_bench_normals PRIVATE morphcl benchmark::benchmark Threads::Threads)

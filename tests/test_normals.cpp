@@ -19,25 +19,22 @@ namespace {
 constexpr double kFloatNormalTolerance = 1e-5;
 constexpr double kDoubleNormalTolerance = 1e-12;
 
-/// A random mesh of n_vertices: a jittered grid of side floor(sqrt(n)) with random heights (every face faces +z, so
-/// no vertex's faces cancel), the remaining vertices isolated (normal 0), faces in random order with random
-/// starting corners.
+/// A random mesh of n_vertices: isolated vertices (normal 0), then a jittered grid of side floor(sqrt(n)) with random
+/// heights (every face faces +z, so no vertex's faces cancel), faces in random order with random starting corners.
+/// The grid comes last so that the last vertices, which end the kernels' partial vectors, have faces.
 Shape random_grid(std::mt19937& rng, int n_vertices) {
   std::uniform_real_distribution<double> jitter(-0.3, 0.3), height(-0.4, 0.4), anywhere(-5.0, 5.0);
   const int side = static_cast<int>(std::sqrt(static_cast<double>(n_vertices)));
+  const int isolated = n_vertices - side * side;
   Shape s;
   s.V.resize(n_vertices, 3);
-  for (int i = 0; i < n_vertices; ++i) {
-    if (i < side * side) {
-      s.V.row(i) << i % side + jitter(rng), i / side + jitter(rng), height(rng);
-    } else {
-      s.V.row(i) << anywhere(rng), anywhere(rng), anywhere(rng);
-    }
-  }
+  for (int i = 0; i < isolated; ++i) s.V.row(i) << anywhere(rng), anywhere(rng), anywhere(rng);
+  for (int i = 0; i < side * side; ++i)
+    s.V.row(isolated + i) << i % side + jitter(rng), i / side + jitter(rng), height(rng);
   std::vector<Eigen::Vector3i> faces;
   for (int r = 0; r + 1 < side; ++r)
     for (int c = 0; c + 1 < side; ++c) {
-      const int a = r * side + c, b = a + 1, d = a + side, e = d + 1;
+      const int a = isolated + r * side + c, b = a + 1, d = a + side, e = d + 1;
       faces.emplace_back(a, b, e);
       faces.emplace_back(a, e, d);
     }
@@ -65,8 +62,41 @@ std::vector<T> moving_frames(const Shape& s, int n_frames) {
   return values;
 }
 
+/// Max |device - reference| over a block's normals, with where it is, checked against the precision's tolerance.
+void check_block(const FrameBlock& out, const std::vector<double>& reference, bool float_normals) {
+  REQUIRE(out.has_normals());
+  double worst = 0;
+  std::size_t where = 0;
+  for (std::size_t k = 0; k < reference.size(); ++k) {
+    const double got = out.normal_at(static_cast<int>(k / 3 / out.n_vertices), static_cast<int>(k / 3 % out.n_vertices),
+                                     static_cast<int>(k % 3));
+    if (!(std::abs(got - reference[k]) <= worst)) {
+      worst = std::abs(got - reference[k]);
+      where = k;
+    }
+  }
+  INFO("worst at frame " << where / 3 / out.n_vertices << ", vertex " << where / 3 % out.n_vertices
+                         << ", coordinate " << where % 3 << ": " << worst);
+  CHECK(worst <= (float_normals ? kFloatNormalTolerance : kDoubleNormalTolerance));
+}
+
+const char* kernel_name(NormalsKernel kernel) {
+  switch (kernel) {
+    case NormalsKernel::automatic: return "automatic";
+    case NormalsKernel::frame_per_item: return "a work-item per frame";
+    case NormalsKernel::vector_of_frames: return "a vector of frames per work-item";
+  }
+  return "?";
+}
+
+constexpr NormalsKernel kEveryKernel[] = {NormalsKernel::automatic, NormalsKernel::frame_per_item,
+                                          NormalsKernel::vector_of_frames};
+
 template <typename T>
-void check_device(Precision precision, std::mt19937& rng, int n_vertices, int n_frames) {
+void check_device(const Device& device, Precision precision, NormalsKernel kernel, std::mt19937& rng, int n_vertices,
+                  int n_frames) {
+  INFO(kernel_name(kernel) << ", " << (precision == Precision::f32 ? "float" : "double") << ", " << n_vertices
+                           << " vertices, " << n_frames << " frames");
   const Shape mesh = random_grid(rng, n_vertices);
   const std::vector<T> values = moving_frames<T>(mesh, n_frames);
   FrameBlock block;
@@ -78,24 +108,10 @@ void check_device(Precision precision, std::mt19937& rng, int n_vertices, int n_
     block.f64 = values.data();
 
   const std::vector<double> reference = vertex_normals_reference(block, mesh.F);
-  Backend backend{test_device(), precision};
-  FrameNormals normals(backend, mesh.F, n_vertices);
+  FrameNormals normals(Backend{device, precision}, mesh.F, n_vertices, kernel);
   const FrameBlock out = normals.add_normals(block);
-  REQUIRE(out.has_normals());
   REQUIRE((precision == Precision::f32 ? out.normals_f32 != nullptr : out.normals_f64 != nullptr));
-  double worst = 0;
-  std::size_t where = 0;
-  for (std::size_t k = 0; k < reference.size(); ++k) {
-    const double got = out.normal_at(static_cast<int>(k / 3 / n_vertices), static_cast<int>(k / 3 % n_vertices),
-                                     static_cast<int>(k % 3));
-    if (!(std::abs(got - reference[k]) <= worst)) {
-      worst = std::abs(got - reference[k]);
-      where = k;
-    }
-  }
-  INFO("worst at frame " << where / 3 / n_vertices << ", vertex " << where / 3 % n_vertices << ", coordinate "
-                         << where % 3 << ": " << worst);
-  CHECK(worst <= (precision == Precision::f32 ? kFloatNormalTolerance : kDoubleNormalTolerance));
+  check_block(out, reference, precision == Precision::f32);
 }
 
 }  // namespace
@@ -104,11 +120,53 @@ TEST_CASE("normals: the device matches the reference for odd vertex and frame co
   const unsigned seed = test_seed(201);
   INFO("seed " << seed);
   std::mt19937 rng(seed);
-  for (const int n_vertices : {1, 7, 93, 100003}) {
-    for (const int n_frames : {1, 3, 17}) {
-      INFO(n_vertices << " vertices, " << n_frames << " frames");
-      check_device<float>(Precision::f32, rng, n_vertices, n_frames);
-      if (test_device().info().fp64) check_device<double>(Precision::f64, rng, n_vertices, n_frames);
+  for (const NormalsKernel kernel : kEveryKernel)
+    for (const int n_vertices : {1, 7, 93, 100003})
+      for (const int n_frames : {1, 3, 17}) {
+        check_device<float>(test_device(), Precision::f32, kernel, rng, n_vertices, n_frames);
+        if (test_device().info().fp64)
+          check_device<double>(test_device(), Precision::f64, kernel, rng, n_vertices, n_frames);
+      }
+}
+
+TEST_CASE("normals: both kernels match the reference at every vector width", "[kernel][normals]") {
+  const unsigned seed = test_seed(203);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  at_every_vector_width([&](const Device& device, Precision precision) {
+    INFO(device.info().vector_bytes << "-byte vectors");
+    for (const NormalsKernel kernel : kEveryKernel)
+      for (const int n_vertices : {7, 93, 1000})
+        for (const int n_frames : {1, 3, 17, 33}) {
+          if (precision == Precision::f32)
+            check_device<float>(device, precision, kernel, rng, n_vertices, n_frames);
+          else
+            check_device<double>(device, precision, kernel, rng, n_vertices, n_frames);
+        }
+  });
+}
+
+TEST_CASE("normals: one FrameNormals through blocks that grow and shrink", "[kernel][normals]") {
+  const unsigned seed = test_seed(204);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  const Shape mesh = random_grid(rng, 500);
+  const std::vector<float> values = moving_frames<float>(mesh, 40);
+  for (const NormalsKernel kernel : kEveryKernel) {
+    INFO(kernel_name(kernel));
+    FrameNormals normals(Backend{test_device(), Precision::f32}, mesh.F, 500, kernel);
+    // A block past a larger one reads the larger one's frames in its last vector's spare lanes; the normals of a
+    // block stay valid until the next one.
+    for (const int n_frames : {33, 5, 40, 1, 17, 16, 39}) {
+      INFO(n_frames << " frames");
+      FrameBlock block;
+      block.n_frames = n_frames;
+      block.n_vertices = 500;
+      block.first_frame = 40 - n_frames;
+      block.f32 = values.data() + static_cast<std::size_t>(block.first_frame) * 500 * 3;
+      const FrameBlock out = normals.add_normals(block);
+      REQUIRE(out.normals_f32 != nullptr);
+      check_block(out, vertex_normals_reference(block, mesh.F), true);
     }
   }
 }
@@ -124,15 +182,17 @@ TEST_CASE("normals: double frames on a float device and the reference backend", 
   block.n_vertices = 200;
   block.f64 = values.data();
   const std::vector<double> reference = vertex_normals_reference(block, mesh.F);
-  FrameNormals device(Backend{test_device(), Precision::f32}, mesh.F, 200);
-  const FrameBlock on_device = device.add_normals(block);
-  REQUIRE(on_device.normals_f64 != nullptr);
   FrameNormals eigen(Backend{}, mesh.F, 200);
   const FrameBlock on_reference = eigen.add_normals(block);
   REQUIRE(on_reference.normals_f64 != nullptr);
-  for (std::size_t k = 0; k < reference.size(); ++k) {
-    REQUIRE(on_reference.normals_f64[k] == reference[k]);
-    REQUIRE(std::abs(on_device.normals_f64[k] - reference[k]) <= kFloatNormalTolerance);
+  for (std::size_t k = 0; k < reference.size(); ++k) REQUIRE(on_reference.normals_f64[k] == reference[k]);
+  for (const NormalsKernel kernel : kEveryKernel) {
+    INFO(kernel_name(kernel));
+    FrameNormals device(Backend{test_device(), Precision::f32}, mesh.F, 200, kernel);
+    const FrameBlock on_device = device.add_normals(block);
+    REQUIRE(on_device.normals_f64 != nullptr);
+    for (std::size_t k = 0; k < reference.size(); ++k)
+      REQUIRE(std::abs(on_device.normals_f64[k] - reference[k]) <= kFloatNormalTolerance);
   }
 }
 

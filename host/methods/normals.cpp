@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "runtime/cl_runtime.hpp"
+#include "runtime/device_frames.hpp"
 
 namespace morphcl {
 namespace {
@@ -71,20 +72,42 @@ std::vector<double> vertex_normals_reference(const FrameBlock& block, const Eige
   return out;
 }
 
+/// A vector of frames through frames_to_lanes and vertex_normals_lanes costs about as much as this fraction of its
+/// lanes' frames through vertex_normals (PoCL, AVX-512 and AVX2, float and double; 26 000 to 163 842 vertices): the
+/// lanes take a block whose vectors are filled further than that (not 1 or 3 frames, nor 17 of 16-wide vectors).
+constexpr double kLaneChunkCost = 0.6;
+
 struct FrameNormals::Impl {
   Backend backend;
   Eigen::MatrixXi F;
   int n_vertices = 0;
-  cl::Kernel kernel;
-  cl::Buffer faces, start, list, positions, normals;
+  NormalsKernel choice = NormalsKernel::frame_per_item;  // automatic: chosen per block (uses_lanes)
+  int width = 1;  // frames in a vector of the device's precision (REALV_WIDTH)
+  cl::Kernel per_frame, lanes, to_lanes;
+  cl::Buffer faces, start, list, positions, transposed, normals;
+  void* mapped = nullptr;  // the last block's normals, mapped for the caller
   std::size_t capacity_frames = 0;
   std::vector<float> out32;
   std::vector<double> out64;
 
-  std::size_t real_size() const { return backend.precision == Precision::f32 ? sizeof(float) : sizeof(double); }
+  std::size_t real_size() const { return real_bytes(backend.precision); }
+
+  /// Whether a block of n_frames takes vertex_normals_lanes (after frames_to_lanes) instead of vertex_normals.
+  bool uses_lanes(int n_frames) const {
+    if (choice != NormalsKernel::automatic) return choice == NormalsKernel::vector_of_frames;
+    return kLaneChunkCost * width * static_cast<double>(realv_chunks(n_frames, width)) < n_frames;
+  }
+
+  void unmap() {
+    if (!mapped) return;
+    auto& queue = backend.device.impl().queue;
+    queue.enqueueUnmapMemObject(normals, mapped);
+    mapped = nullptr;
+    queue.finish();
+  }
 };
 
-FrameNormals::FrameNormals(const Backend& backend, const Eigen::MatrixXi& F, int n_vertices)
+FrameNormals::FrameNormals(const Backend& backend, const Eigen::MatrixXi& F, int n_vertices, NormalsKernel kernel)
     : impl_(std::make_unique<Impl>()) {
   Impl& s = *impl_;
   s.backend = backend;
@@ -94,9 +117,16 @@ FrameNormals::FrameNormals(const Backend& backend, const Eigen::MatrixXi& F, int
   if (backend.is_reference()) return;
   const Device& device = backend.device;
   device.require(backend.precision);
+  s.choice = kernel != NormalsKernel::automatic || device.is_cpu() ? kernel : NormalsKernel::frame_per_item;
+  s.width = realv_width(device, backend.precision);
   with_cl_errors("preparing the vertex normals on " + device.info().name, [&] {
     auto& context = device.impl().context;
-    s.kernel = cl::Kernel(device.impl().program("normals.cl", backend.precision), "vertex_normals");
+    cl::Program& program = device.impl().program("normals.cl", backend.precision);
+    if (s.choice != NormalsKernel::vector_of_frames) s.per_frame = cl::Kernel(program, "vertex_normals");
+    if (s.choice != NormalsKernel::frame_per_item) {
+      s.lanes = cl::Kernel(program, "vertex_normals_lanes");
+      s.to_lanes = cl::Kernel(program, "frames_to_lanes");
+    }
     std::vector<int> corners(static_cast<std::size_t>(F.rows()) * 3);
     for (Eigen::Index t = 0; t < F.rows(); ++t)
       for (int c = 0; c < 3; ++c) corners[static_cast<std::size_t>(t) * 3 + c] = F(t, c);
@@ -111,7 +141,12 @@ FrameNormals::FrameNormals(const Backend& backend, const Eigen::MatrixXi& F, int
   });
 }
 
-FrameNormals::~FrameNormals() = default;
+FrameNormals::~FrameNormals() {
+  try {
+    impl_->unmap();
+  } catch (const cl::Error&) {  // a destructor must not throw; the buffer goes with the context
+  }
+}
 
 FrameBlock FrameNormals::add_normals(const FrameBlock& block) {
   Impl& s = *impl_;
@@ -144,35 +179,70 @@ FrameBlock FrameNormals::add_normals(const FrameBlock& block) {
   with_cl_errors("computing vertex normals on " + device.info().name, [&] {
     auto& queue = device.impl().queue;
     auto& context = device.impl().context;
-    if (static_cast<std::size_t>(block.n_frames) > s.capacity_frames) {
-      s.capacity_frames = static_cast<std::size_t>(block.n_frames);
-      s.positions = cl::Buffer(context, CL_MEM_READ_ONLY, n * s.real_size());
-      s.normals = cl::Buffer(context, CL_MEM_WRITE_ONLY, n * s.real_size());
+    s.unmap();
+    const bool lanes = s.uses_lanes(block.n_frames);
+    const std::size_t chunks = realv_chunks(block.n_frames, s.width);
+    // The lanes read whole vectors of frames: the last one's frames past the block are zeros (or, after a larger
+    // block, its frames), whose normals are never written.
+    const std::size_t frames = lanes ? chunks * static_cast<std::size_t>(s.width) : block.n_frames;
+    if (frames > s.capacity_frames) {
+      const std::size_t bytes = frames * block.n_vertices * 3 * s.real_size();
+      s.capacity_frames = frames;
+      s.positions = cl::Buffer(context, CL_MEM_READ_ONLY, bytes);
+      s.normals = cl::Buffer(context, CL_MEM_READ_WRITE | CL_MEM_ALLOC_HOST_PTR, bytes);
+      const std::size_t used = n * s.real_size();
+      if (bytes > used) queue.enqueueFillBuffer(s.positions, cl_uchar(0), used, bytes - used);
+      s.transposed = cl::Buffer();
     }
+    if (lanes && !s.transposed())
+      s.transposed = cl::Buffer(context, CL_MEM_READ_WRITE, s.capacity_frames * block.n_vertices * 3 * s.real_size());
     // Positions go up in the device's precision (a differential block is double whatever the device's).
     if (block.f32) {
       write_reals(queue, s.positions, s.backend.precision, block.f32, n);
     } else {
       write_reals(queue, s.positions, s.backend.precision, block.f64, n);
     }
-    s.kernel.setArg(0, s.positions);
-    s.kernel.setArg(1, s.faces);
-    s.kernel.setArg(2, s.start);
-    s.kernel.setArg(3, s.list);
-    s.kernel.setArg(4, s.normals);
-    s.kernel.setArg(5, static_cast<cl_uint>(block.n_vertices));
-    s.kernel.setArg(6, static_cast<cl_uint>(block.n_frames));
-    const std::size_t items = static_cast<std::size_t>(block.n_frames) * block.n_vertices;
-    const std::size_t group = group_size(s.backend.device.impl(), s.kernel, 256);
-    queue.enqueueNDRangeKernel(s.kernel, cl::NullRange, cl::NDRange(round_up(items, group)), cl::NDRange(group));
-    if (s.backend.precision == Precision::f32) {
-      std::vector<float> values(n);
-      queue.enqueueReadBuffer(s.normals, CL_TRUE, 0, n * sizeof(float), values.data());
-      deliver(values);
+    const auto launch = [&](cl::Kernel& kernel, std::size_t items) {
+      const std::size_t group = group_size(device.impl(), kernel, 256);
+      queue.enqueueNDRangeKernel(kernel, cl::NullRange, cl::NDRange(round_up(items, group)), cl::NDRange(group));
+    };
+    const auto n_vertices = static_cast<cl_uint>(block.n_vertices), n_frames = static_cast<cl_uint>(block.n_frames);
+    if (lanes) {
+      s.to_lanes.setArg(0, s.positions);
+      s.to_lanes.setArg(1, s.transposed);
+      s.to_lanes.setArg(2, n_vertices);
+      s.to_lanes.setArg(3, n_frames);
+      launch(s.to_lanes, chunks * realv_chunks(block.n_vertices * 3, s.width));
+    }
+    cl::Kernel& kernel = lanes ? s.lanes : s.per_frame;
+    kernel.setArg(0, lanes ? s.transposed : s.positions);
+    kernel.setArg(1, s.faces);
+    kernel.setArg(2, s.start);
+    kernel.setArg(3, s.list);
+    kernel.setArg(4, s.normals);
+    kernel.setArg(5, n_vertices);
+    kernel.setArg(6, n_frames);
+    launch(kernel, (lanes ? chunks : static_cast<std::size_t>(block.n_frames)) * block.n_vertices);
+    // The normals stay mapped until the next block (on a CPU device the map is the buffer itself: no copy);
+    // frames of the other precision get a converted copy.
+    const bool same = (s.backend.precision == Precision::f32) == (block.f32 != nullptr);
+    void* mapped = queue.enqueueMapBuffer(s.normals, CL_TRUE, CL_MAP_READ, 0, n * s.real_size());
+    if (same) {
+      s.mapped = mapped;
+      if (block.f32) out.normals_f32 = static_cast<const float*>(mapped);
+      else out.normals_f64 = static_cast<const double*>(mapped);
     } else {
-      std::vector<double> values(n);
-      queue.enqueueReadBuffer(s.normals, CL_TRUE, 0, n * sizeof(double), values.data());
-      deliver(values);
+      if (block.f32) {
+        s.out32.resize(n);
+        convert_values(static_cast<const double*>(mapped), s.out32.data(), n);
+        out.normals_f32 = s.out32.data();
+      } else {
+        s.out64.resize(n);
+        convert_values(static_cast<const float*>(mapped), s.out64.data(), n);
+        out.normals_f64 = s.out64.data();
+      }
+      queue.enqueueUnmapMemObject(s.normals, mapped);
+      queue.finish();
     }
   });
   return out;

@@ -20,13 +20,18 @@ Eigen::MatrixXd vertex_normals_reference(const Eigen::MatrixXd& V, const Eigen::
 /// The reference for every frame of a block (3-D): block.n_frames by #V by 3 values, row-major.
 std::vector<double> vertex_normals_reference(const FrameBlock& block, const Eigen::MatrixXi& F);
 
-/// Normals for blocks of frames on a backend: a device computes them in its precision with one work-item per
-/// (frame, vertex), gathering over a vertex -> face list (no atomics); the reference backend uses
-/// vertex_normals_reference. The normals come in the block's precision.
+/// How a device lays out the work: `automatic` takes `vector_of_frames` on CPU devices and `frame_per_item` elsewhere.
+enum class NormalsKernel { automatic, frame_per_item, vector_of_frames };
+
+/// Normals for blocks of frames on a backend: a device computes them in its precision, gathering over a vertex ->
+/// face list (no atomics), with one work-item per (frame, vertex) or, on CPU devices, per (vertex, vector of
+/// frames) over positions transposed on the device; the reference backend uses vertex_normals_reference. The
+/// normals come in the block's precision.
 class FrameNormals {
  public:
   /// F: #F by 3 indices in [0, n_vertices) (Error(data) otherwise).
-  FrameNormals(const Backend& backend, const Eigen::MatrixXi& F, int n_vertices);
+  FrameNormals(const Backend& backend, const Eigen::MatrixXi& F, int n_vertices,
+               NormalsKernel kernel = NormalsKernel::automatic);
   ~FrameNormals();
   FrameNormals(const FrameNormals&) = delete;
   FrameNormals& operator=(const FrameNormals&) = delete;
