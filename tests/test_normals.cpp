@@ -62,6 +62,21 @@ std::vector<T> moving_frames(const Shape& s, int n_frames) {
   return values;
 }
 
+/// A block of n_frames frames of n_vertices at `values`, the run's frames from first_frame on.
+template <typename T>
+FrameBlock block_at(const std::vector<T>& values, int n_frames, int n_vertices, int first_frame = 0) {
+  FrameBlock block;
+  block.n_frames = n_frames;
+  block.n_vertices = n_vertices;
+  block.first_frame = first_frame;
+  const T* start = values.data() + static_cast<std::size_t>(first_frame) * n_vertices * 3;
+  if constexpr (std::is_same_v<T, float>)
+    block.f32 = start;
+  else
+    block.f64 = start;
+  return block;
+}
+
 /// Max |device - reference| over a block's normals, with where it is, checked against the precision's tolerance.
 void check_block(const FrameBlock& out, const std::vector<double>& reference, bool float_normals) {
   REQUIRE(out.has_normals());
@@ -99,13 +114,7 @@ void check_device(const Device& device, Precision precision, NormalsKernel kerne
                            << " vertices, " << n_frames << " frames");
   const Shape mesh = random_grid(rng, n_vertices);
   const std::vector<T> values = moving_frames<T>(mesh, n_frames);
-  FrameBlock block;
-  block.n_frames = n_frames;
-  block.n_vertices = n_vertices;
-  if constexpr (std::is_same_v<T, float>)
-    block.f32 = values.data();
-  else
-    block.f64 = values.data();
+  const FrameBlock block = block_at(values, n_frames, n_vertices);
 
   const std::vector<double> reference = vertex_normals_reference(block, mesh.F);
   FrameNormals normals(Backend{device, precision}, mesh.F, n_vertices, kernel);
@@ -159,11 +168,7 @@ TEST_CASE("normals: one FrameNormals through blocks that grow and shrink", "[ker
     // block stay valid until the next one.
     for (const int n_frames : {33, 5, 40, 1, 17, 16, 39}) {
       INFO(n_frames << " frames");
-      FrameBlock block;
-      block.n_frames = n_frames;
-      block.n_vertices = 500;
-      block.first_frame = 40 - n_frames;
-      block.f32 = values.data() + static_cast<std::size_t>(block.first_frame) * 500 * 3;
+      const FrameBlock block = block_at(values, n_frames, 500, 40 - n_frames);
       const FrameBlock out = normals.add_normals(block);
       REQUIRE(out.normals_f32 != nullptr);
       check_block(out, vertex_normals_reference(block, mesh.F), true);
@@ -177,10 +182,7 @@ TEST_CASE("normals: double frames on a float device and the reference backend", 
   std::mt19937 rng(seed);
   const Shape mesh = random_grid(rng, 200);
   const std::vector<double> values = moving_frames<double>(mesh, 3);
-  FrameBlock block;
-  block.n_frames = 3;
-  block.n_vertices = 200;
-  block.f64 = values.data();
+  const FrameBlock block = block_at(values, 3, 200);
   const std::vector<double> reference = vertex_normals_reference(block, mesh.F);
   FrameNormals eigen(Backend{}, mesh.F, 200);
   const FrameBlock on_reference = eigen.add_normals(block);
