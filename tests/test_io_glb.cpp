@@ -293,3 +293,73 @@ TEST_CASE("glb: malformed accessors, views and primitives name what is wrong", "
     }
   }
 }
+
+TEST_CASE("glb: frames stream into the file: chunk lengths and padding, points alone, one frame, too large for 32 bits",
+          "[io]") {
+  TempDir dir;
+  const unsigned seed = test_seed(110);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  const auto word_at = [](const std::string& bytes, std::size_t at) {
+    std::uint32_t value = 0;
+    std::memcpy(&value, bytes.data() + at, 4);
+    return value;
+  };
+  for (const int n_frames : {1, 3, 17}) {
+    for (const bool faces : {true, false}) {
+      INFO(n_frames << " frames, " << (faces ? "a mesh" : "points"));
+      Shape shape = random_shape(rng, 7, 3);
+      if (!faces) shape.F.resize(0, 3);
+      const std::vector<float> values = random_frames<float>(rng, shape, n_frames);
+      const std::string path = dir.file("s" + std::to_string(n_frames) + (faces ? "m" : "p") + ".glb");
+      write_all(morphcl::make_output_spec(path, "", "s", shape, n_frames), shape, values, n_frames, 2);
+      const std::string bytes = read_bytes(path);
+      // Header, JSON chunk (padded with spaces to 4 bytes), binary chunk: the lengths add up to the file's.
+      REQUIRE(bytes.size() > 28);
+      CHECK(bytes.substr(0, 4) == "glTF");
+      CHECK(word_at(bytes, 8) == bytes.size());
+      const std::uint32_t json_length = word_at(bytes, 12);
+      CHECK(json_length % 4 == 0);
+      CHECK(bytes.substr(16, 4) == "JSON");
+      REQUIRE(20 + json_length + 8 <= bytes.size());
+      const std::string json_text = bytes.substr(20, json_length);
+      const nlohmann::json json = nlohmann::json::parse(json_text);
+      CHECK(json_text.find_last_not_of(' ') + 1 == json_text.find_last_of('}') + 1);
+      const std::uint32_t bin_length = word_at(bytes, 20 + json_length);
+      CHECK(bytes.substr(24 + json_length, 4) == std::string("BIN\0", 4));
+      CHECK(28 + json_length + bin_length == bytes.size());
+      CHECK(json["buffers"][0]["byteLength"].get<std::uint64_t>() == bin_length);
+      CHECK(json["meshes"][0]["primitives"][0]["mode"].get<int>() == (faces ? 4 : 0));
+      CHECK(json["meshes"][0]["primitives"][0].contains("indices") == faces);
+      // Every view lies inside the chunk, one after another.
+      std::uint64_t end = 0;
+      for (const auto& view : json["bufferViews"]) {
+        CHECK(view.value("byteOffset", std::uint64_t{0}) == end);
+        end += view["byteLength"].get<std::uint64_t>();
+      }
+      CHECK(end == bin_length);
+      // tinygltf loads it, and the frames read back.
+      tinygltf::Model model;
+      tinygltf::TinyGLTF loader;
+      std::string err, warn;
+      CHECK(loader.LoadBinaryFromFile(&model, &err, &warn, path));
+      INFO(err << warn);
+      const morphcl::FrameData back = morphcl::read_glb(path);
+      REQUIRE(back.n_frames == n_frames);
+      REQUIRE(back.positions.size() == values.size());
+      double worst = 0, scale = 0;
+      for (std::size_t k = 0; k < values.size(); ++k) {
+        worst = std::max(worst, std::abs(back.positions[k] - static_cast<double>(values[k])));
+        scale = std::max(scale, std::abs(static_cast<double>(values[k])));
+      }
+      CHECK(worst <= kGlbTolerance * scale);
+    }
+  }
+  // 3 000 frames of 150 000 vertices are 5.4 GB of targets: refused before a frame is computed, nothing left.
+  TempDir big;
+  const Shape large = random_shape(rng, 150000, 3);
+  const std::string path = big.file("big.glb");
+  require_error([&] { morphcl::FrameWriter(morphcl::make_output_spec(path, "", "s", large, 3000), large, 3000); },
+                Exit::usage, {"big.glb", "over 4 GiB"});
+  CHECK(big.list().empty());
+}

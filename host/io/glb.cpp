@@ -1,7 +1,7 @@
-// GLB (glTF 2.0 binary) frames through tinygltf: frame 0 is the mesh, frame k is morph target k (P_k - P_0), and
-// an animation of the mesh's weights turns one target fully on at each keyframe, LINEAR in between. The frame
-// writer keeps every frame until finish(); the reader reads such files back. tinygltf's implementation is compiled
-// here.
+// GLB (glTF 2.0 binary) frames: frame 0 is the mesh, frame k is morph target k (P_k - P_0), and an animation of
+// the mesh's weights turns one target fully on at each keyframe, LINEAR in between. The frame writer streams the
+// binary chunk as the frames come and keeps only frame 0; the reader reads such files back through tinygltf, whose
+// implementation is compiled here.
 #define TINYGLTF_IMPLEMENTATION
 #define TINYGLTF_NO_STB_IMAGE
 #define TINYGLTF_NO_STB_IMAGE_WRITE
@@ -11,11 +11,14 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdint>
 #include <cstring>
 #include <filesystem>
+#include <limits>
 #include <memory>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "io/format_writer.hpp"
@@ -25,219 +28,353 @@ namespace morphcl {
 namespace detail {
 namespace {
 
-/// Appends `values` to the buffer as a tightly packed view and returns the view's index.
-int add_view(tinygltf::Model& model, const void* values, std::size_t bytes, int target) {
-  std::vector<unsigned char>& data = model.buffers[0].data;
-  tinygltf::BufferView view;
-  view.buffer = 0;
-  view.byteOffset = data.size();
-  view.byteLength = bytes;
-  view.target = target;
-  const auto* begin = static_cast<const unsigned char*>(values);
-  data.insert(data.end(), begin, begin + bytes);
-  model.bufferViews.push_back(view);
-  return static_cast<int>(model.bufferViews.size() - 1);
-}
+/// One accessor of the file and the buffer view it has to itself: where its bytes lie in the binary chunk, and the
+/// bounds glTF requires of POSITION attributes and animation inputs.
+struct GlbAccessor {
+  std::uint64_t offset = 0, bytes = 0;
+  int target = 0;             ///< the view's target: 34962 vertices, 34963 indices, 0 none
+  int component = kGlbFloat;  ///< 5126 float, 5125 unsigned int
+  std::uint64_t count = 0;    ///< elements (VEC3 or SCALAR)
+  bool vec3 = true;
+  bool bounds = false;   ///< min and max are written
+  bool bounded = false;  ///< min and max hold a value yet
+  double min[3] = {0, 0, 0}, max[3] = {0, 0, 0};
 
-/// An accessor of `count` float VEC3 (or SCALAR) values; with_bounds adds min/max, which glTF requires for POSITION
-/// and animation inputs.
-int add_float_accessor(tinygltf::Model& model, const std::vector<float>& values, int type, bool with_bounds,
-                       int target) {
-  const int components = type == TINYGLTF_TYPE_VEC3 ? 3 : 1;
-  tinygltf::Accessor accessor;
-  accessor.bufferView = add_view(model, values.data(), values.size() * sizeof(float), target);
-  accessor.byteOffset = 0;
-  accessor.componentType = TINYGLTF_COMPONENT_TYPE_FLOAT;
-  accessor.count = values.size() / static_cast<std::size_t>(components);
-  accessor.type = type;
-  if (with_bounds && !values.empty()) {
-    accessor.minValues.assign(static_cast<std::size_t>(components), 0.0);
-    accessor.maxValues.assign(static_cast<std::size_t>(components), 0.0);
-    for (std::size_t k = 0; k < values.size(); ++k) {
-      const std::size_t c = k % static_cast<std::size_t>(components);
-      const double v = values[k];
-      if (k < static_cast<std::size_t>(components) || v < accessor.minValues[c]) accessor.minValues[c] = v;
-      if (k < static_cast<std::size_t>(components) || v > accessor.maxValues[c]) accessor.maxValues[c] = v;
+  static constexpr int kGlbFloat = 5126;
+
+  /// Takes `n` values (whole elements) into the bounds: each component's least and greatest, a NaN never one (the
+  /// first element starts them).
+  template <typename T>
+  void add_bounds(const T* values, std::size_t n) {
+    if (!bounds || n == 0) return;
+    if (vec3) {
+      add_bounds_of<T, 3>(values, n);
+    } else {
+      add_bounds_of<T, 1>(values, n);
     }
   }
-  model.accessors.push_back(accessor);
-  return static_cast<int>(model.accessors.size() - 1);
-}
-
-/// Keeps every frame (float32) and makes the whole glTF 2.0 binary at the end.
-class GlbBuilder {
- public:
-  GlbBuilder(const Eigen::MatrixXi& faces, int n_vertices, bool normals);
-  ~GlbBuilder();
-  GlbBuilder(const GlbBuilder&) = delete;
-  GlbBuilder& operator=(const GlbBuilder&) = delete;
-  void add_frame(const FrameBlock& block, int f, double seconds);
-  /// The .glb file's bytes.
-  std::string bytes() const;
 
  private:
-  struct Impl;
-  std::unique_ptr<Impl> impl_;
-};
-
-struct GlbBuilder::Impl {
-  Eigen::MatrixXi faces;
-  int n_vertices = 0;
-  bool normals = false;
-  std::vector<std::vector<float>> positions;  ///< per frame: #V by 3
-  std::vector<std::vector<float>> normal_frames;
-  std::vector<float> seconds;
-};
-
-GlbBuilder::GlbBuilder(const Eigen::MatrixXi& faces, int n_vertices, bool normals) : impl_(std::make_unique<Impl>()) {
-  impl_->faces = faces;
-  impl_->n_vertices = n_vertices;
-  impl_->normals = normals;
-}
-
-GlbBuilder::~GlbBuilder() = default;
-
-void GlbBuilder::add_frame(const FrameBlock& block, int f, double seconds) {
-  std::vector<float> p(static_cast<std::size_t>(impl_->n_vertices) * 3);
-  for (int i = 0; i < impl_->n_vertices; ++i)
-    for (int c = 0; c < 3; ++c) p[static_cast<std::size_t>(i) * 3 + c] = static_cast<float>(block.at(f, i, c));
-  impl_->positions.push_back(std::move(p));
-  if (impl_->normals) {
-    std::vector<float> n(static_cast<std::size_t>(impl_->n_vertices) * 3);
-    for (int i = 0; i < impl_->n_vertices; ++i)
-      for (int c = 0; c < 3; ++c) n[static_cast<std::size_t>(i) * 3 + c] = static_cast<float>(block.normal_at(f, i, c));
-    impl_->normal_frames.push_back(std::move(n));
-  }
-  impl_->seconds.push_back(static_cast<float>(seconds));
-}
-
-std::string GlbBuilder::bytes() const {
-  const Impl& s = *impl_;
-  const std::size_t n_frames = s.positions.size();
-  tinygltf::Model model;
-  model.asset.version = "2.0";
-  model.asset.generator = "morphcl";
-  model.buffers.emplace_back();
-  // Every frame's positions (and normals) twice (the base and a target), the faces, the animation: one allocation.
-  const std::size_t frame_bytes = static_cast<std::size_t>(s.n_vertices) * 12 * (s.normals ? 2 : 1);
-  model.buffers[0].data.reserve((n_frames + 1) * frame_bytes + static_cast<std::size_t>(s.faces.rows()) * 12 +
-                                (n_frames + 1) * n_frames * 4 + 64);
-
-  tinygltf::Primitive primitive;
-  if (n_frames > 0) {
-    primitive.attributes["POSITION"] =
-        add_float_accessor(model, s.positions[0], TINYGLTF_TYPE_VEC3, true, TINYGLTF_TARGET_ARRAY_BUFFER);
-    if (s.normals)
-      primitive.attributes["NORMAL"] =
-          add_float_accessor(model, s.normal_frames[0], TINYGLTF_TYPE_VEC3, false, TINYGLTF_TARGET_ARRAY_BUFFER);
-  }
-  if (s.faces.rows() > 0) {
-    std::vector<std::uint32_t> indices(static_cast<std::size_t>(s.faces.rows()) * 3);
-    std::uint32_t top = 0, bottom = std::numeric_limits<std::uint32_t>::max();
-    for (Eigen::Index t = 0; t < s.faces.rows(); ++t)
-      for (int c = 0; c < 3; ++c) {
-        const auto v = static_cast<std::uint32_t>(s.faces(t, c));
-        indices[static_cast<std::size_t>(t) * 3 + c] = v;
-        top = std::max(top, v);
-        bottom = std::min(bottom, v);
-      }
-    tinygltf::Accessor accessor;
-    accessor.bufferView =
-        add_view(model, indices.data(), indices.size() * sizeof(std::uint32_t), TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER);
-    accessor.byteOffset = 0;
-    accessor.componentType = TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT;
-    accessor.count = indices.size();
-    accessor.type = TINYGLTF_TYPE_SCALAR;
-    accessor.minValues = {static_cast<double>(bottom)};
-    accessor.maxValues = {static_cast<double>(top)};
-    model.accessors.push_back(accessor);
-    primitive.indices = static_cast<int>(model.accessors.size() - 1);
-    primitive.mode = TINYGLTF_MODE_TRIANGLES;
-  } else {
-    primitive.mode = TINYGLTF_MODE_POINTS;
-  }
-
-  // Target k holds frame k less frame 0 (target 0 is all zeros), so weight k = 1 shows frame k exactly.
-  std::vector<float> delta(static_cast<std::size_t>(s.n_vertices) * 3);
-  for (std::size_t k = 0; k < n_frames; ++k) {
-    std::map<std::string, int> target;
-    for (std::size_t j = 0; j < delta.size(); ++j) delta[j] = s.positions[k][j] - s.positions[0][j];
-    target["POSITION"] = add_float_accessor(model, delta, TINYGLTF_TYPE_VEC3, true, TINYGLTF_TARGET_ARRAY_BUFFER);
-    if (s.normals) {
-      for (std::size_t j = 0; j < delta.size(); ++j) delta[j] = s.normal_frames[k][j] - s.normal_frames[0][j];
-      target["NORMAL"] = add_float_accessor(model, delta, TINYGLTF_TYPE_VEC3, false, TINYGLTF_TARGET_ARRAY_BUFFER);
+  template <typename T, int kComponents>
+  void add_bounds_of(const T* values, std::size_t n) {
+    T lo[kComponents], hi[kComponents];
+    for (int c = 0; c < kComponents; ++c) {
+      lo[c] = bounded ? static_cast<T>(min[c]) : values[c];
+      hi[c] = bounded ? static_cast<T>(max[c]) : values[c];
     }
-    primitive.targets.push_back(target);
+    for (std::size_t k = 0; k < n; k += kComponents)
+      for (int c = 0; c < kComponents; ++c) {
+        const T v = values[k + static_cast<std::size_t>(c)];
+        lo[c] = v < lo[c] ? v : lo[c];
+        hi[c] = v > hi[c] ? v : hi[c];
+      }
+    for (int c = 0; c < kComponents; ++c) {
+      min[c] = static_cast<double>(lo[c]);
+      max[c] = static_cast<double>(hi[c]);
+    }
+    bounded = true;
   }
+};
 
-  tinygltf::Mesh mesh;
-  mesh.name = "morph";
-  mesh.primitives.push_back(primitive);
-  mesh.weights.assign(n_frames, 0.0);
-  if (n_frames > 0) mesh.weights[0] = 1.0;
-  model.meshes.push_back(mesh);
-  tinygltf::Node node;
-  node.mesh = 0;
-  node.name = "morph";
-  model.nodes.push_back(node);
-  tinygltf::Scene scene;
-  scene.nodes.push_back(0);
-  model.scenes.push_back(scene);
-  model.defaultScene = 0;
+constexpr std::uint32_t kGlbMagic = 0x46546C67, kGlbJson = 0x4E4F534A, kGlbBin = 0x004E4942;
+/// The widest shortest text of a double (24 characters): the bounds' place in the JSON reserved before the frames.
+constexpr double kWidestNumber = -1.7976931348623157e+308;
 
-  if (n_frames > 0) {
-    // Keyframe k: weight k is 1, every other 0.
-    std::vector<float> weights(n_frames * n_frames, 0.0f);
-    for (std::size_t k = 0; k < n_frames; ++k) weights[k * n_frames + k] = 1.0f;
-    tinygltf::AnimationSampler sampler;
-    sampler.input = add_float_accessor(model, s.seconds, TINYGLTF_TYPE_SCALAR, true, 0);
-    sampler.output = add_float_accessor(model, weights, TINYGLTF_TYPE_SCALAR, false, 0);
-    sampler.interpolation = "LINEAR";
-    tinygltf::AnimationChannel channel;
-    channel.sampler = 0;
-    channel.target_node = 0;
-    channel.target_path = "weights";
-    tinygltf::Animation animation;
-    animation.name = "morph";
-    animation.samplers.push_back(sampler);
-    animation.channels.push_back(channel);
-    model.animations.push_back(animation);
-  }
-  model.buffers[0].data.resize((model.buffers[0].data.size() + 3) / 4 * 4, 0);
+void append_u32(std::string& out, std::uint32_t value) { append_little_endian(out, &value, 1); }
 
-  std::ostringstream out;
-  tinygltf::TinyGLTF writer;
-  if (!writer.WriteGltfSceneToStream(&model, out, false, true))
-    throw Error(Exit::software, "tinygltf could not serialise the GLB file");
-  return out.str();
-}
-
+/// A glTF 2.0 binary written as the frames come: the JSON chunk's place is reserved at the start (its bounds, known
+/// only at the end, as the widest numbers), the binary chunk follows frame by frame, and finish() writes the JSON,
+/// padded with spaces to its place, over the start. Only frame 0 is kept (the targets are the frames less it).
+/// Binary chunk: frame 0's positions [and normals], the faces' indices, then per frame its target's positions [and
+/// normals], the keyframe times, and the weights' keyframes (n_frames by n_frames, one target on at a time).
 class GlbWriter : public FormatWriter {
  public:
   using FormatWriter::FormatWriter;
 
-  void start(OutFile&, bool) override {
+  void start(OutFile& file, bool) override {
     const FrameOutput& o = output_;
-    glb_ = std::make_unique<GlbBuilder>(o.faces, o.n_vertices, o.spec.normals);
+    normals_ = o.spec.normals;
+    const std::uint64_t n_frames = static_cast<std::uint64_t>(o.n_frames);
+    const std::uint64_t vec3s = static_cast<std::uint64_t>(o.n_vertices);
+    // The header's length field is 32 bits: known too large before the parts are laid out.
+    const auto too_large = [&] {
+      return Error(Exit::usage, o.spec.pattern + ": " + std::to_string(n_frames) + " frames of " +
+                                    std::to_string(o.n_vertices) + " vertices make a GLB file over 4 GiB, which " +
+                                    "glTF cannot hold: write PC2 or NPY, or fewer frames");
+    };
+    const double frames = static_cast<double>(n_frames), estimate =
+        (frames + 1) * static_cast<double>(vec3s) * 12 * (normals_ ? 2 : 1) + frames * (frames + 1) * 4;
+    if (estimate > static_cast<double>(std::numeric_limits<std::uint32_t>::max())) throw too_large();
+    std::uint64_t offset = 0;
+    const auto add = [&](std::uint64_t count, bool vec3, bool bounds, int target, int component) {
+      GlbAccessor a;
+      a.offset = offset;
+      a.count = count;
+      a.vec3 = vec3;
+      a.bytes = count * (vec3 ? 12 : 4);
+      a.bounds = bounds;
+      a.target = target;
+      a.component = component;
+      offset += a.bytes;
+      accessors_.push_back(a);
+      return static_cast<int>(accessors_.size() - 1);
+    };
+    if (n_frames > 0) {
+      position_ = add(vec3s, true, true, kVertices, GlbAccessor::kGlbFloat);
+      if (normals_) normal_ = add(vec3s, true, false, kVertices, GlbAccessor::kGlbFloat);
+    }
+    if (o.faces.rows() > 0) indices_ = add(static_cast<std::uint64_t>(o.faces.rows()) * 3, false, true, kIndices, 5125);
+    first_target_ = static_cast<int>(accessors_.size());
+    for (std::uint64_t k = 0; k < n_frames; ++k) {
+      add(vec3s, true, true, kVertices, GlbAccessor::kGlbFloat);
+      if (normals_) add(vec3s, true, false, kVertices, GlbAccessor::kGlbFloat);
+    }
+    if (n_frames > 0) {
+      times_ = add(n_frames, false, true, 0, GlbAccessor::kGlbFloat);
+      add(n_frames * n_frames, false, false, 0, GlbAccessor::kGlbFloat);
+    }
+    bin_bytes_ = offset;  // every part a whole number of 4-byte values: no padding
+    // The place of the JSON: every bound at its widest.
+    for (GlbAccessor& a : accessors_) {
+      if (!a.bounds) continue;
+      a.bounded = true;
+      std::fill(std::begin(a.min), std::end(a.min), kWidestNumber);
+      std::fill(std::begin(a.max), std::end(a.max), kWidestNumber);
+    }
+    json_bytes_ = (json().size() + 3) / 4 * 4;
+    for (GlbAccessor& a : accessors_) a.bounded = false;
+    if (bin_bytes_ > std::numeric_limits<std::uint32_t>::max() - (12 + 8 + json_bytes_ + 8)) throw too_large();
     if (o.n_frames > kGlbFrameWarning)
       std::fprintf(stderr,
                    "morphcl: warning: %s: %d frames become %d morph targets; many viewers handle only a few "
                    "hundred: PC2 or NPY suit long sequences\n",
                    o.spec.pattern.c_str(), o.n_frames, o.n_frames);
+    std::string head(12 + 8 + json_bytes_, ' ');
+    append_u32(head, static_cast<std::uint32_t>(bin_bytes_));
+    append_u32(head, kGlbBin);
+    file.write(head);
   }
 
-  void append(OutFile&, const FrameBlock& block) override {
+  void append(OutFile& file, const FrameBlock& block) override {
+    const std::size_t values = static_cast<std::size_t>(output_.n_vertices) * 3;
     for (int f = 0; f < block.n_frames; ++f) {
-      const int frame = output_.global(block.first_frame + f);
-      // Frame number k (1-based) at k / fps: scene frame k of a tool that starts at frame 1 shows frame k.
-      glb_->add_frame(block, f, (frame + 1) / output_.spec.fps);
+      if (frames_ >= output_.n_frames) writer_misuse("GLB: more frames than the run's " +
+                                                     std::to_string(output_.n_frames));
+      if (frames_ == 0) {
+        base_ = frame_values(block, f, false);
+        write_floats(file, position_, base_);
+        if (normals_) {
+          base_normals_ = frame_values(block, f, true);
+          write_floats(file, normal_, base_normals_);
+        }
+        if (indices_ >= 0) write_indices(file);
+      }
+      // Target k holds frame k less frame 0 (target 0 is all zeros), so weight k = 1 shows frame k exactly.
+      const int target = first_target_ + frames_ * (normals_ ? 2 : 1);
+      write_floats(file, target, frame_less(block, f, false, base_));
+      if (normals_) write_floats(file, target + 1, frame_less(block, f, true, base_normals_));
+      ++frames_;
     }
   }
 
-  void finish(OutFile& file) override { file.write(glb_->bytes()); }
+  void finish(OutFile& file) override {
+    if (frames_ != output_.n_frames)
+      writer_misuse("GLB: " + std::to_string(frames_) + " of " + std::to_string(output_.n_frames) + " frames");
+    const std::size_t n = static_cast<std::size_t>(frames_);
+    if (n > 0) {
+      // Frame number k (1-based) at k / fps: scene frame k of a tool that starts at frame 1 shows frame k.
+      std::vector<float> seconds(n);
+      for (std::size_t k = 0; k < n; ++k)
+        seconds[k] = static_cast<float>((output_.global(static_cast<int>(k)) + 1) / output_.spec.fps);
+      write_floats(file, times_, seconds);
+      // Keyframe k: weight k is 1, every other 0; a row at a time.
+      std::vector<float> row(n);
+      for (std::size_t k = 0; k < n; ++k) {
+        std::fill(row.begin(), row.end(), 0.0f);
+        row[k] = 1.0f;
+        write(file, row.data(), n * sizeof(float));
+      }
+    }
+    if (written_ != bin_bytes_) writer_misuse("GLB: " + std::to_string(written_) + " of " +
+                                              std::to_string(bin_bytes_) + " binary bytes written");
+    std::string text = json();
+    if (text.size() > json_bytes_) writer_misuse("GLB: the JSON outgrew its place");
+    text.resize(json_bytes_, ' ');
+    std::string head;
+    append_u32(head, kGlbMagic);
+    append_u32(head, 2);
+    append_u32(head, static_cast<std::uint32_t>(12 + 8 + json_bytes_ + 8 + bin_bytes_));
+    append_u32(head, static_cast<std::uint32_t>(json_bytes_));
+    append_u32(head, kGlbJson);
+    file.write_at_start(head + text);
+  }
 
  private:
-  std::unique_ptr<GlbBuilder> glb_;
+  static constexpr int kVertices = 34962, kIndices = 34963;
+
+  void write(OutFile& file, const void* bytes, std::size_t n) {
+    if (host_is_little_endian()) {
+      file.write(bytes, n);
+    } else {
+      std::string swapped;
+      append_little_endian(swapped, static_cast<const std::uint32_t*>(bytes), n / 4);
+      file.write(swapped);
+    }
+    written_ += n;
+  }
+
+  /// Frame f's positions (or normals) as float.
+  static std::vector<float> frame_values(const FrameBlock& block, int f, bool normals) {
+    const std::size_t values = static_cast<std::size_t>(block.n_vertices) * 3;
+    std::vector<float> out(values);
+    for (std::size_t j = 0; j < values; ++j) {
+      const int i = static_cast<int>(j / 3), c = static_cast<int>(j % 3);
+      out[j] = static_cast<float>(normals ? block.normal_at(f, i, c) : block.at(f, i, c));
+    }
+    return out;
+  }
+
+  /// Frame f's positions (or normals) as float less `base`, in the kept scratch array; one pass over float frames.
+  const std::vector<float>& frame_less(const FrameBlock& block, int f, bool normals, const std::vector<float>& base) {
+    const std::size_t values = base.size(), first = static_cast<std::size_t>(f) * values;
+    scratch_.resize(values);
+    const float* from = normals ? block.normals_f32 : (block.dim == 3 ? block.f32 : nullptr);
+    if (from) {
+      from += first;
+      for (std::size_t j = 0; j < values; ++j) scratch_[j] = from[j] - base[j];
+    } else {
+      for (std::size_t j = 0; j < values; ++j) {
+        const int i = static_cast<int>(j / 3), c = static_cast<int>(j % 3);
+        scratch_[j] = static_cast<float>(normals ? block.normal_at(f, i, c) : block.at(f, i, c)) - base[j];
+      }
+    }
+    return scratch_;
+  }
+
+  void write_floats(OutFile& file, int accessor, const std::vector<float>& values) {
+    GlbAccessor& a = accessors_[static_cast<std::size_t>(accessor)];
+    if (written_ != a.offset || values.size() * sizeof(float) != a.bytes)
+      writer_misuse("GLB: accessor " + std::to_string(accessor) + " out of place");
+    a.add_bounds(values.data(), values.size());
+    write(file, values.data(), a.bytes);
+  }
+
+  void write_indices(OutFile& file) {
+    GlbAccessor& a = accessors_[static_cast<std::size_t>(indices_)];
+    const Eigen::MatrixXi& F = output_.faces;
+    std::vector<std::uint32_t> indices(static_cast<std::size_t>(F.rows()) * 3);
+    for (Eigen::Index t = 0; t < F.rows(); ++t)
+      for (int c = 0; c < 3; ++c) indices[static_cast<std::size_t>(t) * 3 + c] = static_cast<std::uint32_t>(F(t, c));
+    a.add_bounds(indices.data(), indices.size());
+    write(file, indices.data(), a.bytes);
+  }
+
+  /// The JSON chunk's text (compact, keys in order) for the accessors as they stand.
+  std::string json() const {
+    std::string j = "{\"accessors\":[";
+    const auto number = [&j](double v) { append_shortest(j, v); };
+    const auto integer = [&j](std::uint64_t v) { j += std::to_string(v); };
+    for (std::size_t i = 0; i < accessors_.size(); ++i) {
+      const GlbAccessor& a = accessors_[i];
+      if (i) j += ',';
+      j += "{\"bufferView\":";
+      integer(i);
+      j += ",\"componentType\":";
+      integer(static_cast<std::uint64_t>(a.component));
+      j += ",\"count\":";
+      integer(a.count);
+      if (a.bounds && a.bounded) {
+        const int components = a.vec3 ? 3 : 1;
+        for (const auto& [key, values] : {std::pair<const char*, const double*>{",\"max\":[", a.max},
+                                          std::pair<const char*, const double*>{",\"min\":[", a.min}}) {
+          j += key;
+          for (int c = 0; c < components; ++c) {
+            if (c) j += ',';
+            number(values[c]);
+          }
+          j += ']';
+        }
+      }
+      j += a.vec3 ? ",\"type\":\"VEC3\"}" : ",\"type\":\"SCALAR\"}";
+    }
+    j += ']';
+    if (times_ >= 0) {
+      j += ",\"animations\":[{\"channels\":[{\"sampler\":0,\"target\":{\"node\":0,\"path\":\"weights\"}}],"
+           "\"name\":\"morph\",\"samplers\":[{\"input\":";
+      integer(static_cast<std::uint64_t>(times_));
+      j += ",\"interpolation\":\"LINEAR\",\"output\":";
+      integer(static_cast<std::uint64_t>(times_ + 1));
+      j += "}]}]";
+    }
+    j += ",\"asset\":{\"generator\":\"morphcl\",\"version\":\"2.0\"},\"bufferViews\":[";
+    for (std::size_t i = 0; i < accessors_.size(); ++i) {
+      const GlbAccessor& a = accessors_[i];
+      if (i) j += ',';
+      j += "{\"buffer\":0,\"byteLength\":";
+      integer(a.bytes);
+      if (a.offset > 0) {
+        j += ",\"byteOffset\":";
+        integer(a.offset);
+      }
+      if (a.target) {
+        j += ",\"target\":";
+        integer(static_cast<std::uint64_t>(a.target));
+      }
+      j += '}';
+    }
+    j += "],\"buffers\":[{\"byteLength\":";
+    integer(bin_bytes_);
+    j += "}],\"meshes\":[{\"name\":\"morph\",\"primitives\":[{\"attributes\":{";
+    if (position_ >= 0) {
+      if (normal_ >= 0) {
+        j += "\"NORMAL\":";
+        integer(static_cast<std::uint64_t>(normal_));
+        j += ',';
+      }
+      j += "\"POSITION\":";
+      integer(static_cast<std::uint64_t>(position_));
+    }
+    j += '}';
+    if (indices_ >= 0) {
+      j += ",\"indices\":";
+      integer(static_cast<std::uint64_t>(indices_));
+    }
+    j += indices_ >= 0 ? ",\"mode\":4" : ",\"mode\":0";
+    const int n_frames = output_.n_frames;
+    if (n_frames > 0) {
+      j += ",\"targets\":[";
+      for (int k = 0; k < n_frames; ++k) {
+        const int target = first_target_ + k * (normals_ ? 2 : 1);
+        if (k) j += ',';
+        j += '{';
+        if (normals_) {
+          j += "\"NORMAL\":";
+          integer(static_cast<std::uint64_t>(target + 1));
+          j += ',';
+        }
+        j += "\"POSITION\":";
+        integer(static_cast<std::uint64_t>(target));
+        j += '}';
+      }
+      j += ']';
+    }
+    j += "}]";
+    if (n_frames > 0) {
+      j += ",\"weights\":[1";
+      for (int k = 1; k < n_frames; ++k) j += ",0";
+      j += ']';
+    }
+    j += "}],\"nodes\":[{\"mesh\":0,\"name\":\"morph\"}],\"scene\":0,\"scenes\":[{\"nodes\":[0]}]}";
+    return j;
+  }
+
+  bool normals_ = false;
+  std::vector<GlbAccessor> accessors_;
+  int position_ = -1, normal_ = -1, indices_ = -1, first_target_ = 0, times_ = -1;
+  std::uint64_t bin_bytes_ = 0, written_ = 0;
+  std::size_t json_bytes_ = 0;
+  int frames_ = 0;
+  std::vector<float> base_, base_normals_, scratch_;
 };
 
 }  // namespace

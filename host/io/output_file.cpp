@@ -57,6 +57,13 @@ void OutFile::write(const void* bytes, std::size_t n) {
   if (std::fwrite(bytes, 1, n, file_) != n) fail_write();
 }
 
+void OutFile::write_at_start(const std::string& bytes) {
+  errno = 0;
+  if (fseeko(file_, 0, SEEK_SET) != 0) fail_write();
+  write(bytes);
+  if (fseeko(file_, 0, SEEK_END) != 0) fail_write();
+}
+
 void OutFile::close() {
   if (!file_) return;
   errno = 0;

@@ -29,6 +29,8 @@ class OutFile {
 
   void write(const std::string& bytes) { write(bytes.data(), bytes.size()); }
   void write(const void* bytes, std::size_t n);
+  /// Writes `bytes` over the file's first bytes (a header known only at the end), then goes on at its end.
+  void write_at_start(const std::string& bytes);
 
   void close();
 

@@ -179,9 +179,10 @@ std::vector<int> parse_frame_selection(const std::string& text, int n_frames);
 /// only whole). Frames keep shapes[0]'s faces.
 /// OBJ/OFF/TXT write %.9g (float) or %.17g (double); PLY is binary little-endian; NPY is one file of
 /// shape (#frames, #V, dim), '<f4' or '<f8', that numpy.load reads. PC2, MDD, GLB and USDA hold float32 whatever
-/// the blocks' precision; GLB keeps every frame in memory until finish() and warns on stderr past kGlbFrameWarning
-/// frames. With spec.normals, OBJ writes "vn" lines and "f a//a b//b c//c", PLY nx ny nz after x y z, GLB a
-/// NORMAL attribute on the mesh and on every morph target.
+/// the blocks' precision; GLB streams its binary chunk, keeping frame 0 (the targets are the frames less it),
+/// refuses a file past 4 GiB (Error(usage), before any frame) and warns on stderr past kGlbFrameWarning frames.
+/// With spec.normals, OBJ writes "vn" lines and "f a//a b//b c//c", PLY nx ny nz after x y z, GLB a NORMAL
+/// attribute on the mesh and on every morph target.
 constexpr int kGlbFrameWarning = 200;
 
 class FrameWriter {
