@@ -1,8 +1,12 @@
 // `morphcl info`'s analysis on meshes whose properties are known by construction.
 #include <unistd.h>
 
+#include <algorithm>
+#include <array>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <random>
 
 #include "morphcl/io/builtin_shapes.hpp"
 #include "morphcl/methods/info.hpp"
@@ -100,6 +104,62 @@ TEST_CASE("info: repeated, zero-area and non-manifold faces are found", "[info]"
   // Edge 0-4 now has faces 0, 1 and the new one; face 3's edges are used twice more by its copy.
   CHECK(std::find(info.non_manifold_edges.begin(), info.non_manifold_edges.end(), std::pair<int, int>(0, 4)) !=
         info.non_manifold_edges.end());
+}
+
+TEST_CASE("info: duplicates, edges and boundaries agree with a count by maps on meshes of repeated faces",
+          "[info]") {
+  const unsigned seed = morphcl_test::test_seed(301);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  for (const int k : {1, 3, 9}) {
+    INFO("grid of " << k << " by " << k);
+    Shape s = grid(k);
+    // Copies of random faces (some turned or reversed, some copied twice), then the faces shuffled.
+    std::vector<Eigen::RowVector3i> faces;
+    for (Eigen::Index f = 0; f < s.F.rows(); ++f) faces.push_back(s.F.row(f));
+    std::uniform_int_distribution<int> pick(0, static_cast<int>(s.F.rows()) - 1), turn(0, 5);
+    for (int c = 0; c < 2 * k; ++c) {
+      Eigen::RowVector3i f = s.F.row(pick(rng));
+      const int t = turn(rng);
+      if (t & 1) std::swap(f(1), f(2));
+      for (int r = 0; r < t / 2; ++r) f = Eigen::RowVector3i(f(1), f(2), f(0));
+      faces.push_back(f);
+    }
+    std::shuffle(faces.begin(), faces.end(), rng);
+    s.F.resize(static_cast<Eigen::Index>(faces.size()), 3);
+    for (std::size_t f = 0; f < faces.size(); ++f) s.F.row(static_cast<Eigen::Index>(f)) = faces[f];
+
+    // The count by maps: each face's first earlier copy; each undirected edge's directed uses in face order.
+    std::vector<std::pair<int, int>> duplicates;
+    std::map<std::array<int, 3>, int> first;
+    std::map<std::pair<int, int>, std::vector<std::pair<int, int>>> uses;
+    for (int f = 0; f < static_cast<int>(faces.size()); ++f) {
+      std::array<int, 3> key = {s.F(f, 0), s.F(f, 1), s.F(f, 2)};
+      for (int c = 0; c < 3; ++c) {
+        const int a = key[static_cast<std::size_t>(c)], b = key[static_cast<std::size_t>((c + 1) % 3)];
+        uses[{std::min(a, b), std::max(a, b)}].push_back({a, b});
+      }
+      std::sort(key.begin(), key.end());
+      const auto [it, inserted] = first.emplace(key, f);
+      if (!inserted) duplicates.push_back({it->second, f});
+    }
+    std::vector<std::pair<int, int>> non_manifold;
+    int boundary_edges = 0;
+    for (const auto& [e, u] : uses) {
+      if (u.size() > 2) non_manifold.push_back(e);
+      if (u.size() == 1) ++boundary_edges;
+    }
+
+    const ShapeInfo info = analyze_shape(s);
+    CHECK(info.duplicate_faces == duplicates);
+    CHECK(info.n_edges == static_cast<int>(uses.size()));
+    CHECK(info.non_manifold_edges == non_manifold);
+    CHECK(info.components == 1);
+    // The loops (or, where a copy turned a border face over, open chains) take every edge of one face.
+    int chained = 0;
+    for (const int length : info.boundary_loops) chained += length;
+    CHECK(chained == boundary_edges);
+  }
 }
 
 TEST_CASE("info: a polygon is one loop of all its edges", "[info]") {

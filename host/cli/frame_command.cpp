@@ -11,8 +11,6 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <fstream>
-#include <iterator>
 #include <optional>
 #include <set>
 #include <type_traits>
@@ -62,10 +60,25 @@ std::set<std::pair<dev_t, ino_t>> file_ids(const std::vector<std::string>& paths
 /// The key of this run: its options, its device, and every input's bytes, as 16 hex digits.
 std::string run_key(const Common& common, const std::vector<std::string>& inputs) {
   std::uint64_t key = fnv1a(common.run_key);
+  // Each input's bytes in chunks of 1 MiB, eight at a time (FNV-1a's multiply per byte took 0.3 s over two
+  // 78 MB meshes), the last few one by one.
+  std::vector<unsigned char> chunk(std::size_t(1) << 20);
   for (const auto& path : inputs) {
     if (path.empty()) continue;
-    std::ifstream in(path, std::ios::binary);
-    key = fnv1a(path + "\n" + std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()), key);
+    key = fnv1a(path + "\n", key);
+    std::FILE* in = std::fopen(path.c_str(), "rb");
+    if (!in) continue;  // the readers name a missing input; the key only has to differ
+    std::size_t got = 0;
+    while ((got = std::fread(chunk.data(), 1, chunk.size(), in)) > 0) {
+      std::size_t k = 0;
+      for (; k + 8 <= got; k += 8) {
+        std::uint64_t word = 0;
+        for (std::size_t b = 0; b < 8; ++b) word |= static_cast<std::uint64_t>(chunk[k + b]) << (8 * b);
+        key = (key ^ word) * 1099511628211ull;
+      }
+      for (; k < got; ++k) key = (key ^ chunk[k]) * 1099511628211ull;
+    }
+    std::fclose(in);
   }
   char text[32];
   std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(key));

@@ -5,7 +5,8 @@
 #include <algorithm>
 #include <cstddef>
 #include <memory>
-#include <sstream>
+#include <istream>
+#include <streambuf>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -50,6 +51,21 @@ bool parse_obj_corner(std::string_view token, long long& vertex) {
   return true;
 }
 
+/// A line's first token (as split() would give it), or "" for a blank line.
+std::string_view first_token(std::string_view line) {
+  std::size_t start = 0;
+  while (start < line.size() && (line[start] == ' ' || line[start] == '\t')) ++start;
+  std::size_t end = start;
+  while (end < line.size() && line[end] != ' ' && line[end] != '\t') ++end;
+  return line.substr(start, end - start);
+}
+
+/// A stream buffer over a string's characters, read in place.
+class TextBuffer : public std::streambuf {
+ public:
+  explicit TextBuffer(std::string& text) { setg(text.data(), text.data(), text.data() + text.size()); }
+};
+
 std::string face_text(const int* corners, std::size_t n) {
   std::string out = "(";
   for (std::size_t k = 0; k < n; ++k) out += (k ? " " : "") + std::to_string(corners[k]);
@@ -66,17 +82,26 @@ Shape read_obj(const std::string& path) {
   // Positive indices may refer to vertices defined further down, so the vertex count is needed first.
   // Vertex weights ('vw' lines, not used here) are blanked out, in place: tinyobjloader converts a joint id to int
   // without a range check, undefined behaviour for an id beyond int's range.
-  long long total_vertices = 0;
+  // Only each line's first token is needed here.
+  long long total_vertices = 0, total_faces = 0;
   for (LineCursor lines(text); lines.next(line);) {
-    split(line, tokens);
-    if (!tokens.empty() && tokens[0] == "v") ++total_vertices;
-    if (!tokens.empty() && tokens[0] == "vw")
-      std::fill_n(&text[static_cast<std::size_t>(line.data() - text.data())], line.size(), ' ');
+    const std::string_view first = first_token(line);
+    if (first == "v") ++total_vertices;
+    if (first == "f") ++total_faces;
+    if (first == "vw") std::fill_n(&text[static_cast<std::size_t>(line.data() - text.data())], line.size(), ' ');
   }
 
   std::vector<double> coords;
   std::vector<int> corners;        // every face's corners, 0-based, in file order
   std::vector<int> corner_counts;  // corners of each face
+  // Room for what the counts promise (triangles), no more than the text can hold (a number or a corner takes two
+  // characters at least), so a file of bare 'v' or 'f' lines cannot make it reserve much more than its own size.
+  const auto room = [&](long long wanted) {
+    return static_cast<std::size_t>(std::min<long long>(wanted, static_cast<long long>(text.size() / 2)));
+  };
+  coords.reserve(room(total_vertices * 3));
+  corners.reserve(room(total_faces * 3));
+  corner_counts.reserve(room(total_faces));
   std::vector<int> line_points;    // every 'l' element's vertices, 0-based, in file order
   std::vector<int> line_counts;    // vertices of each 'l' element
   long long defined = 0;
@@ -188,10 +213,10 @@ Shape read_obj(const std::string& path) {
 
   // The 'l' lines are ours alone (validated above): tinyobjloader reads "l   1 2", with several spaces after the
   // 'l', as the three vertices 1 1 2. They are blanked out, in place, for it.
-  for (LineCursor blank(text); blank.next(line);) {
-    split(line, tokens);
-    if (!tokens.empty() && tokens[0] == "l")
-      std::fill_n(&text[static_cast<std::size_t>(line.data() - text.data())], line.size(), ' ');
+  if (!line_counts.empty()) {
+    for (LineCursor blank(text); blank.next(line);)
+      if (first_token(line) == "l")
+        std::fill_n(&text[static_cast<std::size_t>(line.data() - text.data())], line.size(), ' ');
   }
 
   tinyobj::attrib_t attrib;
@@ -199,7 +224,8 @@ Shape read_obj(const std::string& path) {
   std::vector<tinyobj::material_t> materials;
   std::string warnings;
   std::string errors;
-  std::istringstream stream(text);
+  TextBuffer buffer(text);  // the text itself, not a copy in a string stream
+  std::istream stream(&buffer);
   if (!tinyobj::LoadObj(&attrib, &shapes, &materials, &warnings, &errors, &stream, nullptr, false, false)) {
     while (!errors.empty() && (errors.back() == '\n' || errors.back() == '.')) errors.pop_back();
     fail_in(path, errors.empty() ? std::string("tinyobjloader failed") : errors);

@@ -4,7 +4,6 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
-#include <map>
 
 #include "runtime/device_frames.hpp"
 #include "morphcl/methods/differential.hpp"
@@ -16,6 +15,48 @@ namespace {
 using Edge = std::pair<int, int>;  // a < b
 
 Edge undirected(int a, int b) { return a < b ? Edge{a, b} : Edge{b, a}; }
+
+/// The least vertex of a key: an undirected edge's first, a sorted face's or tetrahedron's first corner.
+int least_vertex(const Edge& e) { return e.first; }
+template <std::size_t N>
+int least_vertex(const std::array<int, N>& corners) {
+  return corners[0];
+}
+
+/// Sorts items whose key's least vertex lies in [0, n) by bucket sort on that vertex, then each bucket (a vertex's
+/// few edges or faces) in full: linear in the items where std::sort of a million faces' edges was a quarter of
+/// `morphcl info` (and fell back to heap sort on a grid's regular keys).
+template <class T>
+void sort_by_least_vertex(std::vector<T>& items, int n) {
+  std::vector<std::size_t> start(static_cast<std::size_t>(n) + 2, 0);
+  for (const T& x : items) ++start[static_cast<std::size_t>(least_vertex(x.first)) + 2];
+  for (std::size_t v = 2; v < start.size(); ++v) start[v] += start[v - 1];
+  std::vector<T> sorted(items.size());
+  for (const T& x : items) sorted[start[static_cast<std::size_t>(least_vertex(x.first)) + 1]++] = x;
+  for (std::size_t v = 0; v + 1 < start.size(); ++v)
+    std::sort(sorted.begin() + static_cast<std::ptrdiff_t>(start[v]),
+              sorted.begin() + static_cast<std::ptrdiff_t>(start[v + 1]));
+  items.swap(sorted);
+}
+
+/// The copies among (key, index) pairs given in index order: (the first index with the key, a later one), in the
+/// later one's order; `unique` gets each key once, in key order. Sorted lists, not maps: with a million faces a map's
+/// nodes took about a second a shape, several times the sorts.
+template <class Key>
+std::vector<std::pair<int, int>> copies_of(std::vector<std::pair<Key, int>> keys, int n,
+                                           std::vector<Key>* unique = nullptr) {
+  sort_by_least_vertex(keys, n);
+  std::vector<std::pair<int, int>> copies;
+  for (std::size_t k = 0; k < keys.size();) {
+    std::size_t end = k + 1;
+    for (; end < keys.size() && keys[end].first == keys[k].first; ++end)
+      copies.push_back({keys[k].second, keys[end].second});
+    if (unique) unique->push_back(keys[k].first);
+    k = end;
+  }
+  std::sort(copies.begin(), copies.end(), [](const auto& x, const auto& y) { return x.second < y.second; });
+  return copies;
+}
 
 // Chains boundary half-edges (a -> b of a face whose edge has no other face) into loops.
 std::vector<int> chain_loops(std::vector<Edge> half_edges) {
@@ -82,7 +123,7 @@ void analyze_segments(const Shape& shape, ShapeInfo& info) {
       i = parent[static_cast<std::size_t>(i)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(i)])];
     return i;
   };
-  std::map<Edge, int> first_with;
+  std::vector<std::pair<Edge, int>> keys;
   for (int e = 0; e < info.n_segments; ++e) {
     const int a = shape.E(e, 0), b = shape.E(e, 1);
     if (std::min(a, b) < 0 || std::max(a, b) >= n) {
@@ -91,16 +132,17 @@ void analyze_segments(const Shape& shape, ShapeInfo& info) {
     }
     if (a == b || shape.V.row(a) == shape.V.row(b)) info.degenerate_segments.push_back(e);
     if (a == b) continue;
-    const auto [it, inserted] = first_with.emplace(undirected(a, b), e);
-    if (!inserted) info.duplicate_segments.push_back({it->second, e});
+    keys.push_back({undirected(a, b), e});
     parent[static_cast<std::size_t>(root(a))] = root(b);
   }
+  std::vector<Edge> edges;
+  info.duplicate_segments = copies_of(std::move(keys), n, &edges);
   std::vector<int> degree(static_cast<std::size_t>(n), 0);
-  for (const auto& [edge, e] : first_with) {
+  for (const Edge& edge : edges) {
     ++degree[static_cast<std::size_t>(edge.first)];
     ++degree[static_cast<std::size_t>(edge.second)];
   }
-  info.n_edges = static_cast<int>(first_with.size());
+  info.n_edges = static_cast<int>(edges.size());
   for (int i = 0; i < n; ++i) {
     const int d = degree[static_cast<std::size_t>(i)];
     info.isolated_vertices += d == 0;
@@ -116,7 +158,7 @@ void analyze_tets(const Shape& shape, ShapeInfo& info) {
   info.tet_mesh = true;
   info.n_tets = shape.n_tets();
   std::vector<int> valid, repeated;
-  std::map<std::array<int, 4>, int> first_with;
+  std::vector<std::pair<std::array<int, 4>, int>> keys;
   for (int t = 0; t < info.n_tets; ++t) {
     std::array<int, 4> key{shape.T(t, 0), shape.T(t, 1), shape.T(t, 2), shape.T(t, 3)};
     if (*std::min_element(key.begin(), key.end()) < 0 || *std::max_element(key.begin(), key.end()) >= n) {
@@ -126,9 +168,9 @@ void analyze_tets(const Shape& shape, ShapeInfo& info) {
     valid.push_back(t);
     std::sort(key.begin(), key.end());
     repeated.push_back(key[0] == key[1] || key[1] == key[2] || key[2] == key[3]);
-    const auto [it, inserted] = first_with.emplace(key, t);
-    if (!inserted) info.duplicate_tets.push_back({it->second, t});
+    keys.push_back({key, t});
   }
+  info.duplicate_tets = copies_of(std::move(keys), n);
   Eigen::MatrixXi T(static_cast<Eigen::Index>(valid.size()), 4);
   for (std::size_t k = 0; k < valid.size(); ++k) T.row(static_cast<Eigen::Index>(k)) = shape.T.row(valid[k]);
   // The signed volumes of every tetrahedron in range, in one call; a repeated vertex is degenerate whatever its
@@ -211,25 +253,33 @@ ShapeInfo analyze_shape(const Shape& shape) {
   if (n > 0) info.components = connected_components(F, n).maxCoeff() + 1;
 
   std::vector<bool> referenced(static_cast<std::size_t>(n), false);
-  std::map<std::array<int, 3>, int> first_with;
-  std::map<Edge, std::vector<Edge>> edge_faces;  // undirected edge -> its directed uses
+  std::vector<std::pair<std::array<int, 3>, int>> keys;  // (sorted corners, face)
+  std::vector<std::pair<Edge, Edge>> uses;               // (undirected edge, directed use)
+  keys.reserve(valid.size());
+  uses.reserve(valid.size() * 3);
   for (const int f : valid) {
     std::array<int, 3> key = {shape.F(f, 0), shape.F(f, 1), shape.F(f, 2)};
     for (const int v : key) referenced[static_cast<std::size_t>(v)] = true;
     for (int c = 0; c < 3; ++c) {
       const int a = key[static_cast<std::size_t>(c)], b = key[static_cast<std::size_t>((c + 1) % 3)];
-      if (a != b) edge_faces[undirected(a, b)].push_back({a, b});
+      if (a != b) uses.push_back({undirected(a, b), {a, b}});
     }
     std::sort(key.begin(), key.end());
-    const auto [it, inserted] = first_with.emplace(key, f);
-    if (!inserted) info.duplicate_faces.push_back({it->second, f});
+    keys.push_back({key, f});
   }
   info.isolated_vertices = static_cast<int>(std::count(referenced.begin(), referenced.end(), false));
-  info.n_edges = static_cast<int>(edge_faces.size());
+  info.duplicate_faces = copies_of(std::move(keys), n);
+  // Each edge's uses side by side, edges in order.
+  sort_by_least_vertex(uses, n);
   std::vector<Edge> boundary;
-  for (const auto& [e, uses] : edge_faces) {
-    if (uses.size() == 1) boundary.push_back(uses.front());
-    if (uses.size() > 2) info.non_manifold_edges.push_back(e);
+  info.n_edges = 0;
+  for (std::size_t k = 0; k < uses.size();) {
+    std::size_t end = k + 1;
+    while (end < uses.size() && uses[end].first == uses[k].first) ++end;
+    ++info.n_edges;
+    if (end - k == 1) boundary.push_back(uses[k].second);
+    if (end - k > 2) info.non_manifold_edges.push_back(uses[k].first);
+    k = end;
   }
   info.boundary_loops = chain_loops(boundary);
   return info;
