@@ -91,7 +91,7 @@ FrameWriter::FrameWriter(OutputSpec spec, const Shape& topology, int n_frames) {
   detail::check_shape_format(topology, spec.format);
   if (spec.normals && !carries_normals(spec.format))
     throw Error(Exit::usage, std::string(extension_of(spec.format)) +
-                                 " files carry no normals: --normals needs obj, ply or glb");
+                                 " files carry no normals: normals (--normals) need obj, ply or glb");
   if (spec.normals && topology.is_skeleton())
     throw Error(Exit::usage, (topology.source.empty() ? std::string("the shape") : topology.source) +
                                  " is a skeleton: vertex normals need faces, and it has none");

@@ -46,7 +46,7 @@ from ._morphcl import (  # noqa: F401  (the exception classes are the API)
 )
 
 __all__ = [
-    "devices", "read_shape", "write_frames", "icosphere", "bumpy_sphere", "bent_arm", "twisting_bar",
+    "devices", "read_shape", "write_frames", "normals", "icosphere", "bumpy_sphere", "bent_arm", "twisting_bar",
     "linear", "affine", "intrinsic", "differential", "arap",
     "linear_blocks", "affine_blocks", "intrinsic_blocks", "differential_blocks", "arap_blocks",
     "Error", "InputError", "InputFileError", "OutputError", "DeviceError", "SolverError", "BlockStream",
@@ -253,14 +253,16 @@ def read_shape(path):
     return _morphcl.read_shape(_os.fspath(path))
 
 
-def write_frames(path, frames, faces=None, format=None, fps=24):
+def write_frames(path, frames, faces=None, format=None, fps=24, normals=None, *, device=None):
     """Writes ``frames`` (``(frames, V, dim)`` float32 or float64; other real dtypes become float64) in any format
     the command line writes: ``.npy .pc2 .mdd .glb .usda`` single files, or ``.obj .ply .off .txt .svg .vtu .msh`` sequences
     (``anim.obj`` -> ``anim.0001.obj`` ..., a ``%04d`` pattern, or a folder), chosen by the extension or by
     ``format`` (e.g. ``"ply"``). ``faces``: ``(F, 3)`` vertex indices, needed by the mesh formats, a
     skeleton's ``(E, 2)`` segments (obj then writes ``l`` lines), or ``(T, 4)`` tetrahedra (for ``.vtu`` and
     ``.msh`` sequences); npy, pc2 and mdd take any. ``fps``: the
-    animation formats' frame rate. Every file is written under a temporary name and renamed once complete.
+    animation formats' frame rate. ``normals``: per-frame vertex normals for obj, ply and glb, as the command line's
+    ``--normals`` writes them: ``True`` computes them with :func:`normals` on ``device``, or a ``(frames, V, 3)``
+    array gives them. Every file is written under a temporary name and renamed once complete.
     Returns the paths written."""
     a = _real("frames", frames)
     if a.ndim != 3 or a.shape[0] == 0 or a.shape[1] == 0 or a.shape[2] not in (2, 3):
@@ -272,7 +274,35 @@ def write_frames(path, frames, faces=None, format=None, fps=24):
         f = _np.zeros((0, 3), dtype=_np.int32)
     if format is not None and not isinstance(format, str):
         raise _usage(f"format: expected a format name such as 'npy' or 'obj', got {format!r}")
-    return _morphcl.write_frames(_os.fspath(path), a, f, format or "", _positive("fps", fps))
+    n = None
+    if normals is True:
+        n = _normals(a, faces, device, "float32" if dtype == _np.float32 else "float64")
+    elif normals is not None and normals is not False:
+        n = _real("normals", normals)
+        if n.shape != a.shape or a.shape[2] != 3:
+            raise _usage(f"normals: expected an array of the frames' shape {a.shape} (3-D), got {_describe(n)}")
+        n = _np.ascontiguousarray(n, dtype=dtype)
+    return _morphcl.write_frames(_os.fspath(path), a, f, format or "", _positive("fps", fps), n)
+
+
+def _normals(frames, faces, device, precision):
+    if frames.ndim != 3 or frames.shape[0] == 0 or frames.shape[1] == 0 or frames.shape[2] != 3:
+        raise _usage(f"frames: expected an array of shape (frames, V, 3), got {_describe(frames)}")
+    f = _faces("faces", faces, frames.shape[1])
+    if f.shape[1] != 3:
+        raise _usage(f"faces: vertex normals need (F, 3) triangles, got {_describe(f)}")
+    return _morphcl.normals(frames, f, _device(device), _precision(precision))
+
+
+def normals(frames, faces, *, device=None, precision="float32"):
+    """Area-weighted vertex normals of every frame, as the command line's ``--normals``: n_i = normalize(sum over
+    the faces (a, b, c) around vertex i of (p_b - p_a) x (p_c - p_a)), zero for a vertex without faces.
+
+    ``frames``: ``(frames, V, 3)`` positions; ``faces``: ``(F, 3)`` vertex indices. Computed on ``device`` in
+    ``precision``; returns a new ``(frames, V, 3)`` array, float32 in float32 on a device, else float64."""
+    a = _real("frames", frames)
+    dtype = _np.float64 if _morphcl.makes_float64(_device(device), _precision(precision)) else _np.float32
+    return _normals(_np.ascontiguousarray(a, dtype=dtype), faces, device, precision)
 
 
 def icosphere(subdivisions):

@@ -6,7 +6,9 @@
 #include <pybind11/stl.h>
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <condition_variable>
 #include <cstdint>
 #include <type_traits>
@@ -31,6 +33,7 @@
 #include "morphcl/methods/blend.hpp"
 #include "morphcl/methods/differential.hpp"
 #include "morphcl/methods/intrinsic.hpp"
+#include "morphcl/methods/normals.hpp"
 #include "morphcl/runtime/backend.hpp"
 #include "morphcl/runtime/device.hpp"
 
@@ -604,8 +607,46 @@ py::tuple read_shape_file(const std::string& path) {
 }
 
 // frames: C-contiguous (frames, V, dim) float32 or float64; faces: (F, 3) int32 (0 rows for none).
+// Per-frame vertex normals of (frames, V, 3) float32 or float64 positions over (F, 3) faces, on the backend of
+// (device, precision), in the positions' dtype: FrameNormals over blocks of at most 16 MiB of frames.
+py::array normals(py::array frames, const Ints& f, const std::string& device, const std::string& precision) {
+  const int n_frames = static_cast<int>(frames.shape(0)), n = static_cast<int>(frames.shape(1));
+  if (frames.ndim() != 3 || frames.shape(2) != 3 || (frames.itemsize() != 4 && frames.itemsize() != 8))
+    throw Error(Exit::software, "internal: expected C-contiguous (frames, V, 3) float32 or float64 positions");
+  py::array out(frames.dtype(), {frames.shape(0), frames.shape(1), frames.shape(2)});
+  Shape mesh;
+  mesh.V.resize(n, 3);
+  set_structure(mesh, f);
+  auto lease = pool().take(device, precision);
+  const bool single = frames.itemsize() == 4;
+  const auto* from = static_cast<const unsigned char*>(frames.data());
+  auto* to = static_cast<unsigned char*>(out.mutable_data());
+  py::gil_scoped_release release;
+  FrameNormals computed(lease.backend(), mesh.F, n);
+  const std::size_t frame_bytes = static_cast<std::size_t>(n) * 3 * frames.itemsize();
+  const int block =
+      static_cast<int>(std::max<std::size_t>(1, (std::size_t(16) << 20) / std::max<std::size_t>(1, frame_bytes)));
+  for (int first = 0; first < n_frames; first += block) {
+    FrameBlock b;
+    b.first_frame = first;
+    b.n_frames = std::min(block, n_frames - first);
+    b.n_vertices = n;
+    const unsigned char* at = from + static_cast<std::size_t>(first) * frame_bytes;
+    if (single)
+      b.f32 = reinterpret_cast<const float*>(at);
+    else
+      b.f64 = reinterpret_cast<const double*>(at);
+    const FrameBlock with = computed.add_normals(b);
+    const void* normals =
+        single ? static_cast<const void*>(with.normals_f32) : static_cast<const void*>(with.normals_f64);
+    std::memcpy(to + static_cast<std::size_t>(first) * frame_bytes, normals,
+                static_cast<std::size_t>(b.n_frames) * frame_bytes);
+  }
+  return out;
+}
+
 std::vector<std::string> write_frames(const std::string& path, py::array frames, const Ints& f,
-                                      const std::string& format, double fps) {
+                                      const std::string& format, double fps, const std::optional<py::array>& normals) {
   const int n_frames = static_cast<int>(frames.shape(0)), n = static_cast<int>(frames.shape(1)),
             dim = static_cast<int>(frames.shape(2));
   Shape topology;
@@ -625,9 +666,17 @@ std::vector<std::string> write_frames(const std::string& path, py::array frames,
   }
   set_structure(topology, f);
   topology.source = "frames";
+  if (normals) {
+    // The positions' dtype and shape (checked by morphcl/__init__.py).
+    if (frames.itemsize() == 4)
+      block.normals_f32 = static_cast<const float*>(normals->data());
+    else
+      block.normals_f64 = static_cast<const double*>(normals->data());
+  }
   py::gil_scoped_release release;
   OutputSpec spec = make_output_spec(path, format, "frame", topology, n_frames);
   spec.fps = fps;
+  spec.normals = normals.has_value();
   spec.resume_precision = block.precision();
   FrameWriter writer(spec, topology, n_frames);
   writer.write(block);
@@ -702,6 +751,7 @@ PYBIND11_MODULE(_morphcl, m) {
   m.def("arap", &arap);
   m.def("read_shape", &read_shape_file);
   m.def("write_frames", &write_frames);
+  m.def("normals", &normals);
   // Whether a run on (device, precision) makes float64 frames: double precision, or the reference.
   m.def("makes_float64", [](const std::string& device, const std::string& precision) {
     return morphcl::is_reference(morphcl::device_spec(device)) ||

@@ -118,6 +118,20 @@ def test_write_frames_writes_the_files_the_command_line_writes(morphcl_exe, mesh
     assert (tmp / f"py.{extension}").read_bytes() == (tmp / f"cli.{extension}").read_bytes()
 
 
+@pytest.mark.parametrize("extension", ["glb", "ply", "obj"])
+def test_write_frames_with_normals_writes_what_the_command_line_writes(morphcl_exe, mesh_files, extension):
+    tmp, a, b, faces = mesh_files
+    run_cli(morphcl_exe, "linear", tmp / "a.obj", tmp / "b.obj", "-n", 3, "--normals", "-o",
+            tmp / f"cli.{extension}")
+    frames = morphcl.linear([a, b], 3)
+    computed = morphcl.write_frames(tmp / f"py.{extension}", frames, faces, normals=True)
+    given = morphcl.write_frames(tmp / f"given.{extension}", frames, faces, normals=morphcl.normals(frames, faces))
+    assert len(computed) == len(given) == (1 if extension == "glb" else 3)
+    for path, other in zip(computed, given):
+        name = path.rsplit("/", 1)[1].replace("py", "cli")
+        assert open(path, "rb").read() == (tmp / name).read_bytes() == open(other, "rb").read()
+
+
 def test_write_frames_writes_sequences(morphcl_exe, mesh_files):
     tmp, a, b, faces = mesh_files
     run_cli(morphcl_exe, "linear", tmp / "a.obj", tmp / "b.obj", "-n", 3, "-o", tmp / "cli.ply")

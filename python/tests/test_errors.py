@@ -38,6 +38,13 @@ def test_the_classes_are_the_builtin_ones_users_catch():
     (lambda a: morphcl.differential(a, a, np.array([[0, 1, 2]]), 3), "transition state", 64),
     (lambda a: morphcl.differential(a, a, np.array([[0, 1, 2]]), 3, onset=np.zeros(10), duration=0), "duration", 64),
     (lambda a: morphcl.write_frames("x.npy", a), "frames", 64),
+    (lambda a: morphcl.write_frames("x.ply", a[None], np.array([[0, 1, 2]]), normals=np.zeros((1, 9, 3))),
+     "normals", 64),
+    (lambda a: morphcl.write_frames("x.pc2", a[None], np.array([[0, 1, 2]]), normals=True), "normals", 64),
+    (lambda a: morphcl.normals(a, np.array([[0, 1, 2]])), "frames", 64),
+    (lambda a: morphcl.normals(a[None], np.array([[0, 1]])), "faces", 64),
+    (lambda a: morphcl.normals(a[None], np.array([[0, 1, 10]])), "faces", 64),
+    (lambda a: morphcl.normals(a[None], None), "faces", 64),
 ])
 def test_bad_arguments_are_refused_naming_the_argument(call, argument, code):
     a = np.random.default_rng(1).normal(size=(10, 3))

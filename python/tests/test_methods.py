@@ -236,3 +236,44 @@ def test_intrinsic_of_an_open_polyline_keeps_every_edge_and_crosses_itself_freel
     assert relative_error(device, frames) <= TOL["float32"]
     with pytest.raises(morphcl.InputError, match="open: expected True or False"):
         morphcl.intrinsic(p, q, 3, open="yes")
+
+
+def normals_reference(frames, faces):
+    """Area-weighted vertex normals: each face's (p_b - p_a) x (p_c - p_a) summed at its corners, normalised."""
+    out = np.zeros_like(frames, dtype=np.float64)
+    for k, p in enumerate(np.asarray(frames, dtype=np.float64)):
+        cross = np.cross(p[faces[:, 1]] - p[faces[:, 0]], p[faces[:, 2]] - p[faces[:, 0]])
+        s = np.zeros_like(p)
+        for c in range(3):
+            np.add.at(s, faces[:, c], cross)
+        length = np.linalg.norm(s, axis=1, keepdims=True)
+        out[k] = np.divide(s, length, out=np.zeros_like(s), where=length > 0)
+    return out
+
+
+@pytest.mark.parametrize("n_vertices", [1, 7, 93, 100_003])
+@pytest.mark.parametrize("n_frames", [1, 3, 17])
+def test_normals_match_numpy_on_the_device_and_the_reference(rng, n_vertices, n_frames):
+    # A jittered grid with random heights (every face faces +z) and the vertices past the grid left without faces.
+    side = int(np.sqrt(n_vertices))
+    V = rng.uniform(-5, 5, size=(n_vertices, 3))
+    y, x = np.divmod(np.arange(side * side), side)
+    V[:side * side] = np.stack([x + rng.uniform(-0.3, 0.3, side * side), y + rng.uniform(-0.3, 0.3, side * side),
+                                rng.uniform(-0.4, 0.4, side * side)], axis=1)
+    i = np.arange(side * side).reshape(side, side)
+    a, b, c, d = i[:-1, :-1].ravel(), i[:-1, 1:].ravel(), i[1:, 1:].ravel(), i[1:, :-1].ravel()
+    faces = np.concatenate([np.stack([a, b, c], 1), np.stack([a, c, d], 1)]).astype(np.int32).reshape(-1, 3)
+    frames = np.stack([V * (1 + 0.1 * k) + k for k in range(n_frames)])
+    want = normals_reference(frames, faces)
+    got = morphcl.normals(frames, faces)
+    assert got.dtype == np.float32 and got.shape == frames.shape
+    # In float32 the positions are rounded first (an ulp of 333 is 3e-5 of a unit edge): against their normals.
+    assert np.max(np.abs(got - normals_reference(frames.astype(np.float32), faces))) <= 1e-5
+    exact = morphcl.normals(frames, faces, device="reference")
+    assert exact.dtype == np.float64
+    assert np.max(np.abs(exact - want)) <= 1e-12
+    # Unit where a vertex has faces, zero where it has none.
+    used = np.zeros(n_vertices, dtype=bool)
+    used[faces.ravel()] = True
+    np.testing.assert_allclose(np.linalg.norm(exact[:, used], axis=2), 1.0, atol=1e-12)
+    assert not exact[:, ~used].any()
