@@ -355,6 +355,21 @@ TEST_CASE("glb: frames stream into the file: chunk lengths and padding, points a
       CHECK(worst <= kGlbTolerance * scale);
     }
   }
+  // A run of no frames: the faces alone, which tinygltf reads.
+  {
+    const Shape shape = random_shape(rng, 7, 3);
+    const std::string path = dir.file("none.glb");
+    morphcl::FrameWriter writer(morphcl::make_output_spec(path, "", "s", shape, 0), shape, 0);
+    writer.finish();
+    tinygltf::Model model;
+    tinygltf::TinyGLTF loader;
+    std::string err, warn;
+    CHECK(loader.LoadBinaryFromFile(&model, &err, &warn, path));
+    INFO(err << warn);
+    REQUIRE(model.accessors.size() == 1);
+    CHECK(model.accessors[0].count == static_cast<std::size_t>(shape.n_faces()) * 3);
+    CHECK(model.animations.empty());
+  }
   // 3 000 frames of 150 000 vertices are 5.4 GB of targets: refused before a frame is computed, nothing left.
   TempDir big;
   const Shape large = random_shape(rng, 150000, 3);

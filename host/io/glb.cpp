@@ -181,6 +181,7 @@ class GlbWriter : public FormatWriter {
     if (frames_ != output_.n_frames)
       writer_misuse("GLB: " + std::to_string(frames_) + " of " + std::to_string(output_.n_frames) + " frames");
     const std::size_t n = static_cast<std::size_t>(frames_);
+    if (n == 0 && indices_ >= 0) write_indices(file);  // a run of no frames: the faces alone
     if (n > 0) {
       // Frame number k (1-based) at k / fps: scene frame k of a tool that starts at frame 1 shows frame k.
       std::vector<float> seconds(n);
