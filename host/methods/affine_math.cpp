@@ -157,10 +157,15 @@ AffineFit fit_affine(const Eigen::MatrixXd& V0, const Eigen::MatrixXd& V1, FitMe
 
 PolarDecomposition polar_svd(const Eigen::MatrixXd& A, ReflectionPolicy reflections) {
   check_transform(A, "polar_svd");
-  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(A, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Eigen::MatrixXd U = svd.matrixU();
-  const Eigen::MatrixXd& V = svd.matrixV();
-  Eigen::VectorXd sigma = svd.singularValues();
+  // Sizes known only at run time, storage on the stack (at most 3 by 3): the dynamic-size SVD's arithmetic, step for
+  // step, without its allocations (the ARAP plan makes one per element; a fixed-size SVD rounds differently and
+  // turned a square rotated by exactly 180 degrees to -180 in the affine method).
+  using Small = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 3, 3>;
+  using SmallVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 3, 1>;
+  const Eigen::JacobiSVD<Small> svd(Small(A), Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Small U = svd.matrixU();
+  const Small& V = svd.matrixV();
+  SmallVector sigma = svd.singularValues();
   const Eigen::Index last = A.rows() - 1;
   PolarDecomposition polar;
   if (U.determinant() * V.determinant() < 0) {

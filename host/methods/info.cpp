@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 
+#include "core/vertex_sort.hpp"
 #include "runtime/device_frames.hpp"
 #include "morphcl/methods/differential.hpp"
 #include "morphcl/tet.hpp"
@@ -22,30 +23,18 @@ template <std::size_t N>
 int least_vertex(const std::array<int, N>& corners) {
   return corners[0];
 }
-
-/// Sorts items whose key's least vertex lies in [0, n) by bucket sort on that vertex, then each bucket (a vertex's
-/// few edges or faces) in full: linear in the items where std::sort of a million faces' edges was a quarter of
-/// `morphcl info` (and fell back to heap sort on a grid's regular keys).
-template <class T>
-void sort_by_least_vertex(std::vector<T>& items, int n) {
-  std::vector<std::size_t> start(static_cast<std::size_t>(n) + 2, 0);
-  for (const T& x : items) ++start[static_cast<std::size_t>(least_vertex(x.first)) + 2];
-  for (std::size_t v = 2; v < start.size(); ++v) start[v] += start[v - 1];
-  std::vector<T> sorted(items.size());
-  for (const T& x : items) sorted[start[static_cast<std::size_t>(least_vertex(x.first)) + 1]++] = x;
-  for (std::size_t v = 0; v + 1 < start.size(); ++v)
-    std::sort(sorted.begin() + static_cast<std::ptrdiff_t>(start[v]),
-              sorted.begin() + static_cast<std::ptrdiff_t>(start[v + 1]));
-  items.swap(sorted);
+template <class Key, class Value>
+void sort_by_key(std::vector<std::pair<Key, Value>>& items, int n) {
+  detail::sort_by_least_vertex(items, n, [](const std::pair<Key, Value>& x) { return least_vertex(x.first); });
 }
 
 /// The copies among (key, index) pairs given in index order: (the first index with the key, a later one), in the
 /// later one's order; `unique` gets each key once, in key order. Sorted lists, not maps: with a million faces a map's
-/// nodes took about a second a shape, several times the sorts.
+/// nodes took about a second a shape, several times the sort.
 template <class Key>
 std::vector<std::pair<int, int>> copies_of(std::vector<std::pair<Key, int>> keys, int n,
                                            std::vector<Key>* unique = nullptr) {
-  sort_by_least_vertex(keys, n);
+  sort_by_key(keys, n);
   std::vector<std::pair<int, int>> copies;
   for (std::size_t k = 0; k < keys.size();) {
     std::size_t end = k + 1;
@@ -270,7 +259,7 @@ ShapeInfo analyze_shape(const Shape& shape) {
   info.isolated_vertices = static_cast<int>(std::count(referenced.begin(), referenced.end(), false));
   info.duplicate_faces = copies_of(std::move(keys), n);
   // Each edge's uses side by side, edges in order.
-  sort_by_least_vertex(uses, n);
+  sort_by_key(uses, n);
   std::vector<Edge> boundary;
   info.n_edges = 0;
   for (std::size_t k = 0; k < uses.size();) {
