@@ -208,7 +208,7 @@ TEST_CASE("info: the run estimate matches the files the writer makes", "[info][i
     block.n_vertices = sphere.n_vertices();
     block.f32 = values.data();
     for (const auto& [format, bytes] : run.output_bytes) {
-      if (format != "npy" && format != "ply" && format != "obj" && format != "off") continue;
+      if (format != "npy" && format != "ply" && format != "obj" && format != "off" && format != "glb") continue;
       INFO(format);
       fs::create_directories(dir / (std::to_string(n_frames) + format));
       const std::string out = (dir / (std::to_string(n_frames) + format) / ("f." + format)).string();
@@ -216,10 +216,13 @@ TEST_CASE("info: the run estimate matches the files the writer makes", "[info][i
       writer.write(block);
       std::uintmax_t total = 0;
       for (const auto& path : writer.finish()) total += fs::file_size(path);
-      if (format == "npy" || format == "ply")
+      if (format == "npy" || format == "ply") {
         CHECK(total == bytes);
-      else
+      } else {
         CHECK(total <= bytes);
+      }
+      // GLB's bound is its binary chunk exactly and a JSON bound: within 400 bytes an accessor of the file.
+      if (format == "glb") CHECK(bytes - total <= static_cast<std::uintmax_t>(400 * (2 * n_frames + 3) + 1024));
     }
     REQUIRE(run.device.size() == 2);
     CHECK(run.device[0].block_frames == n_frames);

@@ -2,6 +2,8 @@
 #include "cli/info_cli.hpp"
 
 #include <algorithm>
+#include <cstdint>
+#include <limits>
 #include <nlohmann/json.hpp>
 
 #include "morphcl/methods/info.hpp"
@@ -118,8 +120,12 @@ void print_text(std::FILE* out, const std::vector<ShapeInfo>& infos, const std::
   std::fprintf(out, "a run of %d frames:\n  output files (float):", run.n_frames);
   for (std::size_t k = 0; k < run.output_bytes.size(); ++k) {
     const auto& [format, bytes] = run.output_bytes[k];
-    const bool bound = format == "obj" || format == "off" || format == "txt" || format == "vtu" || format == "msh";
-    std::fprintf(out, "%s %s %s%s", k ? "," : "", format.c_str(), bound ? "<= " : "", bytes_text(bytes).c_str());
+    const bool bound = format == "obj" || format == "off" || format == "txt" || format == "vtu" || format == "msh" ||
+                       format == "glb";
+    // glTF's lengths are 32 bits: the writer refuses a larger file before the run.
+    const bool refused = format == "glb" && bytes > std::numeric_limits<std::uint32_t>::max();
+    std::fprintf(out, "%s %s %s%s%s", k ? "," : "", format.c_str(), bound ? "<= " : "", bytes_text(bytes).c_str(),
+                 refused ? " (over glTF's 4 GiB: refused)" : "");
   }
   std::fprintf(out, "\n");
   for (const auto& d : run.device)

@@ -379,6 +379,11 @@ RunEstimate estimate_run(const Shape& topology, int n_shapes, int n_frames) {
                                    "\nproperty float x\nproperty float y\nproperty float z\nelement face " +
                                    std::to_string(F) + "\nproperty list uchar int vertex_indices\nend_header\n";
     r.output_bytes.push_back({"ply", N * (ply_header.size() + V * 3 * 4 + F * 13)});
+    // GLB: the binary chunk exactly (frame 0 and a target per frame, the indices, the times and the one-hot weights),
+    // the JSON at most 300 characters an accessor and 100 its view, 30 a target, 2 a weight, 512 the rest.
+    const std::uint64_t accessors = N > 0 ? 2 * N + 3 : 1;
+    r.output_bytes.push_back({"glb", 28 + (N > 0 ? (N + 1) * V * 12 + 4 * N + 4 * N * N : 0) + F * 12 +
+                                         accessors * 400 + N * 32 + 512});
     r.output_bytes.push_back({"pc2", 32 + N * V * 12});
     r.output_bytes.push_back({"mdd", 8 + N * 4 + N * V * 12});
   }

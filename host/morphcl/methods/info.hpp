@@ -59,7 +59,8 @@ std::vector<std::string> correspondence_differences(const std::vector<Shape>& sh
 struct RunEstimate {
   int n_frames = 0;
   /// (format, bytes) of all the output files in float precision, without normals: exact for npy, ply, pc2 and
-  /// mdd; an upper bound for the text formats (obj, off, txt, vtu, msh: numbers written %.9g, at most 15 characters).
+  /// mdd; an upper bound for the text formats (obj, off, txt, vtu, msh: numbers written %.9g, at most 15 characters)
+  /// and for glb (its binary chunk exact, its JSON bounded); a glb past 4 GiB is one the writer refuses.
   std::vector<std::pair<std::string, std::uint64_t>> output_bytes;
   struct Device {
     std::string precision;          ///< "float" or "double"
