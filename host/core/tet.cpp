@@ -38,9 +38,8 @@ Eigen::MatrixXi boundary_faces(const Eigen::MatrixXi& T) {
       std::sort(key.begin(), key.end());
       entries.push_back({key, static_cast<int>(4 * t + f)});
     }
-  const int n_vertices = T.size() > 0 ? T.maxCoeff() + 1 : 0;
   detail::sort_by_least_vertex(
-      entries, n_vertices, [](const Entry& x) { return x.key[0]; },
+      entries, [](const Entry& x) { return x.key[0]; },
       [](const Entry& x, const Entry& y) { return x.key != y.key ? x.key < y.key : x.order < y.order; });
   std::vector<int> once;
   for (std::size_t i = 0; i < entries.size();) {
@@ -64,8 +63,7 @@ Eigen::MatrixXi tet_edges(const Eigen::MatrixXi& T) {
   for (Eigen::Index t = 0; t < T.rows(); ++t)
     for (int i = 0; i < 4; ++i)
       for (int j = i + 1; j < 4; ++j) edges.emplace_back(std::min(T(t, i), T(t, j)), std::max(T(t, i), T(t, j)));
-  detail::sort_by_least_vertex(edges, T.size() > 0 ? T.maxCoeff() + 1 : 0,
-                               [](const std::pair<int, int>& e) { return e.first; });
+  detail::sort_by_least_vertex(edges, [](const std::pair<int, int>& e) { return e.first; });
   edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
   Eigen::MatrixXi E(static_cast<Eigen::Index>(edges.size()), 2);
   for (std::size_t k = 0; k < edges.size(); ++k) E.row(static_cast<Eigen::Index>(k)) << edges[k].first, edges[k].second;

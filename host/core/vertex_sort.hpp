@@ -8,18 +8,20 @@
 
 namespace morphcl::detail {
 
-/// Sorts `items` by `less`, where least(item), a vertex in [0, n), is the first thing `less` compares: a bucket
-/// sort on that vertex, then each bucket (a vertex's few faces or edges) by `less`. Linear in the items where
-/// std::sort of a million faces' edges was a quarter of `morphcl info` (introsort fell back to heap sort on a
-/// grid's regular keys). A vertex outside [0, n) sorts the whole list by `less` instead.
+/// Sorts `items` by `less`, where least(item), a vertex >= 0, is the first thing `less` compares: a bucket sort on
+/// that vertex, then each bucket (a vertex's few faces or edges) by `less`. Linear in the items where std::sort of a
+/// million faces' edges was a quarter of `morphcl info` (introsort fell back to heap sort on a grid's regular keys).
+/// A negative vertex sorts the whole list by `less` instead.
 template <class T, class Least, class Less = std::less<T>>
-void sort_by_least_vertex(std::vector<T>& items, int n, Least least, Less less = Less()) {
+void sort_by_least_vertex(std::vector<T>& items, Least least, Less less = Less()) {
+  int n = 0;  // one past the greatest least vertex
   for (const T& x : items) {
     const int v = least(x);
-    if (v < 0 || v >= n) {
+    if (v < 0) {
       std::sort(items.begin(), items.end(), less);
       return;
     }
+    n = std::max(n, v + 1);
   }
   std::vector<std::size_t> start(static_cast<std::size_t>(n) + 2, 0);
   for (const T& x : items) ++start[static_cast<std::size_t>(least(x)) + 2];

@@ -33,14 +33,14 @@ namespace {
 struct GlbAccessor {
   std::uint64_t offset = 0, bytes = 0;
   int target = 0;             ///< the view's target: 34962 vertices, 34963 indices, 0 none
-  int component = kGlbFloat;  ///< 5126 float, 5125 unsigned int
+  int component = kGlbFloat;  ///< kGlbFloat or kGlbUnsignedInt
   std::uint64_t count = 0;    ///< elements (VEC3 or SCALAR)
   bool vec3 = true;
   bool bounds = false;   ///< min and max are written
   bool bounded = false;  ///< min and max hold a value yet
   double min[3] = {0, 0, 0}, max[3] = {0, 0, 0};
 
-  static constexpr int kGlbFloat = 5126;
+  static constexpr int kGlbFloat = 5126, kGlbUnsignedInt = 5125;
 
   /// Takes `n` values (whole elements) into the bounds: each component's least and greatest, a NaN never one (the
   /// first element starts them).
@@ -123,7 +123,8 @@ class GlbWriter : public FormatWriter {
       position_ = add(vec3s, true, true, kVertices, GlbAccessor::kGlbFloat);
       if (normals_) normal_ = add(vec3s, true, false, kVertices, GlbAccessor::kGlbFloat);
     }
-    if (o.faces.rows() > 0) indices_ = add(static_cast<std::uint64_t>(o.faces.rows()) * 3, false, true, kIndices, 5125);
+    if (o.faces.rows() > 0) indices_ = add(static_cast<std::uint64_t>(o.faces.rows()) * 3, false, true, kIndices,
+                                               GlbAccessor::kGlbUnsignedInt);
     first_target_ = static_cast<int>(accessors_.size());
     for (std::uint64_t k = 0; k < n_frames; ++k) {
       add(vec3s, true, true, kVertices, GlbAccessor::kGlbFloat);
@@ -161,18 +162,21 @@ class GlbWriter : public FormatWriter {
       if (frames_ >= output_.n_frames) writer_misuse("GLB: more frames than the run's " +
                                                      std::to_string(output_.n_frames));
       if (frames_ == 0) {
-        base_ = frame_values(block, f, false);
+        frame_floats(block, f, false, nullptr, base_);
         write_floats(file, position_, base_);
         if (normals_) {
-          base_normals_ = frame_values(block, f, true);
+          frame_floats(block, f, true, nullptr, base_normals_);
           write_floats(file, normal_, base_normals_);
         }
         if (indices_ >= 0) write_indices(file);
       }
       // Target k holds frame k less frame 0 (target 0 is all zeros), so weight k = 1 shows frame k exactly.
-      const int target = first_target_ + frames_ * (normals_ ? 2 : 1);
-      write_floats(file, target, frame_less(block, f, false, base_));
-      if (normals_) write_floats(file, target + 1, frame_less(block, f, true, base_normals_));
+      frame_floats(block, f, false, &base_, scratch_);
+      write_floats(file, target_accessor(frames_), scratch_);
+      if (normals_) {
+        frame_floats(block, f, true, &base_normals_, scratch_);
+        write_floats(file, target_accessor(frames_) + 1, scratch_);
+      }
       ++frames_;
     }
   }
@@ -224,33 +228,26 @@ class GlbWriter : public FormatWriter {
     written_ += n;
   }
 
-  /// Frame f's positions (or normals) as float.
-  static std::vector<float> frame_values(const FrameBlock& block, int f, bool normals) {
+  /// Frame f's positions (or normals) as float, less `base` where given, into `out`: one pass over float frames.
+  static void frame_floats(const FrameBlock& block, int f, bool normals, const std::vector<float>* base,
+                           std::vector<float>& out) {
     const std::size_t values = static_cast<std::size_t>(block.n_vertices) * 3;
-    std::vector<float> out(values);
-    for (std::size_t j = 0; j < values; ++j) {
-      const int i = static_cast<int>(j / 3), c = static_cast<int>(j % 3);
-      out[j] = static_cast<float>(normals ? block.normal_at(f, i, c) : block.at(f, i, c));
-    }
-    return out;
-  }
-
-  /// Frame f's positions (or normals) as float less `base`, in the kept scratch array; one pass over float frames.
-  const std::vector<float>& frame_less(const FrameBlock& block, int f, bool normals, const std::vector<float>& base) {
-    const std::size_t values = base.size(), first = static_cast<std::size_t>(f) * values;
-    scratch_.resize(values);
+    out.resize(values);
     const float* from = normals ? block.normals_f32 : (block.dim == 3 ? block.f32 : nullptr);
+    const auto less = [&](std::size_t j, float v) { return base ? v - (*base)[j] : v; };
     if (from) {
-      from += first;
-      for (std::size_t j = 0; j < values; ++j) scratch_[j] = from[j] - base[j];
+      from += static_cast<std::size_t>(f) * values;
+      for (std::size_t j = 0; j < values; ++j) out[j] = less(j, from[j]);
     } else {
       for (std::size_t j = 0; j < values; ++j) {
         const int i = static_cast<int>(j / 3), c = static_cast<int>(j % 3);
-        scratch_[j] = static_cast<float>(normals ? block.normal_at(f, i, c) : block.at(f, i, c)) - base[j];
+        out[j] = less(j, static_cast<float>(normals ? block.normal_at(f, i, c) : block.at(f, i, c)));
       }
     }
-    return scratch_;
   }
+
+  /// The accessor of frame k's target positions (its normals follow it).
+  int target_accessor(int k) const { return first_target_ + k * (normals_ ? 2 : 1); }
 
   void write_floats(OutFile& file, int accessor, const std::vector<float>& values) {
     GlbAccessor& a = accessors_[static_cast<std::size_t>(accessor)];
@@ -345,7 +342,7 @@ class GlbWriter : public FormatWriter {
     if (n_frames > 0) {
       j += ",\"targets\":[";
       for (int k = 0; k < n_frames; ++k) {
-        const int target = first_target_ + k * (normals_ ? 2 : 1);
+        const int target = target_accessor(k);
         if (k) j += ',';
         j += '{';
         if (normals_) {

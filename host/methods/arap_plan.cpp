@@ -176,8 +176,7 @@ void edge_adjacency(const Eigen::MatrixXi& F, std::vector<int>& ptr, std::vector
       std::sort(side.begin(), side.begin() + (corners - 1));
       half.push_back({side, f});
     }
-  const int n_vertices = F.size() > 0 ? F.maxCoeff() + 1 : 0;
-  detail::sort_by_least_vertex(half, n_vertices, [](const auto& x) { return x.first[0]; });
+  detail::sort_by_least_vertex(half, [](const auto& x) { return x.first[0]; });
   std::vector<std::pair<int, int>> pairs;
   for (std::size_t a = 0; a < half.size();) {
     std::size_t b = a;
@@ -187,7 +186,7 @@ void edge_adjacency(const Eigen::MatrixXi& F, std::vector<int>& ptr, std::vector
         if (half[p].second != half[q].second) pairs.push_back({half[p].second, half[q].second});
     a = b;
   }
-  detail::sort_by_least_vertex(pairs, n_faces, [](const std::pair<int, int>& x) { return x.first; });
+  detail::sort_by_least_vertex(pairs, [](const std::pair<int, int>& x) { return x.first; });
   pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
   ptr.assign(static_cast<std::size_t>(n_faces) + 1, 0);
   for (const auto& p : pairs) ++ptr[static_cast<std::size_t>(p.first) + 1];

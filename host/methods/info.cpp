@@ -24,17 +24,16 @@ int least_vertex(const std::array<int, N>& corners) {
   return corners[0];
 }
 template <class Key, class Value>
-void sort_by_key(std::vector<std::pair<Key, Value>>& items, int n) {
-  detail::sort_by_least_vertex(items, n, [](const std::pair<Key, Value>& x) { return least_vertex(x.first); });
+void sort_by_key(std::vector<std::pair<Key, Value>>& items) {
+  detail::sort_by_least_vertex(items, [](const std::pair<Key, Value>& x) { return least_vertex(x.first); });
 }
 
 /// The copies among (key, index) pairs given in index order: (the first index with the key, a later one), in the
 /// later one's order; `unique` gets each key once, in key order. Sorted lists, not maps: with a million faces a map's
 /// nodes took about a second a shape, several times the sort.
 template <class Key>
-std::vector<std::pair<int, int>> copies_of(std::vector<std::pair<Key, int>> keys, int n,
-                                           std::vector<Key>* unique = nullptr) {
-  sort_by_key(keys, n);
+std::vector<std::pair<int, int>> copies_of(std::vector<std::pair<Key, int>> keys, std::vector<Key>* unique = nullptr) {
+  sort_by_key(keys);
   std::vector<std::pair<int, int>> copies;
   for (std::size_t k = 0; k < keys.size();) {
     std::size_t end = k + 1;
@@ -125,7 +124,7 @@ void analyze_segments(const Shape& shape, ShapeInfo& info) {
     parent[static_cast<std::size_t>(root(a))] = root(b);
   }
   std::vector<Edge> edges;
-  info.duplicate_segments = copies_of(std::move(keys), n, &edges);
+  info.duplicate_segments = copies_of(std::move(keys), &edges);
   std::vector<int> degree(static_cast<std::size_t>(n), 0);
   for (const Edge& edge : edges) {
     ++degree[static_cast<std::size_t>(edge.first)];
@@ -159,7 +158,7 @@ void analyze_tets(const Shape& shape, ShapeInfo& info) {
     repeated.push_back(key[0] == key[1] || key[1] == key[2] || key[2] == key[3]);
     keys.push_back({key, t});
   }
-  info.duplicate_tets = copies_of(std::move(keys), n);
+  info.duplicate_tets = copies_of(std::move(keys));
   Eigen::MatrixXi T(static_cast<Eigen::Index>(valid.size()), 4);
   for (std::size_t k = 0; k < valid.size(); ++k) T.row(static_cast<Eigen::Index>(k)) = shape.T.row(valid[k]);
   // The signed volumes of every tetrahedron in range, in one call; a repeated vertex is degenerate whatever its
@@ -257,9 +256,9 @@ ShapeInfo analyze_shape(const Shape& shape) {
     keys.push_back({key, f});
   }
   info.isolated_vertices = static_cast<int>(std::count(referenced.begin(), referenced.end(), false));
-  info.duplicate_faces = copies_of(std::move(keys), n);
+  info.duplicate_faces = copies_of(std::move(keys));
   // Each edge's uses side by side, edges in order.
-  sort_by_key(uses, n);
+  sort_by_key(uses);
   std::vector<Edge> boundary;
   info.n_edges = 0;
   for (std::size_t k = 0; k < uses.size();) {

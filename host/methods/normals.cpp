@@ -158,21 +158,23 @@ FrameBlock FrameNormals::add_normals(const FrameBlock& block) {
   FrameBlock out = block;
   out.normals_f32 = nullptr;
   out.normals_f64 = nullptr;
-  const auto deliver = [&](const auto& values) {
+  // The normals in the block's precision, a converted copy of `count` values at `values`.
+  const auto deliver = [&](const auto* values, std::size_t count) {
     if (block.f32) {
-      s.out32.assign(values.begin(), values.end());
+      s.out32.assign(values, values + count);
       out.normals_f32 = s.out32.data();
     } else {
-      s.out64.assign(values.begin(), values.end());
+      s.out64.assign(values, values + count);
       out.normals_f64 = s.out64.data();
     }
   };
   if (s.backend.is_reference()) {
-    deliver(vertex_normals_reference(block, s.F));
+    const std::vector<double> reference = vertex_normals_reference(block, s.F);
+    deliver(reference.data(), reference.size());
     return out;
   }
   if (n == 0) {
-    deliver(std::vector<double>());
+    deliver(static_cast<const double*>(nullptr), 0);
     return out;
   }
   const Device& device = s.backend.device;
@@ -225,24 +227,19 @@ FrameBlock FrameNormals::add_normals(const FrameBlock& block) {
     launch(kernel, (lanes ? chunks : static_cast<std::size_t>(block.n_frames)) * block.n_vertices);
     // The normals stay mapped until the next block (on a CPU device the map is the buffer itself: no copy);
     // frames of the other precision get a converted copy.
-    const bool same = (s.backend.precision == Precision::f32) == (block.f32 != nullptr);
     void* mapped = queue.enqueueMapBuffer(s.normals, CL_TRUE, CL_MAP_READ, 0, n * s.real_size());
-    if (same) {
-      s.mapped = mapped;
-      if (block.f32) out.normals_f32 = static_cast<const float*>(mapped);
-      else out.normals_f64 = static_cast<const double*>(mapped);
+    s.mapped = mapped;
+    const bool same = (s.backend.precision == Precision::f32) == (block.f32 != nullptr);
+    if (same && block.f32) {
+      out.normals_f32 = static_cast<const float*>(mapped);
+    } else if (same) {
+      out.normals_f64 = static_cast<const double*>(mapped);
+    } else if (block.f32) {
+      deliver(static_cast<const double*>(mapped), n);
+      s.unmap();
     } else {
-      if (block.f32) {
-        s.out32.resize(n);
-        convert_values(static_cast<const double*>(mapped), s.out32.data(), n);
-        out.normals_f32 = s.out32.data();
-      } else {
-        s.out64.resize(n);
-        convert_values(static_cast<const float*>(mapped), s.out64.data(), n);
-        out.normals_f64 = s.out64.data();
-      }
-      queue.enqueueUnmapMemObject(s.normals, mapped);
-      queue.finish();
+      deliver(static_cast<const float*>(mapped), n);
+      s.unmap();
     }
   });
   return out;
