@@ -115,6 +115,13 @@ void BM_arap_device(benchmark::State& state) {
                     : state.range(2) == 1 ? morphcl::ArapWarmStart::neighbours
                                           : morphcl::ArapWarmStart::linear;
   const auto preconditioner = state.range(3) ? morphcl::Preconditioner::jacobi : morphcl::Preconditioner::amg;
+  const auto residency = state.range(4) == 2   ? morphcl::Residency::device
+                         : state.range(4) == 1 ? morphcl::Residency::host
+                                               : morphcl::Residency::automatic;
+  if (residency == morphcl::Residency::device && !device->info().fp64) {
+    state.SkipWithError("no fp64");
+    return;
+  }
   morphcl::ArapSolveStats stats;
   const std::vector<double> reference = morphcl::arap_frames_reference(w.plan, w.ts);
   double worst = 0;
@@ -128,7 +135,7 @@ void BM_arap_device(benchmark::State& state) {
             for (std::size_t k = 0; k < b.values_per_frame() * static_cast<std::size_t>(b.n_frames); ++k)
               worst = std::max(worst, std::abs(b.f64[k] - reference[base + k]));
           },
-          &stats, 0, warm, preconditioner);
+          &stats, 0, warm, preconditioner, residency);
     } catch (const morphcl::Error& e) {
       state.SkipWithError(e.what());
       return;
@@ -142,7 +149,8 @@ void BM_arap_device(benchmark::State& state) {
                  (warm == morphcl::ArapWarmStart::projection   ? ", projection warm start"
                   : warm == morphcl::ArapWarmStart::neighbours ? ", neighbours warm start"
                                                                : ", linear warm start") +
-                 (state.range(3) ? ", Jacobi" : ", " + stats.solver));
+                 (state.range(3) ? ", Jacobi" : ", " + stats.solver) +
+                 (stats.resident ? ", blocks on the device" : ", blocks on the host"));
   set_counters(state, w);
   state.counters["pcg_iterations"] = stats.iterations;
   state.counters["second_pass_iterations"] = stats.second_pass_iterations;
@@ -150,6 +158,7 @@ void BM_arap_device(benchmark::State& state) {
   state.counters["rhs_seconds"] = stats.rhs_seconds;
   state.counters["solve_seconds"] = stats.solve_seconds;
   state.counters["place_seconds"] = stats.place_seconds;
+  state.counters["moved_MiB"] = static_cast<double>(stats.moved_bytes) / (1 << 20);
 }
 
 // The reference as the library runs it: factor once, then per frame the right-hand side, two or three
@@ -191,18 +200,19 @@ void BM_arap_reference_refactor(benchmark::State& state) {
 }  // namespace
 
 // Arguments: workload (2 to 5), double (1) or float (0), projection (2), neighbours (1) or linear (0) warm start,
-// AMG (0) or Jacobi (1).
+// AMG (0) or Jacobi (1), blocks where the device puts them (0), on the host (1) or on the device (2).
 BENCHMARK(BM_arap_device)
-    ->ArgsProduct({{2, 3}, {0}, {1, 2}, {0}})
-    ->Args({2, 0, 1, 1})
-    ->Args({3, 0, 1, 1})
-    ->Args({2, 1, 2, 0})
-    ->Args({3, 1, 2, 0})
-    ->Args({4, 0, 2, 0})
-    ->Args({4, 0, 1, 0})
-    ->Args({4, 0, 2, 1})
-    ->Args({5, 0, 2, 0})
-    ->Args({5, 0, 1, 0})
+    ->ArgsProduct({{2, 3}, {0}, {1, 2}, {0}, {0}})
+    ->Args({2, 0, 1, 1, 0})
+    ->Args({3, 0, 1, 1, 0})
+    ->Args({2, 1, 2, 0, 0})
+    ->Args({3, 1, 2, 0, 0})
+    ->Args({4, 0, 2, 0, 0})
+    ->Args({4, 0, 1, 0, 0})
+    ->Args({4, 0, 2, 1, 0})
+    ->Args({5, 0, 2, 0, 0})
+    ->Args({5, 0, 1, 0, 0})
+    ->ArgsProduct({{2, 3, 4, 5}, {0, 1}, {2}, {0}, {1, 2}})
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);

@@ -518,3 +518,99 @@ __kernel void cg_rows_scale(const int n, const int m, const int rows_per_item, c
         Y[row + j] = mode == 1 ? wi * X[row + j] : mode == 2 ? X[row + j] : X[row + j] + beta[j] * Y[row + j];
   }
 }
+
+#ifdef MORPHCL_DOUBLE
+// ---- Blocks kept in double on the device (host/methods/frame_solve.hpp's resident solves) ----
+// A float solve refined in double, and a double solve, that keep B, X and the residuals on the device: the blocks
+// move between precisions and pitches here instead of through the host. Every kernel has a work-item per entry of
+// its output, q = i * pitch + j (neighbouring work-items touch neighbouring values, in either layout).
+
+// Y(i, j) = s_i X(i, j) for j < m and 0 in Y's padding (s_i = scale[i] if scaled, else 1); X's rows x_pitch apart.
+#define CG_CONVERT_KERNEL(name, from_t, to_t)                                                                        \
+  __kernel void name(const int n, const int m, const int x_pitch, __global const from_t* restrict X,               \
+                     const int scaled, __global const double* restrict scale, const int y_pitch,                    \
+                     __global to_t* restrict Y) {                                                                   \
+    const size_t q = get_global_id(0);                                                                              \
+    if (q >= (size_t)n * y_pitch) return;                                                                           \
+    const int i = (int)(q / y_pitch), j = (int)(q - (size_t)i * y_pitch);                                         \
+    const double s = scaled ? scale[i] : 1.0;                                                                       \
+    Y[q] = j < m ? (to_t)(s * (double)X[(size_t)i * x_pitch + j]) : (to_t)0;                                       \
+  }
+CG_CONVERT_KERNEL(cg_convert_float_double, float, double)
+CG_CONVERT_KERNEL(cg_convert_double_double, double, double)
+CG_CONVERT_KERNEL(cg_convert_double_float, double, float)
+
+// dX(i, j) = s_i D(i, j) and X(i, j) += dX(i, j) for j < m (a correction solved in D's precision, added in double);
+// D's rows d_pitch apart, X's and dX's pitch apart.
+#define CG_ADD_SCALED_KERNEL(name, from_t)                                                                           \
+  __kernel void name(const int n, const int m, const int d_pitch, __global const from_t* restrict D,               \
+                     const int scaled, __global const double* restrict scale, const int pitch,                      \
+                     __global double* restrict dX, __global double* restrict X) {                                   \
+    const size_t q = get_global_id(0);                                                                              \
+    if (q >= (size_t)n * pitch) return;                                                                             \
+    const int i = (int)(q / pitch), j = (int)(q - (size_t)i * pitch);                                             \
+    if (j >= m) return;                                                                                             \
+    const double d = (scaled ? scale[i] : 1.0) * (double)D[(size_t)i * d_pitch + j];                               \
+    dX[q] = d;                                                                                                      \
+    X[q] += d;                                                                                                      \
+  }
+CG_ADD_SCALED_KERNEL(cg_add_scaled_float, float)
+CG_ADD_SCALED_KERNEL(cg_add_scaled_double, double)
+
+// The projection onto a basis W with V = K W (solvers/morphcl/projection.hpp): W and V column-major, n rows
+// each column, the first k columns used. cg_basis_partials: a work-item per (chunk c, basis vector a,
+// column j), the sum over the chunk's rows [c * chunk_rows, (c + 1) * chunk_rows) of W(i, a) B(i, j) - V(i, a) X(i, j),
+// into partial[(c * k + a) * m + j].
+__kernel void cg_basis_partials(const int n, const int m, const int pitch, const int k, const int chunk_rows,
+                                const int chunks, __global const double* restrict W,
+                                __global const double* restrict V, __global const double* restrict B,
+                                __global const double* restrict X, __global double* restrict partial) {
+  const size_t q = get_global_id(0);
+  if (q >= (size_t)chunks * k * m) return;
+  const int j = (int)(q % m), a = (int)((q / m) % k), c = (int)(q / ((size_t)m * k));
+  const int i0 = c * chunk_rows, i1 = min(n, i0 + chunk_rows);
+  const size_t w = (size_t)a * n;
+  double sum = 0;
+  for (int i = i0; i < i1; ++i) {
+    const size_t e = (size_t)i * pitch + j;
+    sum += W[w + i] * B[e] - V[w + i] * X[e];
+  }
+  partial[q] = sum;
+}
+
+// C(a, j) = the sum of cg_basis_partials' chunks, in chunk order (the same result on every run).
+__kernel void cg_basis_sum(const int m, const int k, const int chunks, __global const double* restrict partial,
+                           __global double* restrict C) {
+  const size_t q = get_global_id(0);
+  if (q >= (size_t)k * m) return;
+  double sum = 0;
+  for (int c = 0; c < chunks; ++c) sum += partial[(size_t)c * k * m + q];
+  C[q] = sum;
+}
+
+// X(i, j) += sum over a < k of W(i, a) C(a, j), for j < m (C k by m, row-major).
+__kernel void cg_basis_add(const int n, const int m, const int pitch, const int k, __global const double* restrict W,
+                           __global const double* restrict C, __global double* restrict X) {
+  const size_t q = get_global_id(0);
+  if (q >= (size_t)n * pitch) return;
+  const int i = (int)(q / pitch), j = (int)(q - (size_t)i * pitch);
+  if (j >= m) return;
+  double sum = 0;
+  for (int a = 0; a < k; ++a) sum += W[(size_t)a * n + i] * C[(size_t)a * m + j];
+  X[q] += sum;
+}
+
+// V(:, a) = K W(:, a) for the columns first <= a < first + count (K in CSR, in double): the basis's K W made where
+// it is kept instead of sent. A work-item per (a, i), rows fastest.
+__kernel void cg_basis_times(const int n, const int first, const int count, __global const int* restrict row_ptr,
+                             __global const int* restrict col_idx, __global const double* restrict values,
+                             __global const double* restrict W, __global double* restrict V) {
+  const size_t q = get_global_id(0);
+  if (q >= (size_t)n * count) return;
+  const int i = (int)(q % n), a = first + (int)(q / n);
+  const size_t w = (size_t)a * n;
+  double sum = 0;
+  for (int k = row_ptr[i]; k < row_ptr[i + 1]; ++k) sum += values[k] * W[w + col_idx[k]];
+  V[w + i] = sum;
+}
+#endif

@@ -94,6 +94,7 @@ if(MORPHCL_OPENCL_TESTS)
     test_kernels_build.cpp
     test_normals.cpp
     test_pcg_device.cpp
+    test_resident.cpp
     test_tet_device.cpp
   )
   target_compile_options(morphcl_tests_cl PRIVATE ${MORPHCL_WARNINGS})

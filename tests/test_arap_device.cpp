@@ -18,7 +18,8 @@ namespace {
 double arap_frames_tolerance(Precision precision) { return precision == Precision::f64 ? 1e-9 : 5e-4; }
 
 std::vector<double> collect(const Backend& backend, const ArapPlan& plan, const std::vector<double>& ts,
-                            ArapSolveStats* stats = nullptr, ArapWarmStart warm_start = ArapWarmStart::neighbours) {
+                            ArapSolveStats* stats = nullptr, ArapWarmStart warm_start = ArapWarmStart::neighbours,
+                            Residency residency = Residency::automatic) {
   std::vector<double> out;
   int next = 0;
   arap(
@@ -30,9 +31,15 @@ std::vector<double> collect(const Backend& backend, const ArapPlan& plan, const 
           for (int i = 0; i < b.n_vertices; ++i)
             for (int c = 0; c < b.dim; ++c) out.push_back(b.at(f, i, c));
       },
-      stats, 0, warm_start);
+      stats, 0, warm_start, Preconditioner::amg, residency);
   CHECK(next == static_cast<int>(ts.size()));
   return out;
+}
+
+// Where the blocks of a run can stay on the test device: the host always, the device where it has fp64.
+std::vector<Residency> residencies() {
+  if (test_device().info().fp64) return {Residency::host, Residency::device};
+  return {Residency::host};
 }
 
 std::vector<double> ts_of(int n) {
@@ -134,15 +141,17 @@ TEST_CASE("arap: every warm start gives the reference's frames, in float and dou
         const auto ts = ts_of(n_frames);
         const auto reference = arap_frames_reference(plan, ts);
         for (const ArapWarmStart warm :
-             {ArapWarmStart::linear, ArapWarmStart::neighbours, ArapWarmStart::projection}) {
+             {ArapWarmStart::linear, ArapWarmStart::neighbours, ArapWarmStart::projection})
+        for (const Residency residency : residencies()) {
           ArapSolveStats stats;
-          const auto frames = collect(backend, plan, ts, &stats, warm);
+          const auto frames = collect(backend, plan, ts, &stats, warm, residency);
           const double difference = max_relative_difference(frames, reference);
           INFO(a.source << " (" << a.n_vertices() << " vertices, dim " << plan.dim << "), " << n_frames
                         << " frames, " << (precision == Precision::f64 ? "double" : "float") << ", "
                         << (warm == ArapWarmStart::linear       ? "linear"
                             : warm == ArapWarmStart::neighbours ? "neighbours"
                                                                 : "projection")
+                        << ", blocks on the " << (residency == Residency::device ? "device" : "host")
                         << ": " << stats.iterations
                         << " iterations (" << stats.second_pass_iterations << " in the second pass), difference "
                         << difference);
@@ -154,6 +163,7 @@ TEST_CASE("arap: every warm start gives the reference's frames, in float and dou
           if (warm != ArapWarmStart::projection)
             CHECK((stats.second_pass_iterations > 0) == (warm == ArapWarmStart::neighbours && n_frames >= 3));
           CHECK(stats.second_pass_iterations <= stats.iterations);
+          CHECK(stats.resident == (residency == Residency::device));
         }
       }
     }
@@ -171,16 +181,21 @@ TEST_CASE("arap: a run whose later frames go in several passes, on a mesh large 
   const ArapPlan plan = make_arap_plan(a, smoothly_deformed(rng, a));
   const auto ts = ts_of(61);
   const auto reference = arap_frames_reference(plan, ts);
-  ArapSolveStats stats;
-  const auto frames = collect(Backend{test_device(), Precision::f32}, plan, ts, &stats, ArapWarmStart::projection);
-  const double difference = max_relative_difference(frames, reference);
-  INFO(stats.passes << " passes, the widest " << stats.widest_pass << " frames, " << stats.iterations
-                    << " iterations, difference " << difference);
-  CHECK(difference <= arap_frames_tolerance(Precision::f32));
-  CHECK(stats.worst_residual <= 1e-5 * 1.0001);
-  CHECK(stats.columns == 61 * plan.dim);
-  CHECK(stats.widest_pass <= 43);
-  CHECK(stats.passes >= 5);
+  for (const Residency residency : residencies()) {
+    ArapSolveStats stats;
+    const auto frames = collect(Backend{test_device(), Precision::f32}, plan, ts, &stats, ArapWarmStart::projection,
+                                residency);
+    const double difference = max_relative_difference(frames, reference);
+    INFO(stats.passes << " passes, the widest " << stats.widest_pass << " frames, " << stats.iterations
+                      << " iterations, difference " << difference << ", blocks on the "
+                      << (stats.resident ? "device" : "host"));
+    CHECK(difference <= arap_frames_tolerance(Precision::f32));
+    CHECK(stats.worst_residual <= 1e-5 * 1.0001);
+    CHECK(stats.columns == 61 * plan.dim);
+    CHECK(stats.widest_pass <= 43);
+    CHECK(stats.passes >= 5);
+    CHECK(stats.resident == (residency == Residency::device));
+  }
 }
 
 TEST_CASE("arap: device frames keep a rigid turn of 270 degrees rigid and land on the target", "[kernel][arap]") {
@@ -236,13 +251,17 @@ TEST_CASE("arap: float converges where the reference does, a tiny triangle inclu
   for (const int n_frames : {3, 17}) {
     const auto ts = ts_of(n_frames);
     const auto reference = arap_frames_reference(plan, ts);
-    ArapSolveStats stats;
-    const auto frames = collect(Backend{test_device(), Precision::f32}, plan, ts, &stats, ArapWarmStart::projection);
-    const double difference = max_relative_difference(frames, reference);
-    INFO(n_frames << " frames: " << stats.iterations << " iterations, " << stats.refinements << " refinements, "
-                  << stats.promoted << " promoted to double, difference " << difference << ", " << stats.solver);
-    CHECK(difference <= arap_frames_tolerance(Precision::f32));
-    CHECK(stats.worst_residual <= 1e-5 * 1.0001);
+    for (const Residency residency : residencies()) {
+      ArapSolveStats stats;
+      const auto frames =
+          collect(Backend{test_device(), Precision::f32}, plan, ts, &stats, ArapWarmStart::projection, residency);
+      const double difference = max_relative_difference(frames, reference);
+      INFO(n_frames << " frames, blocks on the " << (stats.resident ? "device" : "host") << ": " << stats.iterations
+                    << " iterations, " << stats.refinements << " refinements, " << stats.promoted
+                    << " promoted to double, difference " << difference << ", " << stats.solver);
+      CHECK(difference <= arap_frames_tolerance(Precision::f32));
+      CHECK(stats.worst_residual <= 1e-5 * 1.0001);
+    }
   }
 }
 

@@ -884,11 +884,15 @@ TEST_CASE("cli: arap bends a planar strip, passes --check, and refuses what it c
   write_obj(dir / "a.obj", straight);
   write_obj(dir / "b.obj", bent);
   const std::string inputs = q(dir / "a.obj") + " " + q(dir / "b.obj");
-  for (const std::string device : {"", " --warm-start linear", " --device reference"}) {
+  for (const std::string device : {"", " --warm-start linear", " --device reference", " --blocks host",
+                                    " --blocks device"}) {
     const Run r = run("arap " + inputs + " -n 5 --check --anchor vertex:0 -o " + q(dir / "frames") + device);
     INFO(r.output);
     REQUIRE(r.code == 0);
     CHECK(r.output.find("triangles in 2-D") != std::string::npos);
+    if (device.find("--blocks") != std::string::npos)
+      CHECK(r.output.find(device.find("device") != std::string::npos ? "blocks on the device" : "blocks on the host") !=
+            std::string::npos);
     CHECK(r.output.find(": ok") != std::string::npos);
     CHECK(fs::exists(dir / "frames" / "frame.0005.obj"));
     // The last frame is the target, the planar frames keep z = 0.
@@ -924,6 +928,12 @@ TEST_CASE("cli: arap bends a planar strip, passes --check, and refuses what it c
     INFO(r.output);
     CHECK(r.code == 64);
     CHECK(r.output.find("--warm-start") != std::string::npos);
+  }
+  {
+    const Run r = run("arap " + inputs + " -n 3 --blocks gpu -o " + q(dir / "w"));
+    INFO(r.output);
+    CHECK(r.code == 64);
+    CHECK(r.output.find("--blocks") != std::string::npos);
   }
   fs::remove_all(dir);
 }

@@ -16,7 +16,7 @@ namespace {
 struct ArapArgs {
   std::vector<std::string> inputs;
   int n_frames = 0, seed_face = -1, turns = 0;
-  std::string anchor = "centroid", warm_start = "projection", preconditioner = "amg";
+  std::string anchor = "centroid", warm_start = "projection", preconditioner = "amg", blocks = "auto";
   OutputArgs out;
 };
 
@@ -46,16 +46,16 @@ int run_arap(const ArapArgs& args, const Common& common) {
       [&](const FrameSink& sink) {
         ArapSolveStats stats;
         arap(backend, plan, ts, sink, &stats, 0, arap_warm_start_named(args.warm_start),
-             preconditioner_named(args.preconditioner));
+             preconditioner_named(args.preconditioner), residency_named(args.blocks));
         if (!common.quiet && !backend.is_reference())
           std::fprintf(stderr,
                        "morphcl: batched PCG on %s, %s: %d right-hand sides, warm start %s, %d iterations (%d "
                        "after the first pass), %ld block products, worst relative residual %.2e; right-hand sides "
-                       "%.3f s, solve %.3f s, placing %.3f s%s\n",
+                       "%.3f s, solve %.3f s, placing %.3f s; blocks on the %s%s\n",
                        backend.describe().c_str(), stats.solver.c_str(), stats.columns, args.warm_start.c_str(),
                        stats.iterations, stats.second_pass_iterations, stats.products, stats.worst_residual,
                        stats.rhs_seconds, stats.solve_seconds, stats.place_seconds,
-                       stats.promoted > 0 ? "; float stopped gaining, the last corrections in double" : "");
+                       stats.resident ? "device" : "host", stats.promoted > 0 ? "; float stopped gaining, the last corrections in double" : "");
       },
       [&](int first, int count) {
         return arap_frames_reference(plan, std::vector<double>(ts.begin() + first, ts.begin() + first + count));
@@ -94,6 +94,10 @@ Command add_arap_command(CLI::App& app, Common& common) {
   sub->add_option("--preconditioner", a.preconditioner,
                   "of the device PCG: amg (default: smoothed-aggregation multigrid) or jacobi")
       ->check(CLI::IsMember({"amg", "jacobi"}));
+  sub->add_option("--blocks", a.blocks,
+                  "where the device solve keeps each pass's blocks between solves: auto (default: on a GPU with "
+                  "fp64 the device, else the host), host, or device (in double: needs fp64, else exit 69)")
+      ->check(CLI::IsMember({"auto", "host", "device"}));
   add_output(*sub, a.out);
   add_common(*sub, common);
   return {sub, [args, &common] { return run_arap(*args, common); }};

@@ -162,7 +162,8 @@ void deliver(const ArapPlan& plan, const Renumbered& rn, const Eigen::Ref<const 
 }  // namespace
 
 void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double>& ts, const FrameSink& sink,
-          ArapSolveStats* stats, double tolerance, ArapWarmStart warm_start, Preconditioner preconditioner) {
+          ArapSolveStats* stats, double tolerance, ArapWarmStart warm_start, Preconditioner preconditioner,
+          Residency residency) {
   if (ts.empty()) throw Error(Exit::usage, "no frames to compute");
   for (double t : ts)
     if (!std::isfinite(t)) throw Error(Exit::data, "a transition parameter is not finite");
@@ -209,6 +210,12 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
   }
   const double tol = tolerance > 0 ? tolerance : solve_tolerance(backend.precision);
   const bool refine = backend.precision == Precision::f32 && tolerance <= 0;
+  // Resident blocks are double: a float run keeps them only when it refines in double.
+  if (residency == Residency::device) device.require(Precision::f64);
+  const bool resident = (residency == Residency::device || (residency == Residency::automatic &&
+                                                            device.info().fp64 && !device.is_cpu())) &&
+                        (refine || backend.precision == Precision::f64);
+  st.resident = resident;
   const DeviceUploads up(device, backend.precision, "ARAP");
   // Frames per solve: a block of #free by frames * dim stays within kMaxSolveBlockBytes (the solver keeps six).
   const std::size_t frame_bytes = static_cast<std::size_t>(n_free) * dim * up.real_size();
@@ -249,17 +256,21 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
   options.stagnation_window = refine ? 600 : 0;
 
   // Solves the frames `which` (run indices; column k * dim + c of B and X is coordinate c of frame which[k]) from
-  // X, refined in float; X becomes the solution, and the passes' iterations are added to `iterations`.
+  // X, refined in float; X becomes the solution, and the passes' iterations are added to `iterations`. B and X are
+  // host blocks, or resident ones (on the device in double: FrameSolver::resident()).
   Space r_space(device), dx_space(device);
-  const auto solve = [&](const std::vector<int>& which, const Eigen::Ref<const HostBlock>& B, Eigen::Ref<HostBlock> X,
-                         int& iterations) {
+  const auto solve = [&](const std::vector<int>& which, const auto& B, auto& X, int& iterations) {
     const auto fail = [&](Eigen::Index j, const std::string& what) {
       const int frame = which[static_cast<std::size_t>(j / dim)];
       throw Error(Exit::software, "the ARAP solve of frame " + std::to_string(frame + 1) + " (t = " +
                                       pcg_ops::number(ts[static_cast<std::size_t>(frame)]) + "), coordinate " +
                                       std::string(1, "xyz"[j % dim]) + " stopped: " + what);
     };
+    constexpr bool on_device = std::is_same_v<std::decay_t<decltype(X)>, OpenclPcgBackend::Block>;
     if (!refine) {
+      // A host block goes up with its start and comes back solved.
+      if constexpr (!on_device)
+        st.moved_bytes += 3 * static_cast<std::size_t>(X.size()) * up.real_size();
       const PcgResult result = solver.solve(B, X, options);
       iterations += result.iterations;
       st.products += result.spmm_count;
@@ -274,8 +285,13 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
     }
     // Float: every pass, the first included, solves for a correction of the current X (the warm start first), so
     // that float's rounding floor scales with the correction rather than with the positions.
-    const Refinement refined = morphcl::refine(solver, rn.K, B, X, options, tol, r_space, dx_space, fail);
+    Refinement refined;
+    if constexpr (on_device)
+      refined = morphcl::refine_resident(solver, B, X, options, tol, fail);
+    else
+      refined = morphcl::refine(solver, rn.K, B, X, options, tol, r_space, dx_space, fail);
     iterations += refined.iterations;
+    st.moved_bytes += refined.moved_bytes;
     st.products += refined.products;
     st.column_products += refined.column_products;
     st.refinements += refined.corrections;
@@ -297,7 +313,9 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
   // Each pass's right-hand sides and linear blends are made for its own frames, in its own layout (#free by
   // #frames * dim): the solver takes them as they are read, and no block of every frame is kept beside X.
   double assembling = 0;  // wall time in assemble, which solve_seconds leaves out
-  const auto assemble = [&](const std::vector<int>& which, BlockMap& B, BlockMap& L) {
+  // B and L: the host blocks the right-hand sides and linear blends are read into; null leaves them in rhs and guess
+  // (#free rows of #which * dim values each).
+  const auto assemble = [&](const std::vector<int>& which, BlockMap* B, BlockMap* L) {
     const int w = static_cast<int>(which.size());
     // Padded to whole chunks (the last chunk's extra lanes are computed and not used).
     std::vector<double> t(chunks(w) * static_cast<std::size_t>(lanes), 0.0);
@@ -334,8 +352,10 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
       event.wait();
     });
     st.rhs_seconds += event_seconds(turns_event) + event_seconds(event);
-    up.read_into(rhs, B.data(), static_cast<std::size_t>(B.size()));
-    up.read_into(guess, L.data(), static_cast<std::size_t>(L.size()));
+    if (B) up.read_into(rhs, B->data(), static_cast<std::size_t>(B->size()));
+    if (L) up.read_into(guess, L->data(), static_cast<std::size_t>(L->size()));
+    st.moved_bytes += (B ? static_cast<std::size_t>(B->size()) : 0) * up.real_size() +
+                      (L ? static_cast<std::size_t>(L->size()) : 0) * up.real_size();
     assembling += seconds_since(start);
   };
 
@@ -356,9 +376,9 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
       st.widest_pass = std::max(st.widest_pass, static_cast<int>(which.size()));
       const bool project = warm_start == ArapWarmStart::projection;
       const Eigen::Index w = static_cast<Eigen::Index>(which.size()) * dim;
-      BlockMap Bp = b_space.block(n_free, w), X0 = x_space.block(n_free, w);
-      assemble(which, Bp, X0);
-      if (between)
+      BlockMap X0 = x_space.block(n_free, w);
+      // For a frame f of `between`, the mean of frames f - 1's and f + 1's departures from their linear blends.
+      const auto add_between = [&] {
         for (Eigen::Index i = 0; i < n_free; ++i)
           for (std::size_t k = 0; k < which.size(); ++k) {
             const int f = which[k];
@@ -371,8 +391,33 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
               X0(i, to + c) += 0.5 * (X(i, at - dim + c) - l_before + X(i, at + dim + c) - l_after);
             }
           }
-      if (project) solver.start(Bp, X0);
-      solve(which, Bp, X0, iterations);
+      };
+      if (resident) {
+        // B and the start go from the kernels' buffers into double blocks on the device, and only the solution
+        // comes back.
+        OpenclPcgBackend& r64 = solver.resident();
+        OpenclPcgBackend::Block Bd = r64.scratch_block(n_free, w), Xd = r64.scratch_block(n_free, w);
+        assemble(which, nullptr, nullptr);
+        r64.import_block(*rhs_block, backend.precision, w, nullptr, Bd);
+        r64.import_block(*guess_block, backend.precision, w, nullptr, Xd);
+        const std::size_t x_bytes = static_cast<std::size_t>(X0.size()) * sizeof(double);
+        if (between) {
+          r64.download_into(Xd, X0);
+          add_between();
+          r64.write_block(X0, Xd);
+          st.moved_bytes += 2 * x_bytes;
+        }
+        if (project) solver.start(Bd, Xd);
+        solve(which, Bd, Xd, iterations);
+        r64.download_into(Xd, X0);
+        st.moved_bytes += x_bytes;
+      } else {
+        BlockMap Bp = b_space.block(n_free, w);
+        assemble(which, &Bp, &X0);
+        if (between) add_between();
+        if (project) solver.start(Bp, X0);
+        solve(which, Bp, X0, iterations);
+      }
       if (project && learn_after) solver.learn(X0);
       parallel_rows(n_free, X0.cols(), host_threads(), [&](Eigen::Index begin, Eigen::Index end, int) {
         for (Eigen::Index i = begin; i < end; ++i)
@@ -424,6 +469,7 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
     deliver(plan, rn, X, ts, first, count, sink, out_space);
     st.place_seconds += seconds_since(place_start);
   }
+  st.moved_bytes += solver.basis_bytes();
 }
 
 }  // namespace morphcl

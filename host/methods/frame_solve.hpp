@@ -85,12 +85,36 @@ class FrameSolver {
   bool promote();
   bool promoted() const { return promoted_; }
   int basis_size() const { return projection_ ? projection_->size() : 0; }
+  /// Bytes of the basis copied to the device for resident starts so far.
+  std::size_t basis_bytes() const { return basis_bytes_; }
   /// "AMG: 3 levels (...)" or "Jacobi".
   std::string describe() const;
   OpenclPcgBackend& backend() { return *backend_; }
 
+  // ---- Resident solves: a pass's blocks stay on the device, in double (Residency::device) ----
+
+  /// The double backend of resident blocks: backend() itself where the solver works in double, else one of its
+  /// own on the same device (made at the first call); Error(unavailable) without fp64.
+  OpenclPcgBackend& resident();
+  /// K in double on the device for resident blocks (unequilibrated), uploaded at the first call.
+  const OpenclPcgBackend::Matrix& resident_K();
+  /// start() on resident blocks: X += W W^T (B - K X) with the basis's copy on the device, which follows the host's.
+  void start(const OpenclPcgBackend::Block& B, OpenclPcgBackend::Block& X);
+  /// A correction of resident blocks: K D = R solved from zero in the solver's precision (equilibrated where the
+  /// solver is), then dX = D and X += D in double on the device.
+  PcgResult correct(const OpenclPcgBackend::Block& R, OpenclPcgBackend::Block& dX, OpenclPcgBackend::Block& X,
+                    const PcgOptions& options);
+
  private:
   void upload(Precision precision);
+  // The resident path's double backend (when the solver works in float), K and S there, and the basis's copy.
+  std::unique_ptr<OpenclPcgBackend> resident_;
+  OpenclPcgBackend::Matrix resident_K_;
+  bool resident_K_ready_ = false;
+  OpenclPcgBackend::Vector resident_scale_;
+  std::shared_ptr<PooledBuffer> device_basis_, device_k_basis_;
+  int device_basis_size_ = 0;
+  std::size_t basis_bytes_ = 0;
 
   Device device_;
   std::unique_ptr<OpenclPcgBackend> backend_;
@@ -114,6 +138,7 @@ struct Refinement {
   bool promoted = false;  ///< the corrections went on in double (float had stopped gaining)
   int iterations = 0;     ///< over the correction solves, each solve's largest column count
   long products = 0, column_products = 0;
+  std::size_t moved_bytes = 0;  ///< residuals up and corrections down between the host and the device
 };
 
 /// "converged after 7 iterations at a relative residual of 3.1e-06" (and the reason, where there is one).
@@ -130,5 +155,12 @@ Refinement refine(FrameSolver& solver, const FrameSolver::HostMatrix& K,
                   const Eigen::Ref<const OpenclPcgBackend::HostBlock>& B, Eigen::Ref<OpenclPcgBackend::HostBlock> X,
                   const PcgOptions& options, double tolerance, Space& r_space, Space& dx_space,
                   const std::function<void(Eigen::Index, const std::string&)>& fail);
+
+/// refine() on resident blocks (FrameSolver::resident()'s, #n by #m): B and X in double on the device, the
+/// residuals, their norms and the corrections' sums formed there too, the corrections solved as refine()'s; only
+/// per-column numbers cross to the host.
+Refinement refine_resident(FrameSolver& solver, const OpenclPcgBackend::Block& B, OpenclPcgBackend::Block& X,
+                           const PcgOptions& options, double tolerance,
+                           const std::function<void(Eigen::Index, const std::string&)>& fail);
 
 }  // namespace morphcl

@@ -18,6 +18,9 @@ struct OpenclPcgBackend::Kernels {
   cl::Kernel rows_spmm_dots, rows_update_precondition, rows_precondition_xpay;  // rows layout
   cl::Kernel rows_csr, csr, rows_sweep_dots;                                    // multigrid products
   cl::Kernel rows_update, rows_dots, rows_scale;                                // rows layout, unfused
+  // f64 only: between precisions, and the projection's products.
+  cl::Kernel convert_float_double, convert_double_double, convert_double_float, add_scaled_float, add_scaled_double;
+  cl::Kernel basis_partials, basis_sum, basis_add, basis_times;
 };
 
 namespace {
@@ -85,6 +88,17 @@ OpenclPcgBackend::OpenclPcgBackend(const Device& device, Precision precision, La
     kernels_->rows_update = cl::Kernel(program, "cg_rows_update");
     kernels_->rows_dots = cl::Kernel(program, "cg_rows_dots");
     kernels_->rows_scale = cl::Kernel(program, "cg_rows_scale");
+    if (precision_ == Precision::f64) {
+      kernels_->convert_float_double = cl::Kernel(program, "cg_convert_float_double");
+      kernels_->convert_double_double = cl::Kernel(program, "cg_convert_double_double");
+      kernels_->convert_double_float = cl::Kernel(program, "cg_convert_double_float");
+      kernels_->add_scaled_float = cl::Kernel(program, "cg_add_scaled_float");
+      kernels_->add_scaled_double = cl::Kernel(program, "cg_add_scaled_double");
+      kernels_->basis_partials = cl::Kernel(program, "cg_basis_partials");
+      kernels_->basis_sum = cl::Kernel(program, "cg_basis_sum");
+      kernels_->basis_add = cl::Kernel(program, "cg_basis_add");
+      kernels_->basis_times = cl::Kernel(program, "cg_basis_times");
+    }
   });
 }
 
@@ -756,6 +770,127 @@ void OpenclPcgBackend::jacobi_sweep_dots(const Matrix& A, const Vector& w, const
   set_args(k, "cg_rows_sweep_dots", n, m, plan.rows_per_item, A.row_ptr->buffer, A.col_idx->buffer,
            A.values->buffer, X.data->buffer, B.data->buffer, w.data->buffer, Y.data->buffer, mask_->buffer);
   run_rows(device_, precision_, k, "cg_rows_sweep_dots", plan, Y.cols, Y.pitch, 11, &partial, {&by}, active);
+}
+
+
+// ---- Blocks kept in double on the device ----
+
+namespace {
+
+void require_double(Precision precision, const char* op) {
+  if (precision != Precision::f64)
+    throw Error(Exit::software, std::string("OpenclPcgBackend::") + op + ": a double backend's operation");
+}
+
+void check_pitch(Eigen::Index pitch, Eigen::Index cols, const char* op) {
+  if (pitch < cols)
+    throw Error(Exit::software, std::string("OpenclPcgBackend::") + op + ": rows of " + std::to_string(pitch) +
+                                    " values for " + std::to_string(cols) + " columns");
+}
+
+}  // namespace
+
+void OpenclPcgBackend::import_block(const Buffer& x, Precision from, Index x_pitch, const Vector* scale, Block& Y) {
+  require_double(precision_, "import_block");
+  check_pitch(x_pitch, Y.cols, "import_block");
+  auto& k = from == Precision::f64 ? kernels_->convert_double_double : kernels_->convert_float_double;
+  const int n = checked_int(Y.rows, "rows");
+  checked_int(Y.rows * std::max(Y.pitch, x_pitch), "entries");
+  set_args(k, "cg_convert_*_double", n, checked_int(Y.cols, "columns"), checked_int(x_pitch, "columns"), x.buffer,
+           scale ? 1 : 0, scale ? scale->data->buffer : x.buffer, checked_int(Y.pitch, "columns"), Y.data->buffer);
+  launch_entries(device_, k, Y.rows, Y.pitch, "cg_convert_*_double");
+}
+
+void OpenclPcgBackend::export_block(const Block& X, const Vector* scale, Precision to, const Buffer& y,
+                                    Index y_pitch) {
+  require_double(precision_, "export_block");
+  check_pitch(y_pitch, X.cols, "export_block");
+  auto& k = to == Precision::f64 ? kernels_->convert_double_double : kernels_->convert_double_float;
+  const int n = checked_int(X.rows, "rows");
+  checked_int(X.rows * std::max(X.pitch, y_pitch), "entries");
+  set_args(k, "cg_convert_double_*", n, checked_int(X.cols, "columns"), checked_int(X.pitch, "columns"),
+           X.data->buffer, scale ? 1 : 0, scale ? scale->data->buffer : X.data->buffer,
+           checked_int(y_pitch, "columns"), y.buffer);
+  launch_entries(device_, k, X.rows, y_pitch, "cg_convert_double_*");
+}
+
+void OpenclPcgBackend::add_scaled(const Buffer& d, Precision from, Index d_pitch, const Vector* scale, Block& dX,
+                                  Block& X) {
+  require_double(precision_, "add_scaled");
+  check_same_shape(dX, X, "add_scaled");
+  check_pitch(d_pitch, X.cols, "add_scaled");
+  auto& k = from == Precision::f64 ? kernels_->add_scaled_double : kernels_->add_scaled_float;
+  const int n = checked_int(X.rows, "rows");
+  checked_int(X.rows * std::max(X.pitch, d_pitch), "entries");
+  set_args(k, "cg_add_scaled_*", n, checked_int(X.cols, "columns"), checked_int(d_pitch, "columns"), d.buffer,
+           scale ? 1 : 0, scale ? scale->data->buffer : d.buffer, checked_int(X.pitch, "columns"), dX.data->buffer,
+           X.data->buffer);
+  launch_entries(device_, k, X.rows, X.pitch, "cg_add_scaled_*");
+}
+
+Eigen::MatrixXd OpenclPcgBackend::basis_coefficients(const Buffer& W, const Buffer& V, Index k, const Block& B,
+                                                     const Block& X) {
+  require_double(precision_, "basis_coefficients");
+  check_same_shape(B, X, "basis_coefficients");
+  Eigen::MatrixXd C = Eigen::MatrixXd::Zero(k, B.cols);
+  if (k == 0 || B.cols == 0 || B.rows == 0) return C;
+  // Chunks of rows, enough work-items to fill the device; the chunks' sums are added on the device in chunk order.
+  constexpr Index kChunkRows = 512;
+  const Index chunks = (B.rows + kChunkRows - 1) / kChunkRows;
+  const Index outputs = k * B.cols;
+  const int n = checked_int(B.rows, "rows"), m = checked_int(B.cols, "columns");
+  checked_int(chunks * outputs, "partial sums");
+  checked_int(B.rows * B.pitch, "entries");
+  auto& partial = partial_buffer(static_cast<std::size_t>(chunks * outputs) * sizeof(double));
+  const auto sums = allocate(static_cast<std::size_t>(outputs) * sizeof(double));
+  // C is row-major on the device: the k by #m sums.
+  std::vector<double> values(static_cast<std::size_t>(outputs));
+  auto& p = kernels_->basis_partials;
+  set_args(p, "cg_basis_partials", n, m, checked_int(B.pitch, "columns"), checked_int(k, "vectors"),
+           checked_int(kChunkRows, "rows"), checked_int(chunks, "chunks"), W.buffer, V.buffer, B.data->buffer,
+           X.data->buffer, partial.buffer);
+  launch_entries(device_, p, chunks * k, B.cols, "cg_basis_partials");
+  auto& s = kernels_->basis_sum;
+  set_args(s, "cg_basis_sum", m, checked_int(k, "vectors"), checked_int(chunks, "chunks"), partial.buffer,
+           sums->buffer);
+  launch_entries(device_, s, k, B.cols, "cg_basis_sum");
+  with_cl_errors("reading the projection's coefficients from " + device_.info().name, [&] {
+    device_.impl().queue.enqueueReadBuffer(sums->buffer, CL_TRUE, 0, values.size() * sizeof(double),
+                                           values.data());
+  });
+  for (Index a = 0; a < k; ++a)
+    for (Index j = 0; j < B.cols; ++j) C(a, j) = values[static_cast<std::size_t>(a * B.cols + j)];
+  return C;
+}
+
+void OpenclPcgBackend::basis_add(const Buffer& W, const Eigen::MatrixXd& C, Block& X) {
+  require_double(precision_, "basis_add");
+  if (C.cols() != X.cols)
+    throw Error(Exit::software, "OpenclPcgBackend::basis_add: " + std::to_string(C.cols()) + " coefficients for " +
+                                    std::to_string(X.cols) + " columns");
+  if (C.rows() == 0 || X.cols == 0 || X.rows == 0) return;
+  const int n = checked_int(X.rows, "rows");
+  checked_int(X.rows * X.pitch, "entries");
+  // C row-major, as the kernel reads it.
+  const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> rows = C;
+  const std::vector<double> values(rows.data(), rows.data() + rows.size());
+  const auto c = upload_reals(values);
+  auto& k = kernels_->basis_add;
+  set_args(k, "cg_basis_add", n, checked_int(X.cols, "columns"), checked_int(X.pitch, "columns"),
+           checked_int(C.rows(), "vectors"), W.buffer, c->buffer, X.data->buffer);
+  launch_entries(device_, k, X.rows, X.pitch, "cg_basis_add");
+}
+
+void OpenclPcgBackend::basis_times(const Matrix& A, const Buffer& W, Index first, Index count, const Buffer& V) {
+  require_double(precision_, "basis_times");
+  if (A.rows != A.cols) throw Error(Exit::software, "OpenclPcgBackend::basis_times: the matrix is not square");
+  if (count <= 0 || A.rows == 0) return;
+  checked_int(A.rows * (first + count), "basis entries");
+  auto& k = kernels_->basis_times;
+  set_args(k, "cg_basis_times", checked_int(A.rows, "rows"), checked_int(first, "columns"),
+           checked_int(count, "columns"), A.row_ptr->buffer, A.col_idx->buffer, A.values->buffer, W.buffer,
+           V.buffer);
+  launch_entries(device_, k, A.rows, count, "cg_basis_times");
 }
 
 }  // namespace morphcl

@@ -147,6 +147,11 @@ struct ArapSolveStats {
   int promoted = 0;          ///< float solves whose corrections went on in double (float stopped gaining)
   int passes = 0;            ///< solves of frames one after another (the warm start's passes, over every block)
   int widest_pass = 0;       ///< the most frames one pass solved together
+  bool resident = false;     ///< the passes' blocks stayed on the device, in double (Residency)
+  /// Bytes the solves moved between host and device memory, counted from the blocks: right-hand sides and starts
+  /// read back, blocks uploaded for solves, residuals up and corrections down, solutions read back, the basis's
+  /// copy (not the inputs, made once, nor the per-column numbers).
+  std::size_t moved_bytes = 0;
 };
 
 /// Every frame (one per t in ts) on `backend`, in order. On a device, kernels/arap.cl assembles every frame's
@@ -162,6 +167,7 @@ struct ArapSolveStats {
 /// reference backend runs arap_frames_reference. Error(usage) for no frames, Error(data) for a t not finite.
 void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double>& ts, const FrameSink& sink,
           ArapSolveStats* stats = nullptr, double tolerance = 0,
-          ArapWarmStart warm_start = ArapWarmStart::projection, Preconditioner preconditioner = Preconditioner::amg);
+          ArapWarmStart warm_start = ArapWarmStart::projection, Preconditioner preconditioner = Preconditioner::amg,
+          Residency residency = Residency::automatic);
 
 }  // namespace morphcl

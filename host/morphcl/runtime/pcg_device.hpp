@@ -138,6 +138,23 @@ class OpenclPcgBackend {
   void jacobi_sweep_dots(const Matrix& A, const Vector& w, const Block& B, const Block& X, Block& Y, Columns& by,
                          const Mask& active);
 
+  // ---- Blocks kept in double on the device (f64 backends only): the resident solves of methods/frame_solve.hpp ----
+
+  /// Y = diag(scale) X (X itself where scale is null) in double: X is rows of x_pitch values of precision `from` in
+  /// x (a block of another backend, or a method's buffer); Y's padding is zeroed.
+  void import_block(const Buffer& x, Precision from, Index x_pitch, const Vector* scale, Block& Y);
+  /// y = diag(scale) X converted to `to`, in rows y_pitch apart (y_pitch >= #m; the padding zeroed).
+  void export_block(const Block& X, const Vector* scale, Precision to, const Buffer& y, Index y_pitch);
+  /// dX = diag(scale) D (D: rows of d_pitch values of precision `from` in d), then X += dX.
+  void add_scaled(const Buffer& d, Precision from, Index d_pitch, const Vector* scale, Block& dX, Block& X);
+  /// C = Wᵀ B - Vᵀ X over the first k columns of W and V (column-major, #n values a column, double): k by #m, summed
+  /// in a fixed order.
+  Eigen::MatrixXd basis_coefficients(const Buffer& W, const Buffer& V, Index k, const Block& B, const Block& X);
+  /// X += W C over the first C.rows() columns of W.
+  void basis_add(const Buffer& W, const Eigen::MatrixXd& C, Block& X);
+  /// V(:, a) = A W(:, a) for first <= a < first + count (W and V column-major, #n values a column, double).
+  void basis_times(const Matrix& A, const Buffer& W, Index first, Index count, const Buffer& V);
+
  private:
   struct Kernels;
   /// kernels/pcg.cl's cg_rows_scale in `mode` (0: Y = X + scale ∘ Y per column, 1: Y = scale ∘ X per row, 2: Y = X)

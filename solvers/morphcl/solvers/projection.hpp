@@ -34,6 +34,11 @@ class KProjection {
   void improve(const Eigen::Ref<const Block>& B, Eigen::Ref<Block> X) const;
   /// Number of basis vectors.
   int size() const { return static_cast<int>(size_); }
+  /// The basis W and K W: #n by size() each, column-major (their columns never move once added).
+  Eigen::Map<const Eigen::MatrixXd> basis() const { return {basis_, K_.rows(), size_}; }
+  Eigen::Map<const Eigen::MatrixXd> k_basis() const {
+    return {basis_ ? basis_ + K_.rows() * max_vectors_ : nullptr, K_.rows(), size_};
+  }
   int capacity() const { return max_vectors_; }
 
  private:

@@ -20,6 +20,23 @@ inline Preconditioner preconditioner_named(const std::string& name) {
   throw Error(Exit::usage, "preconditioner '" + name + "': expected amg or jacobi");
 }
 
+/// Where a device run keeps a pass's blocks (right-hand sides, starts, solutions, the float refinement's residuals
+/// and corrections) between its solves.
+enum class Residency {
+  automatic,  ///< on the device where it has fp64 and is not a CPU device (nothing crosses the bus but the
+              ///< solutions), on the host otherwise (measured: PERFORMANCE.md)
+  host,       ///< on the host, in double: the blocks go up and down around every solve, the residuals formed there
+  device,     ///< on the device, in double: needs fp64 (Error(unavailable) otherwise)
+};
+
+/// The residency called `name` ("auto", "host" or "device"); Error(usage) for any other name.
+inline Residency residency_named(const std::string& name) {
+  if (name == "auto") return Residency::automatic;
+  if (name == "host") return Residency::host;
+  if (name == "device") return Residency::device;
+  throw Error(Exit::usage, "blocks '" + name + "': expected auto, host or device");
+}
+
 /// Basis vectors the projection warm start keeps at most (projection.hpp).
 constexpr int kProjectionVectors = 96;
 
