@@ -409,8 +409,16 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
         }
         if (project) solver.start(Bd, Xd);
         solve(which, Bd, Xd, iterations);
-        r64.download_into(Xd, X0);
-        st.moved_bytes += x_bytes;
+        if (backend.precision == Precision::f64) {
+          r64.download_into(Xd, X0);
+          st.moved_bytes += x_bytes;
+        } else {
+          // A float run's solutions come back in float, through the right-hand sides' buffer (done with): half
+          // the bytes, and a rounding of 6e-8 relative, far below the 1e-5 residual's error.
+          r64.export_block(Xd, nullptr, Precision::f32, *rhs_block, w);
+          up.read_into(rhs, X0.data(), static_cast<std::size_t>(X0.size()));
+          st.moved_bytes += x_bytes / 2;
+        }
       } else {
         BlockMap Bp = b_space.block(n_free, w);
         assemble(which, &Bp, &X0);

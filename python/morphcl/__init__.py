@@ -532,8 +532,8 @@ def differential_blocks(a, b, faces, n, *, mask=None, onset=None, duration=0.25,
                          None, False, True)
 
 
-def _arap(a, b, faces, n, seed_face, turns, anchor, warm_start, preconditioner, tolerance, device, precision, frames,
-          out, check, stream):
+def _arap(a, b, faces, n, seed_face, turns, anchor, warm_start, preconditioner, blocks, tolerance, device, precision,
+          frames, out, check, stream):
     a = _points("a", a)
     b = _points("b", b)
     if b.shape != a.shape:
@@ -546,17 +546,20 @@ def _arap(a, b, faces, n, seed_face, turns, anchor, warm_start, preconditioner, 
     k = _anchor(anchor, V)
     _choice("warm_start", warm_start, ("projection", "neighbours", "linear"))
     _choice("preconditioner", preconditioner, ("amg", "jacobi"))
+    _choice("blocks", blocks, ("auto", "host", "device"))
     tol = 0.0 if tolerance is None else _positive("tolerance", tolerance)
     common = _Common(device, precision, frames, n)
     _range_check("a", a, common.device, common.precision)
     _range_check("b", b, common.device, common.precision)
     return common.run(
-        lambda run: _morphcl.arap(a, b, f, n, seed, turns, k, warm_start, preconditioner, tol, common.frames, run),
+        lambda run: _morphcl.arap(a, b, f, n, seed, turns, k, warm_start, preconditioner, blocks, tol, common.frames,
+                                  run),
         V, dim, out, check, stream)
 
 
 def arap(a, b, faces, n, *, seed_face=None, turns=0, anchor="centroid", warm_start="projection",
-         preconditioner="amg", tolerance=None, device=None, precision="float32", frames=None, out=None, check=False):
+         preconditioner="amg", blocks="auto", tolerance=None, device=None, precision="float32", frames=None, out=None,
+         check=False):
     """As-rigid-as-possible interpolation (Alexa, Cohen-Or and Levin 2000): every triangle's map split into a
     rotation and a stretch, interpolated apart with angles made consistent across neighbours, each frame the
     vertices whose triangle maps come closest (one sparse solve per frame, batched on the device).
@@ -567,14 +570,15 @@ def arap(a, b, faces, n, *, seed_face=None, turns=0, anchor="centroid", warm_sta
     seed_face  the triangle whose rotation seeds the propagation (default: the largest)
     turns      extra full turns of the seed's rotation
     anchor     "centroid" (every part's vertex centroid moves linearly) or a vertex index K
-    warm_start, preconditioner, tolerance: the device solver's, as on the command line
+    warm_start, preconditioner, blocks, tolerance: the device solver's, as on the command line (blocks: where a
+               pass's blocks stay between solves, "auto", "host" or "device")
     Returns ``(frames, V, dim)``."""
-    return _arap(a, b, faces, n, seed_face, turns, anchor, warm_start, preconditioner, tolerance, device, precision,
-                 frames, out, check, False)
+    return _arap(a, b, faces, n, seed_face, turns, anchor, warm_start, preconditioner, blocks, tolerance, device,
+                 precision, frames, out, check, False)
 
 
 def arap_blocks(a, b, faces, n, *, seed_face=None, turns=0, anchor="centroid", warm_start="projection",
-                preconditioner="amg", tolerance=None, device=None, precision="float32", frames=None):
+                preconditioner="amg", blocks="auto", tolerance=None, device=None, precision="float32", frames=None):
     """arap(), as an iterator of ``(first, block)`` views valid until the next step."""
-    return _arap(a, b, faces, n, seed_face, turns, anchor, warm_start, preconditioner, tolerance, device, precision,
-                 frames, None, False, True)
+    return _arap(a, b, faces, n, seed_face, turns, anchor, warm_start, preconditioner, blocks, tolerance, device,
+                 precision, frames, None, False, True)

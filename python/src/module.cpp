@@ -552,8 +552,8 @@ py::object differential(const Doubles& a, const Doubles& b, const std::optional<
 }
 
 py::object arap(const Doubles& a, const Doubles& b, const Ints& f, int n, int seed_face, int turns, int anchor_vertex,
-                const std::string& warm_start, const std::string& preconditioner, double tolerance,
-                const std::vector<int>& frames, const Run& run) {
+                const std::string& warm_start, const std::string& preconditioner, const std::string& blocks,
+                double tolerance, const std::vector<int>& frames, const Run& run) {
   const std::vector<Shape> shapes{shape(a, f, "a"), shape(b, f, "b")};
   check_correspondence(shapes);
   ArapOptions options;
@@ -567,10 +567,11 @@ py::object arap(const Doubles& a, const Doubles& b, const Ints& f, int n, int se
   auto ts = std::make_shared<std::vector<double>>(pick(frame_times(n), frames));
   const ArapWarmStart warm = arap_warm_start_named(warm_start);
   const Preconditioner pre = preconditioner_named(preconditioner);
+  const Residency residency = residency_named(blocks);
   return finish(
       run,
       [=](const Backend& backend, const FrameSink& sink) {
-        morphcl::arap(backend, *plan, *ts, sink, nullptr, tolerance, warm, pre);
+        morphcl::arap(backend, *plan, *ts, sink, nullptr, tolerance, warm, pre, residency);
       },
       [=](int first, int count) { return arap_frames_reference(*plan, slice(*ts, first, count)); },
       solved_frame_tolerance(parse_precision(run.precision)));

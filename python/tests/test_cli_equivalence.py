@@ -106,6 +106,9 @@ def test_arap(morphcl_exe, mesh_files):
     want = cli_frames(morphcl_exe, tmp, "arap", tmp / "a.obj", tmp / "b.obj", "-n", 3, "--device", "reference",
                       "--anchor", "vertex:7")
     assert_same_frames(want, lambda out: morphcl.arap(a, b, faces, 3, device="reference", anchor=7, out=out))
+    # Blocks kept on the device, as the command line keeps them.
+    want = cli_frames(morphcl_exe, tmp, "arap", tmp / "a.obj", tmp / "b.obj", "-n", 7, "--blocks", "device")
+    assert_same_frames(want, lambda out: morphcl.arap(a, b, faces, 7, blocks="device", out=out))
 
 
 @pytest.mark.parametrize("extension", ["npy", "pc2", "mdd", "usda", "glb"])

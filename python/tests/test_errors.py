@@ -35,6 +35,7 @@ def test_the_classes_are_the_builtin_ones_users_catch():
     (lambda a: morphcl.arap(a, a, np.array([[0.0, 1, 2]]), 3), "faces", 64),
     (lambda a: morphcl.arap(a, a, None, 3), "faces", 64),
     (lambda a: morphcl.arap(a, a, np.array([[0, 1, 2]]), 3, anchor=10), "anchor", 64),
+    (lambda a: morphcl.arap(a, a, np.array([[0, 1, 2]]), 3, blocks="gpu"), "blocks", 64),
     (lambda a: morphcl.differential(a, a, np.array([[0, 1, 2]]), 3), "transition state", 64),
     (lambda a: morphcl.differential(a, a, np.array([[0, 1, 2]]), 3, onset=np.zeros(10), duration=0), "duration", 64),
     (lambda a: morphcl.write_frames("x.npy", a), "frames", 64),
