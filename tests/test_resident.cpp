@@ -214,6 +214,7 @@ TEST_CASE("resident solves: refinement on the device reaches the host's solution
   options.max_iterations = 4000;
   options.stagnation_window = 50;
   const double tolerance = 1e-7;
+  for (const Layout layout : {Layout::rows, Layout::entries})
   for (const bool equilibrate : {true, false}) {
     for (const int n : {1, 7, 93, 2000}) {
       // Without equilibration, a spring a billion times stiffer than the others leaves float corrections unable
@@ -229,18 +230,18 @@ TEST_CASE("resident solves: refinement on the device reaches the host's solution
       }
       const Preconditioner preconditioner = stiff ? Preconditioner::amg : Preconditioner::jacobi;
       for (const int m : {1, 3, 17}) {
-        INFO("n " << n << ", m " << m << (equilibrate ? ", equilibrated" : ""));
+        INFO("layout " << layout_name(layout) << ", n " << n << ", m " << m << (equilibrate ? ", equilibrated" : ""));
         const HostBlock B = random_matrix(rng, n, m, -1, 1);
         const HostBlock start = random_matrix(rng, n, m, -1, 1);
         const auto fail = [](Eigen::Index j, const std::string& what) {
           throw Error(Exit::software, "column " + std::to_string(j) + ": " + what);
         };
-        FrameSolver host_solver(test_device(), Precision::f32, K, preconditioner, 0, equilibrate);
+        FrameSolver host_solver(test_device(), Precision::f32, K, preconditioner, 0, equilibrate, layout);
         HostBlock X_host = start;
         Space r_space, dx_space;
         const Refinement on_host = refine(host_solver, K, B, X_host, options, tolerance, r_space, dx_space, fail);
 
-        FrameSolver device_solver(test_device(), Precision::f32, K, preconditioner, 0, equilibrate);
+        FrameSolver device_solver(test_device(), Precision::f32, K, preconditioner, 0, equilibrate, layout);
         OpenclPcgBackend& r64 = device_solver.resident();
         CHECK(r64.precision() == Precision::f64);
         const OpenclPcgBackend::Block dB = r64.upload_block(B);
@@ -283,10 +284,11 @@ TEST_CASE("resident solves: the device's projection start is the host's, as the 
   const unsigned seed = test_seed(1104);
   INFO("seed " << seed);
   std::mt19937 rng(seed);
+  for (const Layout layout : {Layout::rows, Layout::entries})
   for (const int n : {7, 93, 100003}) {
-    INFO("n " << n);
+    INFO("layout " << layout_name(layout) << ", n " << n);
     const HostMatrix K = grid_laplacian(rng, n);
-    FrameSolver solver(test_device(), Precision::f32, K, Preconditioner::jacobi, 12, true);
+    FrameSolver solver(test_device(), Precision::f32, K, Preconditioner::jacobi, 12, true, layout);
     OpenclPcgBackend& r64 = solver.resident();
     for (int round = 0; round < 3; ++round) {
       // Solutions to learn (any block: the basis spans its columns), then starts for new right-hand sides.

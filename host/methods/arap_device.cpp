@@ -242,7 +242,7 @@ void arap(const Backend& backend, const ArapPlan& plan, const std::vector<double
 
   // Float corrections are checked against the true residual in double: the device may solve them equilibrated.
   FrameSolver solver(device, backend.precision, rn.K, preconditioner,
-                     warm_start == ArapWarmStart::projection ? kProjectionVectors : 0, refine);
+                     warm_start == ArapWarmStart::projection ? projection_capacity(n_frames, dim) : 0, refine);
   st.solver = solver.describe();
   PcgOptions options;
   options.tolerance = tol;

@@ -452,7 +452,7 @@ void solve_frames(const Device& device, Precision precision, const DifferentialP
   const Renumbered rn = n_free > 0 ? renumber(plan) : Renumbered{};
   if (n_free > 0) {
     solver.emplace(device, precision, rn.K, solve.preconditioner,
-                   warm_start == WarmStart::projection ? kProjectionVectors : 0);
+                   warm_start == WarmStart::projection ? projection_capacity(n_frames, dim) : 0);
     st.solver = solver->describe();
   }
   // Dirichlet systems without projection assemble and keep their frames on the device.

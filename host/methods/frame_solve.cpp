@@ -72,8 +72,9 @@ void Space::grow(std::size_t n) {
 }
 
 FrameSolver::FrameSolver(const Device& device, Precision precision, const HostMatrix& K,
-                         Preconditioner preconditioner, int projection_vectors, bool equilibrate)
-    : device_(device), host_K_(K) {
+                         Preconditioner preconditioner, int projection_vectors, bool equilibrate,
+                         OpenclPcgBackend::Layout layout)
+    : device_(device), layout_(layout), host_K_(K) {
   if (equilibrate) {
     scale_ = equilibration(K);
     inverse_scale_ = scale_.cwiseInverse();
@@ -92,7 +93,7 @@ FrameSolver::FrameSolver(const Device& device, Precision precision, const HostMa
 
 void FrameSolver::upload(Precision precision) {
   amg_.reset();
-  backend_ = std::make_unique<OpenclPcgBackend>(device_, precision);
+  backend_ = std::make_unique<OpenclPcgBackend>(device_, precision, layout_);
   K_ = backend_->upload_matrix(system());
   if (hierarchy_) amg_ = std::make_unique<AmgPreconditioner<OpenclPcgBackend>>(*backend_, *hierarchy_);
 }
@@ -151,7 +152,7 @@ OpenclPcgBackend& FrameSolver::resident() {
   if (backend_->precision() == Precision::f64 && !promoted_) return *backend_;
   if (!resident_) {
     device_.require(Precision::f64);
-    resident_ = std::make_unique<OpenclPcgBackend>(device_, Precision::f64);
+    resident_ = std::make_unique<OpenclPcgBackend>(device_, Precision::f64, layout_);
   }
   return *resident_;
 }

@@ -63,8 +63,10 @@ class FrameSolver {
   /// equilibrate: the device solves S K S Y = S B with S = diag(K)^-1/2 and X = S Y, so that rows of very
   /// different scale (the cotangent weights of a tiny triangle) round alike in float; the tolerance then holds
   /// for ||S (B - K X)|| / ||S B||, which is for callers that check the true residual themselves.
+  /// layout: of every backend the solver makes (automatic: the device's own; the tests run both on one device).
   FrameSolver(const Device& device, Precision precision, const HostMatrix& K, Preconditioner preconditioner,
-              int projection_vectors, bool equilibrate = false);
+              int projection_vectors, bool equilibrate = false,
+              OpenclPcgBackend::Layout layout = OpenclPcgBackend::Layout::automatic);
 
   /// Readies the device memory of solves of up to `columns` columns (see OpenclPcgBackend::reserve_blocks): the
   /// first solve of a width then finds its blocks' pages touched already.
@@ -117,6 +119,7 @@ class FrameSolver {
   std::size_t basis_bytes_ = 0;
 
   Device device_;
+  OpenclPcgBackend::Layout layout_;
   std::unique_ptr<OpenclPcgBackend> backend_;
   OpenclPcgBackend::Matrix K_;
   HostMatrix scaled_;  // S K S when equilibrating, else empty (the device solves host_K_ itself)

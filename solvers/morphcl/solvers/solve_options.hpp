@@ -40,4 +40,11 @@ inline Residency residency_named(const std::string& name) {
 /// Basis vectors the projection warm start keeps at most (projection.hpp).
 constexpr int kProjectionVectors = 96;
 
+/// The basis a run of `frames` frames of `dim` coordinates can fill: no more vectors than the columns it solves
+/// (the basis's storage is sized by it: 2 #n by 96 doubles, 1.5 GB at 10^6 rows, for a run that may learn 24).
+inline int projection_capacity(int frames, int dim) {
+  const long columns = static_cast<long>(frames) * dim;
+  return static_cast<int>(columns < kProjectionVectors ? columns : kProjectionVectors);
+}
+
 }  // namespace morphcl
