@@ -112,7 +112,9 @@ TEST_CASE("arap: device frames match the reference on random triangulations, 2-D
   }
 }
 
-TEST_CASE("arap: every warm start gives the reference's frames, in float and double", "[kernel][arap]") {
+TEST_CASE("arap: every warm start gives the reference's frames, in float and double, either solver layout and either "
+          "residency",
+          "[kernel][arap]") {
   const unsigned seed = test_seed(203);
   INFO("seed " << seed);
   std::mt19937 rng(seed);
@@ -140,9 +142,12 @@ TEST_CASE("arap: every warm start gives the reference's frames, in float and dou
       for (int n_frames : {1, 3, 17}) {
         const auto ts = ts_of(n_frames);
         const auto reference = arap_frames_reference(plan, ts);
+        // The solver's blocks in either layout: the CPU devices' rows and the GPUs' entries.
+        for (const char* layout : {"rows", "entries"})
         for (const ArapWarmStart warm :
              {ArapWarmStart::linear, ArapWarmStart::neighbours, ArapWarmStart::projection})
         for (const Residency residency : residencies()) {
+          const ScopedEnv env("MORPHCL_PCG_LAYOUT", layout);
           ArapSolveStats stats;
           const auto frames = collect(backend, plan, ts, &stats, warm, residency);
           const double difference = max_relative_difference(frames, reference);
@@ -151,7 +156,8 @@ TEST_CASE("arap: every warm start gives the reference's frames, in float and dou
                         << (warm == ArapWarmStart::linear       ? "linear"
                             : warm == ArapWarmStart::neighbours ? "neighbours"
                                                                 : "projection")
-                        << ", blocks on the " << (residency == Residency::device ? "device" : "host")
+                        << ", blocks on the " << (residency == Residency::device ? "device" : "host") << ", layout "
+                        << layout
                         << ": " << stats.iterations
                         << " iterations (" << stats.second_pass_iterations << " in the second pass), difference "
                         << difference);

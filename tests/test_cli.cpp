@@ -938,6 +938,33 @@ TEST_CASE("cli: arap bends a planar strip, passes --check, and refuses what it c
   fs::remove_all(dir);
 }
 
+TEST_CASE("cli: MORPHCL_PCG_LAYOUT sets the solver's layout, and a layout it cannot be is refused before any output",
+          "[cli]") {
+  const fs::path dir = fresh_dir("pcg-layout");
+  const Shape sphere = icosphere(3);
+  write_obj(dir / "a.obj", sphere);
+  write_obj(dir / "b.obj", bumpy_copy(sphere, 0.7));
+  const std::string inputs = q(dir / "a.obj") + " " + q(dir / "b.obj") + " -n 9 -o ";
+  for (const char* layout : {"rows", "entries"}) {
+    const std::string name = std::string(layout) + ".pc2";
+    const Run r = run("arap " + inputs + q(dir / name) + " --check", std::string("MORPHCL_PCG_LAYOUT=") + layout);
+    INFO(layout << ": " << r.output);
+    REQUIRE(r.code == 0);
+    CHECK(r.output.find(": ok") != std::string::npos);
+  }
+  // Two solves of the same frames to the same tolerance, in other orders of summation.
+  CHECK(morphcl_test::frames_difference(dir / "rows.pc2", dir / "entries.pc2") <= 1e-4);
+  for (const char* bad : {"columns", "Rows"}) {
+    const Run r = run("arap " + inputs + q(dir / "bad.pc2"), std::string("MORPHCL_PCG_LAYOUT=") + bad);
+    INFO(bad << ": " << r.output);
+    CHECK(r.code == 64);
+    CHECK(r.output.find(std::string("MORPHCL_PCG_LAYOUT=") + bad + ": expected rows or entries") != std::string::npos);
+    CHECK(!fs::exists(dir / "bad.pc2"));
+    CHECK(!fs::exists(dir / "bad.pc2.partial"));
+  }
+  fs::remove_all(dir);
+}
+
 TEST_CASE("cli: MORPHCL_VECTOR_BYTES sets the kernels' vector width, and a width it cannot be is refused", "[cli]") {
   const fs::path dir = fresh_dir("vector-bytes");
   const Shape sphere = icosphere(2);

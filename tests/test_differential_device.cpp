@@ -87,7 +87,8 @@ TEST_CASE("differential: a separable mask on the device (one solve, then the ble
   }
 }
 
-TEST_CASE("differential: every warm start converges to the reference, and neighbours' second pass starts closer",
+TEST_CASE("differential: every warm start in either solver layout converges to the reference, and neighbours' second "
+          "pass starts closer",
           "[kernel][differential]") {
   const Shape a = icosphere(3), b = bumpy_copy(a, 0.5);
   Eigen::VectorXd onset(a.n_vertices());
@@ -99,12 +100,16 @@ TEST_CASE("differential: every warm start converges to the reference, and neighb
     for (int i = 0; i < a.n_vertices(); i += 50) options.anchors.push_back(i);
     const DifferentialPlan plan = make_differential_plan(a, b, state, options);
     const auto reference = differential_frames_reference(plan, state);
+    // The solver's blocks in either layout: the CPU devices' rows and the GPUs' entries, both on the test device.
+    for (const char* layout : {"rows", "entries"})
     for (const WarmStart warm : {WarmStart::zero, WarmStart::linear, WarmStart::neighbours, WarmStart::bisection,
                                  WarmStart::projection}) {
+      const ScopedEnv env("MORPHCL_PCG_LAYOUT", layout);
       DifferentialSolveStats stats;
       const auto frames = differential_frames_device(test_device(), Precision::f32, plan, state, 1e-5, &stats, warm);
       const double difference = max_relative_difference(frames, reference);
-      INFO("F " << n_frames << ", warm start " << static_cast<int>(warm) << ", iterations " << stats.iterations
+      INFO("F " << n_frames << ", layout " << layout << ", warm start " << static_cast<int>(warm) << ", iterations "
+                << stats.iterations
                 << " then " << stats.second_pass_iterations << ", difference " << difference);
       CHECK(difference <= 1e-3);
       CHECK(stats.worst_residual <= 1e-5 * 1.0001);

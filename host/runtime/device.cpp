@@ -8,6 +8,7 @@
 
 #include <unistd.h>
 
+#include "morphcl/runtime/pcg_device.hpp"
 #include "runtime/cl_runtime.hpp"
 
 namespace morphcl {
@@ -82,6 +83,9 @@ std::vector<Found> find_devices() {
         f.info.max_alloc_bytes = devices[d].getInfo<CL_DEVICE_MAX_MEM_ALLOC_SIZE>();
         f.info.fp64 = devices[d].getInfo<CL_DEVICE_DOUBLE_FP_CONFIG>() != 0;
         f.info.vector_bytes = vector_bytes_of(devices[d], devices[d].getInfo<CL_DEVICE_TYPE>());
+        // A bad $MORPHCL_PCG_LAYOUT is refused as the devices are found, as a bad vector width is: before any
+        // output is opened.
+        OpenclPcgBackend::layout_named_by_environment();
         // Names come padded or NUL-terminated from some drivers.
         f.info.name.erase(std::find(f.info.name.begin(), f.info.name.end(), '\0'), f.info.name.end());
         f.info.platform_name.erase(std::find(f.info.platform_name.begin(), f.info.platform_name.end(), '\0'),

@@ -2,6 +2,7 @@
 #include "morphcl/runtime/pcg_device.hpp"
 
 #include <algorithm>
+#include <cstdlib>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -58,12 +59,22 @@ std::pair<int, int> block_dims(const OpenclPcgBackend::Block& X, const OpenclPcg
 
 }  // namespace
 
+OpenclPcgBackend::Layout OpenclPcgBackend::layout_named_by_environment() {
+  const char* env = std::getenv("MORPHCL_PCG_LAYOUT");
+  if (!env || !*env) return Layout::automatic;
+  const std::string value = env;
+  if (value == "rows") return Layout::rows;
+  if (value == "entries") return Layout::entries;
+  throw Error(Exit::usage, "MORPHCL_PCG_LAYOUT=" + value + ": expected rows or entries");
+}
+
 OpenclPcgBackend::OpenclPcgBackend(const Device& device)
     : OpenclPcgBackend(device, device.info().fp64 ? Precision::f64 : Precision::f32) {}
 
 OpenclPcgBackend::OpenclPcgBackend(const Device& device, Precision precision, Layout layout)
     : device_(device), precision_(precision), kernels_(std::make_shared<Kernels>()) {
   device.require(precision);
+  if (layout == Layout::automatic) layout = layout_named_by_environment();
   layout_ = layout != Layout::automatic ? layout : device.info().type == "cpu" ? Layout::rows : Layout::entries;
   if (layout_ == Layout::rows)
     vector_width_ = std::max<Index>(1, static_cast<Index>(device.info().vector_bytes / real_size()));

@@ -56,8 +56,11 @@ class OpenclPcgBackend {
   /// values). automatic: rows on CPU devices, entries elsewhere.
   enum class Layout { automatic, rows, entries };
 
-  /// Works in `precision` on `device`; Error(unavailable) for f64 on a device without fp64.
+  /// Works in `precision` on `device`; Error(unavailable) for f64 on a device without fp64. automatic takes
+  /// $MORPHCL_PCG_LAYOUT (rows or entries) where it is set: the GPUs' layout runs on a CPU device, and the reverse.
   OpenclPcgBackend(const Device& device, Precision precision, Layout layout = Layout::automatic);
+  /// $MORPHCL_PCG_LAYOUT's layout (automatic where unset); Error(usage) for a value other than rows or entries.
+  static Layout layout_named_by_environment();
   /// Works in double where the device has fp64, in float otherwise.
   explicit OpenclPcgBackend(const Device& device);
 
