@@ -56,15 +56,6 @@ bool require_fp64() {
   return false;
 }
 
-// The largest over columns of ||B_j - K X_j|| / ||B_j||, recomputed in double by Eigen.
-double worst_true_residual(const HostMatrix& K, const HostBlock& B, const HostBlock& X) {
-  const Eigen::MatrixXd R = Eigen::MatrixXd(B) - K * Eigen::MatrixXd(X);
-  double worst = 0;
-  for (Eigen::Index j = 0; j < B.cols(); ++j)
-    if (B.col(j).norm() > 0) worst = std::max(worst, R.col(j).norm() / B.col(j).norm());
-  return worst;
-}
-
 }  // namespace
 
 TEST_CASE("resident blocks: conversions between precisions and pitches are the host's arithmetic exactly",
@@ -252,19 +243,19 @@ TEST_CASE("resident solves: refinement on the device reaches the host's solution
         INFO("host: " << on_host.corrections << " corrections" << (on_host.promoted ? ", promoted" : "")
                       << "; device: " << on_device.corrections << " corrections"
                       << (on_device.promoted ? ", promoted" : ""));
-        // Each reports its true residuals, and they are: recomputed here in double.
-        const double host_residual = worst_true_residual(K, B, X_host);
-        const double device_residual = worst_true_residual(K, B, X_device);
-        CHECK(host_residual <= tolerance * 1.0001);
-        CHECK(device_residual <= tolerance * 1.0001);
+        // Each reports its true residuals, and they are: recomputed here in double, to the rounding of K x's sums
+        // in another order (a few products a row of |K| |x|: large beside the stiff spring).
         for (std::size_t j = 0; j < on_device.relative.size(); ++j) {
           const Eigen::Index c = static_cast<Eigen::Index>(j);
           const double b = B.col(c).norm();
-          const Eigen::VectorXd x = X_device.col(c);
-          const double r = b > 0 ? (Eigen::VectorXd(B.col(c)) - K * x).norm() / b : 0;
-          // Two sums of K x in another order differ by the rounding of |K| |x| (a few products a row).
-          const double rounding = b > 0 ? 16 * 1.2e-16 * (K.cwiseAbs() * x.cwiseAbs()).norm() / b : 0;
-          CHECK(std::abs(on_device.relative[j] - r) <= 1e-3 * tolerance + rounding);
+          if (!(b > 0)) continue;
+          const Eigen::VectorXd x_device = X_device.col(c), x_host = X_host.col(c);
+          const double rounding = 16 * 1.2e-16 * (K.cwiseAbs() * x_device.cwiseAbs()).norm() / b;
+          const double r_device = (Eigen::VectorXd(B.col(c)) - K * x_device).norm() / b;
+          const double r_host = (Eigen::VectorXd(B.col(c)) - K * x_host).norm() / b;
+          CHECK(r_host <= tolerance * 1.0001 + rounding);
+          CHECK(r_device <= tolerance * 1.0001 + rounding);
+          CHECK(std::abs(on_device.relative[j] - r_device) <= 1e-3 * tolerance + rounding);
         }
         CHECK(on_host.promoted == on_device.promoted);
         if (stiff) CHECK(on_device.promoted);
