@@ -90,6 +90,7 @@ if(MORPHCL_OPENCL_TESTS)
     test_blend.cpp
     test_device.cpp
     test_differential_device.cpp
+    test_gpu_kind.cpp
     test_intrinsic.cpp
     test_kernels_build.cpp
     test_normals.cpp

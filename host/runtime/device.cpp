@@ -46,6 +46,18 @@ int vector_bytes_of(const cl::Device& device, cl_device_type type) {
   return cpu_vector_bytes(device.getInfo<CL_DEVICE_NATIVE_VECTOR_WIDTH_FLOAT>());
 }
 
+// $MORPHCL_DEVICE_KIND (cpu or gpu) in place of the device's own type, for the host's choices by kind (the
+// solver's layout, where blocks stay, the kernels picked): a GPU's choices run on PoCL. The kernels' vector width
+// stays the device's own.
+std::string kind_by_environment(const std::string& type) {
+  const char* env = std::getenv("MORPHCL_DEVICE_KIND");
+  if (!env || !*env) return type;
+  const std::string value = env;
+  if (value != "cpu" && value != "gpu")
+    throw Error(Exit::usage, "MORPHCL_DEVICE_KIND=" + value + ": expected cpu or gpu");
+  return value;
+}
+
 struct Found {
   DeviceInfo info;
   cl::Device device;
@@ -77,7 +89,7 @@ std::vector<Found> find_devices() {
         f.info.device = static_cast<int>(d);
         f.info.platform_name = platforms[p].getInfo<CL_PLATFORM_NAME>();
         f.info.name = devices[d].getInfo<CL_DEVICE_NAME>();
-        f.info.type = type_name(devices[d].getInfo<CL_DEVICE_TYPE>());
+        f.info.type = kind_by_environment(type_name(devices[d].getInfo<CL_DEVICE_TYPE>()));
         f.info.compute_units = devices[d].getInfo<CL_DEVICE_MAX_COMPUTE_UNITS>();
         f.info.global_mem_bytes = devices[d].getInfo<CL_DEVICE_GLOBAL_MEM_SIZE>();
         f.info.max_alloc_bytes = devices[d].getInfo<CL_DEVICE_MAX_MEM_ALLOC_SIZE>();
