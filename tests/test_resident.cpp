@@ -37,17 +37,23 @@ std::vector<T> stored(const OpenclPcgBackend::Block& X) {
   return out;
 }
 
+// `values` in a new buffer of the test device.
+template <class T>
+std::shared_ptr<PooledBuffer> buffer_of(const std::vector<T>& values) {
+  auto buffer = test_device().impl().take_buffer(std::max<std::size_t>(1, values.size() * sizeof(T)));
+  if (!values.empty())
+    test_device().impl().queue.enqueueWriteBuffer(buffer->buffer, CL_TRUE, 0, values.size() * sizeof(T),
+                                                  values.data());
+  return buffer;
+}
+
 // Rows of `pitch` values of type T on the device: X's entries, the padding filled with `pad`.
 template <class T>
 std::shared_ptr<PooledBuffer> rows_buffer(const HostBlock& X, Eigen::Index pitch, T pad) {
   std::vector<T> values(static_cast<std::size_t>(X.rows() * pitch), pad);
   for (Eigen::Index i = 0; i < X.rows(); ++i)
     for (Eigen::Index j = 0; j < X.cols(); ++j) values[static_cast<std::size_t>(i * pitch + j)] = static_cast<T>(X(i, j));
-  auto buffer = test_device().impl().take_buffer(std::max<std::size_t>(1, values.size() * sizeof(T)));
-  if (!values.empty())
-    test_device().impl().queue.enqueueWriteBuffer(buffer->buffer, CL_TRUE, 0, values.size() * sizeof(T),
-                                                  values.data());
-  return buffer;
+  return buffer_of(values);
 }
 
 bool require_fp64() {
@@ -157,12 +163,8 @@ TEST_CASE("resident blocks: the projection's coefficients, its update and K W ma
           INFO("layout " << layout_name(layout) << ", n " << n << ", m " << m << ", k " << k);
           // Column-major bases of capacity k + 2, of which the first k columns are used.
           const Eigen::MatrixXd W = random_matrix(rng, n, k + 2, -1, 1), V = random_matrix(rng, n, k + 2, -1, 1);
-          const auto upload = [&](const Eigen::MatrixXd& M) {
-            auto b = test_device().impl().take_buffer(static_cast<std::size_t>(M.size()) * sizeof(double));
-            test_device().impl().queue.enqueueWriteBuffer(b->buffer, CL_TRUE, 0,
-                                                          static_cast<std::size_t>(M.size()) * sizeof(double),
-                                                          M.data());
-            return b;
+          const auto upload = [](const Eigen::MatrixXd& M) {
+            return buffer_of(std::vector<double>(M.data(), M.data() + M.size()));
           };
           const auto dW = upload(W), dV = upload(V);
           const HostBlock B = random_matrix(rng, n, m, -2, 2), X = random_matrix(rng, n, m, -2, 2);

@@ -105,6 +105,10 @@ bool FrameSolver::promote() {
   return true;
 }
 
+PcgResult FrameSolver::pcg(const OpenclPcgBackend::Block& B, OpenclPcgBackend::Block& X, const PcgOptions& options) {
+  return amg_ ? batched_pcg(*backend_, K_, B, X, options, amg_.get()) : batched_pcg(*backend_, K_, B, X, options);
+}
+
 PcgResult FrameSolver::solve(const Eigen::Ref<const HostBlock>& B, Eigen::Ref<HostBlock> X,
                              const PcgOptions& options) {
   const bool scaled = scale_.size() > 0;
@@ -113,8 +117,7 @@ PcgResult FrameSolver::solve(const Eigen::Ref<const HostBlock>& B, Eigen::Ref<Ho
   auto x = options.zero_start ? backend_->make_block(X.rows(), X.cols())
            : scaled  ? backend_->upload_block(X, inverse_scale_)
                      : backend_->upload_block(X);
-  const PcgResult result =
-      amg_ ? batched_pcg(*backend_, K_, b, x, options, amg_.get()) : batched_pcg(*backend_, K_, b, x, options);
+  const PcgResult result = pcg(b, x, options);
   backend_->download_into(x, X);
   if (scaled)
     parallel_rows(X.rows(), X.cols(), host_threads(), [&](Eigen::Index begin, Eigen::Index end, int) {
@@ -128,7 +131,7 @@ PcgResult FrameSolver::solve(const OpenclPcgBackend::Block& B, OpenclPcgBackend:
                              const PcgOptions& options) {
   if (scale_.size() > 0)
     throw Error(Exit::software, "FrameSolver::solve: device blocks of an equilibrated system");
-  return amg_ ? batched_pcg(*backend_, K_, B, X, options, amg_.get()) : batched_pcg(*backend_, K_, B, X, options);
+  return pcg(B, X, options);
 }
 
 void FrameSolver::reserve(int columns) {
@@ -206,8 +209,7 @@ PcgResult FrameSolver::correct(const OpenclPcgBackend::Block& R, OpenclPcgBacken
   OpenclPcgBackend::Block b = backend_->scratch_block(R.rows, R.cols);
   r64.export_block(R, scale, backend_->precision(), *b.data, b.pitch);
   OpenclPcgBackend::Block y = backend_->make_block(R.rows, R.cols);
-  const PcgResult result =
-      amg_ ? batched_pcg(*backend_, K_, b, y, options, amg_.get()) : batched_pcg(*backend_, K_, b, y, options);
+  const PcgResult result = pcg(b, y, options);
   r64.add_scaled(*y.data, backend_->precision(), y.pitch, scale, dX, X);
   return result;
 }

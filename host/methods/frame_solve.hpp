@@ -109,6 +109,8 @@ class FrameSolver {
 
  private:
   void upload(Precision precision);
+  /// The batched PCG on the solver's backend, with its preconditioner, for blocks of that backend.
+  PcgResult pcg(const OpenclPcgBackend::Block& B, OpenclPcgBackend::Block& X, const PcgOptions& options);
   // The resident path's double backend (when the solver works in float), K and S there, and the basis's copy.
   std::unique_ptr<OpenclPcgBackend> resident_;
   OpenclPcgBackend::Matrix resident_K_;
