@@ -312,6 +312,51 @@ TEST_CASE("affine: polar_higham hands singular matrices to polar_svd", "[affine]
   CHECK(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(b.S).eigenvalues()(0) > -kExact);
 }
 
+// polar_higham_fixed<Dim> on A against polar_higham and polar_svd, with its own invariants; returns the worst
+// disagreement (R entries, and S entries over max |A|).
+template <int Dim>
+double fixed_polar_disagreement(const Eigen::MatrixXd& A, ReflectionPolicy reflections) {
+  const FixedPolarDecomposition<Dim> fixed = polar_higham_fixed<Dim>(Eigen::Matrix<double, Dim, Dim>(A), reflections);
+  const PolarDecomposition dynamic = polar_higham(A, reflections), svd = polar_svd(A, reflections);
+  CHECK(fixed.flipped == svd.flipped);
+  const Eigen::MatrixXd R = fixed.R, S = fixed.S;
+  CHECK(std::abs(R.determinant() - 1) < kExact);
+  CHECK(max_abs(R.transpose() * R - Eigen::MatrixXd::Identity(Dim, Dim)) < kExact);
+  CHECK(max_abs(S - S.transpose()) == 0);
+  CHECK(max_abs(R * S - A) < kExact * max_abs(A));
+  return std::max({max_abs(R - dynamic.R), max_abs(R - svd.R), max_abs(S - dynamic.S) / max_abs(A),
+                   max_abs(S - svd.S) / max_abs(A)});
+}
+
+TEST_CASE("affine: polar_higham_fixed agrees with polar_higham and polar_svd in 2-D and 3-D", "[affine]") {
+  const unsigned seed = test_seed(418);
+  INFO("seed " << seed << ", tolerance kExact = " << kExact);
+  std::mt19937 rng(seed);
+  double worst = 0;
+  for (int k = 0; k < 200; ++k) {
+    const Eigen::MatrixXd A2 = random_well_conditioned(rng, 2), A3 = random_well_conditioned(rng, 3);
+    const ReflectionPolicy policy = ReflectionPolicy::flip_smallest;
+    worst = std::max({worst, fixed_polar_disagreement<2>(A2, policy), fixed_polar_disagreement<3>(A3, policy)});
+    // A rotation times a stretch near the identity, as the ARAP plan's triangles are: refused policy, no flip.
+    const Eigen::MatrixXd B3 = random_rotation(rng, 3) * (Eigen::MatrixXd::Identity(3, 3) +
+                                                          0.1 * random_matrix(rng, 3, 3, -1, 1));
+    worst = std::max(worst, fixed_polar_disagreement<3>(B3, ReflectionPolicy::refuse));
+  }
+  CHECK(worst < kExact);
+  // A singular matrix goes to polar_svd, as polar_higham sends it.
+  Eigen::Matrix3d singular;
+  singular << 1, 2, 3, 2, 4, 6, -1, 0, 1;
+  const FixedPolarDecomposition<3> handed = polar_higham_fixed<3>(singular);
+  CHECK(max_abs(Eigen::MatrixXd(handed.R) - polar_svd(Eigen::MatrixXd(singular)).R) == 0);
+  // A reflection is refused, a NaN named.
+  Eigen::Matrix2d mirror;
+  mirror << -1, 0.2, 0.1, 1.3;
+  require_error([&] { polar_higham_fixed<2>(mirror); }, Exit::data, {"mirror", "reflection"});
+  Eigen::Matrix3d nan = Eigen::Matrix3d::Identity();
+  nan(1, 2) = std::numeric_limits<double>::quiet_NaN();
+  require_error([&] { polar_higham_fixed<3>(nan); }, Exit::data, {"NaN"});
+}
+
 TEST_CASE("affine: mirror images are refused, or flipped on request", "[affine]") {
   const unsigned seed = test_seed(408);
   INFO("seed " << seed);

@@ -1,10 +1,12 @@
 // As-rigid-as-possible interpolation, the Eigen reference: endpoints, rigid motions, the bending strip, angle
-// propagation past 2 pi, 3-D surfaces, placement, and the inputs it refuses.
+// propagation past 2 pi, 3-D surfaces, placement, the plan's K and rotations, and the inputs it refuses.
 #include <Eigen/Geometry>
+#include <Eigen/SparseCore>
 #include <cmath>
 
 #include "arap_test_shapes.hpp"
 #include "morphcl/frames.hpp"
+#include "morphcl/methods/affine_math.hpp"
 #include "morphcl/methods/arap.hpp"
 #include "morphcl/io/builtin_shapes.hpp"
 #include "test_util.hpp"
@@ -338,4 +340,74 @@ TEST_CASE("arap: parts joined at a single vertex are one part, their angles prop
   const double dx = frames[6] - frames[0], dy = frames[7] - frames[1];
   CHECK(std::abs(std::atan2(dy, dx) - (-85 * deg)) <= 1e-9);
   CHECK(std::abs(std::hypot(dx, dy) - 1) <= 1e-9);
+}
+
+TEST_CASE("arap: the plan's K sums its elements' terms in face order, each rotation its map's polar factor",
+          "[arap]") {
+  const unsigned seed = test_seed(119);
+  // The rotations come from a fixed-size Newton iteration, the check's from the SVD: equal to rounding.
+  constexpr double kPolarAgree = 1e-12;
+  INFO("seed " << seed << ", tolerance " << kPolarAgree);
+  std::mt19937 rng(seed);
+  const Shape grid = jittered_grid(rng, 7, 9), sphere = icosphere(2);
+  Shape bent_sphere = sphere;
+  for (int i = 0; i < sphere.n_vertices(); ++i) {
+    const double angle = 1.1 * sphere.V(i, 2);
+    bent_sphere.V(i, 0) = std::cos(angle) * sphere.V(i, 0) - std::sin(angle) * sphere.V(i, 1);
+    bent_sphere.V(i, 1) = std::sin(angle) * sphere.V(i, 0) + std::cos(angle) * sphere.V(i, 1);
+    bent_sphere.V(i, 2) = 1.3 * sphere.V(i, 2);
+  }
+  const std::vector<std::pair<Shape, Shape>> cases = {
+      {grid, smoothly_deformed(rng, grid)},
+      {sphere, bent_sphere},
+      {twisting_bar(0, 5, 3, 2), twisting_bar(2.0, 5, 3, 2)},
+      {arap_fan(), smoothly_deformed(rng, arap_fan())}};
+  for (const auto& [a, b] : cases) {
+    const ArapPlan plan = make_arap_plan(a, b);
+    const int dim = plan.dim, corners = plan.corners();
+    INFO(plan.n_faces() << " elements, dim " << dim << ", corners " << corners);
+    std::vector<Eigen::Triplet<double>> terms;
+    for (int f = 0; f < plan.n_faces(); ++f)
+      for (int j = 0; j < corners; ++j) {
+        const int r = plan.slot(plan.F(f, j));
+        if (r < 0) continue;
+        for (int k = 0; k < corners; ++k) {
+          const int c = plan.slot(plan.F(f, k));
+          if (c < 0) continue;
+          double w = 0;
+          for (int d = 0; d < dim; ++d) w += plan.G(f, j * dim + d) * plan.G(f, k * dim + d);
+          terms.emplace_back(r, c, w / plan.area(f));
+        }
+      }
+    Eigen::SparseMatrix<double, Eigen::RowMajor> K(plan.n_free(), plan.n_free());
+    K.setFromTriplets(terms.begin(), terms.end());
+    K.makeCompressed();
+    REQUIRE(plan.K.isCompressed());
+    REQUIRE(plan.K.nonZeros() == K.nonZeros());
+    int differ = 0;
+    for (Eigen::Index r = 0; r <= K.rows(); ++r) differ += plan.K.outerIndexPtr()[r] != K.outerIndexPtr()[r];
+    for (Eigen::Index e = 0; e < K.nonZeros(); ++e)
+      differ += plan.K.innerIndexPtr()[e] != K.innerIndexPtr()[e] || plan.K.valuePtr()[e] != K.valuePtr()[e];
+    CHECK(differ == 0);
+
+    double worst_R = 0, worst_S = 0;
+    for (int f = 0; f < plan.n_faces(); ++f) {
+      Eigen::MatrixXd M(dim, dim), S(dim, dim);
+      for (int i = 0; i < dim; ++i)
+        for (int j = 0; j < dim; ++j) {
+          M(i, j) = plan.A(f, i * dim + j);
+          S(i, j) = plan.S(f, i * dim + j);
+        }
+      const PolarDecomposition polar = polar_svd(M);
+      Eigen::MatrixXd R(dim, dim);
+      if (dim == 2)
+        R << std::cos(plan.angle(f)), -std::sin(plan.angle(f)), std::sin(plan.angle(f)), std::cos(plan.angle(f));
+      else
+        R = Eigen::AngleAxisd(plan.angle(f), Eigen::Vector3d(plan.axis.row(f).transpose())).toRotationMatrix();
+      worst_R = std::max(worst_R, (R - polar.R).cwiseAbs().maxCoeff());
+      worst_S = std::max(worst_S, (S - polar.S).cwiseAbs().maxCoeff() / M.cwiseAbs().maxCoeff());
+    }
+    CHECK(worst_R <= kPolarAgree);
+    CHECK(worst_S <= kPolarAgree);
+  }
 }

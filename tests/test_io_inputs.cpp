@@ -22,6 +22,49 @@ TEST_CASE("read_shape: dispatches on the extension, case-insensitively", "[io]")
   REQUIRE_ERROR(morphcl::read_shape(dir.file("folder.obj")), Exit::no_input, "folder.obj");
 }
 
+TEST_CASE("read_shapes: every path in order, several at once, and the first failing path's error", "[io]") {
+  TempDir dir;
+  const Mesh mesh;
+  std::vector<std::string> paths;
+  for (int k = 0; k < 7; ++k) {
+    Shape shape = mesh.shape("s.obj");
+    shape.V *= 1.0 + k;  // each file its own coordinates, so that an order mix-up shows
+    std::string text;
+    for (int i = 0; i < shape.n_vertices(); ++i)
+      text += "v " + std::to_string(shape.V(i, 0)) + " " + std::to_string(shape.V(i, 1)) + " " +
+              std::to_string(shape.V(i, 2)) + "\n";
+    for (int f = 0; f < shape.n_faces(); ++f)
+      text += "f " + std::to_string(shape.F(f, 0) + 1) + " " + std::to_string(shape.F(f, 1) + 1) + " " +
+              std::to_string(shape.F(f, 2) + 1) + "\n";
+    paths.push_back(dir.write("s" + std::to_string(k) + (k % 2 ? ".obj" : ".OBJ"), text));
+  }
+  for (int at_once : {1, 2, 8}) {
+    for (std::size_t n : {std::size_t(0), std::size_t(1), std::size_t(3), std::size_t(7)}) {
+      INFO(n << " paths, " << at_once << " at once");
+      const std::vector<std::string> some(paths.begin(), paths.begin() + static_cast<std::ptrdiff_t>(n));
+      const std::vector<Shape> shapes = morphcl::read_shapes(some, at_once);
+      REQUIRE(shapes.size() == n);
+      for (std::size_t k = 0; k < n; ++k) {
+        const Shape one = morphcl::read_shape(some[k]);
+        CHECK(shapes[k].source == one.source);
+        CHECK(shapes[k].V == one.V);
+        CHECK(shapes[k].F == one.F);
+      }
+    }
+  }
+  // Two bad paths: the first one's error, whichever read finishes first.
+  std::vector<std::string> bad = paths;
+  bad[2] = dir.write("broken.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n");
+  bad[5] = dir.file("missing.obj");
+  for (int at_once : {1, 2, 8}) {
+    INFO(at_once << " at once");
+    std::vector<std::string> worse = bad;
+    REQUIRE_ERROR(morphcl::read_shapes(worse, at_once), Exit::data, "broken.obj");
+    worse[1] = dir.file("gone.obj");
+    REQUIRE_ERROR(morphcl::read_shapes(worse, at_once), Exit::no_input, "gone.obj");
+  }
+}
+
 TEST_CASE("check_correspondence: names the shape and what differs", "[io]") {
   const Mesh mesh;
   const Shape a = mesh.shape("a.obj");

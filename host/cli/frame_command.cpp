@@ -487,9 +487,8 @@ int write_frames(const Backend& backend, const Shape& topology, const FrameRun& 
   return 0;
 }
 
-std::vector<Shape> read_corresponding(const std::vector<std::string>& inputs) {
-  std::vector<Shape> shapes;
-  for (const auto& path : inputs) shapes.push_back(read_shape(path));
+std::vector<Shape> read_corresponding(const std::vector<std::string>& inputs, int at_once) {
+  std::vector<Shape> shapes = read_shapes(inputs, at_once);
   check_correspondence(shapes);
   return shapes;
 }

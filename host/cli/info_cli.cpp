@@ -175,8 +175,7 @@ nlohmann::json to_json(const ShapeInfo& s) {
 }  // namespace
 
 int run_info(const std::vector<std::string>& inputs, int n_frames, bool json, std::FILE* out) {
-  std::vector<Shape> shapes;
-  for (const auto& path : inputs) shapes.push_back(read_shape(path));
+  const std::vector<Shape> shapes = read_shapes(inputs);
   std::vector<ShapeInfo> infos;
   for (const auto& s : shapes) infos.push_back(analyze_shape(s));
   const auto differences = correspondence_differences(shapes);

@@ -157,7 +157,6 @@ class GlbWriter : public FormatWriter {
   }
 
   void append(OutFile& file, const FrameBlock& block) override {
-    const std::size_t values = static_cast<std::size_t>(output_.n_vertices) * 3;
     for (int f = 0; f < block.n_frames; ++f) {
       if (frames_ >= output_.n_frames) writer_misuse("GLB: more frames than the run's " +
                                                      std::to_string(output_.n_frames));

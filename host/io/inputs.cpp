@@ -1,16 +1,23 @@
 // Inputs other than the shapes' own formats: read_shape and read_frames, which pick a reader by extension, the
 // check that shapes correspond, and the per-vertex and per-frame text files (masks, vertex indices, weights).
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstddef>
+#include <exception>
 #include <filesystem>
 #include <string>
 #include <string_view>
 #include <system_error>
+#include <thread>
 #include <vector>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 
 #include "io/parse.hpp"
 #include "morphcl/io/io.hpp"
+#include "morphcl/parallel_rows.hpp"
 
 namespace morphcl {
 
@@ -43,6 +50,34 @@ Shape read_shape(const std::string& path) {
   const std::string found = ext.empty() ? std::string("no extension") : "the extension ." + ext;
   throw Error(Exit::usage,
               path + ": unknown shape file type (" + found + "): expected " + kShapeExtensions);
+}
+
+std::vector<Shape> read_shapes(const std::vector<std::string>& paths, int at_once) {
+  std::vector<Shape> shapes(paths.size());
+  std::vector<std::exception_ptr> failed(paths.size());
+  std::atomic<std::size_t> next{0};
+  const auto work = [&] {
+    for (std::size_t k = next++; k < paths.size(); k = next++) {
+      try {
+        shapes[k] = read_shape(paths[k]);
+      } catch (...) {
+        failed[k] = std::current_exception();
+      }
+    }
+  };
+  const int threads = std::clamp(at_once, 1, host_threads());
+  std::vector<std::thread> pool;
+  for (std::size_t t = 1; t < std::min(static_cast<std::size_t>(threads), paths.size()); ++t) pool.emplace_back(work);
+  work();
+  for (std::thread& thread : pool) thread.join();
+#ifdef __GLIBC__
+  // The other threads' reading buffers went back to their own malloc arenas, which keep the pages (90 MiB for a
+  // 78 MB OBJ); the process's peak would carry them.
+  if (!pool.empty()) malloc_trim(0);
+#endif
+  for (const std::exception_ptr& e : failed)
+    if (e) std::rethrow_exception(e);
+  return shapes;
 }
 
 void check_correspondence(const std::vector<Shape>& shapes) {

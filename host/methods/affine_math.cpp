@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <sstream>
 #include <string>
 
@@ -52,11 +53,21 @@ Error mirror_error(const Eigen::MatrixXd& A) {
   return Error(Exit::data, message.str());
 }
 
-double norm_1(const Eigen::MatrixXd& M) { return M.cwiseAbs().colwise().sum().maxCoeff(); }
-double norm_inf(const Eigen::MatrixXd& M) { return M.cwiseAbs().rowwise().sum().maxCoeff(); }
+template <class Mat>
+double norm_1(const Mat& M) {
+  return M.cwiseAbs().colwise().sum().maxCoeff();
+}
+template <class Mat>
+double norm_inf(const Mat& M) {
+  return M.cwiseAbs().rowwise().sum().maxCoeff();
+}
 
 // Exactly symmetric, so that S's eigenvalues are real and its interpolation stays symmetric.
 Eigen::MatrixXd symmetric_part(const Eigen::MatrixXd& M) { return 0.5 * (M + M.transpose()); }
+template <class Mat>
+Mat symmetric_part_of(const Mat& M) {
+  return 0.5 * (M + M.transpose());
+}
 
 Eigen::MatrixXd rotation_2d(double angle) {
   const double c = std::cos(angle), s = std::sin(angle);
@@ -181,20 +192,31 @@ PolarDecomposition polar_svd(const Eigen::MatrixXd& A, ReflectionPolicy reflecti
   return polar;
 }
 
-PolarDecomposition polar_higham(const Eigen::MatrixXd& A, ReflectionPolicy reflections) {
-  check_transform(A, "polar_higham");
+namespace {
+
+// The polar factors of one matrix type: Eigen::MatrixXd for polar_higham, a fixed size for polar_higham_fixed.
+template <class Mat>
+struct Factors {
+  Mat R, S;
+  bool flipped = false;
+};
+
+// Higham's scaled Newton iteration (see polar_higham) in the matrix type of A, the same steps in every type.
+// Nothing when A is too ill-conditioned for A^-1 or the iteration does not converge: polar_svd's case then.
+template <class Mat>
+std::optional<Factors<Mat>> newton_polar(const Mat& A, ReflectionPolicy reflections) {
   const Eigen::Index dim = A.rows();
-  Eigen::MatrixXd X = A;
-  Eigen::MatrixXd X_inv = X.inverse();
+  Mat X = A;
+  Mat X_inv = X.inverse();
   // kappa_1 >= kappa_2 / dim, so this sends every matrix that polar_svd calls singular (and a few more) there.
   const double kappa = norm_1(X) * norm_1(X_inv);
-  if (!(kappa < 1 / kSingular / static_cast<double>(dim))) return polar_svd(A, reflections);
+  if (!(kappa < 1 / kSingular / static_cast<double>(dim))) return std::nullopt;
 
   bool scaled = true, last_step = false, converged = false;
   for (int step = 0; step < kMaxNewtonSteps && !converged; ++step) {
     if (step > 0) X_inv = X.inverse();
     const double zeta = scaled ? std::pow(norm_1(X_inv) * norm_inf(X_inv) / (norm_1(X) * norm_inf(X)), 0.25) : 1.0;
-    const Eigen::MatrixXd next = 0.5 * (zeta * X + X_inv.transpose() / zeta);
+    const Mat next = 0.5 * (zeta * X + X_inv.transpose() / zeta);
     const double change = (next - X).norm() / next.norm();
     X = next;
     converged = last_step || change <= 4 * kEps;
@@ -202,24 +224,59 @@ PolarDecomposition polar_higham(const Eigen::MatrixXd& A, ReflectionPolicy refle
     if (change < 1e-2) scaled = false;
     if (change < 1e-8) last_step = true;
   }
-  if (!converged) return polar_svd(A, reflections);
+  if (!converged) return std::nullopt;
 
-  PolarDecomposition polar;
+  Factors<Mat> polar;
   polar.R = X;
-  Eigen::MatrixXd S = symmetric_part(X.transpose() * A);
+  polar.S = symmetric_part_of(Mat(X.transpose() * A));
   if (polar.R.determinant() < 0) {
     if (reflections == ReflectionPolicy::refuse) throw mirror_error(A);
     // U V^T with u_min negated is U V^T (I - 2 v_min v_min^T), and then S becomes V diag(.., -s_min) V^T.
-    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(S);
-    const Eigen::VectorXd v = eig.eigenvectors().col(0);
-    const Eigen::MatrixXd H = Eigen::MatrixXd::Identity(dim, dim) - 2 * v * v.transpose();
-    polar.R = polar.R * H;
-    S = symmetric_part(H * S);
+    const Eigen::SelfAdjointEigenSolver<Mat> eig(polar.S);
+    const auto v = eig.eigenvectors().col(0).eval();
+    const Mat H = Mat::Identity(dim, dim) - 2 * v * v.transpose();
+    polar.R = Mat(polar.R * H);
+    polar.S = symmetric_part_of(Mat(H * polar.S));
     polar.flipped = true;
   }
-  polar.S = S;
   return polar;
 }
+
+}  // namespace
+
+PolarDecomposition polar_higham(const Eigen::MatrixXd& A, ReflectionPolicy reflections) {
+  check_transform(A, "polar_higham");
+  std::optional<Factors<Eigen::MatrixXd>> polar = newton_polar(A, reflections);
+  if (!polar) return polar_svd(A, reflections);
+  PolarDecomposition out;
+  out.R = std::move(polar->R);
+  out.S = std::move(polar->S);
+  out.flipped = polar->flipped;
+  return out;
+}
+
+template <int Dim>
+FixedPolarDecomposition<Dim> polar_higham_fixed(const Eigen::Matrix<double, Dim, Dim>& A,
+                                                ReflectionPolicy reflections) {
+  static_assert(Dim == 2 || Dim == 3, "polar_higham_fixed: 2 by 2 or 3 by 3");
+  using Mat = Eigen::Matrix<double, Dim, Dim>;
+  if (!A.allFinite()) throw Error(Exit::data, "polar_higham: the matrix has NaN or infinite entries");
+  FixedPolarDecomposition<Dim> out;
+  if (const std::optional<Factors<Mat>> polar = newton_polar(A, reflections)) {
+    out.R = polar->R;
+    out.S = polar->S;
+    out.flipped = polar->flipped;
+    return out;
+  }
+  const PolarDecomposition polar = polar_svd(Eigen::MatrixXd(A), reflections);
+  out.R = polar.R;
+  out.S = polar.S;
+  out.flipped = polar.flipped;
+  return out;
+}
+
+template FixedPolarDecomposition<2> polar_higham_fixed<2>(const Eigen::Matrix2d&, ReflectionPolicy);
+template FixedPolarDecomposition<3> polar_higham_fixed<3>(const Eigen::Matrix3d&, ReflectionPolicy);
 
 SvdRotations svd_rotations(const Eigen::MatrixXd& A, ReflectionPolicy reflections) {
   check_transform(A, "svd_rotations");

@@ -29,8 +29,6 @@ constexpr double kTinyAngle = 1e-9;
 // How many offending triangles an error names.
 constexpr int kNamed = 5;
 
-using Triplet = Eigen::Triplet<double>;
-
 std::string list_faces(const std::vector<int>& faces) {
   std::string text;
   for (std::size_t k = 0; k < faces.size() && k < static_cast<std::size_t>(kNamed); ++k)
@@ -122,26 +120,83 @@ struct BadElements {
 // parallel_rows weighs against starting threads.
 constexpr Eigen::Index kElementWork = 200;
 
-// The edge matrix [e1 e2] of triangle f (dim by 2).
-Eigen::MatrixXd edges(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, int f) {
-  Eigen::MatrixXd E(V.cols(), 2);
+// The edge matrix [e1 e2] of triangle f (Dim by 2).
+template <int Dim>
+Eigen::Matrix<double, Dim, 2> edges(const Eigen::MatrixXd& V, const Eigen::MatrixXi& F, int f) {
+  Eigen::Matrix<double, Dim, 2> E;
   E.col(0) = (V.row(F(f, 1)) - V.row(F(f, 0))).transpose();
   E.col(1) = (V.row(F(f, 2)) - V.row(F(f, 0))).transpose();
   return E;
 }
 
 // |e1 x e2| (twice the area), 0 for a triangle with a repeated corner or too thin to have a map.
-double doubled_area(const Eigen::MatrixXd& E, bool repeated) {
+template <int Dim>
+double doubled_area(const Eigen::Matrix<double, Dim, 2>& E, bool repeated) {
   if (repeated) return 0;
-  const Eigen::Vector3d e1(E(0, 0), E(1, 0), E.rows() == 3 ? E(2, 0) : 0.0);
-  const Eigen::Vector3d e2(E(0, 1), E(1, 1), E.rows() == 3 ? E(2, 1) : 0.0);
+  const Eigen::Vector3d e1(E(0, 0), E(1, 0), Dim == 3 ? E(Dim - 1, 0) : 0.0);
+  const Eigen::Vector3d e2(E(0, 1), E(1, 1), Dim == 3 ? E(Dim - 1, 1) : 0.0);
   const double longest = std::max({e1.squaredNorm(), e2.squaredNorm(), (e2 - e1).squaredNorm()});
   const double a = e1.cross(e2).norm();
   return a > kDegenerate * longest ? a : 0.0;
 }
 
-Eigen::Vector3d unit_normal(const Eigen::MatrixXd& E) {
+Eigen::Vector3d unit_normal(const Eigen::Matrix<double, 3, 2>& E) {
   return Eigen::Vector3d(E.col(0)).cross(Eigen::Vector3d(E.col(1))).normalized();
+}
+
+// R_f's own rotation, for propagate_angles to choose its branch: 2-D, angle(f) = atan2(R10, R00) in (-pi, pi];
+// 3-D, Eigen's angle in [0, pi] into angle(f) and its axis into axis.row(f).
+template <int Dim>
+void store_rotation(ArapPlan& plan, int f, const Eigen::Matrix<double, Dim, Dim>& R) {
+  if constexpr (Dim == 2) {
+    plan.angle(f) = std::atan2(R(1, 0), R(0, 0));
+  } else {
+    const Eigen::AngleAxisd aa(R);
+    plan.angle(f) = aa.angle();
+    plan.axis.row(f) = aa.axis().transpose();
+  }
+}
+
+// Triangle f's map A_T, its polar factors, its rotation (store_rotation) and its corners' gradients, in fixed
+// sizes, into row f of the plan; a triangle without a map goes into `bad` instead.
+template <int Dim>
+void triangle_element(ArapPlan& plan, int f, BadElements& bad) {
+  using Mat = Eigen::Matrix<double, Dim, Dim>;
+  const bool repeated = plan.F(f, 0) == plan.F(f, 1) || plan.F(f, 1) == plan.F(f, 2) || plan.F(f, 0) == plan.F(f, 2);
+  const Eigen::Matrix<double, Dim, 2> E0 = edges<Dim>(plan.V0, plan.F, f), E1 = edges<Dim>(plan.V1, plan.F, f);
+  const double a0 = doubled_area<Dim>(E0, repeated), a1 = doubled_area<Dim>(E1, repeated);
+  if (a0 == 0) bad.degenerate_a.push_back(f);
+  if (a1 == 0) bad.degenerate_b.push_back(f);
+  if (a0 == 0 || a1 == 0) return;
+  Mat M;
+  Eigen::Matrix<double, 2, Dim> pinv;
+  if constexpr (Dim == 2) {
+    pinv = E0.inverse();
+    M = E1 * pinv;
+    if (!(M.determinant() > 0)) {
+      bad.mirrored.push_back(f);
+      return;
+    }
+  } else {
+    Eigen::Matrix3d P, Q;
+    P << E0, unit_normal(E0);
+    Q << E1, unit_normal(E1);
+    M = Q * P.inverse();
+    pinv = (E0.transpose() * E0).inverse() * E0.transpose();
+  }
+  plan.area(f) = 0.5 * a0;
+  const FixedPolarDecomposition<Dim> polar = polar_higham_fixed<Dim>(M, ReflectionPolicy::refuse);
+  store_rotation<Dim>(plan, f, polar.R);
+  Eigen::Matrix<double, 3, 2> D;
+  D << -1, -1, 1, 0, 0, 1;
+  const Eigen::Matrix<double, 3, Dim> g = plan.area(f) * D * pinv;
+  for (int i = 0; i < Dim; ++i)
+    for (int j = 0; j < Dim; ++j) {
+      plan.A(f, i * Dim + j) = M(i, j);
+      plan.S(f, i * Dim + j) = 0.5 * (polar.S(i, j) + polar.S(j, i));
+    }
+  for (int j = 0; j < 3; ++j)
+    for (int d = 0; d < Dim; ++d) plan.G(f, j * Dim + d) = g(j, d);
 }
 
 // The branch of an angle (theta + 2 pi m) closest to `near`.
@@ -151,15 +206,15 @@ double closest_branch(double theta, double near) { return theta + 2 * kPi * std:
 // angle theta in [0, pi], those are (theta + 2 pi m) k for every integer m: a negative multiple is the turn about -k
 // (the other axis sign), so one scalar branch choice covers both. For R = I (up to rounding) the axis is noise,
 // and the nearest multiple of 2 pi along near's direction is taken instead.
-std::pair<double, Eigen::Vector3d> closest_rotation_vector(const Eigen::Matrix3d& R, const Eigen::Vector3d& near) {
-  const Eigen::AngleAxisd aa(R);
-  if (aa.angle() < kTinyAngle) {
+// R is given by Eigen's angle theta in [0, pi] and axis k (store_rotation).
+std::pair<double, Eigen::Vector3d> closest_rotation_vector(double theta, const Eigen::Vector3d& k,
+                                                           const Eigen::Vector3d& near) {
+  if (theta < kTinyAngle) {
     const double length = near.norm();
     if (length == 0) return {0.0, Eigen::Vector3d::UnitX()};
     return {2 * kPi * std::round(length / (2 * kPi)), near / length};
   }
-  const Eigen::Vector3d k = aa.axis();
-  return {closest_branch(aa.angle(), near.dot(k)), k};
+  return {closest_branch(theta, near.dot(k)), k};
 }
 
 // Elements sharing a side (triangles an edge, tetrahedra a triangle), as CSR: neighbours of f are
@@ -197,13 +252,12 @@ void edge_adjacency(const Eigen::MatrixXi& F, std::vector<int>& ptr, std::vector
 
 // Breadth-first over shared edges from each seed, every face taking the branch of its rotation closest to the
 // face it was reached from. A part joined to the visited faces only at a vertex continues from a face at that
-// vertex; a part not joined at all is seeded afresh at its largest-area face, with `turns`.
-void propagate_angles(ArapPlan& plan, const std::vector<Eigen::MatrixXd>& R, int seed_face, int turns) {
+// vertex; a part not joined at all is seeded afresh at its largest-area face, with `turns`. Each face's angle
+// (and axis) holds its own rotation's (store_rotation) until the face is visited.
+void propagate_angles(ArapPlan& plan, int seed_face, int turns) {
   const int n_faces = plan.n_faces();
   std::vector<int> ptr, adj;
   edge_adjacency(plan.F, ptr, adj);
-  plan.angle.resize(n_faces);
-  if (plan.dim == 3) plan.axis.resize(n_faces, 3);
   std::vector<char> done(static_cast<std::size_t>(n_faces), 0);
   std::vector<int> vertex_face(static_cast<std::size_t>(plan.n_vertices), -1);
   std::vector<int> queue;
@@ -212,15 +266,13 @@ void propagate_angles(ArapPlan& plan, const std::vector<Eigen::MatrixXd>& R, int
   // Gives face f the branch closest to face `from` (or a seed's branch when from < 0), and queues it.
   const auto visit = [&](int f, int from) {
     if (plan.dim == 2) {
-      const double theta = std::atan2(R[f](1, 0), R[f](0, 0));
+      const double theta = plan.angle(f);
       plan.angle(f) = from < 0 ? theta + 2 * kPi * turns : closest_branch(theta, plan.angle(from));
     } else if (from < 0) {
-      const Eigen::AngleAxisd aa(Eigen::Matrix3d(R[f]));
-      plan.angle(f) = rotation_angle(R[f], turns);
-      plan.axis.row(f) = aa.axis().transpose();
+      plan.angle(f) += 2 * kPi * turns;  // rotation_angle(R_f, turns), about Eigen's axis
     } else {
       const Eigen::Vector3d near = plan.angle(from) * plan.axis.row(from).transpose();
-      const auto rv = closest_rotation_vector(Eigen::Matrix3d(R[f]), near);
+      const auto rv = closest_rotation_vector(plan.angle(f), plan.axis.row(f).transpose(), near);
       plan.angle(f) = rv.first;
       plan.axis.row(f) = rv.second.transpose();
     }
@@ -266,6 +318,65 @@ void propagate_angles(ArapPlan& plan, const std::vector<Eigen::MatrixXd>& R, int
   }
 }
 
+// K = sum_T area_T G_T G_T^T = sum_T g_T g_T^T / area_T on the free vertices (a pin's rows and columns go), row
+// by row from each free vertex's corners on the host's threads. The corners are in face order, so every entry
+// sums its elements' terms in face order, as a sum of triplets in face order would.
+void assemble_stiffness(ArapPlan& plan) {
+  const int n = plan.n_free(), corners = plan.corners(), dim = plan.dim;
+  // Row r's terms (column, value) by column, each column's in face order.
+  const auto row_terms = [&](int r, std::vector<std::pair<int, double>>& terms) {
+    terms.clear();
+    for (int k = plan.corner_ptr[static_cast<std::size_t>(r)]; k < plan.corner_ptr[static_cast<std::size_t>(r) + 1];
+         ++k) {
+      const int f = plan.corner_face[static_cast<std::size_t>(k)], j = plan.corner_local[static_cast<std::size_t>(k)];
+      for (int q = 0; q < corners; ++q) {
+        const int c = plan.slot(plan.F(f, q));
+        if (c < 0) continue;
+        double w = 0;
+        for (int d = 0; d < dim; ++d) w += plan.G(f, j * dim + d) * plan.G(f, q * dim + d);
+        terms.emplace_back(c, w / plan.area(f));
+      }
+    }
+    // Insertion sort: stable, and a row has a few dozen terms.
+    for (std::size_t t = 1; t < terms.size(); ++t) {
+      const std::pair<int, double> term = terms[t];
+      std::size_t at = t;
+      for (; at > 0 && terms[at - 1].first > term.first; --at) terms[at] = terms[at - 1];
+      terms[at] = term;
+    }
+  };
+  const Eigen::Index work = 8 * corners * corners;
+  std::vector<int> row_start(static_cast<std::size_t>(n) + 1, 0);
+  parallel_rows(n, work, host_threads(), [&](Eigen::Index begin, Eigen::Index end, int) {
+    std::vector<std::pair<int, double>> terms;
+    for (auto r = static_cast<int>(begin); r < static_cast<int>(end); ++r) {
+      row_terms(r, terms);
+      int distinct = 0;
+      for (std::size_t t = 0; t < terms.size(); ++t) distinct += t == 0 || terms[t].first != terms[t - 1].first;
+      row_start[static_cast<std::size_t>(r) + 1] = distinct;
+    }
+  });
+  for (int r = 0; r < n; ++r) row_start[static_cast<std::size_t>(r) + 1] += row_start[static_cast<std::size_t>(r)];
+  plan.K.resize(n, n);
+  plan.K.resizeNonZeros(row_start.back());
+  std::copy(row_start.begin(), row_start.end(), plan.K.outerIndexPtr());
+  parallel_rows(n, work, host_threads(), [&](Eigen::Index begin, Eigen::Index end, int) {
+    std::vector<std::pair<int, double>> terms;
+    for (auto r = static_cast<int>(begin); r < static_cast<int>(end); ++r) {
+      row_terms(r, terms);
+      int at = row_start[static_cast<std::size_t>(r)] - 1;
+      for (std::size_t t = 0; t < terms.size(); ++t) {
+        if (t == 0 || terms[t].first != terms[t - 1].first) {
+          plan.K.innerIndexPtr()[++at] = terms[t].first;
+          plan.K.valuePtr()[at] = terms[t].second;
+        } else {
+          plan.K.valuePtr()[at] += terms[t].second;
+        }
+      }
+    }
+  });
+}
+
 }  // namespace
 
 ArapPlan make_arap_plan(const Shape& A, const Shape& B, const ArapOptions& options) {
@@ -287,9 +398,8 @@ ArapPlan make_arap_plan(const Shape& A, const Shape& B, const ArapOptions& optio
   plan.A.resize(n_faces, dim * dim);
   plan.S.resize(n_faces, dim * dim);
   plan.G.resize(n_faces, corners * dim);
-  std::vector<Eigen::MatrixXd> R(static_cast<std::size_t>(n_faces));
-  Eigen::MatrixXd D(3, 2);
-  D << -1, -1, 1, 0, 0, 1;
+  plan.angle.resize(n_faces);
+  if (dim == 3) plan.axis.resize(n_faces, 3);
   Eigen::Matrix<double, 4, 3> D4;
   D4 << -1, -1, -1, 1, 0, 0, 0, 1, 0, 0, 0, 1;
   const auto tetrahedron = [&](int f, BadElements& bad) {
@@ -321,8 +431,8 @@ ArapPlan make_arap_plan(const Shape& A, const Shape& B, const ArapOptions& optio
     const Eigen::Matrix3d inverse = E0.inverse();
     const Eigen::Matrix3d M = E1 * inverse;
     plan.area(f) = std::abs(d0) / 6;
-    const PolarDecomposition polar = polar_svd(M, ReflectionPolicy::refuse);
-    R[static_cast<std::size_t>(f)] = polar.R;
+    const FixedPolarDecomposition<3> polar = polar_higham_fixed<3>(M, ReflectionPolicy::refuse);
+    store_rotation<3>(plan, f, polar.R);
     const Eigen::Matrix<double, 4, 3> g = plan.area(f) * D4 * inverse;
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j) {
@@ -332,46 +442,17 @@ ArapPlan make_arap_plan(const Shape& A, const Shape& B, const ArapOptions& optio
     for (int j = 0; j < 4; ++j)
       for (int d = 0; d < 3; ++d) plan.G(f, j * 3 + d) = g(j, d);
   };
-  const auto triangle = [&](int f, BadElements& bad) {
-    const bool repeated = A.F(f, 0) == A.F(f, 1) || A.F(f, 1) == A.F(f, 2) || A.F(f, 0) == A.F(f, 2);
-    const Eigen::MatrixXd E0 = edges(plan.V0, plan.F, f), E1 = edges(plan.V1, plan.F, f);
-    const double a0 = doubled_area(E0, repeated), a1 = doubled_area(E1, repeated);
-    if (a0 == 0) bad.degenerate_a.push_back(f);
-    if (a1 == 0) bad.degenerate_b.push_back(f);
-    if (a0 == 0 || a1 == 0) return;
-    Eigen::MatrixXd M, pinv;
-    if (dim == 2) {
-      pinv = E0.inverse();
-      M = E1 * pinv;
-      if (!(M.determinant() > 0)) {
-        bad.mirrored.push_back(f);
-        return;
-      }
-    } else {
-      Eigen::Matrix3d P, Q;
-      P << E0, unit_normal(E0);
-      Q << E1, unit_normal(E1);
-      M = Q * P.inverse();
-      pinv = (E0.transpose() * E0).inverse() * E0.transpose();
-    }
-    plan.area(f) = 0.5 * a0;
-    const PolarDecomposition polar = polar_svd(M, ReflectionPolicy::refuse);
-    R[static_cast<std::size_t>(f)] = polar.R;
-    const Eigen::MatrixXd g = plan.area(f) * D * pinv;  // 3 by dim
-    for (int i = 0; i < dim; ++i)
-      for (int j = 0; j < dim; ++j) {
-        plan.A(f, i * dim + j) = M(i, j);
-        plan.S(f, i * dim + j) = 0.5 * (polar.S(i, j) + polar.S(j, i));
-      }
-    for (int j = 0; j < 3; ++j)
-      for (int d = 0; d < dim; ++d) plan.G(f, j * dim + d) = g(j, d);
-  };
   // The elements are independent: on the host's threads, a contiguous range of them each, whose lists of bad
   // elements are joined in order (an exception of the first range to fail is the first element's to fail).
   std::vector<BadElements> bad(static_cast<std::size_t>(host_threads()));
   parallel_rows(n_faces, kElementWork, host_threads(), [&](Eigen::Index begin, Eigen::Index end, int part) {
     for (auto f = static_cast<int>(begin); f < static_cast<int>(end); ++f)
-      volume ? tetrahedron(f, bad[static_cast<std::size_t>(part)]) : triangle(f, bad[static_cast<std::size_t>(part)]);
+      if (volume)
+        tetrahedron(f, bad[static_cast<std::size_t>(part)]);
+      else if (dim == 2)
+        triangle_element<2>(plan, f, bad[static_cast<std::size_t>(part)]);
+      else
+        triangle_element<3>(plan, f, bad[static_cast<std::size_t>(part)]);
   });
   std::vector<int> degenerate_a, degenerate_b, mirrored;
   for (const BadElements& part : bad) {
@@ -409,7 +490,7 @@ ArapPlan make_arap_plan(const Shape& A, const Shape& B, const ArapOptions& optio
                                 A.source + "), and no rotation takes a triangle to its mirror image: face " +
                                 list_faces(mirrored));
 
-  propagate_angles(plan, R, options.seed_face, options.turns);
+  propagate_angles(plan, options.seed_face, options.turns);
 
   // One pin per connected component: the anchor vertex for its component, else the component's lowest vertex.
   plan.component = connected_components(plan.F, plan.n_vertices);
@@ -439,25 +520,6 @@ ArapPlan make_arap_plan(const Shape& A, const Shape& B, const ArapOptions& optio
       plan.free.push_back(i);
     }
 
-  // K = sum_T area_T G_T G_T^T = sum_T g_T g_T^T / area_T on the free vertices; a pin's rows and columns go.
-  std::vector<Triplet> triplets;
-  triplets.reserve(static_cast<std::size_t>(n_faces) * static_cast<std::size_t>(corners * corners));
-  for (int f = 0; f < n_faces; ++f)
-    for (int j = 0; j < corners; ++j) {
-      const int r = plan.slot(plan.F(f, j));
-      if (r < 0) continue;
-      for (int k = 0; k < corners; ++k) {
-        const int c = plan.slot(plan.F(f, k));
-        if (c < 0) continue;
-        double w = 0;
-        for (int d = 0; d < dim; ++d) w += plan.G(f, j * dim + d) * plan.G(f, k * dim + d);
-        triplets.emplace_back(r, c, w / plan.area(f));
-      }
-    }
-  plan.K.resize(plan.n_free(), plan.n_free());
-  plan.K.setFromTriplets(triplets.begin(), triplets.end());
-  plan.K.makeCompressed();
-
   // The corners at each free vertex, in face order.
   plan.corner_ptr.assign(static_cast<std::size_t>(plan.n_free()) + 1, 0);
   for (int f = 0; f < n_faces; ++f)
@@ -477,6 +539,7 @@ ArapPlan make_arap_plan(const Shape& A, const Shape& B, const ArapOptions& optio
       plan.corner_face[static_cast<std::size_t>(k)] = f;
       plan.corner_local[static_cast<std::size_t>(k)] = j;
     }
+  assemble_stiffness(plan);
   return plan;
 }
 

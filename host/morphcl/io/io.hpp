@@ -23,6 +23,12 @@ namespace morphcl {
 /// it; an inverted one is not (the methods report those). Throws Error:
 /// no_input (missing/unreadable), data (malformed), usage (unknown extension).
 Shape read_shape(const std::string& path);
+/// read_shape of every path, in order, up to `at_once` of them at the same time on as many threads (at most the
+/// host's cores, 8 at most; 1: one after another on this thread). Every read finishes; then the error of the first
+/// path that failed is thrown, as a loop of read_shape would. Reading an OBJ holds about six times its size while it
+/// runs (tinyobjloader's arrays beside the shape's): k at once add k - 1 such peaks, which pays where the run that
+/// follows needs more memory than that anyway (the solving methods: two 78 MB OBJs in 1.1 s instead of 2.0).
+std::vector<Shape> read_shapes(const std::vector<std::string>& paths, int at_once = 1);
 Shape read_obj(const std::string& path);
 Shape read_off(const std::string& path);
 Shape read_ply(const std::string& path);

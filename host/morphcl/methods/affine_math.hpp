@@ -120,6 +120,20 @@ PolarDecomposition polar_svd(const Eigen::MatrixXd& A, ReflectionPolicy reflecti
 ///   @param[in] A  dim by dim, dim = 2 or 3
 PolarDecomposition polar_higham(const Eigen::MatrixXd& A, ReflectionPolicy reflections = ReflectionPolicy::refuse);
 
+/// polar_higham in a fixed size, without allocations: the same iteration, stopping rule, reflection policy and
+/// hand-over to polar_svd, for callers that decompose one small matrix per element (the ARAP plan). The factors
+/// equal polar_higham's to rounding (fixed-size inverses and products round differently).
+template <int Dim>
+struct FixedPolarDecomposition {
+  Eigen::Matrix<double, Dim, Dim> R;  ///< rotation, det R = +1
+  Eigen::Matrix<double, Dim, Dim> S;  ///< symmetric; positive semidefinite unless `flipped`
+  bool flipped = false;
+};
+///   @param[in] A  2 by 2 or 3 by 3 (Dim); NaN or infinite entries throw Error(Exit::data)
+template <int Dim>
+FixedPolarDecomposition<Dim> polar_higham_fixed(const Eigen::Matrix<double, Dim, Dim>& A,
+                                                ReflectionPolicy reflections = ReflectionPolicy::refuse);
+
 struct SvdRotations {
   Eigen::MatrixXd Ra;    ///< dim by dim rotation (U, its last column negated when det U < 0)
   Eigen::VectorXd d;     ///< dim singular values, decreasing; the last negative when `flipped`
