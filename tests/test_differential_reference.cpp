@@ -350,6 +350,51 @@ TEST_CASE("differential: every connected component needs an anchor", "[different
   CHECK(partial.anchors == std::vector<int>{0, 1, 2, 3, 4, 5, 6, 7, 8, 9, half});
 }
 
+TEST_CASE("differential: connected_components numbers components by their least vertex, as a search does",
+          "[differential]") {
+  const unsigned seed = test_seed(319);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  // The reference: breadth-first from each vertex not yet reached, in vertex order, over every corner pair.
+  const auto searched = [](const Eigen::MatrixXi& F, int n) {
+    std::vector<std::vector<int>> next(static_cast<std::size_t>(n));
+    for (Eigen::Index f = 0; f < F.rows(); ++f)
+      for (Eigen::Index c = 0; c < F.cols(); ++c)
+        for (Eigen::Index d = 0; d < F.cols(); ++d) next[static_cast<std::size_t>(F(f, c))].push_back(F(f, d));
+    Eigen::VectorXi id = Eigen::VectorXi::Constant(n, -1);
+    int count = 0;
+    for (int s = 0; s < n; ++s) {
+      if (id(s) >= 0) continue;
+      std::vector<int> queue{s};
+      id(s) = count;
+      for (std::size_t q = 0; q < queue.size(); ++q)
+        for (int j : next[static_cast<std::size_t>(queue[q])])
+          if (id(j) < 0) {
+            id(j) = count;
+            queue.push_back(j);
+          }
+      ++count;
+    }
+    return id;
+  };
+  int differ = 0, trials = 0;
+  for (int n : {1, 7, 93, 1000})
+    for (int corners : {3, 4})
+      for (int k = 0; k < 25; ++k, ++trials) {
+        // From no elements (every vertex alone) to enough to join nearly all.
+        const int n_elements = static_cast<int>(rng() % static_cast<unsigned>(n / 2 + 2));
+        Eigen::MatrixXi F(n_elements, corners);
+        for (int f = 0; f < n_elements; ++f)
+          for (int c = 0; c < corners; ++c) F(f, c) = static_cast<int>(rng() % static_cast<unsigned>(n));
+        differ += connected_components(F, n) != searched(F, n);
+      }
+  CHECK(differ == 0);
+  CHECK(trials == 200);
+  const Shape sphere = icosphere(3);
+  CHECK(connected_components(sphere.F, sphere.n_vertices()) == Eigen::VectorXi::Zero(sphere.n_vertices()));
+  require_error([&] { connected_components(sphere.F, 5); }, Exit::data, {"outside [0, 5)"});
+}
+
 TEST_CASE("differential: the least-squares form reproduces the linear blend from exact data", "[differential]") {
   const unsigned seed = test_seed(306);
   INFO("seed " << seed);

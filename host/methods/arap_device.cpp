@@ -136,17 +136,16 @@ void deliver(const ArapPlan& plan, const Renumbered& rn, const Eigen::Ref<const 
     // run).
     parallel_rows(n, static_cast<Eigen::Index>(per_frame), host_threads(), [&](Eigen::Index begin, Eigen::Index end,
                                                                                int) {
-      Eigen::MatrixXd free_positions(plan.n_free(), plan.dim);
+      // The frame's positions in vertex order (the pins' rows stay 0), then placed straight into the block.
+      std::vector<double> positions(static_cast<std::size_t>(plan.n_vertices) * static_cast<std::size_t>(plan.dim));
       for (auto k = begin; k < end; ++k) {
         const Eigen::Index f = at + k;
-        for (int r = 0; r < plan.n_free(); ++r)
-          for (int d = 0; d < plan.dim; ++d)
-            free_positions(rn.order[static_cast<std::size_t>(r)], d) = X(r, f * plan.dim + d);
-        const Eigen::MatrixXd frame = arap_place(plan, free_positions, ts[static_cast<std::size_t>(first + f)]);
-        double* out = values + per_frame * static_cast<std::size_t>(k);
-        for (int i = 0; i < plan.n_vertices; ++i)
-          for (int c = 0; c < plan.output_dim; ++c)
-            out[static_cast<std::size_t>(i) * plan.output_dim + c] = frame(i, c);
+        for (int r = 0; r < plan.n_free(); ++r) {
+          const auto vertex = static_cast<std::size_t>(plan.free[static_cast<std::size_t>(rn.order[r])]);
+          for (int d = 0; d < plan.dim; ++d) positions[vertex * plan.dim + d] = X(r, f * plan.dim + d);
+        }
+        arap_place_into(plan, positions.data(), ts[static_cast<std::size_t>(first + f)],
+                        values + per_frame * static_cast<std::size_t>(k));
       }
     });
     FrameBlock block;

@@ -4,14 +4,12 @@
 #include <Eigen/LU>
 #include <Eigen/SparseCholesky>
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <sstream>
 #include <string>
 #include <utility>
 #include <vector>
 
-#include "core/vertex_sort.hpp"
 #include "morphcl/frames.hpp"
 #include "morphcl/methods/affine_math.hpp"
 #include "morphcl/methods/arap.hpp"
@@ -217,37 +215,66 @@ std::pair<double, Eigen::Vector3d> closest_rotation_vector(double theta, const E
   return {closest_branch(theta, near.dot(k)), k};
 }
 
-// Elements sharing a side (triangles an edge, tetrahedra a triangle), as CSR: neighbours of f are
-// adj[ptr[f] .. ptr[f + 1]).
-void edge_adjacency(const Eigen::MatrixXi& F, std::vector<int>& ptr, std::vector<int>& adj) {
-  const int n_faces = static_cast<int>(F.rows()), corners = static_cast<int>(F.cols());
-  std::vector<std::pair<std::array<int, 3>, int>> half;
-  half.reserve(static_cast<std::size_t>(n_faces) * static_cast<std::size_t>(corners));
-  for (int f = 0; f < n_faces; ++f)
-    for (int c = 0; c < corners; ++c) {
-      // The side opposite corner c, sorted (a triangle's edge leaves the third entry -1).
-      std::array<int, 3> side{-1, -1, -1};
-      for (int k = 1, n = 0; k < corners; ++k) side[static_cast<std::size_t>(n++)] = F(f, (c + k) % corners);
-      std::sort(side.begin(), side.begin() + (corners - 1));
-      half.push_back({side, f});
+// A CSR of n rows on the host's threads: list(r, entries) gives row r's entries, row_start their offsets, and
+// put(r, entries, offset) stores them once reserve(total) has made room. Each row is listed twice, to count and
+// then to fill, so that no row's entries wait in memory.
+template <class Entry, class List, class Reserve, class Put>
+void build_rows(int n, Eigen::Index work, const List& list, std::vector<int>& row_start, const Reserve& reserve,
+                const Put& put) {
+  row_start.assign(static_cast<std::size_t>(n) + 1, 0);
+  parallel_rows(n, work, host_threads(), [&](Eigen::Index begin, Eigen::Index end, int) {
+    std::vector<Entry> entries;
+    for (auto r = static_cast<int>(begin); r < static_cast<int>(end); ++r) {
+      list(r, entries);
+      row_start[static_cast<std::size_t>(r) + 1] = static_cast<int>(entries.size());
     }
-  detail::sort_by_least_vertex(half, [](const auto& x) { return x.first[0]; });
-  std::vector<std::pair<int, int>> pairs;
-  for (std::size_t a = 0; a < half.size();) {
-    std::size_t b = a;
-    while (b < half.size() && half[b].first == half[a].first) ++b;
-    for (std::size_t p = a; p < b; ++p)
-      for (std::size_t q = a; q < b; ++q)
-        if (half[p].second != half[q].second) pairs.push_back({half[p].second, half[q].second});
-    a = b;
-  }
-  detail::sort_by_least_vertex(pairs, [](const std::pair<int, int>& x) { return x.first; });
-  pairs.erase(std::unique(pairs.begin(), pairs.end()), pairs.end());
-  ptr.assign(static_cast<std::size_t>(n_faces) + 1, 0);
-  for (const auto& p : pairs) ++ptr[static_cast<std::size_t>(p.first) + 1];
-  for (int f = 0; f < n_faces; ++f) ptr[f + 1] += ptr[f];
-  adj.resize(pairs.size());
-  for (std::size_t k = 0; k < pairs.size(); ++k) adj[k] = pairs[k].second;
+  });
+  for (int r = 0; r < n; ++r) row_start[static_cast<std::size_t>(r) + 1] += row_start[static_cast<std::size_t>(r)];
+  reserve(row_start.back());
+  parallel_rows(n, work, host_threads(), [&](Eigen::Index begin, Eigen::Index end, int) {
+    std::vector<Entry> entries;
+    for (auto r = static_cast<int>(begin); r < static_cast<int>(end); ++r) {
+      list(r, entries);
+      put(r, entries, row_start[static_cast<std::size_t>(r)]);
+    }
+  });
+}
+
+// Elements sharing a side (triangles an edge, tetrahedra a triangle), as CSR: neighbours of f are
+// adj[ptr[f] .. ptr[f + 1]), ascending. An element holding every vertex of f's side has that side (its vertices are
+// distinct: the plan refuses repeated corners first), so the neighbours across the side opposite corner c are the
+// other elements at one of its vertices that hold the rest; on the host's threads, from each vertex's elements.
+void edge_adjacency(const Eigen::MatrixXi& F, int n_vertices, std::vector<int>& ptr, std::vector<int>& adj) {
+  const int n_faces = static_cast<int>(F.rows()), corners = static_cast<int>(F.cols());
+  std::vector<int> first(static_cast<std::size_t>(n_vertices) + 1, 0);
+  for (int f = 0; f < n_faces; ++f)
+    for (int c = 0; c < corners; ++c) ++first[static_cast<std::size_t>(F(f, c)) + 1];
+  for (int v = 0; v < n_vertices; ++v) first[static_cast<std::size_t>(v) + 1] += first[static_cast<std::size_t>(v)];
+  std::vector<int> at(first.begin(), first.end() - 1), incident(static_cast<std::size_t>(first.back()));
+  for (int f = 0; f < n_faces; ++f)
+    for (int c = 0; c < corners; ++c) incident[static_cast<std::size_t>(at[static_cast<std::size_t>(F(f, c))]++)] = f;
+  const auto holds = [&](int g, int v) {
+    for (int c = 0; c < corners; ++c)
+      if (F(g, c) == v) return true;
+    return false;
+  };
+  const auto neighbours = [&](int f, std::vector<int>& out) {
+    out.clear();
+    for (int c = 0; c < corners; ++c) {
+      const int a = F(f, (c + 1) % corners);
+      for (int k = first[static_cast<std::size_t>(a)]; k < first[static_cast<std::size_t>(a) + 1]; ++k) {
+        const int g = incident[static_cast<std::size_t>(k)];
+        bool shares = g != f;
+        for (int d = 2; d < corners && shares; ++d) shares = holds(g, F(f, (c + d) % corners));
+        if (shares) out.push_back(g);
+      }
+    }
+    std::sort(out.begin(), out.end());
+    out.erase(std::unique(out.begin(), out.end()), out.end());
+  };
+  build_rows<int>(
+      n_faces, 16 * corners * corners, neighbours, ptr, [&](int total) { adj.resize(static_cast<std::size_t>(total)); },
+      [&](int, const std::vector<int>& out, int offset) { std::copy(out.begin(), out.end(), adj.begin() + offset); });
 }
 
 // Breadth-first over shared edges from each seed, every face taking the branch of its rotation closest to the
@@ -257,7 +284,7 @@ void edge_adjacency(const Eigen::MatrixXi& F, std::vector<int>& ptr, std::vector
 void propagate_angles(ArapPlan& plan, int seed_face, int turns) {
   const int n_faces = plan.n_faces();
   std::vector<int> ptr, adj;
-  edge_adjacency(plan.F, ptr, adj);
+  edge_adjacency(plan.F, plan.n_vertices, ptr, adj);
   std::vector<char> done(static_cast<std::size_t>(n_faces), 0);
   std::vector<int> vertex_face(static_cast<std::size_t>(plan.n_vertices), -1);
   std::vector<int> queue;
@@ -323,7 +350,7 @@ void propagate_angles(ArapPlan& plan, int seed_face, int turns) {
 // sums its elements' terms in face order, as a sum of triplets in face order would.
 void assemble_stiffness(ArapPlan& plan) {
   const int n = plan.n_free(), corners = plan.corners(), dim = plan.dim;
-  // Row r's terms (column, value) by column, each column's in face order.
+  // Row r's entries (column, value), ascending, each the sum of its terms in face order.
   const auto row_terms = [&](int r, std::vector<std::pair<int, double>>& terms) {
     terms.clear();
     for (int k = plan.corner_ptr[static_cast<std::size_t>(r)]; k < plan.corner_ptr[static_cast<std::size_t>(r) + 1];
@@ -337,44 +364,36 @@ void assemble_stiffness(ArapPlan& plan) {
         terms.emplace_back(c, w / plan.area(f));
       }
     }
-    // Insertion sort: stable, and a row has a few dozen terms.
+    // Insertion sort: stable, and a row has a few dozen terms; then each column's terms summed in order.
     for (std::size_t t = 1; t < terms.size(); ++t) {
       const std::pair<int, double> term = terms[t];
       std::size_t at = t;
       for (; at > 0 && terms[at - 1].first > term.first; --at) terms[at] = terms[at - 1];
       terms[at] = term;
     }
+    std::size_t kept = 0;
+    for (std::size_t t = 0; t < terms.size(); ++t) {
+      if (kept > 0 && terms[kept - 1].first == terms[t].first)
+        terms[kept - 1].second += terms[t].second;
+      else
+        terms[kept++] = terms[t];
+    }
+    terms.resize(kept);
   };
-  const Eigen::Index work = 8 * corners * corners;
-  std::vector<int> row_start(static_cast<std::size_t>(n) + 1, 0);
-  parallel_rows(n, work, host_threads(), [&](Eigen::Index begin, Eigen::Index end, int) {
-    std::vector<std::pair<int, double>> terms;
-    for (auto r = static_cast<int>(begin); r < static_cast<int>(end); ++r) {
-      row_terms(r, terms);
-      int distinct = 0;
-      for (std::size_t t = 0; t < terms.size(); ++t) distinct += t == 0 || terms[t].first != terms[t - 1].first;
-      row_start[static_cast<std::size_t>(r) + 1] = distinct;
-    }
-  });
-  for (int r = 0; r < n; ++r) row_start[static_cast<std::size_t>(r) + 1] += row_start[static_cast<std::size_t>(r)];
-  plan.K.resize(n, n);
-  plan.K.resizeNonZeros(row_start.back());
-  std::copy(row_start.begin(), row_start.end(), plan.K.outerIndexPtr());
-  parallel_rows(n, work, host_threads(), [&](Eigen::Index begin, Eigen::Index end, int) {
-    std::vector<std::pair<int, double>> terms;
-    for (auto r = static_cast<int>(begin); r < static_cast<int>(end); ++r) {
-      row_terms(r, terms);
-      int at = row_start[static_cast<std::size_t>(r)] - 1;
-      for (std::size_t t = 0; t < terms.size(); ++t) {
-        if (t == 0 || terms[t].first != terms[t - 1].first) {
-          plan.K.innerIndexPtr()[++at] = terms[t].first;
-          plan.K.valuePtr()[at] = terms[t].second;
-        } else {
-          plan.K.valuePtr()[at] += terms[t].second;
+  std::vector<int> row_start;
+  build_rows<std::pair<int, double>>(
+      n, 8 * corners * corners, row_terms, row_start,
+      [&](int total) {
+        plan.K.resize(n, n);
+        plan.K.resizeNonZeros(total);
+      },
+      [&](int, const std::vector<std::pair<int, double>>& entries, int offset) {
+        for (const auto& [column, value] : entries) {
+          plan.K.innerIndexPtr()[offset] = column;
+          plan.K.valuePtr()[offset++] = value;
         }
-      }
-    }
-  });
+      });
+  std::copy(row_start.begin(), row_start.end(), plan.K.outerIndexPtr());
 }
 
 }  // namespace
@@ -595,30 +614,46 @@ Eigen::MatrixXd arap_rhs(const ArapPlan& plan, double t) {
   return plan.dim == 2 ? rhs_of<2>(plan, t) : rhs_of<3>(plan, t);
 }
 
+void arap_place_into(const ArapPlan& plan, const double* X, double t, double* out) {
+  const int dim = plan.dim, od = plan.output_dim, n_components = plan.n_components();
+  const auto at = [](int row, int width, int column) {
+    return static_cast<std::size_t>(row) * static_cast<std::size_t>(width) + static_cast<std::size_t>(column);
+  };
+  // Each component's translation: its centroid onto the centroid path, or the anchor onto its path.
+  std::vector<double> mean(static_cast<std::size_t>(n_components) * dim, 0.0);
+  std::vector<double> count(static_cast<std::size_t>(n_components), 0.0);
+  for (int i = 0; i < plan.n_vertices; ++i) {
+    const int k = plan.component(i);
+    for (int d = 0; d < dim; ++d) mean[at(k, dim, d)] += X[at(i, dim, d)];
+    count[static_cast<std::size_t>(k)] += 1;
+  }
+  std::vector<double> shift(mean.size());
+  for (int k = 0; k < n_components; ++k)
+    for (int d = 0; d < dim; ++d)
+      shift[at(k, dim, d)] =
+          (1 - t) * plan.c0(k, d) + t * plan.c1(k, d) - mean[at(k, dim, d)] / count[static_cast<std::size_t>(k)];
+  if (plan.anchor == Anchor::vertex) {
+    const int a = plan.anchor_vertex;
+    for (int d = 0; d < dim; ++d)
+      shift[at(plan.component(a), dim, d)] = (1 - t) * plan.V0(a, d) + t * plan.V1(a, d) - X[at(a, dim, d)];
+  }
+  for (int i = 0; i < plan.n_vertices; ++i) {
+    const int k = plan.component(i);
+    for (int d = 0; d < dim; ++d) out[at(i, od, d)] = X[at(i, dim, d)] + shift[at(k, dim, d)];
+    for (int d = dim; d < od; ++d) out[at(i, od, d)] = 0.0;
+  }
+}
+
 Eigen::MatrixXd arap_place(const ArapPlan& plan, const Eigen::MatrixXd& free_positions, double t) {
   const int dim = plan.dim;
   if (free_positions.rows() != plan.n_free() || free_positions.cols() != dim)
     throw Error(Exit::software, "arap_place: expected #free by dim = " + std::to_string(plan.n_free()) + " by " +
                                     std::to_string(dim) + " positions");
-  Eigen::MatrixXd X = Eigen::MatrixXd::Zero(plan.n_vertices, dim);
+  using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  RowMajor X = RowMajor::Zero(plan.n_vertices, dim);
   for (int r = 0; r < plan.n_free(); ++r) X.row(plan.free[static_cast<std::size_t>(r)]) = free_positions.row(r);
-  // Each component's translation: its centroid onto the centroid path, or the anchor onto its path.
-  const int n_components = plan.n_components();
-  Eigen::MatrixXd mean = Eigen::MatrixXd::Zero(n_components, dim);
-  Eigen::VectorXd count = Eigen::VectorXd::Zero(n_components);
-  for (int i = 0; i < plan.n_vertices; ++i) {
-    mean.row(plan.component(i)) += X.row(i);
-    count(plan.component(i)) += 1;
-  }
-  Eigen::MatrixXd shift(n_components, dim);
-  for (int k = 0; k < n_components; ++k)
-    shift.row(k) = (1 - t) * plan.c0.row(k) + t * plan.c1.row(k) - mean.row(k) / count(k);
-  if (plan.anchor == Anchor::vertex) {
-    const int a = plan.anchor_vertex;
-    shift.row(plan.component(a)) = (1 - t) * plan.V0.row(a) + t * plan.V1.row(a) - X.row(a);
-  }
-  Eigen::MatrixXd out = Eigen::MatrixXd::Zero(plan.n_vertices, plan.output_dim);
-  for (int i = 0; i < plan.n_vertices; ++i) out.row(i).head(dim) = X.row(i) + shift.row(plan.component(i));
+  RowMajor out(plan.n_vertices, plan.output_dim);
+  arap_place_into(plan, X.data(), t, out.data());
   return out;
 }
 

@@ -216,7 +216,31 @@ Eigen::SparseMatrix<double> cotangent_laplacian(const Eigen::MatrixXd& V, const 
 }
 
 Eigen::VectorXi connected_components(const Eigen::MatrixXi& F, int n_vertices) {
-  return components_of(face_adjacency(F, n_vertices));
+  check_faces(F, n_vertices);
+  // Union-find over each face's corners, a root always the least vertex of its set; then the components numbered
+  // in the order of their least vertices, as components_of's search numbers them.
+  std::vector<int> parent(static_cast<std::size_t>(std::max(0, n_vertices)));
+  for (int i = 0; i < n_vertices; ++i) parent[static_cast<std::size_t>(i)] = i;
+  const auto root = [&](int i) {
+    while (parent[static_cast<std::size_t>(i)] != i) {
+      const int up = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(i)])];
+      parent[static_cast<std::size_t>(i)] = up;  // path halving
+      i = up;
+    }
+    return i;
+  };
+  for (Eigen::Index f = 0; f < F.rows(); ++f)
+    for (Eigen::Index c = 1; c < F.cols(); ++c) {
+      const int a = root(F(f, 0)), b = root(F(f, c));
+      if (a != b) parent[static_cast<std::size_t>(std::max(a, b))] = std::min(a, b);
+    }
+  Eigen::VectorXi id(n_vertices);
+  int next = 0;
+  for (int i = 0; i < n_vertices; ++i) {
+    const int r = root(i);
+    id(i) = r == i ? next++ : id(r);
+  }
+  return id;
 }
 
 double smoothstep(double x) { return x * x * (3 - 2 * x); }

@@ -109,6 +109,10 @@ Eigen::MatrixXd arap_rhs(const ArapPlan& plan, double t);
 /// Frame t from the free vertices' solution (pins at 0): #V by output_dim, every component translated into place.
 ///   @param[in] free_positions  #free by dim
 Eigen::MatrixXd arap_place(const ArapPlan& plan, const Eigen::MatrixXd& free_positions, double t);
+/// arap_place into the caller's memory, the same arithmetic: X holds #V by dim positions in vertex order, row-major,
+/// the pins' rows 0 (free vertex r's row is plan.free[r]); out gets #V by output_dim, row-major (z = 0 for a planar
+/// run of 3-D inputs).
+void arap_place_into(const ArapPlan& plan, const double* X, double t, double* out);
 
 /// The reference, in double: K factored once (Eigen::SimplicialLDLT), every frame's dim columns back-substituted.
 ///   @return #ts by #V by output_dim values, row-major
