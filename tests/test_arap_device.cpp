@@ -11,7 +11,6 @@ using namespace morphcl_test;
 
 namespace {
 
-
 // A solve to a relative residual of 1e-5 (float) or 1e-10 (double) leaves positions within cond(K) times that,
 // and float right-hand sides carry rounding of the sum of corner terms that cancel; measured errors are below a
 // tenth of these on the shapes here.
@@ -42,11 +41,6 @@ std::vector<Residency> residencies() {
   return {Residency::host};
 }
 
-std::vector<double> ts_of(int n) {
-  std::vector<double> ts;
-  for (int f = 0; f < n; ++f) ts.push_back(n > 1 ? static_cast<double>(f) / (n - 1) : 0.5);
-  return ts;
-}
 
 }  // namespace
 
@@ -93,7 +87,7 @@ TEST_CASE("arap: device frames match the reference on random triangulations, 2-D
         }
         const ArapPlan plan = make_arap_plan(a, b, options);
         for (int n_frames : {1, 3, 17}) {
-          const auto ts = ts_of(n_frames);
+          const auto ts = mid_frame_times(n_frames);
           INFO(a.source << " (" << a.n_vertices() << " vertices), " << n_frames << " frames, "
                         << (anchored ? "the last vertex anchored" : "centroids"));
           ArapSolveStats stats;
@@ -140,7 +134,7 @@ TEST_CASE("arap: every warm start gives the reference's frames, in float and dou
     for (const auto& [a, b] : cases) {
       const ArapPlan plan = make_arap_plan(a, b);
       for (int n_frames : {1, 3, 17}) {
-        const auto ts = ts_of(n_frames);
+        const auto ts = mid_frame_times(n_frames);
         const auto reference = arap_frames_reference(plan, ts);
         // The solver's blocks in either layout: the CPU devices' rows and the GPUs' entries.
         for (const char* layout : {"rows", "entries"})
@@ -185,7 +179,7 @@ TEST_CASE("arap: a run whose later frames go in several passes, on a mesh large 
   std::mt19937 rng(seed);
   const Shape a = jittered_grid(rng, 110, 110);
   const ArapPlan plan = make_arap_plan(a, smoothly_deformed(rng, a));
-  const auto ts = ts_of(61);
+  const auto ts = mid_frame_times(61);
   const auto reference = arap_frames_reference(plan, ts);
   for (const Residency residency : residencies()) {
     ArapSolveStats stats;
@@ -216,7 +210,7 @@ TEST_CASE("arap: device frames keep a rigid turn of 270 degrees rigid and land o
   options.anchor_vertex = 4;
   const ArapPlan plan = make_arap_plan(a, b, options);
   const Backend backend{test_device(), test_device().info().fp64 ? Precision::f64 : Precision::f32};
-  const auto ts = ts_of(17);
+  const auto ts = mid_frame_times(17);
   const auto frames = collect(backend, plan, ts);
   CHECK(worst_edge_change(a, frames) <= 1e-5);
   const Eigen::MatrixXd last = frame_matrix(frames, ts.size() - 1, a.n_vertices(), 3);
@@ -255,7 +249,7 @@ TEST_CASE("arap: float converges where the reference does, a tiny triangle inclu
   for (Shape* s : {&a, &b}) s->V.row(i) = s->V.row(j) + 3e-7 * (s->V.row(i) - s->V.row(j));
   const ArapPlan plan = make_arap_plan(a, b);
   for (const int n_frames : {3, 17}) {
-    const auto ts = ts_of(n_frames);
+    const auto ts = mid_frame_times(n_frames);
     const auto reference = arap_frames_reference(plan, ts);
     for (const Residency residency : residencies()) {
       ArapSolveStats stats;
@@ -290,7 +284,7 @@ TEST_CASE("arap: the right-hand-side kernels give the reference's frames at ever
     for (const auto& [a, b] : cases) {
       const ArapPlan plan = make_arap_plan(a, b);
       for (const int n_frames : {1, 3, 17, 33}) {
-        const auto ts = ts_of(n_frames);
+        const auto ts = mid_frame_times(n_frames);
         ArapSolveStats stats;
         const auto frames = collect(Backend{device, precision}, plan, ts, &stats, ArapWarmStart::projection);
         const double difference = max_relative_difference(frames, arap_frames_reference(plan, ts));

@@ -14,17 +14,6 @@
 using namespace morphcl;
 using namespace morphcl_test;
 
-namespace {
-
-
-std::vector<double> ts_of(int n) {
-  std::vector<double> ts;
-  for (int f = 0; f < n; ++f) ts.push_back(n > 1 ? static_cast<double>(f) / (n - 1) : 0.0);
-  return ts;
-}
-
-}  // namespace
-
 TEST_CASE("arap: the endpoints reproduce the source and the target", "[arap]") {
   const unsigned seed = test_seed(101);
   INFO("seed " << seed);
@@ -67,7 +56,7 @@ TEST_CASE("arap: a rigidly rotated shape turns rigidly, the short way or with ex
   INFO("seed " << seed);
   std::mt19937 rng(seed);
   const Shape a = jittered_grid(rng, 6, 9);
-  const auto ts = ts_of(9);
+  const auto ts = frame_times(9);
   for (double degrees : {30.0, -120.0, 179.0, -179.0, 270.0}) {
     const double theta = degrees * kPi / 180;
     const Shape b = rotated_about_z(a, theta, Eigen::Vector3d(0.3, -2, 0));
@@ -102,7 +91,7 @@ TEST_CASE("arap: a rigidly rotated shape turns rigidly, the short way or with ex
 TEST_CASE("arap: the bending strip keeps its triangles' areas while linear interpolation shrinks the joint", "[arap]") {
   const Shape a = bending_strip(0, 40, 4), b = bending_strip(150 * kPi / 180, 40, 4);
   const ArapPlan plan = make_arap_plan(a, b);
-  const auto ts = ts_of(11);
+  const auto ts = frame_times(11);
   const auto frames = arap_frames_reference(plan, ts);
   double arap_low = 1e300, arap_high = 0, linear_low = 1e300;
   for (std::size_t f = 0; f < ts.size(); ++f) {
@@ -139,7 +128,7 @@ TEST_CASE("arap: angles propagate past 2 pi on a spiral without flipping a trian
     const Eigen::VectorXd offset = (plan.angle - root.angle) / (2 * kPi);
     CHECK(std::abs(offset(0) - std::round(offset(0))) <= 1e-9);
     CHECK((offset.array() - offset(0)).abs().maxCoeff() <= 1e-9);
-    const auto ts = ts_of(17);
+    const auto ts = frame_times(17);
     const auto frames = arap_frames_reference(plan, ts);
     double lowest = 1e300;
     for (std::size_t f = 0; f < ts.size(); ++f) {
@@ -158,7 +147,7 @@ TEST_CASE("arap: a bent tube in 3-D turns its triangles without turning any over
   const Shape a = bent_tube(0, 24, 12), b = bent_tube(2.2, 24, 12);
   const ArapPlan plan = make_arap_plan(a, b);
   REQUIRE(plan.dim == 3);
-  const auto ts = ts_of(9);
+  const auto ts = frame_times(9);
   const auto frames = arap_frames_reference(plan, ts);
   double lowest = 1e300, highest = 0, linear_lowest = 1e300, worst_turn = 1;
   for (std::size_t f = 0; f < ts.size(); ++f) {
@@ -193,7 +182,7 @@ TEST_CASE("arap: the centroid or the anchor vertex follows its linear path, and 
   const Shape a = two_grids(rng, &n1);
   const int n2 = a.n_vertices() - n1;
   const Shape b = smoothly_deformed(rng, a);
-  const auto ts = ts_of(5);
+  const auto ts = frame_times(5);
   {
     const ArapPlan plan = make_arap_plan(a, b);
     CHECK(plan.n_components() == 2);
@@ -296,7 +285,7 @@ TEST_CASE("arap: refuses mirrored and degenerate triangles, polygons and mismatc
 TEST_CASE("arap: the reference backend hands out the reference's frames in order", "[arap]") {
   const Shape a = bending_strip(0, 12, 2), b = bending_strip(2.0, 12, 2);
   const ArapPlan plan = make_arap_plan(a, b);
-  const auto ts = ts_of(17);
+  const auto ts = frame_times(17);
   const auto expected = arap_frames_reference(plan, ts);
   std::vector<double> got;
   int next = 0;

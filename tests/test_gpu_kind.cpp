@@ -10,16 +10,6 @@
 using namespace morphcl;
 using namespace morphcl_test;
 
-namespace {
-
-std::vector<double> ts_of(int n) {
-  std::vector<double> ts;
-  for (int f = 0; f < n; ++f) ts.push_back(n > 1 ? static_cast<double>(f) / (n - 1) : 0.5);
-  return ts;
-}
-
-}  // namespace
-
 TEST_CASE("gpu kind: a device taken as a GPU takes the GPU's paths and gives the reference's frames",
           "[kernel][arap][differential]") {
   const ScopedEnv kind("MORPHCL_DEVICE_KIND", "gpu");
@@ -33,7 +23,7 @@ TEST_CASE("gpu kind: a device taken as a GPU takes the GPU's paths and gives the
     INFO(n_frames << " frames");
     // ARAP: by default the blocks stay on a GPU with fp64.
     const ArapPlan plan = make_arap_plan(sphere, bumpy);
-    const auto ts = ts_of(n_frames);
+    const auto ts = mid_frame_times(n_frames);
     const auto reference = arap_frames_reference(plan, ts);
     std::vector<double> frames;
     ArapSolveStats stats;

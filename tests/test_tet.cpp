@@ -21,12 +21,6 @@ using namespace morphcl_test;
 
 namespace {
 
-std::vector<double> ts_of(int n) {
-  std::vector<double> ts;
-  for (int f = 0; f < n; ++f) ts.push_back(n > 1 ? static_cast<double>(f) / (n - 1) : 0.0);
-  return ts;
-}
-
 // Every tetrahedron's volume in frame f over its volume in the source: the smallest and the largest.
 std::pair<double, double> volume_ratios(const Shape& a, const std::vector<double>& frames, std::size_t f) {
   const Eigen::VectorXd v0 = tet_volumes(a.V, a.T);
@@ -91,7 +85,7 @@ TEST_CASE("tet arap: a bar twisted by 180 degrees keeps every tetrahedron's volu
   CHECK(plan.volume());
   CHECK(plan.corners() == 4);
   CHECK(plan.dim == 3);
-  const auto ts = ts_of(9);
+  const auto ts = frame_times(9);
   const std::vector<double> frames = arap_frames_reference(plan, ts);
   double lowest = 1, highest = 1;
   for (std::size_t f = 0; f < ts.size(); ++f) {
@@ -138,7 +132,7 @@ TEST_CASE("tet arap and affine: a rigidly moved tetrahedral mesh stays rigid at 
   const Eigen::RowVector3d shift(1.5, -0.5, 2.0);
   Shape b = a;
   b.V = (a.V * R.transpose()).rowwise() + shift;
-  const auto ts = ts_of(7);
+  const auto ts = frame_times(7);
   const ArapPlan plan = make_arap_plan(a, b);
   const std::vector<double> frames = arap_frames_reference(plan, ts);
   const AffinePlan affine = make_affine_plan(a.V, b.V);
@@ -169,7 +163,7 @@ TEST_CASE("tet arap: a mesh deformed smoothly and one tetrahedron alone land on 
   one.T << 0, 1, 2, 3;
   for (const Shape& a : {one, twisting_bar(0, 3, 1, 2)}) {
     const Shape b = smoothly_deformed(rng, a);
-    const auto ts = ts_of(3);
+    const auto ts = frame_times(3);
     const ArapPlan plan = make_arap_plan(a, b);
     const std::vector<double> frames = arap_frames_reference(plan, ts);
     CHECK((frame_matrix(frames, 0, a.n_vertices(), 3) - a.V).cwiseAbs().maxCoeff() < 1e-9);

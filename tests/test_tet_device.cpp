@@ -19,11 +19,6 @@ namespace {
 // cond(K) times that; the bars here have cond(K) in the hundreds.
 double tet_frames_tolerance(Precision precision) { return precision == Precision::f64 ? 1e-9 : 5e-4; }
 
-std::vector<double> ts_of(int n) {
-  std::vector<double> ts;
-  for (int f = 0; f < n; ++f) ts.push_back(n > 1 ? static_cast<double>(f) / (n - 1) : 0.5);
-  return ts;
-}
 
 std::vector<double> collect(const std::function<void(const FrameSink&)>& run, int n_frames) {
   std::vector<double> out;
@@ -75,7 +70,7 @@ TEST_CASE("tet arap: device frames match the reference on random tetrahedral mes
       const ArapPlan plan = make_arap_plan(a, b);
       REQUIRE(plan.volume());
       for (int n_frames : {1, 3, 17}) {
-        const auto ts = ts_of(n_frames);
+        const auto ts = mid_frame_times(n_frames);
         ArapSolveStats stats;
         const auto frames = collect(
             [&](const FrameSink& sink) { arap(backend, plan, ts, sink, &stats); }, n_frames);

@@ -10,6 +10,7 @@
 
 #include "morphcl/methods/blend.hpp"
 #include "morphcl/check.hpp"
+#include "morphcl/frames.hpp"
 #include "morphcl/runtime/device.hpp"
 #include "morphcl/error.hpp"
 #include "test_skip.hpp"
@@ -18,6 +19,11 @@ namespace morphcl_test {
 
 /// Catch's --rng-seed (0 when not given) mixed with a per-test salt; INFO it so a failure can be replayed.
 inline unsigned test_seed(unsigned salt) { return Catch::rngSeed() * 2654435761u + salt; }
+
+/// morphcl::frame_times(n), but a single frame is t = 1/2: a device test's lone frame is then a mid-morph one.
+inline std::vector<double> mid_frame_times(int n) {
+  return n == 1 ? std::vector<double>{0.5} : morphcl::frame_times(n);
+}
 
 /// Sets the environment variable `name` to `value` for its own lifetime, then restores it (or unsets it) however
 /// the test ends.

@@ -1,15 +1,12 @@
 // Inputs other than the shapes' own formats: read_shape and read_frames, which pick a reader by extension, the
 // check that shapes correspond, and the per-vertex and per-frame text files (masks, vertex indices, weights).
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <cstddef>
-#include <exception>
 #include <filesystem>
 #include <string>
 #include <string_view>
 #include <system_error>
-#include <thread>
 #include <vector>
 #ifdef __GLIBC__
 #include <malloc.h>
@@ -54,29 +51,20 @@ Shape read_shape(const std::string& path) {
 
 std::vector<Shape> read_shapes(const std::vector<std::string>& paths, int at_once) {
   std::vector<Shape> shapes(paths.size());
-  std::vector<std::exception_ptr> failed(paths.size());
-  std::atomic<std::size_t> next{0};
-  const auto work = [&] {
-    for (std::size_t k = next++; k < paths.size(); k = next++) {
-      try {
-        shapes[k] = read_shape(paths[k]);
-      } catch (...) {
-        failed[k] = std::current_exception();
-      }
-    }
-  };
-  const int threads = std::clamp(at_once, 1, host_threads());
-  std::vector<std::thread> pool;
-  for (std::size_t t = 1; t < std::min(static_cast<std::size_t>(threads), paths.size()); ++t) pool.emplace_back(work);
-  work();
-  for (std::thread& thread : pool) thread.join();
+  const auto n = static_cast<Eigen::Index>(paths.size());
+  const int threads = static_cast<int>(std::min<Eigen::Index>(std::clamp(at_once, 1, host_threads()), n));
+  // Contiguous runs of the paths, one per thread; a read costs far more than starting a thread (columns: as a pass
+  // over 10^6 values). The first run to fail holds the first failing path, and its first failure is thrown.
+  constexpr Eigen::Index kReadWork = 1000000;
+  parallel_rows(n, kReadWork, threads, [&](Eigen::Index begin, Eigen::Index end, int) {
+    for (Eigen::Index k = begin; k < end; ++k)
+      shapes[static_cast<std::size_t>(k)] = read_shape(paths[static_cast<std::size_t>(k)]);
+  });
 #ifdef __GLIBC__
   // The other threads' reading buffers went back to their own malloc arenas, which keep the pages (90 MiB for a
   // 78 MB OBJ); the process's peak would carry them.
-  if (!pool.empty()) malloc_trim(0);
+  if (threads > 1) malloc_trim(0);
 #endif
-  for (const std::exception_ptr& e : failed)
-    if (e) std::rethrow_exception(e);
   return shapes;
 }
 

@@ -62,10 +62,9 @@ double norm_inf(const Mat& M) {
   return M.cwiseAbs().rowwise().sum().maxCoeff();
 }
 
-// Exactly symmetric, so that S's eigenvalues are real and its interpolation stays symmetric.
-Eigen::MatrixXd symmetric_part(const Eigen::MatrixXd& M) { return 0.5 * (M + M.transpose()); }
+// Exactly symmetric, so that S's eigenvalues are real and its interpolation stays symmetric; in M's own type.
 template <class Mat>
-Mat symmetric_part_of(const Mat& M) {
+Mat symmetric_part(const Mat& M) {
   return 0.5 * (M + M.transpose());
 }
 
@@ -188,7 +187,7 @@ PolarDecomposition polar_svd(const Eigen::MatrixXd& A, ReflectionPolicy reflecti
     sigma(last) *= -1;
   }
   polar.R = U * V.transpose();
-  polar.S = symmetric_part(V * sigma.asDiagonal() * V.transpose());
+  polar.S = symmetric_part(Eigen::MatrixXd(V * sigma.asDiagonal() * V.transpose()));
   return polar;
 }
 
@@ -228,7 +227,7 @@ std::optional<Factors<Mat>> newton_polar(const Mat& A, ReflectionPolicy reflecti
 
   Factors<Mat> polar;
   polar.R = X;
-  polar.S = symmetric_part_of(Mat(X.transpose() * A));
+  polar.S = symmetric_part(Mat(X.transpose() * A));
   if (polar.R.determinant() < 0) {
     if (reflections == ReflectionPolicy::refuse) throw mirror_error(A);
     // U V^T with u_min negated is U V^T (I - 2 v_min v_min^T), and then S becomes V diag(.., -s_min) V^T.
@@ -236,7 +235,7 @@ std::optional<Factors<Mat>> newton_polar(const Mat& A, ReflectionPolicy reflecti
     const auto v = eig.eigenvectors().col(0).eval();
     const Mat H = Mat::Identity(dim, dim) - 2 * v * v.transpose();
     polar.R = Mat(polar.R * H);
-    polar.S = symmetric_part_of(Mat(H * polar.S));
+    polar.S = symmetric_part(Mat(H * polar.S));
     polar.flipped = true;
   }
   return polar;

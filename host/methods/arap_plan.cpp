@@ -155,6 +155,22 @@ void store_rotation(ArapPlan& plan, int f, const Eigen::Matrix<double, Dim, Dim>
   }
 }
 
+// Element f's map M, its polar factors and rotation (store_rotation), and its corners' gradients g, into row f of
+// the plan (S is exactly symmetric: polar_higham_fixed symmetrises it).
+template <int Dim, int Corners>
+void store_element(ArapPlan& plan, int f, const Eigen::Matrix<double, Dim, Dim>& M,
+                   const Eigen::Matrix<double, Corners, Dim>& g) {
+  const FixedPolarDecomposition<Dim> polar = polar_higham_fixed<Dim>(M, ReflectionPolicy::refuse);
+  store_rotation<Dim>(plan, f, polar.R);
+  for (int i = 0; i < Dim; ++i)
+    for (int j = 0; j < Dim; ++j) {
+      plan.A(f, i * Dim + j) = M(i, j);
+      plan.S(f, i * Dim + j) = polar.S(i, j);
+    }
+  for (int j = 0; j < Corners; ++j)
+    for (int d = 0; d < Dim; ++d) plan.G(f, j * Dim + d) = g(j, d);
+}
+
 // Triangle f's map A_T, its polar factors, its rotation (store_rotation) and its corners' gradients, in fixed
 // sizes, into row f of the plan; a triangle without a map goes into `bad` instead.
 template <int Dim>
@@ -183,18 +199,9 @@ void triangle_element(ArapPlan& plan, int f, BadElements& bad) {
     pinv = (E0.transpose() * E0).inverse() * E0.transpose();
   }
   plan.area(f) = 0.5 * a0;
-  const FixedPolarDecomposition<Dim> polar = polar_higham_fixed<Dim>(M, ReflectionPolicy::refuse);
-  store_rotation<Dim>(plan, f, polar.R);
   Eigen::Matrix<double, 3, 2> D;
   D << -1, -1, 1, 0, 0, 1;
-  const Eigen::Matrix<double, 3, Dim> g = plan.area(f) * D * pinv;
-  for (int i = 0; i < Dim; ++i)
-    for (int j = 0; j < Dim; ++j) {
-      plan.A(f, i * Dim + j) = M(i, j);
-      plan.S(f, i * Dim + j) = 0.5 * (polar.S(i, j) + polar.S(j, i));
-    }
-  for (int j = 0; j < 3; ++j)
-    for (int d = 0; d < Dim; ++d) plan.G(f, j * Dim + d) = g(j, d);
+  store_element<Dim, 3>(plan, f, M, Eigen::Matrix<double, 3, Dim>(plan.area(f) * D * pinv));
 }
 
 // The branch of an angle (theta + 2 pi m) closest to `near`.
@@ -450,16 +457,7 @@ ArapPlan make_arap_plan(const Shape& A, const Shape& B, const ArapOptions& optio
     const Eigen::Matrix3d inverse = E0.inverse();
     const Eigen::Matrix3d M = E1 * inverse;
     plan.area(f) = std::abs(d0) / 6;
-    const FixedPolarDecomposition<3> polar = polar_higham_fixed<3>(M, ReflectionPolicy::refuse);
-    store_rotation<3>(plan, f, polar.R);
-    const Eigen::Matrix<double, 4, 3> g = plan.area(f) * D4 * inverse;
-    for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) {
-        plan.A(f, i * 3 + j) = M(i, j);
-        plan.S(f, i * 3 + j) = 0.5 * (polar.S(i, j) + polar.S(j, i));
-      }
-    for (int j = 0; j < 4; ++j)
-      for (int d = 0; d < 3; ++d) plan.G(f, j * 3 + d) = g(j, d);
+    store_element<3, 4>(plan, f, M, Eigen::Matrix<double, 4, 3>(plan.area(f) * D4 * inverse));
   };
   // The elements are independent: on the host's threads, a contiguous range of them each, whose lists of bad
   // elements are joined in order (an exception of the first range to fail is the first element's to fail).

@@ -24,11 +24,11 @@ namespace morphcl {
 /// no_input (missing/unreadable), data (malformed), usage (unknown extension).
 Shape read_shape(const std::string& path);
 /// read_shape of every path, in order, up to `at_once` of them at the same time on as many threads (at most the
-/// host's cores, 8 at most; 1: one after another on this thread). Every read finishes; then the error of the first
-/// path that failed is thrown, as a loop of read_shape would. Reading an OBJ holds about six times its size while it
-/// runs (tinyobjloader's arrays beside the shape's): k at once add k - 1 such peaks, which pays where the run that
-/// follows needs more memory than that anyway (the solving methods; two 78 MB OBJs: 1.7-2.1 s instead of 3.0-3.9
-/// on two cores).
+/// host's cores, 8 at most; 1: one after another on this thread), each thread a contiguous run of the paths. The
+/// error of the first path that fails is thrown, as a loop of read_shape would, once every thread has stopped.
+/// Reading an OBJ holds about six times its size while it runs (tinyobjloader's arrays beside the shape's): k at
+/// once add k - 1 such peaks, which pays where the run that follows needs more memory than that anyway (the solving
+/// methods; two 78 MB OBJs: 1.7-2.1 s instead of 3.0-3.9 on two cores).
 std::vector<Shape> read_shapes(const std::vector<std::string>& paths, int at_once = 1);
 Shape read_obj(const std::string& path);
 Shape read_off(const std::string& path);
