@@ -28,7 +28,11 @@ include(GNUInstallDirs)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenCL REQUIRED)
-find_package(tinyobjloader REQUIRED)
+# tinyobjloader: the OBJ reader's oracle in the tests and the fuzz targets (tests/tinyobj_oracle.cpp); the library
+# reads OBJ with its own pass and needs it not.
+if(MORPHCL_BUILD_TESTS OR MORPHCL_FUZZ)
+  find_package(tinyobjloader REQUIRED)
+endif()
 find_package(CLI11 REQUIRED)
 # GLB frames: tinygltf is used header-only (its implementation is compiled into the library, glb.cpp), with
 # nlohmann json; neither is needed by a program that links the installed library.
@@ -134,7 +138,7 @@ target_include_directories(morphcl PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_options(morphcl PRIVATE ${MORPHCL_WARNINGS})
 target_include_directories(morphcl SYSTEM PRIVATE ${MORPHCL_TINYGLTF_INCLUDE} ${MORPHCL_NLOHMANN_JSON_INCLUDE})
-target_link_libraries(morphcl PUBLIC Eigen3::Eigen PRIVATE OpenCL::OpenCL tinyobjloader::tinyobjloader_double)
+target_link_libraries(morphcl PUBLIC Eigen3::Eigen PRIVATE OpenCL::OpenCL)
 
 # cairo draws the figures; only the command line needs it.
 find_package(PkgConfig REQUIRED)

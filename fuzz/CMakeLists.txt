@@ -1,8 +1,9 @@
 # libFuzzer targets, one per reader: fuzz_<name> runs read_fuzzer.cpp with MORPHCL_FUZZ_TARGET=<name>, seeded
 # from corpus/<name>/ (with dict/<name>.dict where there is one). scripts/fuzz.sh builds them in a folder of their
 # own with clang. The readers' sources are compiled here again, into morphcl_fuzz_readers, with the sanitizers
-# (AddressSanitizer, UBSan) and libFuzzer's coverage instrumentation; so is tinyobjloader's implementation, which
-# read_obj calls. The library target itself is left as it is (and need not be built).
+# (AddressSanitizer, UBSan) and libFuzzer's coverage instrumentation; so are tinyobjloader's implementation and the
+# tests' oracle on it (tests/tinyobj_oracle.cpp), which the obj target holds read_obj to. The library target itself
+# is left as it is (and need not be built).
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "MORPHCL_FUZZ needs clang for libFuzzer, but the C++ compiler is ${CMAKE_CXX_COMPILER_ID} "
                       "(${CMAKE_CXX_COMPILER}): configure a separate build folder with CXX=clang++-14, or run "
@@ -37,8 +38,9 @@ add_library(morphcl_fuzz_readers STATIC
   ${PROJECT_SOURCE_DIR}/host/io/output.cpp
   ${PROJECT_SOURCE_DIR}/host/io/svg.cpp
   ${PROJECT_SOURCE_DIR}/host/core/tet.cpp
+  ${PROJECT_SOURCE_DIR}/tests/tinyobj_oracle.cpp
   tinyobj_impl.cpp)
-target_include_directories(morphcl_fuzz_readers PUBLIC ${PROJECT_SOURCE_DIR}/host)
+target_include_directories(morphcl_fuzz_readers PUBLIC ${PROJECT_SOURCE_DIR}/host ${PROJECT_SOURCE_DIR}/tests)
 target_include_directories(morphcl_fuzz_readers SYSTEM PRIVATE
   ${MORPHCL_TINYGLTF_INCLUDE} ${MORPHCL_NLOHMANN_JSON_INCLUDE}
   $<TARGET_PROPERTY:tinyobjloader::tinyobjloader_double,INTERFACE_INCLUDE_DIRECTORIES>)

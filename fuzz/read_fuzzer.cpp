@@ -4,7 +4,8 @@
 // every input, removed at exit) and read back through the public entry point. An Error is the expected answer to
 // bad input. A finding is anything else: a crash or a sanitizer report, another exception escaping, a hang, memory
 // beyond the limit, an Error saying "internal error" (Exit::software), or a result that breaks what io.hpp
-// promises (the checks below abort with the broken promise). With MORPHCL_FUZZ_VERBOSE=1 in the environment, each
+// promises (the checks below abort with the broken promise), and for OBJ a mesh whose vertex count or faces
+// tinyobjloader reads otherwise (tests/tinyobj_oracle.hpp). With MORPHCL_FUZZ_VERBOSE=1 in the environment, each
 // Error's message is printed, so that `fuzz_obj FILE...` shows what the reader says about each file.
 #include <fcntl.h>
 #include <unistd.h>
@@ -21,6 +22,7 @@
 #include "morphcl/error.hpp"
 #include "morphcl/io/io.hpp"
 #include "morphcl/io/shard.hpp"
+#include "tinyobj_oracle.hpp"
 
 /// The reader this executable fuzzes (target_name.cpp).
 extern const char morphcl_fuzz_target[];
@@ -130,6 +132,15 @@ void check_shard(const morphcl::ShardInfo& s) {
 }
 
 void read_tetgen_pair(const std::string& path);
+std::string read_input(const std::string& path);
+
+/// An OBJ read as io.hpp promises, whose mesh tinyobjloader reads the same.
+void read_obj_checked(const std::string& path) {
+  const morphcl::Shape shape = morphcl::read_shape(path);
+  check_shape(shape, 3);
+  const std::string disagreement = morphcl::testing::tinyobj_disagreement(read_input(path), shape);
+  if (!disagreement.empty()) broken("tinyobjloader reads the file otherwise: " + disagreement);
+}
 
 struct Target {
   const char* name;
@@ -138,7 +149,7 @@ struct Target {
 };
 
 const Target kTargets[] = {
-    {"obj", "obj", [](const std::string& p) { check_shape(morphcl::read_shape(p), 3); }},
+    {"obj", "obj", [](const std::string& p) { read_obj_checked(p); }},
     {"off", "off", [](const std::string& p) { check_shape(morphcl::read_shape(p), 3); }},
     {"ply_ascii", "ply", [](const std::string& p) { check_shape(morphcl::read_shape(p), 3); }},
     {"ply_binary", "ply", [](const std::string& p) { check_shape(morphcl::read_shape(p), 3); }},
@@ -220,6 +231,17 @@ void write_input(const std::uint8_t* data, std::size_t size) {
   write_file(fd, input_path(), data, size);
 }
 
+/// The input file's bytes.
+std::string read_input(const std::string& path) {
+  std::string bytes;
+  std::FILE* file = std::fopen(path.c_str(), "rb");
+  if (!file) broken("cannot read " + path);
+  char buffer[1 << 14];
+  for (std::size_t n; (n = std::fread(buffer, 1, sizeof buffer, file)) > 0;) bytes.append(buffer, n);
+  std::fclose(file);
+  return bytes;
+}
+
 /// TetGen's pair from one input: the .node file's text, then, after a line "%ele", the .ele file's (an input
 /// without that line is a .node file beside an empty .ele). The two files sit beside the input file, under its name
 /// with -pair.node and -pair.ele, written in place like it and removed at exit; the pair is read through the .ele
@@ -233,14 +255,7 @@ void read_tetgen_pair(const std::string& path) {
     ::unlink(ele_path.c_str());
   }) == 0;
   (void)removed_at_exit;
-  std::string bytes;
-  {
-    std::FILE* file = std::fopen(path.c_str(), "rb");
-    if (!file) broken("cannot read " + path);
-    char buffer[1 << 14];
-    for (std::size_t n; (n = std::fread(buffer, 1, sizeof buffer, file)) > 0;) bytes.append(buffer, n);
-    std::fclose(file);
-  }
+  const std::string bytes = read_input(path);
   const std::string mark = "\n%ele\n";
   const std::size_t split = bytes.find(mark);
   const std::string node = split == std::string::npos ? bytes : bytes.substr(0, split + 1);

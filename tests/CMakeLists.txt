@@ -52,6 +52,7 @@ add_executable(morphcl_tests_host
   test_progress.cpp
   test_projection.cpp
   test_refinement.cpp
+  tinyobj_oracle.cpp
 )
 target_compile_options(morphcl_tests_host PRIVATE ${MORPHCL_WARNINGS})
 if(MORPHCL_SANITIZE)
@@ -59,8 +60,11 @@ if(MORPHCL_SANITIZE)
   set_source_files_properties(test_batched_pcg.cpp test_amg.cpp test_projection.cpp test_differential_reference.cpp
                               test_arap_reference.cpp PROPERTIES COMPILE_OPTIONS -O1)
 endif()
-target_compile_definitions(morphcl_tests_host PRIVATE MORPHCL_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
-target_link_libraries(morphcl_tests_host PRIVATE morphcl morphcl_cli_parts morphcl_catch_main)
+target_compile_definitions(morphcl_tests_host PRIVATE MORPHCL_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
+                                                     MORPHCL_OBJ_CORPUS="${PROJECT_SOURCE_DIR}/fuzz/corpus/obj")
+# tinyobjloader is the OBJ reader's oracle (tinyobj_oracle.cpp), linked by the tests alone.
+target_link_libraries(morphcl_tests_host PRIVATE morphcl morphcl_cli_parts morphcl_catch_main
+                                                 tinyobjloader::tinyobjloader_double)
 # Debian's python3-numpy lives in the system interpreter, which another python3 on the PATH may shadow.
 find_program(MORPHCL_NUMPY_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 catch_discover_tests(morphcl_tests_host EXTRA_ARGS ${MORPHCL_CATCH_ARGS}

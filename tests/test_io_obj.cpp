@@ -1,6 +1,7 @@
 // OBJ shapes: vertex order, faces in any order and fan-split, malformed lines reported with the line.
 #include "test_io_support.hpp"
 #include "test_skeleton_shapes.hpp"
+#include "tinyobj_oracle.hpp"
 
 using morphcl_test::bent_tree;
 using morphcl_test::random_tree;
@@ -47,6 +48,143 @@ TEST_CASE("obj: vertex order is kept exactly", "[io]") {
       3, 2, 0,          //
       1, 2, 0;
   CHECK(shape.F == expected);
+}
+
+namespace {
+
+/// A random OBJ text and the shape it holds: vertices with w or colours, texture coordinates and normals, faces of
+/// 3 to 7 corners in every corner form with forward and relative indices, groups, objects, materials, smoothing,
+/// comments, vertex weights, points, loose 'l' edges, blank lines, tabs and runs of spaces, LF, CRLF and CR line ends.
+struct RandomObj {
+  std::string text;
+  Eigen::MatrixXd V;
+  Eigen::MatrixXi F;
+};
+
+RandomObj random_obj(std::mt19937& rng, int n_vertices, int n_faces) {
+  std::uniform_int_distribution<int> pick(0, 1 << 20);
+  const auto chance = [&](int percent) { return pick(rng) % 100 < percent; };
+  const auto gap = [&] {
+    const int g = pick(rng) % 6;
+    return g < 3 ? std::string(" ") : g == 3 ? std::string("\t") : g == 4 ? std::string("  ") : std::string(" \t ");
+  };
+  const auto end_of_line = [&] {
+    const int e = pick(rng) % 8;
+    return e < 5 ? std::string("\n") : e < 7 ? std::string("\r\n") : std::string("\r");
+  };
+  std::normal_distribution<double> coordinate(0.0, 10.0);
+  const auto number = [&](double value) {
+    char buffer[40];
+    const int style = pick(rng) % 4;
+    std::snprintf(buffer, sizeof buffer, style == 0 ? "%.17e" : "%.17g", value);
+    std::string out = buffer;
+    if (style == 2 && value >= 0) out = "+" + out;
+    return out;
+  };
+  RandomObj obj;
+  obj.V.resize(n_vertices, 3);
+  const int n_texture = 1 + pick(rng) % 4, n_normals = 1 + pick(rng) % 4;
+  std::string& t = obj.text;
+  for (int k = 0; k < n_texture; ++k) t += "vt" + gap() + "0.5" + gap() + "0.25" + end_of_line();
+  for (int k = 0; k < n_normals; ++k) t += "vn 0 0 1" + end_of_line();
+  // Vertices and faces interleaved in a random order; each face is placed after a random number of vertices.
+  std::vector<int> faces_after(static_cast<std::size_t>(n_faces));
+  for (int& a : faces_after) a = pick(rng) % (n_vertices + 1);
+  std::sort(faces_after.begin(), faces_after.end());
+  std::vector<int> triangles;
+  std::size_t next_face = 0;
+  for (int defined = 0; defined <= n_vertices; ++defined) {
+    for (; next_face < faces_after.size() && faces_after[next_face] == defined; ++next_face) {
+      if (chance(20)) t += (chance(50) ? "g part" : "o thing") + std::to_string(next_face) + end_of_line();
+      if (chance(10)) t += "usemtl m" + end_of_line();
+      if (chance(10)) t += "s " + std::to_string(pick(rng) % 2) + end_of_line();
+      const int corners = 3 + pick(rng) % 5;
+      const int form = pick(rng) % 4;  // v, v/vt, v//vn, v/vt/vn: one form per face, as writers do
+      std::vector<int> vertices;
+      t += "f";
+      for (int c = 0; c < corners; ++c) {
+        const int v = pick(rng) % n_vertices;
+        vertices.push_back(v);
+        // A relative index counts back from the vertices defined so far, so only those can be named by one.
+        const bool relative = v < defined && chance(30);
+        std::string corner = std::to_string(relative ? v - defined : v + 1);
+        const std::string vt = std::to_string(1 + pick(rng) % n_texture), vn = std::to_string(1 + pick(rng) % n_normals);
+        if (form == 1) corner += "/" + vt;
+        if (form == 2) corner += "//" + vn;
+        if (form == 3) corner += "/" + vt + "/" + vn;
+        t += gap() + corner;
+      }
+      if (chance(20)) t += gap();
+      t += end_of_line();
+      for (int c = 1; c + 1 < corners; ++c) triangles.insert(triangles.end(), {vertices[0], vertices[c], vertices[c + 1]});
+      // A loose edge, left out of a mesh (its two vertices differ: a segment of no length is an error).
+      if (vertices[0] != vertices[1] && chance(10))
+        t += "l " + std::to_string(vertices[0] + 1) + " " + std::to_string(vertices[1] + 1) + end_of_line();
+    }
+    if (defined == n_vertices) break;
+    if (chance(10)) t += "# a comment" + end_of_line();
+    if (chance(5)) t += end_of_line();
+    std::string line = "v";
+    for (int c = 0; c < 3; ++c) {
+      obj.V(defined, c) = chance(10) ? static_cast<double>(pick(rng) % 7 - 3) : coordinate(rng);
+      line += gap() + number(obj.V(defined, c));
+    }
+    const int extra = pick(rng) % 6;
+    if (extra == 0) line += " 1.0";
+    if (extra == 1) line += " 0.1 0.2 0.3";
+    t += line + end_of_line();
+    if (chance(5)) t += "vw " + std::to_string(defined + 1) + " 0 1" + end_of_line();
+    if (chance(5)) t += "p " + std::to_string(defined + 1) + end_of_line();
+  }
+  obj.F = Eigen::Map<Eigen::Matrix<int, Eigen::Dynamic, 3, Eigen::RowMajor>>(
+      triangles.data(), static_cast<Eigen::Index>(triangles.size() / 3), 3);
+  return obj;
+}
+
+}  // namespace
+
+TEST_CASE("obj: random files read exactly as written, and as tinyobjloader reads them", "[io]") {
+  const unsigned seed = test_seed(0x0b1);
+  INFO("seed " << seed);
+  std::mt19937 rng(seed);
+  TempDir dir;
+  int files = 0;
+  for (const int n_vertices : {1, 3, 7, 93, 1000}) {
+    for (const int n_faces : {1, 3, 17, 200}) {
+      const RandomObj obj = random_obj(rng, n_vertices, n_faces);
+      const std::string path = dir.write("random" + std::to_string(files++) + ".obj", obj.text);
+      INFO(path << ": " << n_vertices << " vertices, " << n_faces << " faces");
+      const Shape shape = morphcl::read_obj(path);
+      REQUIRE(shape.V == obj.V);
+      REQUIRE(shape.F == obj.F);
+      REQUIRE(morphcl::testing::tinyobj_disagreement(obj.text, shape).empty());
+    }
+  }
+}
+
+TEST_CASE("obj: the fuzz corpus reads as tinyobjloader reads it", "[io]") {
+  int meshes = 0;
+  for (const auto& entry : fs::directory_iterator(MORPHCL_OBJ_CORPUS)) {
+    const std::string path = entry.path().string();
+    INFO(path);
+    const Shape shape = morphcl::read_obj(path);
+    CHECK(morphcl::testing::tinyobj_disagreement(read_bytes(path), shape).empty());
+    meshes += shape.is_skeleton() ? 0 : 1;
+  }
+  CHECK(meshes >= 4);
+}
+
+TEST_CASE("obj: the oracle names a face that tinyobjloader reads otherwise", "[io]") {
+  TempDir dir;
+  const std::string text = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3 4\n";
+  Shape shape = morphcl::read_obj(dir.write("quad.obj", text));
+  REQUIRE(morphcl::testing::tinyobj_disagreement(text, shape).empty());
+  shape.F(1, 2) = 1;
+  CHECK_THAT(morphcl::testing::tinyobj_disagreement(text, shape), Catch::Contains("triangle 1 differs"));
+  shape.F.conservativeResize(1, 3);
+  CHECK_THAT(morphcl::testing::tinyobj_disagreement(text, shape), Catch::Contains("2 triangles, read_obj 1"));
+  shape.V.conservativeResize(3, 3);
+  CHECK_THAT(morphcl::testing::tinyobj_disagreement(text, shape), Catch::Contains("4 vertices, read_obj 3"));
 }
 
 TEST_CASE("obj: faces may come before their vertices, and CRLF and CR line ends count as lines", "[io]") {
@@ -138,8 +276,8 @@ TEST_CASE("obj: empty files, files without vertices and files without faces are 
 
 TEST_CASE("obj: vertex weight lines are ignored, even with a joint id beyond int's range", "[io]") {
   TempDir dir;
-  // tinyobjloader converts the joint id to int unchecked (undefined behaviour past int's range); read_obj never
-  // hands it vw lines, and the error lines after them keep their numbers.
+  // Vertex weights are not read (tinyobjloader, the tests' oracle, converts the joint id to int unchecked, undefined
+  // behaviour past int's range, so the oracle blanks them out), and the error lines after them keep their numbers.
   const std::string path = dir.write(
       "vw.obj", "v 0 0 0\nvw 0 888888888888888888888888888888888888888888888888888888888888888 1\nv 1 0 0\n"
                 "vw 1 0 0.5 1 0.5\nv 0 1 0\nf 1 2 3\n");
@@ -189,7 +327,7 @@ TEST_CASE("obj: 'l' elements alone make a skeleton, each polyline split into its
 }
 
 TEST_CASE("obj: 'l' elements with several spaces or tabs between their vertices read as written", "[io][skeleton]") {
-  // tinyobjloader reads "l   1 2" as three vertices (1 1 2); the reader's own pass decides what 'l' lines hold.
+  // tinyobjloader reads "l   1 2" as three vertices (1 1 2); the reader's pass reads what 'l' lines hold.
   TempDir dir;
   const Shape shape = morphcl::read_obj(dir.write("spaced.obj",
                                                   "v 0 0 0\nv 1 0 0\nv 2 0 0\n"

@@ -7,7 +7,6 @@
 
 #include "cli/frame_command.hpp"
 #include "morphcl/frames.hpp"
-#include "morphcl/parallel_rows.hpp"
 #include "morphcl/check.hpp"
 #include "morphcl/methods/arap.hpp"
 
@@ -25,7 +24,7 @@ int run_arap(const ArapArgs& args, const Common& common) {
   // The device opens, and its programs build, while the inputs are read and the plan made.
   PendingBackend pending(common, {"arap.cl", "pcg.cl"});
   // Both at once: the solve needs several times the memory of reading them.
-  const auto shapes = read_corresponding(args.inputs, host_threads());
+  const auto shapes = read_corresponding(args.inputs);
   ArapOptions options;
   options.seed_face = args.seed_face;
   options.turns = args.turns;

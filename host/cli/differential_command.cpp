@@ -8,7 +8,6 @@
 #include "cli/frame_command.hpp"
 #include "morphcl/check.hpp"
 #include "morphcl/methods/differential.hpp"
-#include "morphcl/parallel_rows.hpp"
 
 namespace morphcl::cli {
 namespace {
@@ -29,7 +28,7 @@ int run_differential(const DifferentialArgs& args, const Common& common) {
   // The device opens, and the solver's programs build, while the inputs are read and the plan made.
   PendingBackend pending(common, {"pcg.cl"});
   // Both at once: the solve needs several times the memory of reading them.
-  const auto shapes = read_corresponding(args.inputs, host_threads());
+  const auto shapes = read_corresponding(args.inputs);
   if (args.mask.empty() == args.onset.empty())
     throw Error(Exit::usage, "give one transition state: --mask FILE, or --onset FILE with --duration D");
 

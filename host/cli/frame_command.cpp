@@ -24,6 +24,7 @@
 #include "morphcl/io/shard.hpp"
 #include "morphcl/runtime/device.hpp"
 #include "morphcl/methods/normals.hpp"
+#include "morphcl/parallel_rows.hpp"
 
 namespace morphcl::cli {
 namespace {
@@ -487,8 +488,8 @@ int write_frames(const Backend& backend, const Shape& topology, const FrameRun& 
   return 0;
 }
 
-std::vector<Shape> read_corresponding(const std::vector<std::string>& inputs, int at_once) {
-  std::vector<Shape> shapes = read_shapes(inputs, at_once);
+std::vector<Shape> read_corresponding(const std::vector<std::string>& inputs) {
+  std::vector<Shape> shapes = read_shapes(inputs, host_threads());
   check_correspondence(shapes);
   return shapes;
 }

@@ -121,8 +121,8 @@ int write_frames(const Backend& backend, const Shape& topology, const FrameRun& 
                  const Common& common, const std::function<void(const FrameSink&)>& produce, const Reference& reference,
                  double check_tolerance = 0);
 
-/// Reads the shapes (up to at_once at the same time: read_shapes) and checks that they correspond.
-std::vector<Shape> read_corresponding(const std::vector<std::string>& inputs, int at_once = 1);
+/// Reads the shapes (as many at the same time as the host has threads: read_shapes) and checks that they correspond.
+std::vector<Shape> read_corresponding(const std::vector<std::string>& inputs);
 /// Refuses coordinates beyond the range of the backend's precision, before any work.
 void check_precision_range(const std::vector<Shape>& shapes, const Backend& backend);
 /// --anchor centroid | vertex:K with 0 <= K < n_vertices.

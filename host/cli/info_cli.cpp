@@ -8,6 +8,7 @@
 
 #include "morphcl/methods/info.hpp"
 #include "morphcl/io/io.hpp"
+#include "morphcl/parallel_rows.hpp"
 
 namespace morphcl {
 namespace {
@@ -175,7 +176,7 @@ nlohmann::json to_json(const ShapeInfo& s) {
 }  // namespace
 
 int run_info(const std::vector<std::string>& inputs, int n_frames, bool json, std::FILE* out) {
-  const std::vector<Shape> shapes = read_shapes(inputs);
+  const std::vector<Shape> shapes = read_shapes(inputs, host_threads());
   std::vector<ShapeInfo> infos;
   for (const auto& s : shapes) infos.push_back(analyze_shape(s));
   const auto differences = correspondence_differences(shapes);

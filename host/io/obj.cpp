@@ -1,12 +1,8 @@
-// OBJ: the shape reader (a strict pass of our own, then tinyobjloader, which must agree with it) and the frame
-// writer ("v" lines, "vn" lines with normals, and triangles).
-#include <tiny_obj_loader.h>
-
+// OBJ: the shape reader (a strict pass of our own, which tinyobjloader must agree with in the tests and under the
+// fuzzer) and the frame writer ("v" lines, "vn" lines with normals, and triangles).
 #include <algorithm>
 #include <cstddef>
 #include <memory>
-#include <istream>
-#include <streambuf>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -23,7 +19,6 @@ using detail::fail_at;
 using detail::fail_in;
 using detail::LineCursor;
 using detail::make_shape;
-using detail::number_at;
 using detail::parse_integer;
 using detail::quote_token;
 using detail::read_file;
@@ -60,18 +55,6 @@ std::string_view first_token(std::string_view line) {
   return line.substr(start, end - start);
 }
 
-/// A stream buffer over a string's characters, read in place.
-class TextBuffer : public std::streambuf {
- public:
-  explicit TextBuffer(std::string& text) { setg(text.data(), text.data(), text.data() + text.size()); }
-};
-
-std::string face_text(const int* corners, std::size_t n) {
-  std::string out = "(";
-  for (std::size_t k = 0; k < n; ++k) out += (k ? " " : "") + std::to_string(corners[k]);
-  return out + ")";
-}
-
 }  // namespace
 
 Shape read_obj(const std::string& path) {
@@ -79,16 +62,13 @@ Shape read_obj(const std::string& path) {
   std::vector<std::string_view> tokens;
   std::string_view line;
 
-  // Positive indices may refer to vertices defined further down, so the vertex count is needed first.
-  // Vertex weights ('vw' lines, not used here) are blanked out, in place: tinyobjloader converts a joint id to int
-  // without a range check, undefined behaviour for an id beyond int's range.
-  // Only each line's first token is needed here.
+  // Positive indices may refer to vertices defined further down, so the vertex count is needed first; only each
+  // line's first token is needed for it.
   long long total_vertices = 0, total_faces = 0;
   for (LineCursor lines(text); lines.next(line);) {
     const std::string_view first = first_token(line);
     if (first == "v") ++total_vertices;
     if (first == "f") ++total_faces;
-    if (first == "vw") std::fill_n(&text[static_cast<std::size_t>(line.data() - text.data())], line.size(), ' ');
   }
 
   std::vector<double> coords;
@@ -130,9 +110,13 @@ Shape read_obj(const std::string& path) {
                     std::to_string(first_vertex_line) + ": every vertex of a file has the same dimension");
       }
       for (std::size_t k = 1; k <= n; ++k) {
-        static const char* const names[] = {"x", "y", "z"};
-        const std::string what = k <= 3 ? std::string("vertex ") + names[k - 1] : "a vertex's w or colour";
-        const double value = number_at(path, lines.number(), tokens[k], what);
+        double value = 0.0;
+        const detail::Parsed parsed = detail::parse_double(tokens[k], value);
+        if (parsed != detail::Parsed::ok) {
+          static const char* const names[] = {"x", "y", "z"};
+          const std::string what = k <= 3 ? std::string("vertex ") + names[k - 1] : "a vertex's w or colour";
+          fail_at(path, lines.number(), detail::number_problem(parsed, tokens[k], what));
+        }
         if (k <= 3) coords.push_back(value);
       }
       ++defined;
@@ -211,57 +195,19 @@ Shape read_obj(const std::string& path) {
     return skeleton;
   }
 
-  // The 'l' lines are ours alone (validated above): tinyobjloader reads "l   1 2", with several spaces after the
-  // 'l', as the three vertices 1 1 2. They are blanked out, in place, for it.
-  if (!line_counts.empty()) {
-    for (LineCursor blank(text); blank.next(line);)
-      if (first_token(line) == "l")
-        std::fill_n(&text[static_cast<std::size_t>(line.data() - text.data())], line.size(), ' ');
-  }
-
-  tinyobj::attrib_t attrib;
-  std::vector<tinyobj::shape_t> shapes;
-  std::vector<tinyobj::material_t> materials;
-  std::string warnings;
-  std::string errors;
-  TextBuffer buffer(text);  // the text itself, not a copy in a string stream
-  std::istream stream(&buffer);
-  if (!tinyobj::LoadObj(&attrib, &shapes, &materials, &warnings, &errors, &stream, nullptr, false, false)) {
-    while (!errors.empty() && (errors.back() == '\n' || errors.back() == '.')) errors.pop_back();
-    fail_in(path, errors.empty() ? std::string("tinyobjloader failed") : errors);
-  }
-
-  // tinyobjloader gives the faces; they must be exactly those our pass found, or one of the two misread the file.
-  const auto mismatch = [&](const std::string& what) {
-    throw Error(Exit::software, path + ": tinyobjloader and the validation pass disagree: " + what);
-  };
-  if (attrib.vertices.size() != coords.size()) {
-    mismatch(std::to_string(attrib.vertices.size() / 3) + " vertices, expected " + std::to_string(defined));
-  }
+  // The text is not needed any more; a file of triangles alone has its corners as its triangles.
+  std::string().swap(text);
   std::vector<int> triangles;
-  std::size_t face = 0;
-  std::size_t corner = 0;
-  std::vector<int> loaded;
-  for (const tinyobj::shape_t& shape : shapes) {
-    std::size_t offset = 0;
-    for (const unsigned int count : shape.mesh.num_face_vertices) {
-      if (offset + count > shape.mesh.indices.size()) mismatch("face " + std::to_string(face) + " is cut short");
-      loaded.clear();
-      for (std::size_t k = 0; k < count; ++k) loaded.push_back(shape.mesh.indices[offset + k].vertex_index);
-      offset += count;
-      if (face >= corner_counts.size() || count != static_cast<unsigned>(corner_counts[face]) ||
-          !std::equal(loaded.begin(), loaded.end(), corners.begin() + static_cast<std::ptrdiff_t>(corner))) {
-        mismatch("face " + std::to_string(face) + " read as " + face_text(loaded.data(), loaded.size()));
-      }
-      append_fan(triangles, loaded.data(), loaded.size());
-      corner += count;
-      ++face;
+  if (corners.size() == 3 * corner_counts.size()) {
+    triangles.swap(corners);
+  } else {
+    triangles.reserve(3 * (corners.size() - 2 * corner_counts.size()));
+    std::size_t corner = 0;
+    for (const int count : corner_counts) {
+      append_fan(triangles, corners.data() + corner, static_cast<std::size_t>(count));
+      corner += static_cast<std::size_t>(count);
     }
   }
-  if (face != corner_counts.size())
-    mismatch(std::to_string(face) + " faces, expected " + std::to_string(corner_counts.size()));
-
-  // tinyobjloader's number parser is not correctly rounded, so coordinates come from our from_chars pass.
   return make_shape(path, coords, 3, triangles);
 }
 

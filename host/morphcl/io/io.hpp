@@ -13,7 +13,8 @@
 
 namespace morphcl {
 
-/// Shape files by extension: .obj (tinyobjloader, vertex order kept), .off, .ply (ASCII or binary
+/// Shape files by extension: .obj (vertex order kept; read by a strict pass of our own, whose faces tinyobjloader
+/// must read the same in the tests and under the fuzzer), .off, .ply (ASCII or binary
 /// little-endian), .txt/.xy (a 2-D polygon: one "x y" per line, '#' comments and blank lines ignored).
 /// Faces with more than three corners are split into a fan (corner 0, k, k+1). An .obj of 'l' elements and no
 /// faces is a skeleton (Shape::E: an 'l' of k vertices gives k - 1 segments), 2-D when every 'v' line has two
@@ -26,9 +27,8 @@ Shape read_shape(const std::string& path);
 /// read_shape of every path, in order, up to `at_once` of them at the same time on as many threads (at most the
 /// host's cores, 8 at most; 1: one after another on this thread), each thread a contiguous run of the paths. The
 /// error of the first path that fails is thrown, as a loop of read_shape would, once every thread has stopped.
-/// Reading an OBJ holds about six times its size while it runs (tinyobjloader's arrays beside the shape's): k at
-/// once add k - 1 such peaks, which pays where the run that follows needs more memory than that anyway (the solving
-/// methods; two 78 MB OBJs: 1.7-2.1 s instead of 3.0-3.9 on two cores).
+/// Reading an OBJ holds about twice its size while it runs (its text beside the arrays parsed from it), and k at
+/// once hold k such peaks (two 78 MB OBJs on two cores: 0.7-0.9 s instead of 0.9-1.3 one after the other).
 std::vector<Shape> read_shapes(const std::vector<std::string>& paths, int at_once = 1);
 Shape read_obj(const std::string& path);
 Shape read_off(const std::string& path);
