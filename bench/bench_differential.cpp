@@ -165,7 +165,8 @@ void BM_differential_device(benchmark::State& state) {
   state.counters["pcg_iterations"] = stats.iterations;
   state.counters["reported_residual"] = stats.worst_residual;
   state.counters["true_relative_residual"] = true_residual_of_frames(w, frames);
-  // Float's first pass, checked in double; past float's floor the run went to double.
+  // Float's floor predicted from rounding, and its first pass checked in double; past either the run went to double.
+  state.counters["rounding_floor"] = stats.rounding_floor;
   state.counters["checked_residual"] = stats.checked_residual;
   state.counters["solved_in_double"] = stats.solved_in_double ? 1 : 0;
   if (warm == morphcl::WarmStart::neighbours || warm == morphcl::WarmStart::bisection ||

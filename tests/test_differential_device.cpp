@@ -363,45 +363,63 @@ TEST_CASE("differential: on the device, a mask of zeros (nothing free) keeps the
 }
 
 
-TEST_CASE("differential: float's first pass is checked in double and a system past float's floor goes to double",
-          "[kernel][differential]") {
-  // A wave over a 40 962-vertex sphere with one anchor (the default: every vertex moves): a near-Neumann system on
-  // which float's recurrence reports 1e-5 while its true residual stops near 2.5e-4 (measured), past
-  // kTrueResidualMargin times the tolerance. The same wave with every 100th vertex anchored (2 562 vertices) is
-  // true to the tolerance in float and stays there.
-  const double tol = 1e-5;
-  for (const bool spread : {false, true}) {
-    const Shape a = icosphere(spread ? 4 : 6), b = bumpy_copy(a, 0.3);
+TEST_CASE("differential: float's floor is predicted from rounding, its first pass checked in double, and a system "
+          "past either goes to double", "[kernel][differential]") {
+  // Waves over spheres. With one anchor (the default: every vertex moves) a near-Neumann system: on the
+  // 10 242-vertex sphere rounding the frames to float alone leaves 1.8e-5, past kTrueResidualMargin times a
+  // tolerance of 1e-6, so on a device with fp64 no float solve is tried; on the 40 962-vertex one it leaves 5.2e-5,
+  // below that margin at 1e-5, and float's recurrence reports 1e-5 while its true residual stops at 2.5e-4
+  // (measured): the first pass's check sends the run to double. With every 100th vertex anchored (2 562 vertices)
+  // rounding leaves 7e-7, float is true to the tolerance and stays there.
+  struct Case {
+    int level;
+    bool spread;
+    double tol;
+    const char* expected;
+  };
+  const bool fp64 = test_device().info().fp64;
+  for (const Case& c : {Case{5, false, 1e-6, "predicted"}, Case{6, false, 1e-5, "checked"},
+                        Case{4, true, 1e-5, "float"}}) {
+    const Shape a = icosphere(c.level), b = bumpy_copy(a, 0.3);
     Eigen::VectorXd onset(a.n_vertices());
     for (int i = 0; i < a.n_vertices(); ++i) onset(i) = 0.35 * (a.V(i, 0) + 1);
     const Eigen::MatrixXd state = onset_state(onset, 0.3, 17);
     DifferentialOptions options;
-    if (spread)
+    if (c.spread)
       for (int i = 0; i < a.n_vertices(); i += 100) options.anchors.push_back(i);
     const DifferentialPlan plan = make_differential_plan(a, b, state, options);
     const auto reference = differential_frames_reference(plan, state);
     DifferentialSolveStats stats;
-    const auto frames = differential_frames_device(test_device(), Precision::f32, plan, state, tol, &stats);
+    const auto frames = differential_frames_device(test_device(), Precision::f32, plan, state, c.tol, &stats);
     const auto [residual, error] = true_residual_and_error(plan, state, frames, reference);
-    INFO((spread ? "spread anchors" : "one anchor") << ": checked " << stats.checked_residual << ", in double "
-                                                    << stats.solved_in_double << ", true residual " << residual
-                                                    << ", error " << error);
-    CHECK(stats.checked_residual > 0);
-    if (spread) {
+    INFO("level " << c.level << ", " << c.expected << ": rounding floor " << stats.rounding_floor << ", checked "
+                  << stats.checked_residual << ", in double " << stats.solved_in_double << ", true residual "
+                  << residual << ", error " << error);
+    const double margin = kTrueResidualMargin * c.tol;
+    // Without fp64 there is nothing to go to: no prediction, the first pass checked (the CLI warns past the margin).
+    CHECK((stats.rounding_floor > 0) == fp64);
+    if (std::string(c.expected) == "predicted" && fp64) {
+      CHECK(stats.rounding_floor > margin);
+      CHECK(stats.checked_residual == 0);
+    } else {
+      CHECK(stats.rounding_floor <= margin);
+      CHECK(stats.checked_residual > 0);
+    }
+    if (std::string(c.expected) == "float") {
       CHECK_FALSE(stats.solved_in_double);
       // The first pass is some of the frames: its worst is at most the run's.
       CHECK(stats.checked_residual <= residual * (1 + 1e-9));
-      CHECK(residual <= kTrueResidualMargin * tol);
+      CHECK(residual <= margin);
     } else {
-      CHECK(stats.checked_residual > kTrueResidualMargin * tol);
-      CHECK(stats.solved_in_double == test_device().info().fp64);
-      if (stats.solved_in_double) {
-        // Double's recurrence is its true residual; the positions come within 8.5e-7 of their norm here, where
-        // float's floor left 5.3e-5 on the same sphere over 64 frames: 2e-5 leaves room and still tells them apart.
-        CHECK(residual <= tol * 1.0001);
-        CHECK(stats.worst_residual <= tol * 1.0001);
-        CHECK(error <= 2e-5);
-      }
+      CHECK(stats.solved_in_double == fp64);
+      if (std::string(c.expected) == "checked") CHECK(stats.checked_residual > margin);
+    }
+    if (stats.solved_in_double) {
+      // Double's recurrence is its true residual; on the 40 962-vertex sphere the positions come within 8.5e-7 of
+      // their norm, where float's floor left 5.3e-5 over 64 frames: 2e-5 leaves room and still tells them apart.
+      CHECK(residual <= c.tol * 1.0001);
+      CHECK(stats.worst_residual <= c.tol * 1.0001);
+      CHECK(error <= 2e-5);
     }
   }
   // Double is not checked.
@@ -414,6 +432,39 @@ TEST_CASE("differential: float's first pass is checked in double and a system pa
     DifferentialSolveStats stats;
     differential_frames_device(test_device(), Precision::f64, plan, state, 1e-10, &stats);
     CHECK(stats.checked_residual == 0);
+    CHECK(stats.rounding_floor == 0);
     CHECK_FALSE(stats.solved_in_double);
   }
+}
+
+TEST_CASE("differential: the predicted rounding floor is at most, and within a factor 4 of, the residual of the "
+          "reference's frames rounded to float", "[kernel][differential]") {
+  // The prediction rounds the frames' linear blends; a float solution is the exact one rounded at best. Measured on
+  // these spheres: 0.37-1.0 times the exact frames' (the blend is exact at the first and last frame; with one
+  // anchor the middle frame's exact positions lie further out than its blend).
+  if (!test_device().info().fp64) skip("the rounding floor is formed where the device has fp64 to go to");
+  for (const int level : {3, 4, 5})
+    for (const bool spread : {false, true}) {
+      const Shape a = icosphere(level), b = bumpy_copy(a, 0.3);
+      Eigen::VectorXd onset(a.n_vertices());
+      for (int i = 0; i < a.n_vertices(); ++i) onset(i) = 0.35 * (a.V(i, 0) + 1);
+      // Three frames: the first, middle and last, the ones the prediction rounds.
+      const Eigen::MatrixXd state = onset_state(onset, 0.3, 3);
+      DifferentialOptions options;
+      if (spread)
+        for (int i = 0; i < a.n_vertices(); i += 100) options.anchors.push_back(i);
+      const DifferentialPlan plan = make_differential_plan(a, b, state, options);
+      const auto reference = differential_frames_reference(plan, state);
+      std::vector<double> rounded(reference);
+      for (double& v : rounded) v = static_cast<double>(static_cast<float>(v));
+      const double rounded_residual = true_residual_and_error(plan, state, rounded, reference).first;
+      DifferentialSolveStats stats;
+      // A tolerance no rounding reaches: the frames stay in float, and the floor is what is looked at.
+      differential_frames_device(test_device(), Precision::f32, plan, state, 1.0, &stats);
+      INFO("level " << level << (spread ? ", spread anchors" : ", one anchor") << ": rounding floor "
+                    << stats.rounding_floor << ", the reference rounded " << rounded_residual);
+      CHECK(stats.rounding_floor > 0);
+      CHECK(stats.rounding_floor <= rounded_residual * 1.05);
+      CHECK(stats.rounding_floor >= rounded_residual / 4);
+    }
 }

@@ -95,8 +95,14 @@ int run_differential(const DifferentialArgs& args, const Common& common) {
                        "morphcl: warning: %zu frame%s kept short of the tolerance %.0e (--allow-unconverged): %s\n",
                        stats.unconverged.size(), stats.unconverged.size() == 1 ? "" : "s", tolerance, named.c_str());
         }
-        // Float's first pass checked in double (DifferentialSolveStats::checked_residual).
-        if (stats.solved_in_double)
+        // Float's floor predicted, or its first pass checked, in double (DifferentialSolveStats::rounding_floor and
+        // checked_residual).
+        if (stats.solved_in_double && stats.rounding_floor > 0)
+          std::fprintf(stderr,
+                       "morphcl: rounding the frames to float alone leaves a relative residual of %.2e (past %g "
+                       "times the tolerance: float's floor on this system): every frame solved in double\n",
+                       stats.rounding_floor, kTrueResidualMargin);
+        else if (stats.solved_in_double)
           std::fprintf(stderr,
                        "morphcl: in float the first frames' true relative residual was %.2e (past %g times the "
                        "tolerance: float's rounding floor on this system): every frame solved in double\n",

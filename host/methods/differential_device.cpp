@@ -429,14 +429,47 @@ void differential_frames_device(const Device& device, Precision precision, const
 
 namespace {
 
-// Thrown by solve_frames when a float run's first pass is true only to `residual`: float's rounding floor.
+// Thrown by solve_frames when a float run cannot be true to the tolerance: its first pass was true only to
+// `residual`, or (predicted) rounding the frames to float alone leaves `residual` (float_rounding_floor).
 struct FloatFloor {
   double residual;
+  bool predicted;
 };
 
-// The frames of differential_frames_device in `precision`. check_float: the first pass's true residual is formed in
-// double on the host (st.checked_residual), and FloatFloor thrown, before any frame reaches the sink, where it is
-// past kTrueResidualMargin times the tolerance.
+// The relative residual that rounding frames to float leaves on its own: ||K (fl(L) - L)|| / ||b|| for every
+// column of a few frames (the first, the middle and the last), their linear blends L at the free vertices and
+// their right-hand sides b; the largest. A float solve stores its solution x in float, so its true residual,
+// K (x* - x) for the exact x*, is of this size or more (x* and the blend differ, but not by orders of magnitude;
+// the tests hold it at 0.37-1 times the exact frames' rounded): past kTrueResidualMargin times the tolerance, the
+// first pass's check would refuse float whatever its iterations (float's true residual stopped 4.8 to 37 times
+// above this, measured: PERFORMANCE.md). One product with K in double.
+double float_rounding_floor(const DifferentialPlan& plan, const Renumbered& rn, const Eigen::MatrixXd& state) {
+  const int n_frames = static_cast<int>(state.rows());
+  std::vector<int> probe{0};
+  if (n_frames > 2) probe.push_back(n_frames / 2);
+  if (n_frames > 1) probe.push_back(n_frames - 1);
+  const Eigen::Index rows = plan.n_free(), m = static_cast<Eigen::Index>(probe.size()) * plan.dim;
+  RowBlock B(rows, m), D(rows, m);
+  fill_rows(plan, rn, state, probe, B, D, [](Eigen::Index, Eigen::Index) {});
+  const std::vector<double> b = column_norms(B);
+  for (Eigen::Index k = 0; k < D.size(); ++k) {
+    double& v = D.data()[k];
+    v = static_cast<double>(static_cast<float>(v)) - v;
+  }
+  // R = 0 - K D: B, its norms taken, is the zero right-hand side.
+  B.setZero();
+  RowBlock R(rows, m);
+  const std::vector<double> r = residual_into(rn.K, B, D, R);
+  double worst = 0;
+  for (std::size_t j = 0; j < r.size(); ++j)
+    if (b[j] > 0) worst = std::max(worst, r[j] / b[j]);
+  return worst;
+}
+
+// The frames of differential_frames_device in `precision`. check_float: on a device with fp64 the rounding floor is
+// formed first (st.rounding_floor), then the first pass's true residual in double on the host
+// (st.checked_residual); FloatFloor is thrown, before any solve or before any frame reaches the sink, where either
+// is past kTrueResidualMargin times the tolerance.
 void solve_frames(const Device& device, Precision precision, const DifferentialPlan& plan, const Eigen::MatrixXd& state,
                   const DifferentialSolveOptions& solve, const FrameSink& sink, DifferentialSolveStats& st,
                   bool check_float) {
@@ -450,6 +483,11 @@ void solve_frames(const Device& device, Precision precision, const DifferentialP
   const auto setup_start = std::chrono::steady_clock::now();
   // Made in place: assigning it would copy its matrices (Eigen 3.4's sparse matrices cannot be moved).
   const Renumbered rn = n_free > 0 ? renumber(plan) : Renumbered{};
+  // Where float cannot be true to the tolerance at all, no float solve is tried (FloatFloor).
+  if (check_float && n_free > 0 && device.info().fp64) {
+    st.rounding_floor = float_rounding_floor(plan, rn, state);
+    if (st.rounding_floor > kTrueResidualMargin * solve.tolerance) throw FloatFloor{st.rounding_floor, true};
+  }
   if (n_free > 0) {
     solver.emplace(device, precision, rn.K, solve.preconditioner,
                    warm_start == WarmStart::projection ? projection_capacity(n_frames, dim) : 0);
@@ -473,7 +511,7 @@ void solve_frames(const Device& device, Precision precision, const DifferentialP
     for (std::size_t j = 0; j < r.size(); ++j)
       if (b[j] > 0) st.checked_residual = std::max(st.checked_residual, r[j] / b[j]);
     if (st.checked_residual > kTrueResidualMargin * solve.tolerance && device.info().fp64)
-      throw FloatFloor{st.checked_residual};
+      throw FloatFloor{st.checked_residual, false};
   };
   int reserved = 0;  // the widest pass the device's blocks are readied for
   for (int first = 0; first < n_frames; first += block) {
@@ -666,12 +704,14 @@ void differential_frames_device(const Device& device, Precision precision, const
   try {
     solve_frames(device, precision, plan, state, solve, sink, st, true);
   } catch (const FloatFloor& floor) {
+    const double rounding_floor = st.rounding_floor;
     st = DifferentialSolveStats{};
     // The float attempt's blocks, back in the device's pool, are half the size the double run's take: given back
     // rather than held beside them (the one-anchor tube's peak RSS: 373 MiB instead of 419).
     device.release_kept_buffers();
     solve_frames(device, Precision::f64, plan, state, solve, sink, st, false);
-    st.checked_residual = floor.residual;
+    st.rounding_floor = rounding_floor;
+    if (!floor.predicted) st.checked_residual = floor.residual;
     st.solved_in_double = true;
   }
 }

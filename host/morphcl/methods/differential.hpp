@@ -173,6 +173,11 @@ struct DifferentialSolveStats {
   /// checked). Past kTrueResidualMargin times the tolerance (float's rounding floor: a near-Neumann system such as
   /// one anchor per component), a device with fp64 solves every frame in double instead (solved_in_double).
   double checked_residual = 0;
+  /// float on a device with fp64: the relative residual that rounding a few frames (their linear blends) to float
+  /// leaves on its own, formed in double before any solve (0: not formed). Past kTrueResidualMargin times the
+  /// tolerance, float's true residual cannot come within the margin and no float solve is tried: every frame is
+  /// solved in double (solved_in_double, checked_residual 0).
+  double rounding_floor = 0;
   bool solved_in_double = false;
 };
 
