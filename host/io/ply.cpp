@@ -28,6 +28,9 @@ using detail::LineCursor;
 using detail::make_shape;
 using detail::max_count;
 using detail::number_at;
+using detail::parse_double;
+using detail::parse_integer;
+using detail::Parsed;
 using detail::quote_token;
 using detail::read_file;
 using detail::split;
@@ -291,13 +294,20 @@ void read_ply_ascii(const std::string& path, const std::string& text, const PlyH
     }
     return false;
   };
-  const auto value_of = [&](std::string_view token, PlyType type, const std::string& what) {
-    if (!is_integer(type)) return number_at(path, lines.number(), token, what);
+  // A value, its label (what()) made only for an error: a string per value cost more than its parse.
+  const auto value_of = [&](std::string_view token, PlyType type, const auto& what) {
+    if (!is_integer(type)) {
+      double value = 0.0;
+      if (parse_double(token, value) == Parsed::ok) return value;
+      return number_at(path, lines.number(), token, what());
+    }
     long long lowest = 0;
     long long highest = 0;
     integer_range(type, lowest, highest);
+    long long value = 0;
+    if (parse_integer(token, value) && value >= lowest && value <= highest) return static_cast<double>(value);
     return static_cast<double>(
-        integer_at(path, lines.number(), token, what + " (" + name_of(type) + ")", lowest, highest));
+        integer_at(path, lines.number(), token, what() + " (" + name_of(type) + ")", lowest, highest));
   };
 
   for (std::size_t e = 0; e < header.elements.size(); ++e) {
@@ -312,18 +322,18 @@ void read_ply_ascii(const std::string& path, const std::string& text, const PlyH
                     element.name + " lines");
       }
       if (!is_vertex && !is_face) continue;
-      const std::string what = instance_name(element, i);
+      const auto what = [&] { return instance_name(element, i); };
       std::size_t t = 0;
       const auto take = [&](const PlyProperty& property) {
         if (t == tokens.size()) {
-          fail_at(path, lines.number(), what + ": the line ends before property " + property.name);
+          fail_at(path, lines.number(), what() + ": the line ends before property " + property.name);
         }
         return tokens[t++];
       };
       double xyz[3] = {0.0, 0.0, 0.0};
       for (std::size_t p = 0; p < element.properties.size(); ++p) {
         const PlyProperty& property = element.properties[p];
-        const std::string label = what + " property " + property.name;
+        const auto label = [&] { return what() + " property " + property.name; };
         if (!property.is_list) {
           const double value = value_of(take(property), property.type, label);
           for (int c = 0; c < 3; ++c) {
@@ -331,20 +341,21 @@ void read_ply_ascii(const std::string& path, const std::string& text, const PlyH
           }
           continue;
         }
-        const auto n = static_cast<long long>(value_of(take(property), property.count_type, "the count of " + label));
+        const auto n = static_cast<long long>(
+            value_of(take(property), property.count_type, [&] { return "the count of " + label(); }));
         const bool corners = is_face && layout.corner_list == static_cast<int>(p);
         if (corners && n < 3) {
-          fail_at(path, lines.number(), what + " has " + std::to_string(n) + " corners, expected at least 3");
+          fail_at(path, lines.number(), what() + " has " + std::to_string(n) + " corners, expected at least 3");
         }
-        if (n < 0) fail_at(path, lines.number(), "negative count " + std::to_string(n) + " of " + label);
+        if (n < 0) fail_at(path, lines.number(), "negative count " + std::to_string(n) + " of " + label());
         if (corners) mesh.corners.clear();
         for (long long k = 0; k < n; ++k) {
           const double value = value_of(take(property), property.type, label);
           if (!corners) continue;
           if (value < 0 || value >= static_cast<double>(layout.n_vertices)) {
             fail_at(path, lines.number(),
-                    what + ": vertex index " + std::to_string(static_cast<long long>(value)) + " is out of range 0.." +
-                        std::to_string(layout.n_vertices - 1));
+                    what() + ": vertex index " + std::to_string(static_cast<long long>(value)) +
+                        " is out of range 0.." + std::to_string(layout.n_vertices - 1));
           }
           mesh.corners.push_back(static_cast<int>(value));
         }
@@ -352,7 +363,7 @@ void read_ply_ascii(const std::string& path, const std::string& text, const PlyH
       }
       if (t != tokens.size()) {
         fail_at(path, lines.number(),
-                what + ": expected " + std::to_string(t) + " values, found " + std::to_string(tokens.size()));
+                what() + ": expected " + std::to_string(t) + " values, found " + std::to_string(tokens.size()));
       }
       if (is_vertex) mesh.coords.insert(mesh.coords.end(), xyz, xyz + 3);
     }
@@ -375,14 +386,17 @@ class ByteCursor {
                      std::to_string(left()) + " left)");
   }
 
-  void skip(std::size_t n, const std::string& what) {
-    if (n > left()) fail_truncated(n, what);
+  // what(): the label of what is read, made only for an error.
+  template <class Label>
+  void skip(std::size_t n, const Label& what) {
+    if (n > left()) fail_truncated(n, what());
     pos_ += n;
   }
 
-  double value(PlyType type, const std::string& what) {
+  template <class Label>
+  double value(PlyType type, const Label& what) {
     const std::size_t n = size_of(type);
-    if (n > left()) fail_truncated(n, what);
+    if (n > left()) fail_truncated(n, what());
     std::uint64_t bits = 0;
     for (std::size_t k = 0; k < n; ++k) {
       bits |= static_cast<std::uint64_t>(static_cast<unsigned char>(data_[pos_ + k])) << (8 * k);
@@ -437,10 +451,10 @@ void read_ply_binary(const std::string& path, const std::string& data, const Ply
       if (row_size == 0) continue;
       const auto complete = static_cast<long long>(bytes.left() / row_size);
       if (complete < element.count) {
-        bytes.skip(static_cast<std::size_t>(complete) * row_size, element.name);
+        bytes.skip(static_cast<std::size_t>(complete) * row_size, [&] { return element.name; });
         bytes.fail_truncated(row_size, position(complete));
       }
-      bytes.skip(static_cast<std::size_t>(element.count) * row_size, element.name);
+      bytes.skip(static_cast<std::size_t>(element.count) * row_size, [&] { return element.name; });
       continue;
     }
 
@@ -448,7 +462,7 @@ void read_ply_binary(const std::string& path, const std::string& data, const Ply
       double xyz[3] = {0.0, 0.0, 0.0};
       for (std::size_t p = 0; p < element.properties.size(); ++p) {
         const PlyProperty& property = element.properties[p];
-        const std::string what = position(i) + ", property " + property.name;
+        const auto what = [&] { return position(i) + ", property " + property.name; };
         if (!property.is_list) {
           const std::size_t at = bytes.position();
           const double value = bytes.value(property.type, what);
@@ -464,7 +478,7 @@ void read_ply_binary(const std::string& path, const std::string& data, const Ply
           continue;
         }
         const std::size_t count_at = bytes.position();
-        const double count = bytes.value(property.count_type, "the count of " + what);
+        const double count = bytes.value(property.count_type, [&] { return "the count of " + what(); });
         const bool corners = is_face && layout.corner_list == static_cast<int>(p);
         if (corners && count < 3) {
           fail_at_byte(path, count_at,
@@ -473,12 +487,12 @@ void read_ply_binary(const std::string& path, const std::string& data, const Ply
         }
         if (count < 0) {
           fail_at_byte(path, count_at,
-                       "negative count " + std::to_string(static_cast<long long>(count)) + " of " + what);
+                       "negative count " + std::to_string(static_cast<long long>(count)) + " of " + what());
         }
         const auto n = static_cast<std::size_t>(count);
         if (!corners) {
           const std::size_t item = size_of(property.type);
-          if (n > bytes.left() / item) bytes.fail_truncated(n * item, what);
+          if (n > bytes.left() / item) bytes.fail_truncated(n * item, what());
           bytes.skip(n * item, what);
           continue;
         }
