@@ -385,10 +385,11 @@ TEST_CASE("cli: differential keeps unmasked vertices put and reports bad transit
   fs::remove_all(dir);
 }
 
-TEST_CASE("cli: differential says when float's check sends the frames to double and names double in the solve line",
-          "[cli][differential]") {
+TEST_CASE("cli: differential says whether float's rounding or its check sends the frames to double and names double "
+          "in the solve line", "[cli][differential]") {
   // One anchor on a 40 962-vertex sphere: float's true residual stops near 2.5e-4 (see the library's test of the
   // check), so on a device with fp64 every frame is solved in double, and stderr says so; without fp64 it warns.
+  // Rounding alone leaves 5.2e-5 there: past 10 times a tolerance of 1e-6, where no float solve is tried.
   const fs::path dir = fresh_dir("differential-double");
   const Shape sphere = icosphere(6);
   write_obj(dir / "a.obj", sphere);
@@ -403,6 +404,14 @@ TEST_CASE("cli: differential says when float's check sends the frames to double 
   REQUIRE(r.code == 0);
   if (morphcl_test::test_device().info().fp64) {
     CHECK(r.output.find("every frame solved in double") != std::string::npos);
+    CHECK(r.output.find("in float the first frames' true relative residual") != std::string::npos);
+    CHECK(r.output.find("rounding the frames to float alone") == std::string::npos);
+    const Run tight = run("differential " + q(dir / "a.obj") + " " + q(dir / "b.obj") + " -n 17 --onset " +
+                          q(dir / "onset.txt") + " --duration 0.3 --tolerance 1e-6 -o " + q(dir / "tight.pc2"));
+    INFO(tight.output);
+    REQUIRE(tight.code == 0);
+    CHECK(tight.output.find("rounding the frames to float alone") != std::string::npos);
+    CHECK(tight.output.find("in float the first frames' true relative residual") == std::string::npos);
     const std::size_t line = r.output.find("batched PCG on ");
     REQUIRE(line != std::string::npos);
     const std::string solve = r.output.substr(line, r.output.find('\n', line) - line);

@@ -6,7 +6,10 @@
 #include <cstddef>
 #include <istream>
 #include <streambuf>
+#include <string_view>
 #include <vector>
+
+#include "io/parse.hpp"
 
 namespace morphcl::testing {
 namespace {
@@ -17,14 +20,6 @@ class TextBuffer : public std::streambuf {
   explicit TextBuffer(std::string& text) { setg(text.data(), text.data(), text.data() + text.size()); }
 };
 
-/// A line's first token, or "" for a blank line.
-std::string first_token(const std::string& text, std::size_t begin, std::size_t end) {
-  while (begin < end && (text[begin] == ' ' || text[begin] == '\t')) ++begin;
-  std::size_t stop = begin;
-  while (stop < end && text[stop] != ' ' && text[stop] != '\t') ++stop;
-  return text.substr(begin, stop - begin);
-}
-
 }  // namespace
 
 std::string tinyobj_disagreement(std::string text, const Shape& shape) {
@@ -33,12 +28,12 @@ std::string tinyobj_disagreement(std::string text, const Shape& shape) {
   // converts a joint id to int unchecked, undefined behaviour beyond int's range), polylines ('l', loose edges)
   // and points ('p'; it refuses a zero index in either). Blanked in place, so that every other line keeps its
   // number.
-  for (std::size_t begin = 0; begin < text.size();) {
-    std::size_t end = text.find_first_of("\r\n", begin);
-    if (end == std::string::npos) end = text.size();
-    const std::string first = first_token(text, begin, end);
-    if (first == "vw" || first == "l" || first == "p") std::fill(text.begin() + begin, text.begin() + end, ' ');
-    begin = end + 1;
+  std::vector<std::string_view> tokens;
+  std::string_view line;
+  for (detail::LineCursor lines(text); lines.next(line);) {
+    detail::split(line, tokens);
+    if (!tokens.empty() && (tokens[0] == "vw" || tokens[0] == "l" || tokens[0] == "p"))
+      std::fill_n(text.begin() + (line.data() - text.data()), line.size(), ' ');
   }
   tinyobj::attrib_t attrib;
   std::vector<tinyobj::shape_t> shapes;

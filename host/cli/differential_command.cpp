@@ -97,7 +97,8 @@ int run_differential(const DifferentialArgs& args, const Common& common) {
         }
         // Float's floor predicted, or its first pass checked, in double (DifferentialSolveStats::rounding_floor and
         // checked_residual).
-        if (stats.solved_in_double && stats.rounding_floor > 0)
+        // In double without a checked first pass: the rounding floor sent it there.
+        if (stats.solved_in_double && stats.checked_residual == 0)
           std::fprintf(stderr,
                        "morphcl: rounding the frames to float alone leaves a relative residual of %.2e (past %g "
                        "times the tolerance: float's floor on this system): every frame solved in double\n",

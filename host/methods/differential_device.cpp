@@ -429,11 +429,9 @@ void differential_frames_device(const Device& device, Precision precision, const
 
 namespace {
 
-// Thrown by solve_frames when a float run cannot be true to the tolerance: its first pass was true only to
-// `residual`, or (predicted) rounding the frames to float alone leaves `residual` (float_rounding_floor).
+// Thrown by solve_frames when a float run's first pass is true only to `residual`: float's rounding floor.
 struct FloatFloor {
   double residual;
-  bool predicted;
 };
 
 // The relative residual that rounding frames to float leaves on its own: ||K (fl(L) - L)|| / ||b|| for every
@@ -466,13 +464,13 @@ double float_rounding_floor(const DifferentialPlan& plan, const Renumbered& rn, 
   return worst;
 }
 
-// The frames of differential_frames_device in `precision`. check_float: on a device with fp64 the rounding floor is
-// formed first (st.rounding_floor), then the first pass's true residual in double on the host
-// (st.checked_residual); FloatFloor is thrown, before any solve or before any frame reaches the sink, where either
-// is past kTrueResidualMargin times the tolerance.
-void solve_frames(const Device& device, Precision precision, const DifferentialPlan& plan, const Eigen::MatrixXd& state,
-                  const DifferentialSolveOptions& solve, const FrameSink& sink, DifferentialSolveStats& st,
-                  bool check_float) {
+// The frames of differential_frames_device in `precision`, in the numbering `rn` (renumber(plan), made by the caller
+// in `renumber_seconds`, which count as setup; shared by a float attempt and the double run after it).
+// check_float: the first pass's true residual is formed in double on the host (st.checked_residual), and FloatFloor
+// thrown, before any frame reaches the sink, where it is past kTrueResidualMargin times the tolerance.
+void solve_frames(const Device& device, Precision precision, const DifferentialPlan& plan, const Renumbered& rn,
+                  double renumber_seconds, const Eigen::MatrixXd& state, const DifferentialSolveOptions& solve,
+                  const FrameSink& sink, DifferentialSolveStats& st, bool check_float) {
   const WarmStart warm_start = solve.warm_start;
   const int max_block_frames = solve.max_block_frames;
   const int n_frames = static_cast<int>(state.rows());
@@ -481,13 +479,6 @@ void solve_frames(const Device& device, Precision precision, const DifferentialP
   const int block = max_block_frames > 0 ? max_block_frames : differential_block_frames(device, precision, plan);
   std::optional<FrameSolver> solver;
   const auto setup_start = std::chrono::steady_clock::now();
-  // Made in place: assigning it would copy its matrices (Eigen 3.4's sparse matrices cannot be moved).
-  const Renumbered rn = n_free > 0 ? renumber(plan) : Renumbered{};
-  // Where float cannot be true to the tolerance at all, no float solve is tried (FloatFloor).
-  if (check_float && n_free > 0 && device.info().fp64) {
-    st.rounding_floor = float_rounding_floor(plan, rn, state);
-    if (st.rounding_floor > kTrueResidualMargin * solve.tolerance) throw FloatFloor{st.rounding_floor, true};
-  }
   if (n_free > 0) {
     solver.emplace(device, precision, rn.K, solve.preconditioner,
                    warm_start == WarmStart::projection ? projection_capacity(n_frames, dim) : 0);
@@ -497,7 +488,8 @@ void solve_frames(const Device& device, Precision precision, const DifferentialP
   std::optional<DevicePasses> on_device;
   if (n_free > 0 && plan.solve == Solve::dirichlet && warm_start != WarmStart::projection)
     on_device.emplace(device, *solver, plan, rn, std::min(block, n_frames));
-  st.setup_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - setup_start).count();
+  st.setup_seconds =
+      renumber_seconds + std::chrono::duration<double>(std::chrono::steady_clock::now() - setup_start).count();
   // The block's frames, handed to the sink, and the passes' blocks: uninitialised (every value is written before it
   // is read), reused by every block and pass; on a CPU device in the device's pool, which keeps them for the next
   // run (the frames alone 250 MB, 61 000 pages, at 163 842 vertices and 64 frames).
@@ -511,7 +503,7 @@ void solve_frames(const Device& device, Precision precision, const DifferentialP
     for (std::size_t j = 0; j < r.size(); ++j)
       if (b[j] > 0) st.checked_residual = std::max(st.checked_residual, r[j] / b[j]);
     if (st.checked_residual > kTrueResidualMargin * solve.tolerance && device.info().fp64)
-      throw FloatFloor{st.checked_residual, false};
+      throw FloatFloor{st.checked_residual};
   };
   int reserved = 0;  // the widest pass the device's blocks are readied for
   for (int first = 0; first < n_frames; first += block) {
@@ -694,24 +686,37 @@ void differential_frames_device(const Device& device, Precision precision, const
   DifferentialSolveStats local;
   DifferentialSolveStats& st = stats ? *stats : local;
   st = DifferentialSolveStats{};
+  const auto renumber_start = std::chrono::steady_clock::now();
+  // Made in place: assigning it would copy its matrices (Eigen 3.4's sparse matrices cannot be moved).
+  const Renumbered rn = plan.n_free() > 0 ? renumber(plan) : Renumbered{};
+  const double renumber_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - renumber_start).count();
   if (precision != Precision::f32 || plan.n_free() == 0) {
-    solve_frames(device, precision, plan, state, solve, sink, st, false);
+    solve_frames(device, precision, plan, rn, renumber_seconds, state, solve, sink, st, false);
+    return;
+  }
+  // Where rounding alone leaves float past the first pass's margin, no float solve is tried.
+  const double rounding_floor = device.info().fp64 ? float_rounding_floor(plan, rn, state) : 0.0;
+  if (rounding_floor > kTrueResidualMargin * solve.tolerance) {
+    solve_frames(device, Precision::f64, plan, rn, renumber_seconds, state, solve, sink, st, false);
+    st.rounding_floor = rounding_floor;
+    st.solved_in_double = true;
     return;
   }
   // Float's recurrence can report the tolerance where the true residual stopped far above it (README, the
   // differential method): where the first pass shows that, and the device has fp64, the run goes again in double
   // (measured side by side, double beat every float refinement on a CPU device: PERFORMANCE.md).
   try {
-    solve_frames(device, precision, plan, state, solve, sink, st, true);
+    solve_frames(device, precision, plan, rn, renumber_seconds, state, solve, sink, st, true);
+    st.rounding_floor = rounding_floor;
   } catch (const FloatFloor& floor) {
-    const double rounding_floor = st.rounding_floor;
     st = DifferentialSolveStats{};
     // The float attempt's blocks, back in the device's pool, are half the size the double run's take: given back
     // rather than held beside them (the one-anchor tube's peak RSS: 373 MiB instead of 419).
     device.release_kept_buffers();
-    solve_frames(device, Precision::f64, plan, state, solve, sink, st, false);
+    solve_frames(device, Precision::f64, plan, rn, renumber_seconds, state, solve, sink, st, false);
     st.rounding_floor = rounding_floor;
-    if (!floor.predicted) st.checked_residual = floor.residual;
+    st.checked_residual = floor.residual;
     st.solved_in_double = true;
   }
 }
